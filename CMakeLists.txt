@@ -1,0 +1,30 @@
+cmake_minimum_required(VERSION 3.25)
+project(cfk VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(CFK_FIRMWARE_ONLY "Build only the firmware core and its target checks (bare-metal)" OFF)
+option(CFK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+set(CFK_PRESET "host" CACHE STRING "Name of the configure preset; prefixes test names and labels them")
+
+# Eigen is header-only; cross builds use the host's copy (fixed-size, no allocation).
+find_package(Eigen3 3.3 REQUIRED NO_MODULE PATHS /usr/share/eigen3/cmake)
+
+if(CFK_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Strict warnings for the project's own code (not for tests' third-party headers).
+set(CFK_STRICT_WARNINGS -Wall -Wextra -Wshadow -Wconversion -Wdouble-promotion -Werror)
+
+add_subdirectory(firmware)
+if(NOT CFK_FIRMWARE_ONLY AND NOT CMAKE_CROSSCOMPILING)
+  add_subdirectory(codegen)
+endif()
+
+enable_testing()
+add_subdirectory(tests)

@@ -1,0 +1,79 @@
+// cfk-codegen: URDF -> constexpr model tables for the firmware.
+//
+//   cfk-codegen --urdf FILE --robot NAME --arm NAME=BASE:TIP [--arm ...] --out HEADER
+//
+// Paths are written into the output as given, so run it from the repository root with relative
+// paths to keep the output independent of where the checkout lives.
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "emit.hpp"
+#include "extract.hpp"
+#include "sha256.hpp"
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: cfk-codegen --urdf FILE --robot NAME --arm NAME=BASE_LINK:TIP_LINK [--arm ...] "
+    "--out HEADER\n";
+
+int fail(const std::string& message) {
+  std::cerr << "cfk-codegen: error: " << message << "\n";
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string urdf_path, robot_name, out_path;
+  std::vector<cfk::codegen::ArmSpec> arms;
+  for (int i = 1; i < argc; ++i) {
+    const std::string flag = argv[i];
+    if (flag == "--help" || flag == "-h") {
+      std::cout << kUsage;
+      return 0;
+    }
+    if (i + 1 >= argc) return fail("'" + flag + "' needs a value\n" + kUsage);
+    const std::string value = argv[++i];
+    if (flag == "--urdf") {
+      urdf_path = value;
+    } else if (flag == "--robot") {
+      robot_name = value;
+    } else if (flag == "--out") {
+      out_path = value;
+    } else if (flag == "--arm") {
+      const auto eq = value.find('=');
+      const auto colon = value.find(':', eq == std::string::npos ? 0 : eq);
+      if (eq == std::string::npos || colon == std::string::npos || eq == 0 || colon == eq + 1 ||
+          colon + 1 == value.size()) {
+        return fail("--arm '" + value + "' is not NAME=BASE_LINK:TIP_LINK");
+      }
+      arms.push_back({value.substr(0, eq), value.substr(eq + 1, colon - eq - 1), value.substr(colon + 1)});
+    } else {
+      return fail("unknown option '" + flag + "'\n" + kUsage);
+    }
+  }
+  if (urdf_path.empty() || robot_name.empty() || out_path.empty() || arms.empty()) {
+    return fail(std::string("missing --urdf, --robot, --arm or --out\n") + kUsage);
+  }
+
+  try {
+    const cfk::codegen::Robot robot = cfk::codegen::extract_robot(urdf_path, robot_name, arms);
+    for (const auto& w : robot.warnings) std::cerr << "cfk-codegen: warning: " << w << "\n";
+    std::ifstream in(urdf_path, std::ios::binary);
+    std::ostringstream bytes;
+    bytes << in.rdbuf();
+    const std::string header =
+        cfk::codegen::emit_header(robot, urdf_path, cfk::codegen::sha256_hex(bytes.str()));
+    std::ofstream out(out_path, std::ios::binary | std::ios::trunc);
+    if (!out || !(out << header) || !out.flush()) return fail(out_path + ": cannot write");
+  } catch (const cfk::codegen::InputError& e) {
+    return fail(e.what());
+  }
+  return 0;
+}

@@ -1,0 +1,10 @@
+# The firmware core: no heap, no exceptions, no RTTI, no OS calls. Identical on every target.
+add_library(cfk_firmware STATIC
+  model/model.cpp
+  kinematics/kinematics.cpp
+)
+target_include_directories(cfk_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cfk_firmware PUBLIC Eigen3::Eigen)
+target_compile_options(cfk_firmware PRIVATE
+  -fno-exceptions -fno-rtti -fno-threadsafe-statics -ffunction-sections -fdata-sections
+  ${CFK_STRICT_WARNINGS})

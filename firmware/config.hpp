@@ -1,0 +1,24 @@
+#pragma once
+
+/// Every fixed capacity of the firmware core, in one place. Codegen reads the same header, so a
+/// model that does not fit is refused when the tables are generated, not when the firmware runs.
+
+namespace cfk {
+
+/// Revolute joints per arm (Baxter: s0 s1 e0 e1 w0 w1 w2).
+inline constexpr int kNumJoints = 7;
+
+/// Arms described by one generated robot table (Baxter: left, right).
+inline constexpr int kArmsPerRobot = 2;
+
+/// Collision primitives attached to one moving body of an arm (a body is a revolute joint's child
+/// link together with every link fixed to it).
+inline constexpr int kMaxPrimitivesPerBody = 4;
+
+/// Collision primitives fixed to the robot's base (torso, pedestal, head).
+inline constexpr int kMaxStaticPrimitives = 8;
+
+static_assert(kNumJoints == 7, "cfk's solvers and tables are written for 7-DOF arms");
+static_assert(kArmsPerRobot >= 1 && kMaxPrimitivesPerBody >= 1 && kMaxStaticPrimitives >= 1);
+
+}  // namespace cfk

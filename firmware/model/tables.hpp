@@ -1,0 +1,78 @@
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "config.hpp"
+
+/// Plain constexpr aggregates that codegen fills from a URDF (see codegen/). They carry no Eigen
+/// types so that the generated headers are constant data on every target; `Model` turns them into
+/// the working types once at start-up.
+
+namespace cfk {
+
+/// A rigid transform: rotation (row-major 3x3) and translation (m).
+struct RigidTable {
+  std::array<double, 9> rotation;
+  std::array<double, 3> translation_m;
+};
+
+/// One revolute joint: the fixed transform from the previous body's frame (or the arm mount) to
+/// the joint frame at q = 0, the unit rotation axis in that frame, and the URDF limits.
+struct JointTable {
+  const char* name;
+  RigidTable origin;
+  std::array<double, 3> axis;
+  double lower_rad;
+  double upper_rad;
+  double velocity_radps;
+  double effort_nm;
+};
+
+enum class PrimitiveKind : std::uint8_t { kBox, kCylinder, kSphere };
+
+/// A collision primitive, posed in its body's frame (or the base frame for static primitives).
+/// size: box (x, y, z) edge lengths; cylinder (radius, length along local z, 0); sphere (radius,
+/// 0, 0); all in m.
+struct PrimitiveTable {
+  PrimitiveKind kind;
+  RigidTable pose;
+  std::array<double, 3> size_m;
+};
+
+/// Mass properties of a body: mass (kg), centre of mass (m, body frame), inertia about the centre
+/// of mass in body axes (kg m^2: ixx, ixy, ixz, iyy, iyz, izz).
+struct InertiaTable {
+  double mass_kg;
+  std::array<double, 3> com_m;
+  std::array<double, 6> inertia_kgm2;
+};
+
+/// A moving body of an arm: joint k's child link plus every link fixed to it.
+struct BodyTable {
+  const char* link;
+  InertiaTable inertia;
+  int num_primitives;
+  std::array<PrimitiveTable, kMaxPrimitivesPerBody> primitives;
+};
+
+/// One arm: base link -> mount (fixed) -> 7 x (origin, revolute joint, body) -> tool (fixed).
+struct ArmTable {
+  const char* name;
+  const char* base_link;
+  const char* tip_link;
+  RigidTable mount;
+  std::array<JointTable, kNumJoints> joints;
+  std::array<BodyTable, kNumJoints> bodies;
+  RigidTable tool;
+};
+
+/// A robot: its arms and the collision primitives fixed to its base.
+struct RobotTable {
+  const char* name;
+  std::array<ArmTable, kArmsPerRobot> arms;
+  int num_static_primitives;
+  std::array<PrimitiveTable, kMaxStaticPrimitives> static_primitives;
+};
+
+}  // namespace cfk

@@ -1,0 +1,94 @@
+# Test groups (ctest labels): unit, oracle, codegen, embedded; every test also carries its
+# preset's name as a label and a name prefix ("host/unit.test_kinematics"). Run one group with
+#   ctest --preset host -L oracle
+
+# cfk_add_test(<group> <name> COMMAND ...): registers "<preset>/<group>.<name>"; the full name is
+# left in CFK_LAST_TEST for further properties.
+function(cfk_add_test group name)
+  set(full "${CFK_PRESET}/${group}.${name}")
+  add_test(NAME ${full} ${ARGN})
+  set_tests_properties(${full} PROPERTIES LABELS "${group};${CFK_PRESET}")
+  set(CFK_LAST_TEST ${full} PARENT_SCOPE)
+endfunction()
+
+# --- Embedded discipline on every target: the firmware library references no allocator ----------
+add_library(cfk_nm_canary STATIC embedded/nm_canary.cpp)
+function(cfk_add_symbol_check name library)
+  cfk_add_test(embedded ${name}
+    COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIB=$<TARGET_FILE:${library}>
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/embedded/check_no_alloc_symbols.cmake)
+  if(ARGN)
+    set_tests_properties(${CFK_LAST_TEST} PROPERTIES ${ARGN})
+  endif()
+endfunction()
+cfk_add_symbol_check(firmware_links_no_allocator cfk_firmware)
+cfk_add_symbol_check(symbol_check_catches_canary cfk_nm_canary
+  PASS_REGULAR_EXPRESSION "forbidden symbol.*malloc")
+
+if(CFK_FIRMWARE_ONLY)
+  return()
+endif()
+
+# --- GoogleTest programs (host and aarch64-linux; the latter through qemu-aarch64) -------------
+find_package(GTest REQUIRED)
+find_package(orocos_kdl REQUIRED)
+find_package(urdfdom REQUIRED)
+find_library(CFK_KDL_PARSER_LIBRARY kdl_parser)
+
+add_library(cfk_test_support STATIC support/fixtures.cpp support/kdl_oracle.cpp)
+target_include_directories(cfk_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${orocos_kdl_INCLUDE_DIRS})
+target_compile_definitions(cfk_test_support PUBLIC CFK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(cfk_test_support PUBLIC cfk_firmware GTest::gtest_main ${orocos_kdl_LIBRARIES}
+                      urdfdom::urdfdom_model)
+
+# cfk_gtest(<name> LABEL <label> SOURCES <src...> [LIBS <lib...>])
+function(cfk_gtest name)
+  cmake_parse_arguments(T "" "LABEL" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE cfk_test_support ${T_LIBS})
+  cfk_add_test(${T_LABEL} ${name} COMMAND ${name})
+  set(CFK_LAST_TEST ${CFK_LAST_TEST} PARENT_SCOPE)
+endfunction()
+
+cfk_gtest(test_kinematics LABEL unit SOURCES unit/test_kinematics.cpp)
+cfk_gtest(test_no_allocation LABEL embedded SOURCES embedded/test_no_allocation.cpp support/counting_allocator.cpp)
+cfk_gtest(test_fk_kdl LABEL oracle SOURCES oracle/test_fk_kdl.cpp)
+if(CFK_KDL_PARSER_LIBRARY AND NOT CMAKE_CROSSCOMPILING)
+  target_compile_definitions(test_fk_kdl PRIVATE CFK_HAVE_KDL_PARSER)
+  target_link_libraries(test_fk_kdl PRIVATE ${CFK_KDL_PARSER_LIBRARY})
+endif()
+cfk_gtest(test_reference_urdf LABEL oracle SOURCES oracle/test_reference_urdf.cpp)
+set_tests_properties(${CFK_LAST_TEST} PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+
+# --- Codegen (host only) ------------------------------------------------------------------------
+if(TARGET cfk-codegen)
+  cfk_gtest(test_sha256 LABEL codegen SOURCES codegen/test_sha256.cpp LIBS cfk_codegen_lib)
+
+  string(REPLACE ";" "|" codegen_args "${CFK_CODEGEN_BAXTER_ARGS}")  # a list cannot cross add_test
+  cfk_add_test(codegen baxter_model_up_to_date
+    COMMAND ${CMAKE_COMMAND} -DCODEGEN=$<TARGET_FILE:cfk-codegen> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+            -DOUT=${CMAKE_CURRENT_BINARY_DIR}/regenerated/baxter_model.hpp
+            "-DARGS=${codegen_args}" -DCHECKED_IN=firmware/generated/baxter_model.hpp
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/codegen/check_up_to_date.cmake)
+
+  set(bad_inputs
+    "missing_file|cannot open file"
+    "malformed_xml|not a valid URDF"
+    "unknown_link|no link named 'left_claw'"
+    "short_chain|has 6 movable joints.*cfk needs exactly 7 revolute joints"
+    "prismatic_joint|left_w1 \\(prismatic\\).*cfk needs exactly 7 revolute joints"
+    "joint_without_limits|does not specify limits")
+  foreach(entry IN LISTS bad_inputs)
+    string(REPLACE "|" ";" parts "${entry}")
+    list(GET parts 0 case)
+    list(GET parts 1 expect)
+    cfk_add_test(codegen rejects_${case}
+      COMMAND ${CMAKE_COMMAND} -DCODEGEN=$<TARGET_FILE:cfk-codegen> -DURDF=${PROJECT_SOURCE_DIR}/codegen/models/baxter.urdf
+              -DWORK=${CMAKE_CURRENT_BINARY_DIR}/bad_inputs -DCASE=${case} "-DEXPECT=${expect}"
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/codegen/run_bad_input.cmake)
+  endforeach()
+endif()
+
+# --- What tools/demo runs today -----------------------------------------------------------------
+add_executable(cfk-model-report demo/model_report.cpp)
+target_link_libraries(cfk-model-report PRIVATE cfk_test_support)

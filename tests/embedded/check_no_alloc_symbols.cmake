@@ -1,0 +1,31 @@
+# Fails when the static library LIB references an allocator or the exception/guard runtime.
+#   cmake -DNM=<nm> -DLIB=<lib.a> -P check_no_alloc_symbols.cmake
+if(NOT EXISTS "${LIB}")
+  message(FATAL_ERROR "library ${LIB} does not exist")
+endif()
+execute_process(COMMAND "${NM}" -u "${LIB}" OUTPUT_VARIABLE undefined RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "${NM} -u ${LIB} failed: ${err}")
+endif()
+
+# C allocators; operator new/new[]/delete/delete[] in every overload (_Znw*, _Zna*, _Zdl*, _Zda*);
+# the exception runtime; thread-safe static guards.
+set(forbidden "^(malloc|free|calloc|realloc|aligned_alloc|posix_memalign|memalign|_Zn[wa].*|_Zd[la].*|__cxa_throw|__cxa_allocate_exception|__cxa_guard_.*)$")
+string(REPLACE "\n" ";" lines "${undefined}")
+set(hits "")
+set(count 0)
+foreach(line IN LISTS lines)
+  string(STRIP "${line}" line)
+  if(line MATCHES "^U[ \t]+(.+)$")
+    set(symbol "${CMAKE_MATCH_1}")
+    math(EXPR count "${count} + 1")
+    if(symbol MATCHES "${forbidden}")
+      list(APPEND hits "${symbol}")
+    endif()
+  endif()
+endforeach()
+list(REMOVE_DUPLICATES hits)
+if(hits)
+  message(FATAL_ERROR "forbidden symbol(s) referenced by ${LIB}: ${hits}")
+endif()
+message(STATUS "${LIB}: ${count} undefined references, none to an allocator or exception runtime")
