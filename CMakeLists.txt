@@ -18,6 +18,12 @@ if(CFK_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# Bit-identical arithmetic on every target: no fused multiply-add contraction (aarch64 would
+# contract, x86-64 without FMA cannot), no errno side effects in sqrt, and scalar Eigen (its NEON
+# kernels use FMA; alignment, and so the ABI, stays as it is).
+add_compile_options(-ffp-contract=off -fno-math-errno)
+add_compile_definitions(EIGEN_DONT_VECTORIZE)
+
 # Strict warnings for the project's own code (not for tests' third-party headers).
 set(CFK_STRICT_WARNINGS -Wall -Wextra -Wshadow -Wconversion -Wdouble-promotion -Werror)
 

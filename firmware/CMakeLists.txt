@@ -2,6 +2,7 @@
 add_library(cfk_firmware STATIC
   model/model.cpp
   kinematics/kinematics.cpp
+  math/trig.cpp
 )
 target_include_directories(cfk_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cfk_firmware PUBLIC Eigen3::Eigen)

@@ -51,6 +51,7 @@ function(cfk_gtest name)
 endfunction()
 
 cfk_gtest(test_kinematics LABEL unit SOURCES unit/test_kinematics.cpp)
+cfk_gtest(test_trig LABEL unit SOURCES unit/test_trig.cpp)
 cfk_gtest(test_no_allocation LABEL embedded SOURCES embedded/test_no_allocation.cpp support/counting_allocator.cpp)
 cfk_gtest(test_fk_kdl LABEL oracle SOURCES oracle/test_fk_kdl.cpp)
 if(CFK_KDL_PARSER_LIBRARY AND NOT CMAKE_CROSSCOMPILING)

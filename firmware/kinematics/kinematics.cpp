@@ -1,14 +1,14 @@
 #include "kinematics/kinematics.hpp"
 
-#include <cmath>
+#include "math/trig.hpp"
 
 namespace cfk {
 namespace {
 
 /// Rotation by q about the unit axis a (Rodrigues).
 Eigen::Matrix3d axis_rotation(const Eigen::Vector3d& a, double q) {
-  const double c = std::cos(q);
-  const double s = std::sin(q);
+  double s, c;
+  sin_cos(q, s, c);
   Eigen::Matrix3d K;
   K << 0.0, -a.z(), a.y(), a.z(), 0.0, -a.x(), -a.y(), a.x(), 0.0;
   return Eigen::Matrix3d::Identity() + s * K + (1.0 - c) * (K * K);
@@ -25,8 +25,8 @@ void forward_kinematics(const ArmModel& model, ArmData& data, const JointVector&
     body.p = joint_frame.p;
     if (model.axis_is_z[uk]) {
       // R * Rz(q): only the first two columns turn.
-      const double c = std::cos(q(k));
-      const double s = std::sin(q(k));
+      double s, c;
+      sin_cos(q(k), s, c);
       body.R.col(0) = c * joint_frame.R.col(0) + s * joint_frame.R.col(1);
       body.R.col(1) = c * joint_frame.R.col(1) - s * joint_frame.R.col(0);
       body.R.col(2) = joint_frame.R.col(2);
