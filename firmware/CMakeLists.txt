@@ -3,6 +3,12 @@ add_library(cfk_firmware STATIC
   model/model.cpp
   kinematics/kinematics.cpp
   math/trig.cpp
+  ik/pose_error.cpp
+  ik/box_qp.cpp
+  ik/ik_problem.cpp
+  ik/dls.cpp
+  ik/sqp.cpp
+  ik/ik.cpp
 )
 target_include_directories(cfk_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cfk_firmware PUBLIC Eigen3::Eigen)

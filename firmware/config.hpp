@@ -18,7 +18,12 @@ inline constexpr int kMaxPrimitivesPerBody = 4;
 /// Collision primitives fixed to the robot's base (torso, pedestal, head).
 inline constexpr int kMaxStaticPrimitives = 8;
 
+/// Iterations one IK solve may use, both racing solvers together (each iteration is at most
+/// 1 + SqpSolver::kMaxLineSearch forward-kinematics evaluations), so a solve's work is bounded.
+inline constexpr int kMaxIkIterations = 600;
+
 static_assert(kNumJoints == 7, "cfk's solvers and tables are written for 7-DOF arms");
 static_assert(kArmsPerRobot >= 1 && kMaxPrimitivesPerBody >= 1 && kMaxStaticPrimitives >= 1);
+static_assert(kMaxIkIterations >= 2, "both racing solvers need at least one iteration");
 
 }  // namespace cfk

@@ -52,6 +52,7 @@ endfunction()
 
 cfk_gtest(test_kinematics LABEL unit SOURCES unit/test_kinematics.cpp)
 cfk_gtest(test_trig LABEL unit SOURCES unit/test_trig.cpp)
+cfk_gtest(test_ik LABEL unit SOURCES unit/test_ik.cpp)
 cfk_gtest(test_no_allocation LABEL embedded SOURCES embedded/test_no_allocation.cpp support/counting_allocator.cpp)
 cfk_gtest(test_fk_kdl LABEL oracle SOURCES oracle/test_fk_kdl.cpp)
 if(CFK_KDL_PARSER_LIBRARY AND NOT CMAKE_CROSSCOMPILING)
@@ -60,6 +61,19 @@ if(CFK_KDL_PARSER_LIBRARY AND NOT CMAKE_CROSSCOMPILING)
 endif()
 cfk_gtest(test_reference_urdf LABEL oracle SOURCES oracle/test_reference_urdf.cpp)
 set_tests_properties(${CFK_LAST_TEST} PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+
+# --- Cross-target parity: the same IK results, bit for bit, as the host build -------------------
+add_executable(cfk-ik-digest target/ik_digest.cpp)
+target_link_libraries(cfk-ik-digest PRIVATE cfk_test_support)
+if(CMAKE_CROSSCOMPILING)
+  set(CFK_HOST_BUILD_DIR "${PROJECT_SOURCE_DIR}/build/host" CACHE PATH "The host preset's build, for parity tests")
+  string(REPLACE ";" "|" emulator "${CMAKE_CROSSCOMPILING_EMULATOR}")
+  cfk_add_test(target ik_parity_with_host
+    COMMAND ${CMAKE_COMMAND} -DHOST_PROGRAM=${CFK_HOST_BUILD_DIR}/tests/cfk-ik-digest
+            "-DTARGET_COMMAND=${emulator}|$<TARGET_FILE:cfk-ik-digest>"
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/target/check_parity.cmake)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES SKIP_RETURN_CODE 77)
+endif()
 
 # --- Codegen (host only) ------------------------------------------------------------------------
 if(TARGET cfk-codegen)
@@ -93,3 +107,7 @@ endif()
 # --- What tools/demo runs today -----------------------------------------------------------------
 add_executable(cfk-model-report demo/model_report.cpp)
 target_link_libraries(cfk-model-report PRIVATE cfk_test_support)
+
+# --- Benchmarks (programs; tools/bench runs them) ----------------------------------------------
+add_executable(cfk-bench-ik bench/bench_ik.cpp)
+target_link_libraries(cfk-bench-ik PRIVATE cfk_test_support)

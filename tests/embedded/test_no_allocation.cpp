@@ -1,5 +1,5 @@
-// The kinematics core allocates nothing: FK and all Jacobians over 10,000 configurations run
-// under a counting allocator. A positive control proves the counter sees allocations.
+// The firmware allocates nothing: FK and all Jacobians over 10,000 configurations, and IK in
+// every mode and outcome, run under a counting allocator. A positive control proves the counter sees allocations.
 
 #include <cstdlib>
 #include <random>
@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "ik/ik.hpp"
 #include "support/counting_allocator.hpp"
 #include "support/fixtures.hpp"
 
@@ -49,6 +50,30 @@ TEST(NoAllocation, KinematicsAllocatesNothing) {
     EXPECT_EQ(test::allocations_counted(), 0u);
   }
   EXPECT_TRUE(std::isfinite(sink));
+}
+
+TEST(NoAllocation, IkAllocatesNothingInAnyModeOrOutcome) {
+  const ArmModel model = test::baxter_arm(1);
+  std::mt19937_64 rng(6);
+  std::vector<ik::Target> targets;
+  for (int i = 0; i < 100; ++i) {
+    ArmData data;
+    forward_kinematics(model, data, test::random_within_limits(model, rng));
+    targets.push_back({data.tool.p, Eigen::Quaterniond(data.tool.R)});
+  }
+  targets.push_back({Eigen::Vector3d(3.0, 0.0, 0.0), Eigen::Quaterniond::Identity()});      // unreachable
+  targets.push_back({Eigen::Vector3d(0.5, 0.0, 0.0), Eigen::Quaterniond(2.0, 0, 0, 0)});  // invalid
+  int solved = 0;
+  {
+    test::CountingScope scope;
+    for (std::size_t i = 0; i < targets.size(); ++i) {
+      ik::Options options;
+      options.mode = i % 10 == 1 ? ik::Mode::kDistance : i % 10 == 2 ? ik::Mode::kManipulability : ik::Mode::kSpeed;
+      solved += ik::solve(model, targets[i], joint_midpoint(model), options).status == ik::Status::kSolved;
+    }
+    EXPECT_EQ(test::allocations_counted(), 0u);
+  }
+  EXPECT_GE(solved, 95);
 }
 
 }  // namespace
