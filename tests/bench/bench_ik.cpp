@@ -53,6 +53,7 @@ struct Stats {
   std::string arm, solver, protocol;
   int samples = 0, solved = 0;
   double mean_ms = 0, median_ms = 0, p99_ms = 0, max_ms = 0, mean_iterations = 0;
+  int max_iterations = 0;
 };
 
 Stats summarise(const std::string& arm, const std::string& solver, const std::string& protocol,
@@ -66,6 +67,7 @@ Stats summarise(const std::string& arm, const std::string& solver, const std::st
     times.push_back(o.time_ms);
     s.mean_ms += o.time_ms;
     iterations += o.iterations;
+    s.max_iterations = std::max(s.max_iterations, o.iterations);
   }
   std::sort(times.begin(), times.end());
   s.mean_ms /= s.samples;
@@ -267,14 +269,15 @@ int main(int argc, char** argv) {
 
   std::printf("IK benchmark (TRAC-IK protocol: seed = joint-limit midpoint, tolerance 1e-5; "
               "tracking: previous solution at 100 Hz)\nCPU: %s, one core\n\n", cpu_model().c_str());
-  std::printf("| arm | protocol | solver | samples | solved | mean ms | median ms | p99 ms | max ms | mean iters |\n");
-  std::printf("|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
+  std::printf("| arm | protocol | solver | samples | solved | mean ms | median ms | p99 ms | max ms | mean iters | max iters |\n");
+  std::printf("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const auto& s : table) {
-    std::printf("| %s | %s | %s | %d | %.2f %% | %.4f | %.4f | %.4f | %.3f | %.1f |\n", s.arm.c_str(),
+    std::printf("| %s | %s | %s | %d | %.2f %% | %.4f | %.4f | %.4f | %.3f | %.1f | %d |\n", s.arm.c_str(),
                 s.protocol.c_str(), s.solver.c_str(), s.samples, 100.0 * s.solved / s.samples,
-                s.mean_ms, s.median_ms, s.p99_ms, s.max_ms, s.mean_iterations);
+                s.mean_ms, s.median_ms, s.p99_ms, s.max_ms, s.mean_iterations, s.max_iterations);
   }
-  std::printf("\n(KDL's iterations are NR_JL calls of one iteration each.)\n");
+  std::printf("\nTimes are wall-clock per solve (failures included in the mean); KDL's iterations are "
+              "NR_JL calls of one iteration each.\n");
   if (!json_path.empty()) {
     std::ofstream j(json_path);
     j << "{\n  \"cpu\": \"" << cpu_model() << "\",\n  \"tolerance\": " << kTolerance
@@ -285,7 +288,7 @@ int main(int argc, char** argv) {
         << s.solver << "\", \"samples\": " << s.samples << ", \"solved\": " << s.solved
         << ", \"solve_rate\": " << static_cast<double>(s.solved) / s.samples << ", \"mean_ms\": " << s.mean_ms
         << ", \"median_ms\": " << s.median_ms << ", \"p99_ms\": " << s.p99_ms << ", \"max_ms\": " << s.max_ms
-        << ", \"mean_iterations\": " << s.mean_iterations << "}" << (i + 1 < table.size() ? "," : "") << "\n";
+        << ", \"mean_iterations\": " << s.mean_iterations << ", \"max_iterations\": " << s.max_iterations << "}" << (i + 1 < table.size() ? "," : "") << "\n";
     }
     j << "  ]\n}\n";
     std::printf("JSON written to %s\n", json_path.c_str());
