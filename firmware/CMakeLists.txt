@@ -9,6 +9,7 @@ add_library(cfk_firmware STATIC
   ik/dls.cpp
   ik/sqp.cpp
   ik/ik.cpp
+  collision/rvo.cpp
 )
 target_include_directories(cfk_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cfk_firmware PUBLIC Eigen3::Eigen)
