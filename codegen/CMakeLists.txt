@@ -2,7 +2,7 @@
 # no urdfdom). `regenerate` rewrites them; the codegen tests fail when they are out of date.
 find_package(urdfdom REQUIRED)
 
-add_library(cfk_codegen_lib STATIC src/extract.cpp src/emit.cpp src/sha256.cpp)
+add_library(cfk_codegen_lib STATIC src/extract.cpp src/spheres.cpp src/emit.cpp src/sha256.cpp)
 target_include_directories(cfk_codegen_lib PUBLIC src ${PROJECT_SOURCE_DIR}/firmware)
 target_link_libraries(cfk_codegen_lib PUBLIC Eigen3::Eigen urdfdom::urdfdom_model)
 target_compile_options(cfk_codegen_lib PRIVATE ${CFK_STRICT_WARNINGS})
@@ -14,7 +14,7 @@ target_compile_options(cfk-codegen PRIVATE ${CFK_STRICT_WARNINGS})
 # One definition of each generated file's command line, used by `regenerate` and by the test.
 set(CFK_CODEGEN_BAXTER_ARGS
   --urdf codegen/models/baxter.urdf --robot baxter
-  --arm left=base:left_gripper --arm right=base:right_gripper
+  --arm left=base:left_gripper --arm right=base:right_gripper --spheres codegen/models/baxter.spheres
   CACHE INTERNAL "")
 
 add_custom_target(regenerate

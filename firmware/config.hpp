@@ -18,6 +18,11 @@ inline constexpr int kMaxPrimitivesPerBody = 4;
 /// Collision primitives fixed to the robot's base (torso, pedestal, head).
 inline constexpr int kMaxStaticPrimitives = 8;
 
+/// Spheres covering one arm's collision geometry, and the robot's base-fixed bodies, in one
+/// sphere set (codegen/models/*.spheres).
+inline constexpr int kMaxSpheresPerArm = 32;
+inline constexpr int kMaxStaticSpheres = 32;  // at most 32: SphereTable::static_mask has a bit each
+
 /// Iterations one IK solve may use, both racing solvers together (each iteration is at most
 /// 1 + SqpSolver::kMaxLineSearch forward-kinematics evaluations), so a solve's work is bounded.
 inline constexpr int kMaxIkIterations = 600;

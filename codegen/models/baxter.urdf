@@ -11,7 +11,7 @@
   - No gripper is fitted: <side>_gripper is 0.025 m past <side>_hand (the SDK endpoint frame).
   - Frame-only links (cameras, range sensor, accelerometer, navigator buttons) are left out.
   - The upper-arm and forearm tubes are collision cylinders of upper_elbow and upper_forearm.
-  - The torso and pedestal are a box and a cylinder (cfk's own approximation of the robot's
+  - The torso and pedestal are two vertical cylinders (cfk's own approximation of the robot's
     body), and the pedestal and head inertias are cfk's estimates (their masses are Baxter's); the
     head is the two r = 0.22 m spheres Baxter's own collision model uses.
 -->
@@ -20,7 +20,7 @@
   <link name="torso">
     <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="35.336455"/>
       <inertia ixx="1.849155" ixy="-0.000354" ixz="-0.154188" iyy="1.662671" iyz="0.003292" izz="0.802239"/></inertial>
-    <collision name="torso_box"><origin xyz="-0.04 0 -0.02" rpy="0 0 0"/><geometry><box size="0.30 0.36 0.64"/></geometry></collision>
+    <collision name="torso_cylinder"><origin xyz="-0.04 0 -0.02" rpy="0 0 0"/><geometry><cylinder length="0.64" radius="0.17"/></geometry></collision>
   </link>
   <joint name="torso_t0" type="fixed"><parent link="base"/><child link="torso"/><origin xyz="0 0 0" rpy="0 0 0"/></joint>
   <link name="pedestal">

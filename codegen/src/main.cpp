@@ -1,6 +1,6 @@
 // cfk-codegen: URDF -> constexpr model tables for the firmware.
 //
-//   cfk-codegen --urdf FILE --robot NAME --arm NAME=BASE:TIP [--arm ...] --out HEADER
+//   cfk-codegen --urdf FILE --robot NAME --arm NAME=BASE:TIP [--arm ...] [--spheres FILE] --out HEADER
 //
 // Paths are written into the output as given, so run it from the repository root with relative
 // paths to keep the output independent of where the checkout lives.
@@ -20,7 +20,14 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: cfk-codegen --urdf FILE --robot NAME --arm NAME=BASE_LINK:TIP_LINK [--arm ...] "
-    "--out HEADER\n";
+    "[--spheres FILE] --out HEADER\n";
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  return bytes.str();
+}
 
 int fail(const std::string& message) {
   std::cerr << "cfk-codegen: error: " << message << "\n";
@@ -30,7 +37,7 @@ int fail(const std::string& message) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string urdf_path, robot_name, out_path;
+  std::string urdf_path, robot_name, out_path, spheres_path;
   std::vector<cfk::codegen::ArmSpec> arms;
   for (int i = 1; i < argc; ++i) {
     const std::string flag = argv[i];
@@ -44,6 +51,8 @@ int main(int argc, char** argv) {
       urdf_path = value;
     } else if (flag == "--robot") {
       robot_name = value;
+    } else if (flag == "--spheres") {
+      spheres_path = value;
     } else if (flag == "--out") {
       out_path = value;
     } else if (flag == "--arm") {
@@ -65,11 +74,11 @@ int main(int argc, char** argv) {
   try {
     const cfk::codegen::Robot robot = cfk::codegen::extract_robot(urdf_path, robot_name, arms);
     for (const auto& w : robot.warnings) std::cerr << "cfk-codegen: warning: " << w << "\n";
-    std::ifstream in(urdf_path, std::ios::binary);
-    std::ostringstream bytes;
-    bytes << in.rdbuf();
-    const std::string header =
-        cfk::codegen::emit_header(robot, urdf_path, cfk::codegen::sha256_hex(bytes.str()));
+    std::vector<cfk::codegen::SphereSet> sets;
+    if (!spheres_path.empty()) sets = cfk::codegen::build_sphere_sets(spheres_path, robot);
+    const std::string header = cfk::codegen::emit_header(
+        robot, urdf_path, cfk::codegen::sha256_hex(read_file(urdf_path)), sets, spheres_path,
+        spheres_path.empty() ? "" : cfk::codegen::sha256_hex(read_file(spheres_path)));
     std::ofstream out(out_path, std::ios::binary | std::ios::trunc);
     if (!out || !(out << header) || !out.flush()) return fail(out_path + ": cannot write");
   } catch (const cfk::codegen::InputError& e) {

@@ -67,6 +67,27 @@ struct ArmTable {
   RigidTable tool;
 };
 
+/// A sphere of a collision model: centre in the frame of arm body `body` (0..6), or in the robot
+/// base frame for base-fixed spheres (body = -1); radius in m. `static_mask` (arm spheres only):
+/// bit j set when base-fixed sphere j overlaps this sphere in every configuration (the shoulder
+/// around the torso it is mounted on), so that pair is ignored.
+struct SphereTable {
+  int body;
+  std::array<double, 3> center_m;
+  double radius_m;
+  std::uint32_t static_mask;
+};
+
+/// One sphere model of a robot (paper §IV): spheres that enclose every arm body's collision
+/// primitives, and spheres that enclose the base-fixed ones.
+struct SphereSetTable {
+  const char* name;
+  std::array<int, kArmsPerRobot> num_arm_spheres;
+  std::array<std::array<SphereTable, kMaxSpheresPerArm>, kArmsPerRobot> arm_spheres;
+  int num_static_spheres;
+  std::array<SphereTable, kMaxStaticSpheres> static_spheres;
+};
+
 /// A robot: its arms and the collision primitives fixed to its base.
 struct RobotTable {
   const char* name;
