@@ -10,6 +10,9 @@ add_library(cfk_firmware STATIC
   ik/sqp.cpp
   ik/ik.cpp
   collision/rvo.cpp
+  collision/safety_filter.cpp
+  pso/pso.cpp
+  control/controller.cpp
 )
 target_include_directories(cfk_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cfk_firmware PUBLIC Eigen3::Eigen)

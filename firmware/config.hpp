@@ -27,6 +27,18 @@ inline constexpr int kMaxStaticSpheres = 32;  // at most 32: SphereTable::static
 /// 1 + SqpSolver::kMaxLineSearch forward-kinematics evaluations), so a solve's work is bounded.
 inline constexpr int kMaxIkIterations = 600;
 
+/// The control cycle: robots (two arms each) and obstacles one controller handles.
+inline constexpr int kMaxRobots = 3;
+inline constexpr int kMaxArms = kArmsPerRobot * kMaxRobots;
+inline constexpr int kMaxObstacles = 8;
+
+/// PSO (paper Algorithm 1): particles N and iterations T per arm and cycle.
+inline constexpr int kMaxParticles = 8;
+inline constexpr int kMaxPsoIterations = 8;
+
+/// ORCA half-spaces one arm's step respects in the cfk planner (the closest pairs are kept).
+inline constexpr int kMaxOrcaConstraints = 48;
+
 static_assert(kNumJoints == 7, "cfk's solvers and tables are written for 7-DOF arms");
 static_assert(kArmsPerRobot >= 1 && kMaxPrimitivesPerBody >= 1 && kMaxStaticPrimitives >= 1);
 static_assert(kMaxIkIterations >= 2, "both racing solvers need at least one iteration");

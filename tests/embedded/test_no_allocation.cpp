@@ -2,11 +2,13 @@
 // every mode and outcome, run under a counting allocator. A positive control proves the counter sees allocations.
 
 #include <cstdlib>
+#include <memory>
 #include <random>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "control/controller.hpp"
 #include "ik/ik.hpp"
 #include "support/counting_allocator.hpp"
 #include "support/fixtures.hpp"
@@ -74,6 +76,40 @@ TEST(NoAllocation, IkAllocatesNothingInAnyModeOrOutcome) {
     EXPECT_EQ(test::allocations_counted(), 0u);
   }
   EXPECT_GE(solved, 95);
+}
+
+TEST(NoAllocation, ControlCycleAllocatesNothing) {
+  for (control::Planner planner : {control::Planner::kPaper, control::Planner::kCfk}) {
+    auto controller = std::make_unique<control::Controller>();
+    control::Setup setup;
+    setup.parameters.planner = planner;
+    ASSERT_EQ(controller->configure(setup), control::SetupStatus::kOk);
+    control::Inputs in;
+    JointVector neutral;
+    neutral << 0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0;
+    in.arms[0].q_rad = in.arms[1].q_rad = neutral;
+    for (int a = 0; a < 2; ++a) {
+      ArmData data;
+      forward_kinematics(controller->arm_model(a), data, neutral);
+      in.arms[static_cast<unsigned>(a)].has_target = true;
+      in.arms[static_cast<unsigned>(a)].target = {data.tool.p, Eigen::Quaterniond(data.tool.R)};
+    }
+    in.num_obstacles = 3;
+    control::Outputs out;
+    test::CountingScope scope;
+    for (int k = 0; k < 200; ++k) {
+      for (int o = 0; o < 3; ++o) {
+        in.obstacles[static_cast<unsigned>(o)] = {Eigen::Vector3d(1.2 - 0.004 * k, (o - 1) * 0.6, 0.3), 0.1,
+                                                  Eigen::Vector3d(-0.4, 0.0, 0.0)};
+      }
+      controller->step(in, out);
+      for (int a = 0; a < 2; ++a) {
+        in.arms[static_cast<unsigned>(a)].q_rad = out.arms[static_cast<unsigned>(a)].q_cmd_rad;
+        in.arms[static_cast<unsigned>(a)].qd_radps = out.arms[static_cast<unsigned>(a)].qd_cmd_radps;
+      }
+    }
+    EXPECT_EQ(test::allocations_counted(), 0u);
+  }
 }
 
 }  // namespace
