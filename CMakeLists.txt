@@ -30,6 +30,7 @@ set(CFK_STRICT_WARNINGS -Wall -Wextra -Wshadow -Wconversion -Wdouble-promotion -
 add_subdirectory(firmware)
 if(NOT CFK_FIRMWARE_ONLY AND NOT CMAKE_CROSSCOMPILING)
   add_subdirectory(codegen)
+  add_subdirectory(host_sim)
 endif()
 
 enable_testing()

@@ -78,6 +78,26 @@ if(CMAKE_CROSSCOMPILING)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES SKIP_RETURN_CODE 77)
 endif()
 
+# --- Scenarios and the kinematic runner (host only) -------------------------------------------
+if(TARGET cfk-run)
+  cfk_gtest(test_scenario LABEL scenario SOURCES scenario/test_scenario.cpp LIBS cfk_scenario)
+  # cfk_add_run_check(<name> <scenario> [VAR=VALUE ...]): cfk-run's summary against expectations.
+  function(cfk_add_run_check name scenario)
+    set(defs "")
+    foreach(d IN LISTS ARGN)
+      list(APPEND defs "-D${d}")
+    endforeach()
+    cfk_add_test(scenario ${name}
+      COMMAND ${CMAKE_COMMAND} -DRUN=$<TARGET_FILE:cfk-run> -DSCENARIO=${PROJECT_SOURCE_DIR}/host_sim/scenarios/${scenario}.json
+              -DSUMMARY=${CMAKE_CURRENT_BINARY_DIR}/${name}.summary.json ${defs} -P ${CMAKE_CURRENT_SOURCE_DIR}/scenario/check_run.cmake)
+  endfunction()
+  cfk_add_run_check(pick_and_place_right pick_and_place_right EXPECT_CONTACTS=0 EXPECT_COLLISIONS=0 EXPECT_GOAL=true)
+  cfk_add_run_check(pick_and_place_two_arms pick_and_place_two_arms EXPECT_CONTACTS=0 EXPECT_COLLISIONS=0 EXPECT_GOAL=true)
+  cfk_add_run_check(pick_and_place_right_baseline_collides pick_and_place_right PLANNER=none MIN_CONTACTS=10)
+  cfk_add_test(scenario cfk_run_rejects_a_bad_file COMMAND cfk-run ${CMAKE_CURRENT_SOURCE_DIR}/scenario/does-not-exist.json)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "cfk-run: error: .*cannot open file")
+endif()
+
 # --- Codegen (host only) ------------------------------------------------------------------------
 if(TARGET cfk-codegen)
   cfk_gtest(test_sha256 LABEL codegen SOURCES codegen/test_sha256.cpp LIBS cfk_codegen_lib)

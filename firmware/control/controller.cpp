@@ -91,6 +91,14 @@ int Controller::static_spheres(const WorldSphere** out) const noexcept {
 }
 
 bool Controller::masked(int arm, int sphere, int static_index) const noexcept {
+  const int side = arm % kArmsPerRobot;
+  const SphereTable& sphere_table = spheres_->arm_spheres[static_cast<unsigned>(side)][static_cast<unsigned>(sphere)];
+  // A sphere on the first joint's axis never moves: against a base-fixed body it cannot start a
+  // collision, and its own clearance to the torso it is mounted on is not the planner's to fix.
+  if (sphere_table.body == 0 &&
+      models_[static_cast<unsigned>(arm)].axis[0].cross(vec(sphere_table.center_m)).norm() < 1e-12) {
+    return true;
+  }
   const int robot = arm / kArmsPerRobot;
   if (static_robot_[static_cast<unsigned>(static_index)] != robot) return false;
   const int local = static_index - robot * spheres_->num_static_spheres;

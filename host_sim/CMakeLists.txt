@@ -1,0 +1,12 @@
+# Host-side simulation: scenario files and the kinematic runner (the ODE simulator comes with the
+# CAN/HIL issue). Host code: STL, exceptions and nlohmann-json are fine here.
+find_package(nlohmann_json 3 REQUIRED)
+find_package(fcl REQUIRED)
+
+add_library(cfk_scenario STATIC scenario/scenario.cpp)
+target_include_directories(cfk_scenario PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cfk_scenario PUBLIC cfk_firmware PRIVATE nlohmann_json::nlohmann_json)
+target_compile_options(cfk_scenario PRIVATE ${CFK_STRICT_WARNINGS})
+
+add_executable(cfk-run run/cfk_run.cpp run/exact_clearance.cpp)
+target_link_libraries(cfk-run PRIVATE cfk_scenario fcl)

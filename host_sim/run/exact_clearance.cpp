@@ -1,0 +1,110 @@
+#include "run/exact_clearance.hpp"
+
+#include <memory>
+
+#include <fcl/narrowphase/distance.h>
+#include <fcl/geometry/shape/cylinder.h>
+#include <fcl/geometry/shape/sphere.h>
+#include <fcl/geometry/shape/box.h>
+
+#include "generated/baxter_model.hpp"
+
+namespace cfk::sim {
+namespace {
+
+using Shape = std::shared_ptr<fcl::CollisionGeometryd>;
+
+Shape shape_of(const PrimitiveTable& p) {
+  switch (p.kind) {
+    case PrimitiveKind::kCylinder: return std::make_shared<fcl::Cylinderd>(p.size_m[0], p.size_m[1]);
+    case PrimitiveKind::kSphere: return std::make_shared<fcl::Sphered>(p.size_m[0]);
+    case PrimitiveKind::kBox: return std::make_shared<fcl::Boxd>(p.size_m[0], p.size_m[1], p.size_m[2]);
+  }
+  return nullptr;
+}
+
+fcl::Transform3d to_fcl(const Pose& pose) {
+  fcl::Transform3d t = fcl::Transform3d::Identity();
+  t.linear() = pose.R;
+  t.translation() = pose.p;
+  return t;
+}
+
+}  // namespace
+
+struct ExactClearance::Impl {
+  struct Part {
+    int arm;   ///< -1 for base-fixed
+    int body;  ///< arm body, or robot index for base-fixed
+    Pose local;
+    Shape shape;
+  };
+  std::vector<Part> arm_parts;
+  std::vector<std::pair<int, std::unique_ptr<fcl::CollisionObjectd>>> statics;  // (robot, object)
+};
+
+ExactClearance::ExactClearance(int num_robots, const std::array<Pose, kMaxRobots>& bases) : impl_(new Impl) {
+  const RobotTable& robot = generated::kBaxter;
+  for (int r = 0; r < num_robots; ++r) {
+    for (int side = 0; side < kArmsPerRobot; ++side) {
+      const ArmTable& arm = robot.arms[static_cast<unsigned>(side)];
+      for (int k = 0; k < kNumJoints; ++k) {
+        const BodyTable& body = arm.bodies[static_cast<unsigned>(k)];
+        for (int p = 0; p < body.num_primitives; ++p) {
+          const PrimitiveTable& prim = body.primitives[static_cast<unsigned>(p)];
+          impl_->arm_parts.push_back({kArmsPerRobot * r + side, k, pose_from_table(prim.pose), shape_of(prim)});
+        }
+      }
+    }
+    for (int p = 0; p < robot.num_static_primitives; ++p) {
+      const PrimitiveTable& prim = robot.static_primitives[static_cast<unsigned>(p)];
+      const Pose world = bases[static_cast<unsigned>(r)] * pose_from_table(prim.pose);
+      impl_->statics.emplace_back(r, std::make_unique<fcl::CollisionObjectd>(shape_of(prim), to_fcl(world)));
+    }
+  }
+}
+
+ExactClearance::~ExactClearance() { delete impl_; }
+
+ClearanceReport ExactClearance::measure(const std::vector<ArmModel>& models, const std::vector<JointVector>& q,
+                                        const std::vector<control::Obstacle>& obstacles) const {
+  std::vector<ArmData> data(models.size());
+  for (std::size_t a = 0; a < models.size(); ++a) forward_kinematics(models[a], data[a], q[a]);
+  std::vector<std::unique_ptr<fcl::CollisionObjectd>> parts;
+  for (const auto& part : impl_->arm_parts) {
+    const Pose world = data[static_cast<std::size_t>(part.arm)].body[static_cast<unsigned>(part.body)] * part.local;
+    parts.push_back(std::make_unique<fcl::CollisionObjectd>(part.shape, to_fcl(world)));
+  }
+  std::vector<std::unique_ptr<fcl::CollisionObjectd>> spheres;
+  for (const auto& o : obstacles) {
+    fcl::Transform3d t = fcl::Transform3d::Identity();
+    t.translation() = o.center_m;
+    spheres.push_back(std::make_unique<fcl::CollisionObjectd>(std::make_shared<fcl::Sphered>(o.radius_m), t));
+  }
+
+  ClearanceReport report;
+  auto account = [&](const fcl::CollisionObjectd& a, const fcl::CollisionObjectd& b) {
+    fcl::DistanceRequestd request;
+    request.enable_signed_distance = true;
+    fcl::DistanceResultd result;
+    fcl::distance(&a, &b, request, result);
+    const double d = result.min_distance;
+    if (d < report.min_distance_m) report.min_distance_m = d;
+    if (d <= 0.0) ++report.contacts;
+  };
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    const auto& pi = impl_->arm_parts[i];
+    for (const auto& s : spheres) account(*parts[i], *s);
+    for (const auto& [robot, object] : impl_->statics) {
+      // An arm's shoulder is mounted on its own torso: body 0 against its own robot is not a pair.
+      if (robot == pi.arm / kArmsPerRobot && pi.body == 0) continue;
+      account(*parts[i], *object);
+    }
+    for (std::size_t j = i + 1; j < parts.size(); ++j) {
+      if (impl_->arm_parts[j].arm != pi.arm) account(*parts[i], *parts[j]);
+    }
+  }
+  return report;
+}
+
+}  // namespace cfk::sim

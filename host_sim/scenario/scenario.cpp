@@ -1,0 +1,286 @@
+#include "scenario/scenario.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+namespace cfk::sim {
+namespace {
+
+using Json = nlohmann::json;
+
+/// A JSON value with the path that leads to it, for messages that name the field.
+class Field {
+ public:
+  Field(const Json& j, std::string path, const std::string& file) : j_(j), path_(std::move(path)), file_(file) {}
+
+  [[noreturn]] void fail(const std::string& what) const {
+    throw ScenarioError(file_ + ": field '" + path_ + "': " + what);
+  }
+  const Json& json() const { return j_; }
+  const std::string& path() const { return path_; }
+
+  /// Only these keys may appear (catches misspelt fields).
+  void keys(std::initializer_list<const char*> allowed) const {
+    if (!j_.is_object()) fail("must be an object");
+    const std::set<std::string> ok(allowed.begin(), allowed.end());
+    for (auto it = j_.begin(); it != j_.end(); ++it) {
+      if (!ok.count(it.key())) Field(*it, path_ + "." + it.key(), file_).fail("unknown field");
+    }
+  }
+  bool has(const char* key) const { return j_.is_object() && j_.contains(key); }
+  Field at(const char* key) const {
+    if (!has(key)) Field(Json(), path_.empty() ? key : path_ + "." + key, file_).fail("is missing");
+    return Field(j_.at(key), path_.empty() ? key : path_ + "." + key, file_);
+  }
+  Field at(std::size_t i) const { return Field(j_.at(i), path_ + "[" + std::to_string(i) + "]", file_); }
+  std::size_t size() const {
+    if (!j_.is_array()) fail("must be an array");
+    return j_.size();
+  }
+
+  double number() const {
+    if (!j_.is_number()) fail("must be a number");
+    const double v = j_.get<double>();
+    if (!std::isfinite(v)) fail("must be finite");
+    return v;
+  }
+  double positive() const {
+    const double v = number();
+    if (!(v > 0.0)) fail("must be positive");
+    return v;
+  }
+  int integer(int lo, int hi) const {
+    if (!j_.is_number_integer()) fail("must be an integer");
+    const long long v = j_.get<long long>();
+    if (v < lo || v > hi) fail("must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return static_cast<int>(v);
+  }
+  std::string text() const {
+    if (!j_.is_string()) fail("must be a string");
+    return j_.get<std::string>();
+  }
+  template <int N>
+  Eigen::Matrix<double, N, 1> vector() const {
+    if (!j_.is_array() || j_.size() != static_cast<std::size_t>(N)) fail("must be an array of " + std::to_string(N) + " numbers");
+    Eigen::Matrix<double, N, 1> v;
+    for (int i = 0; i < N; ++i) v(i) = at(static_cast<std::size_t>(i)).number();
+    return v;
+  }
+
+ private:
+  const Json& j_;
+  std::string path_;
+  const std::string& file_;
+};
+
+Pose parse_pose(const Field& f) {
+  f.keys({"xyz", "rpy"});
+  const Eigen::Vector3d xyz = f.at("xyz").vector<3>();
+  const Eigen::Vector3d rpy = f.has("rpy") ? f.at("rpy").vector<3>() : Eigen::Vector3d::Zero();
+  const Eigen::Matrix3d R = (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) *
+                             Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
+                             Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
+                                .toRotationMatrix();
+  return Pose{R, xyz};
+}
+
+ArmTask parse_arm(const Field& f) {
+  f.keys({"initial_joints", "waypoints"});
+  ArmTask task;
+  task.initial_rad = f.at("initial_joints").vector<kNumJoints>();
+  if (f.has("waypoints")) {
+    const Field list = f.at("waypoints");
+    double last_t = 0.0;
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const Field w = list.at(i);
+      w.keys({"t", "joints", "xyz", "rpy"});
+      Waypoint wp;
+      wp.t_s = w.at("t").number();
+      if (wp.t_s < last_t) w.at("t").fail("waypoint times must not decrease");
+      last_t = wp.t_s;
+      if (w.has("joints") == w.has("xyz")) w.fail("needs exactly one of 'joints' or 'xyz' (with 'rpy')");
+      if (w.has("joints")) {
+        wp.is_joints = true;
+        wp.q_rad = w.at("joints").vector<kNumJoints>();
+      } else {
+        wp.xyz_m = w.at("xyz").vector<3>();
+        wp.rpy_rad = w.at("rpy").vector<3>();
+      }
+      task.waypoints.push_back(wp);
+    }
+  }
+  return task;
+}
+
+Trajectory parse_trajectory(const Field& f) {
+  Trajectory t;
+  const std::string type = f.at("type").text();
+  if (type == "static") {
+    f.keys({"type", "position"});
+    t.kind = Trajectory::Kind::kStatic;
+    t.start_m = f.at("position").vector<3>();
+  } else if (type == "linear") {
+    f.keys({"type", "start", "velocity", "t0"});
+    t.kind = Trajectory::Kind::kLinear;
+    t.start_m = f.at("start").vector<3>();
+    t.velocity_mps = f.at("velocity").vector<3>();
+    t.t0_s = f.has("t0") ? f.at("t0").number() : 0.0;
+  } else if (type == "waypoints") {
+    f.keys({"type", "points"});
+    t.kind = Trajectory::Kind::kWaypoints;
+    const Field points = f.at("points");
+    if (points.size() == 0) points.fail("needs at least one point");
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const Field p = points.at(i);
+      p.keys({"t", "xyz"});
+      const double time = p.at("t").number();
+      if (!t.points.empty() && time < t.points.back().first) p.at("t").fail("times must not decrease");
+      t.points.emplace_back(time, p.at("xyz").vector<3>());
+    }
+  } else if (type == "circle") {
+    f.keys({"type", "center", "radius", "axis", "period", "phase"});
+    t.kind = Trajectory::Kind::kCircle;
+    t.center_m = f.at("center").vector<3>();
+    t.radius_m = f.at("radius").positive();
+    t.axis = f.has("axis") ? f.at("axis").vector<3>() : Eigen::Vector3d::UnitZ();
+    if (!(t.axis.norm() > 0.0)) f.at("axis").fail("must not be zero");
+    t.axis.normalize();
+    t.period_s = f.at("period").positive();
+    t.phase_rad = f.has("phase") ? f.at("phase").number() : 0.0;
+  } else {
+    f.at("type").fail("must be one of static, linear, waypoints, circle");
+  }
+  return t;
+}
+
+}  // namespace
+
+Eigen::Vector3d Trajectory::position(double t_s) const {
+  switch (kind) {
+    case Kind::kStatic: return start_m;
+    case Kind::kLinear: return start_m + velocity_mps * (t_s > t0_s ? t_s - t0_s : 0.0);
+    case Kind::kWaypoints: {
+      if (t_s <= points.front().first) return points.front().second;
+      for (std::size_t i = 1; i < points.size(); ++i) {
+        if (t_s <= points[i].first) {
+          const double span = points[i].first - points[i - 1].first;
+          const double u = span > 0.0 ? (t_s - points[i - 1].first) / span : 1.0;
+          return points[i - 1].second + u * (points[i].second - points[i - 1].second);
+        }
+      }
+      return points.back().second;
+    }
+    case Kind::kCircle: {
+      const Eigen::Vector3d a = axis.unitOrthogonal();
+      const Eigen::Vector3d b = axis.cross(a);
+      const double angle = 6.283185307179586 * t_s / period_s + phase_rad;
+      return center_m + radius_m * (std::cos(angle) * a + std::sin(angle) * b);
+    }
+  }
+  return start_m;
+}
+
+bool apply_planner(const std::string& name, control::Parameters& p) {
+  if (name == "cfk") {
+    p.planner = control::Planner::kCfk;
+  } else if (name == "paper") {
+    p.planner = control::Planner::kPaper;
+  } else if (name == "none") {
+    p.planner = control::Planner::kPaper;
+    p.alpha = 0.0;  // IK only: no collision term
+    p.pso_iterations = 0;
+    p.particles = 1;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+Scenario parse_scenario(const std::string& text, const std::string& file) {
+  Json root;
+  try {
+    root = Json::parse(text);
+  } catch (const Json::parse_error& e) {
+    throw ScenarioError(file + ": not valid JSON: " + e.what());
+  }
+  const Field f(root, "", file);
+  f.keys({"name", "description", "duration", "planner", "robots", "obstacles"});
+  Scenario s;
+  s.name = f.at("name").text();
+  s.description = f.has("description") ? f.at("description").text() : "";
+  s.duration_s = f.at("duration").positive();
+
+  control::Parameters& p = s.parameters;
+  if (f.has("planner")) {
+    const Field pl = f.at("planner");
+    pl.keys({"type", "rate", "tau", "particles", "iterations", "alpha", "beta", "lambda", "spheres", "margin",
+             "acceleration_limit", "ik_iterations", "seed"});
+    s.planner_name = pl.has("type") ? pl.at("type").text() : "cfk";
+    if (pl.has("rate")) p.period_s = 1.0 / pl.at("rate").positive();
+    if (pl.has("tau")) p.tau_s = pl.at("tau").positive();
+    if (pl.has("particles")) p.particles = pl.at("particles").integer(1, kMaxParticles);
+    if (pl.has("iterations")) p.pso_iterations = pl.at("iterations").integer(0, kMaxPsoIterations);
+    if (pl.has("alpha")) p.alpha = pl.at("alpha").number();
+    if (pl.has("beta")) p.beta = pl.at("beta").number();
+    if (pl.has("lambda")) p.lambda = pl.at("lambda").vector<kNumJoints>();
+    if (pl.has("margin")) p.margin_m = pl.at("margin").number();
+    if (pl.has("acceleration_limit")) p.acceleration_limit_radps2 = pl.at("acceleration_limit").positive();
+    if (pl.has("ik_iterations")) p.ik_iterations = pl.at("ik_iterations").integer(2, kMaxIkIterations);
+    if (pl.has("seed")) p.random_seed = static_cast<std::uint64_t>(pl.at("seed").integer(0, 1 << 30));
+    if (pl.has("spheres")) {
+      const std::string set = pl.at("spheres").text();
+      if (set != "paper" && set != "tight") pl.at("spheres").fail("must be 'paper' or 'tight'");
+      p.spheres = set == "paper" ? control::SphereModel::kPaper : control::SphereModel::kTight;
+    }
+    if (!apply_planner(s.planner_name, p)) pl.at("type").fail("must be 'cfk', 'paper' or 'none'");
+  }
+
+  const Field robots = f.at("robots");
+  if (robots.size() < 1 || robots.size() > static_cast<std::size_t>(kMaxRobots)) {
+    robots.fail("needs 1 to " + std::to_string(kMaxRobots) + " robots");
+  }
+  for (std::size_t i = 0; i < robots.size(); ++i) {
+    const Field r = robots.at(i);
+    r.keys({"name", "base", "arms"});
+    RobotSpec spec;
+    spec.name = r.has("name") ? r.at("name").text() : "baxter" + std::to_string(i);
+    spec.base = r.has("base") ? parse_pose(r.at("base")) : Pose{};
+    const Field arms = r.at("arms");
+    arms.keys({"left", "right"});
+    const char* sides[kArmsPerRobot] = {"left", "right"};
+    for (int a = 0; a < kArmsPerRobot; ++a) {
+      if (!arms.has(sides[a])) arms.at(sides[a]).fail("is missing (give at least its initial_joints)");
+      spec.arms[static_cast<unsigned>(a)] = parse_arm(arms.at(sides[a]));
+    }
+    s.robots.push_back(spec);
+  }
+  if (f.has("obstacles")) {
+    const Field obstacles = f.at("obstacles");
+    if (obstacles.size() > static_cast<std::size_t>(kMaxObstacles)) {
+      obstacles.fail("at most " + std::to_string(kMaxObstacles) + " obstacles (kMaxObstacles)");
+    }
+    for (std::size_t i = 0; i < obstacles.size(); ++i) {
+      const Field o = obstacles.at(i);
+      o.keys({"radius", "trajectory"});
+      ObstacleSpec spec;
+      spec.radius_m = o.at("radius").positive();
+      spec.trajectory = parse_trajectory(o.at("trajectory"));
+      s.obstacles.push_back(spec);
+    }
+  }
+  return s;
+}
+
+Scenario load_scenario(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ScenarioError(path + ": cannot open file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_scenario(text.str(), path);
+}
+
+}  // namespace cfk::sim

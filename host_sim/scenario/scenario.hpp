@@ -1,0 +1,88 @@
+#pragma once
+
+#include <array>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "control/controller.hpp"
+
+/// Scenario files (JSON): robots with base poses, arm tasks as timed end-effector waypoints,
+/// obstacles as spheres with trajectories, the planner and its parameters. Host code: it may
+/// allocate and throw; the firmware never sees a scenario, only Controller inputs.
+
+namespace cfk::sim {
+
+/// A bad scenario: the message names the file and the field ("robots[0].arms.right.waypoints[2].t").
+struct ScenarioError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// A timed target: either a tool pose (position m, roll-pitch-yaw rad, world frame) or a joint
+/// configuration whose tool pose is the target (convenient for reachable tasks).
+struct Waypoint {
+  double t_s = 0.0;
+  bool is_joints = false;
+  JointVector q_rad = JointVector::Zero();
+  Eigen::Vector3d xyz_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d rpy_rad = Eigen::Vector3d::Zero();
+};
+
+struct ArmTask {
+  JointVector initial_rad = JointVector::Zero();
+  std::vector<Waypoint> waypoints;  ///< sorted by time; empty: the arm holds
+};
+
+struct RobotSpec {
+  std::string name;
+  Pose base;
+  std::array<ArmTask, kArmsPerRobot> arms;  ///< left, right
+};
+
+/// An obstacle's centre over time; nothing of it is told to the controller but the measured
+/// position and velocity of each instant.
+struct Trajectory {
+  enum class Kind { kStatic, kLinear, kWaypoints, kCircle } kind = Kind::kStatic;
+  Eigen::Vector3d start_m = Eigen::Vector3d::Zero();     ///< static, linear
+  Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();  ///< linear
+  double t0_s = 0.0;                                       ///< linear: starts moving at t0
+  std::vector<std::pair<double, Eigen::Vector3d>> points;  ///< waypoints (t, xyz), linear between
+  Eigen::Vector3d center_m = Eigen::Vector3d::Zero();      ///< circle
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+  double radius_m = 0.0, period_s = 1.0, phase_rad = 0.0;
+
+  [[nodiscard]] Eigen::Vector3d position(double t_s) const;
+};
+
+struct ObstacleSpec {
+  double radius_m = 0.1;
+  Trajectory trajectory;
+};
+
+struct Scenario {
+  std::string name;
+  std::string description;
+  double duration_s = 10.0;
+  std::string planner_name = "cfk";  ///< cfk, paper, or none (the paper planner with alpha = 0)
+  control::Parameters parameters;
+  std::vector<RobotSpec> robots;
+  std::vector<ObstacleSpec> obstacles;
+};
+
+/// Reads and checks a scenario file. Throws ScenarioError naming the field at fault.
+Scenario load_scenario(const std::string& path);
+
+/// Parses scenario text (the file's content); `name` is used in messages.
+Scenario parse_scenario(const std::string& text, const std::string& name);
+
+/// Planner parameters for "cfk", "paper" or "none" on top of `p`; false for another name.
+bool apply_planner(const std::string& name, control::Parameters& p);
+
+/// The target pose of an arm's task at time t (smoothstep between waypoints, slerp for the
+/// orientation); `fk_tool` gives the tool pose of a joint configuration (world frame).
+template <typename Fk>
+Pose task_target(const ArmTask& task, double t_s, Fk fk_tool);
+
+}  // namespace cfk::sim
+
+#include "scenario/scenario_inl.hpp"
