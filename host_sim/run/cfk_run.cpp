@@ -1,7 +1,10 @@
 // cfk-run: steps the controller against an ideal kinematic plant (q <- q_cmd each period) for a
 // scenario, writes a CSV of every cycle and prints a JSON summary.
 //
-//   cfk-run SCENARIO [--planner cfk|paper|none] [--csv FILE] [--summary FILE] [--quiet]
+//   cfk-run SCENARIO [--planner cfk|paper|none] [--csv FILE] [--geometry FILE] [--summary FILE] [--quiet]
+//
+// --geometry writes, every 0.5 s of scenario time, every arm's collision cylinders (URDF) and
+// spheres and the obstacles, for the 3-D snapshots of tools/plot.
 
 #include <algorithm>
 #include <chrono>
@@ -13,6 +16,7 @@
 #include <vector>
 
 #include "control/controller.hpp"
+#include "generated/baxter_model.hpp"
 #include "ik/pose_error.hpp"
 #include "run/exact_clearance.hpp"
 #include "scenario/scenario.hpp"
@@ -40,7 +44,7 @@ const char* status_name(control::ArmStatus s) {
 }
 
 int usage() {
-  std::fprintf(stderr, "usage: cfk-run SCENARIO [--planner cfk|paper|none] [--csv FILE] [--summary FILE] [--quiet]\n");
+  std::fprintf(stderr, "usage: cfk-run SCENARIO [--planner cfk|paper|none] [--csv FILE] [--geometry FILE] [--summary FILE] [--quiet]\n");
   return 2;
 }
 
@@ -48,7 +52,7 @@ int usage() {
 
 int main(int argc, char** argv) {
   if (argc < 2) return usage();
-  std::string scenario_path = argv[1], planner, csv_path, summary_path;
+  std::string scenario_path = argv[1], planner, csv_path, summary_path, geometry_path;
   bool quiet = false;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
@@ -56,6 +60,8 @@ int main(int argc, char** argv) {
       planner = argv[++i];
     } else if (a == "--csv" && i + 1 < argc) {
       csv_path = argv[++i];
+    } else if (a == "--geometry" && i + 1 < argc) {
+      geometry_path = argv[++i];
     } else if (a == "--summary" && i + 1 < argc) {
       summary_path = argv[++i];
     } else if (a == "--quiet") {
@@ -128,6 +134,14 @@ int main(int argc, char** argv) {
     std::fprintf(csv, ",min_clearance,cycle_us\n");
   }
 
+  std::FILE* geometry = geometry_path.empty() ? nullptr : std::fopen(geometry_path.c_str(), "w");
+  if (!geometry_path.empty() && !geometry) {
+    std::fprintf(stderr, "cfk-run: error: cannot write %s\n", geometry_path.c_str());
+    return 1;
+  }
+  if (geometry) std::fprintf(geometry, "t,kind,arm,x1,y1,z1,x2,y2,z2,r\n");
+  const int geometry_every = std::max(1, static_cast<int>(0.5 / dt + 0.5));
+
   const int steps = static_cast<int>(sc.duration_s / dt + 0.5);
   int sphere_collisions = 0, exact_contact_cycles = 0;
   double min_clearance = 1e9, max_tracking = 0.0;
@@ -198,6 +212,32 @@ int main(int argc, char** argv) {
     min_clearance = std::min(min_clearance, report.min_distance_m);
     exact_contact_cycles += report.contacts > 0;
 
+    if (geometry && (k + 1) % geometry_every == 0) {
+      for (int a = 0; a < arms; ++a) {
+        ArmData d;
+        forward_kinematics(models[static_cast<std::size_t>(a)], d, q[static_cast<std::size_t>(a)]);
+        const ArmTable& table = generated::kBaxter.arms[static_cast<std::size_t>(a % kArmsPerRobot)];
+        for (int b = 0; b < kNumJoints; ++b) {
+          const BodyTable& body = table.bodies[static_cast<std::size_t>(b)];
+          for (int p = 0; p < body.num_primitives; ++p) {
+            const PrimitiveTable& prim = body.primitives[static_cast<std::size_t>(p)];
+            if (prim.kind != PrimitiveKind::kCylinder) continue;
+            const Pose w = d.body[static_cast<std::size_t>(b)] * pose_from_table(prim.pose);
+            const Eigen::Vector3d e1 = w.p - 0.5 * prim.size_m[1] * w.R.col(2), e2 = w.p + 0.5 * prim.size_m[1] * w.R.col(2);
+            std::fprintf(geometry, "%.3f,cylinder,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f\n", t + dt, a, e1.x(), e1.y(), e1.z(), e2.x(),
+                         e2.y(), e2.z(), prim.size_m[0]);
+          }
+        }
+        for (const auto& sp : spheres[static_cast<std::size_t>(a)]) {
+          std::fprintf(geometry, "%.3f,sphere,%d,%.4f,%.4f,%.4f,,,,%.4f\n", t + dt, a, sp.center_m.x(), sp.center_m.y(),
+                       sp.center_m.z(), sp.radius_m);
+        }
+      }
+      for (const auto& o : truth) {
+        std::fprintf(geometry, "%.3f,obstacle,-1,%.4f,%.4f,%.4f,,,,%.4f\n", t + dt, o.center_m.x(), o.center_m.y(), o.center_m.z(),
+                     o.radius_m);
+      }
+    }
     if (csv) {
       std::fprintf(csv, "%.4f", t + dt);
       for (int a = 0; a < arms; ++a) {
@@ -221,6 +261,7 @@ int main(int argc, char** argv) {
     }
   }
   if (csv) std::fclose(csv);
+  if (geometry) std::fclose(geometry);
 
   // Goal: every arm with a task ends within 1 cm and 0.05 rad of its final target.
   bool goal = true;
