@@ -326,6 +326,16 @@ void Controller::plan_arm(int arm, const Inputs& inputs, ArmOutput& out) noexcep
     }
   }
 
+  // No candidate is free of violations: the hardest brake the limits allow is one more candidate,
+  // taken when it violates less (slowing down beats guessing).
+  if (best.violations > 0) {
+    Candidate brake;
+    const JointVector stop = JointVector::Zero().cwiseMax(lower).cwiseMin(upper);
+    evaluate(arm, inputs, target_pose, q, q, q + stop, brake);
+    ++diag.evaluations;
+    if (brake.violation < best.violation) best = brake;
+  }
+
   const JointVector dq = best.q_step - q;
   out.q_cmd_rad = best.q_step;
   out.qd_cmd_radps = dq / p.period_s;

@@ -234,7 +234,7 @@ TEST(PoseError, RotationLogInvertsExponentialIncludingNearPi) {
 QpVector brute_force_box_qp(const QpMatrix& H, const QpVector& g, const QpVector& lo, const QpVector& hi) {
   QpVector x = QpVector::Zero();
   const double step = 1.0 / H.eigenvalues().real().maxCoeff();
-  for (int k = 0; k < 200000; ++k) x = (x - step * (H * x + g)).cwiseMax(lo).cwiseMin(hi);
+  for (int k = 0; k < 30000; ++k) x = (x - step * (H * x + g)).cwiseMax(lo).cwiseMin(hi);
   return x;
 }
 

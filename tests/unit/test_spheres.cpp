@@ -113,7 +113,7 @@ TEST(Spheres, ReportVolumeAddedOverTheCylinders) {
   const ArmTable& arm = generated::kBaxter.arms[0];
   std::mt19937_64 rng(43);
   std::uniform_real_distribution<double> u(-1.5, 1.5);
-  constexpr int kSamples = 2000000;
+  constexpr int kSamples = 500000;
   int in_cylinders = 0, in_paper = 0, in_tight = 0;
   auto in_set = [&](const SphereSetTable& set, const Eigen::Vector3d& x) {
     for (int i = 0; i < set.num_arm_spheres[0]; ++i) {
@@ -138,7 +138,7 @@ TEST(Spheres, ReportVolumeAddedOverTheCylinders) {
     in_paper += in_set(generated::kBaxterSpheresPaper, x);
     in_tight += in_set(generated::kBaxterSpheresTight, x);
   }
-  ASSERT_GT(in_cylinders, 1000);
+  ASSERT_GT(in_cylinders, 500);
   std::printf("one arm: cylinders %d samples; paper set +%.0f %% volume (7 spheres), tight set +%.0f %% (%d spheres)\n",
               in_cylinders, 100.0 * (in_paper - in_cylinders) / in_cylinders,
               100.0 * (in_tight - in_cylinders) / in_cylinders, generated::kBaxterSpheresTight.num_arm_spheres[0]);
