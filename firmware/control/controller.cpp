@@ -326,9 +326,10 @@ void Controller::plan_arm(int arm, const Inputs& inputs, ArmOutput& out) noexcep
     }
   }
 
-  // No candidate is free of violations: the hardest brake the limits allow is one more candidate,
-  // taken when it violates less (slowing down beats guessing).
-  if (best.violations > 0) {
+  // cfk planner: when no candidate is free of violations, the hardest brake the limits allow is one
+  // more candidate, taken when it violates less (slowing down beats guessing). Not in the paper's
+  // method, so not in its planner.
+  if (best.violations > 0 && p.planner == Planner::kCfk) {
     Candidate brake;
     const JointVector stop = JointVector::Zero().cwiseMax(lower).cwiseMin(upper);
     evaluate(arm, inputs, target_pose, q, q, q + stop, brake);
