@@ -1,0 +1,248 @@
+#include "run/episode.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+
+#include "generated/baxter_model.hpp"
+#include "ik/pose_error.hpp"
+#include "run/exact_clearance.hpp"
+
+namespace cfk::sim {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr double kGoalPosition_m = 0.01;
+constexpr double kGoalOrientation_rad = 0.05;
+/// Tracking error counts only once an arm has tracked unobstructed for this long (s): right after
+/// an avoidance the arm is still catching up with its target.
+constexpr double kSteadyTracking_s = 1.0;
+
+const char* status_name(control::ArmStatus s) {
+  switch (s) {
+    case control::ArmStatus::kTracking: return "tracking";
+    case control::ArmStatus::kAvoiding: return "avoiding";
+    case control::ArmStatus::kUnsafe: return "unsafe";
+    case control::ArmStatus::kHolding: return "holding";
+    case control::ArmStatus::kInvalidInput: return "invalid_input";
+  }
+  return "?";
+}
+
+}  // namespace
+
+std::string EpisodeSummary::json() const {
+  char text[1024];
+  std::snprintf(text, sizeof text,
+                "{\"scenario\": \"%s\", \"planner\": \"%s\", \"cycles\": %d, \"collisions\": %d, \"exact_contact_cycles\": %d, "
+                "\"min_clearance_m\": %.4f, \"max_tracking_error_m\": %.5f, \"goal_reached\": %s, "
+                "\"cycle_us\": {\"mean\": %.1f, \"p99\": %.1f, \"max\": %.1f}, "
+                "\"arm_cycles\": {\"tracking\": %d, \"avoiding\": %d, \"unsafe\": %d, \"holding\": %d, \"invalid_input\": %d}}",
+                scenario.c_str(), planner.c_str(), cycles, collisions, exact_contact_cycles, min_clearance_m,
+                max_tracking_error_m, goal_reached ? "true" : "false", cycle_mean_us, cycle_p99_us, cycle_max_us,
+                arm_cycles[0], arm_cycles[1], arm_cycles[2], arm_cycles[3], arm_cycles[4]);
+  return text;
+}
+
+EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
+  control::Setup setup;
+  setup.num_robots = static_cast<int>(sc.robots.size());
+  for (std::size_t r = 0; r < sc.robots.size(); ++r) setup.robot_base[r] = sc.robots[r].base;
+  setup.parameters = sc.parameters;
+  auto controller = std::make_unique<control::Controller>();
+  if (controller->configure(setup) != control::SetupStatus::kOk) {
+    throw ScenarioError(sc.name + ": the controller refused the scenario's robots or parameters");
+  }
+  const int arms = controller->num_arms();
+  const double dt = sc.parameters.period_s;
+  std::vector<ArmModel> models;
+  std::vector<const ArmTask*> tasks;
+  for (int a = 0; a < arms; ++a) {
+    models.push_back(controller->arm_model(a));
+    tasks.push_back(&sc.robots[static_cast<std::size_t>(a / kArmsPerRobot)].arms[static_cast<std::size_t>(a % kArmsPerRobot)]);
+  }
+  auto fk_of = [&](int a) {
+    return [&, a](const JointVector& q) {
+      ArmData d;
+      forward_kinematics(models[static_cast<std::size_t>(a)], d, q);
+      return d.tool;
+    };
+  };
+  const ExactClearance exact(setup.num_robots, setup.robot_base);
+
+  auto inputs = std::make_unique<control::Inputs>();
+  auto outputs = std::make_unique<control::Outputs>();
+  std::vector<JointVector> q(static_cast<std::size_t>(arms)), qd(static_cast<std::size_t>(arms), JointVector::Zero());
+  for (int a = 0; a < arms; ++a) q[static_cast<std::size_t>(a)] = tasks[static_cast<std::size_t>(a)]->initial_rad;
+
+  std::FILE* csv = files.csv;
+  if (csv) {
+    std::fprintf(csv, "t");
+    for (int a = 0; a < arms; ++a) {
+      for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",a%d_q%d", a, j);
+      std::fprintf(csv, ",a%d_target_x,a%d_target_y,a%d_target_z,a%d_tool_x,a%d_tool_y,a%d_tool_z,a%d_status,a%d_psi_min,a%d_pso_iterations",
+                   a, a, a, a, a, a, a, a, a);
+      for (int k = 0; k <= kMaxPsoIterations; ++k) std::fprintf(csv, ",a%d_psi_sum%d", a, k);
+    }
+    for (std::size_t o = 0; o < sc.obstacles.size(); ++o) std::fprintf(csv, ",o%zu_x,o%zu_y,o%zu_z,o%zu_r", o, o, o, o);
+    std::fprintf(csv, ",min_clearance,cycle_us\n");
+  }
+
+  std::FILE* geometry = files.geometry;
+  if (geometry) std::fprintf(geometry, "t,kind,arm,x1,y1,z1,x2,y2,z2,r\n");
+  const int geometry_every = std::max(1, static_cast<int>(0.5 / dt + 0.5));
+
+  const int steps = static_cast<int>(sc.duration_s / dt + 0.5);
+  int sphere_collisions = 0, exact_contact_cycles = 0;
+  double min_clearance = 1e9, max_tracking = 0.0;
+  std::vector<double> cycle_us;
+  std::vector<int> status_count(5, 0);
+  std::vector<int> tracking_run(static_cast<std::size_t>(arms), 0);
+  for (int k = 0; k < steps; ++k) {
+    const double t = k * dt;
+    inputs->num_obstacles = static_cast<int>(sc.obstacles.size());
+    std::vector<control::Obstacle> truth;
+    for (std::size_t o = 0; o < sc.obstacles.size(); ++o) {
+      const auto& spec = sc.obstacles[o];
+      const Eigen::Vector3d now = spec.trajectory.position(t);
+      // Measured velocity: the backward difference a tracker would report.
+      const Eigen::Vector3d before = spec.trajectory.position(t > dt ? t - dt : 0.0);
+      inputs->obstacles[o] = control::Obstacle{now, spec.radius_m, k == 0 ? Eigen::Vector3d::Zero() : Eigen::Vector3d((now - before) / dt)};
+    }
+    for (int a = 0; a < arms; ++a) {
+      auto& in = inputs->arms[static_cast<std::size_t>(a)];
+      in.q_rad = q[static_cast<std::size_t>(a)];
+      in.qd_radps = qd[static_cast<std::size_t>(a)];
+      const Pose target = task_target(*tasks[static_cast<std::size_t>(a)], t + dt, fk_of(a));
+      in.has_target = !tasks[static_cast<std::size_t>(a)]->waypoints.empty();
+      in.target = ik::Target{target.p, Eigen::Quaterniond(target.R).normalized()};
+    }
+    const auto t0 = Clock::now();
+    controller->step(*inputs, *outputs);
+    cycle_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+
+    for (int a = 0; a < arms; ++a) {
+      const auto& out = outputs->arms[static_cast<std::size_t>(a)];
+      q[static_cast<std::size_t>(a)] = out.q_cmd_rad;
+      qd[static_cast<std::size_t>(a)] = out.qd_cmd_radps;
+      ++status_count[static_cast<std::size_t>(out.status)];
+      int& run = tracking_run[static_cast<std::size_t>(a)];
+      run = out.status == control::ArmStatus::kTracking ? run + 1 : 0;
+      if (run * dt >= kSteadyTracking_s && inputs->arms[static_cast<std::size_t>(a)].has_target) {
+        ArmData d;
+        forward_kinematics(models[static_cast<std::size_t>(a)], d, q[static_cast<std::size_t>(a)]);
+        const auto& tgt = inputs->arms[static_cast<std::size_t>(a)].target;
+        max_tracking = std::max(max_tracking, (d.tool.p - tgt.position_m).norm());
+      }
+    }
+    // The world after the step: obstacles at t + dt.
+    for (std::size_t o = 0; o < sc.obstacles.size(); ++o) {
+      truth.push_back(control::Obstacle{sc.obstacles[o].trajectory.position(t + dt), sc.obstacles[o].radius_m, Eigen::Vector3d::Zero()});
+    }
+    // Sphere-model collisions: arm spheres against obstacles and other arms' spheres.
+    bool overlap = false;
+    std::vector<std::vector<control::WorldSphere>> spheres(static_cast<std::size_t>(arms));
+    for (int a = 0; a < arms; ++a) {
+      spheres[static_cast<std::size_t>(a)].resize(kMaxSpheresPerArm);
+      spheres[static_cast<std::size_t>(a)].resize(static_cast<std::size_t>(
+          controller->arm_spheres(a, q[static_cast<std::size_t>(a)], spheres[static_cast<std::size_t>(a)].data())));
+    }
+    for (int a = 0; a < arms && !overlap; ++a) {
+      for (const auto& s : spheres[static_cast<std::size_t>(a)]) {
+        for (const auto& o : truth) overlap = overlap || (s.center_m - o.center_m).norm() < s.radius_m + o.radius_m;
+        for (int b = a + 1; b < arms; ++b) {
+          for (const auto& s2 : spheres[static_cast<std::size_t>(b)]) {
+            overlap = overlap || (s.center_m - s2.center_m).norm() < s.radius_m + s2.radius_m;
+          }
+        }
+      }
+    }
+    sphere_collisions += overlap;
+    const ClearanceReport report = exact.measure(models, q, truth);
+    min_clearance = std::min(min_clearance, report.min_distance_m);
+    exact_contact_cycles += report.contacts > 0;
+
+    if (geometry && (k + 1) % geometry_every == 0) {
+      for (int a = 0; a < arms; ++a) {
+        ArmData d;
+        forward_kinematics(models[static_cast<std::size_t>(a)], d, q[static_cast<std::size_t>(a)]);
+        const ArmTable& table = generated::kBaxter.arms[static_cast<std::size_t>(a % kArmsPerRobot)];
+        for (int b = 0; b < kNumJoints; ++b) {
+          const BodyTable& body = table.bodies[static_cast<std::size_t>(b)];
+          for (int p = 0; p < body.num_primitives; ++p) {
+            const PrimitiveTable& prim = body.primitives[static_cast<std::size_t>(p)];
+            if (prim.kind != PrimitiveKind::kCylinder) continue;
+            const Pose w = d.body[static_cast<std::size_t>(b)] * pose_from_table(prim.pose);
+            const Eigen::Vector3d e1 = w.p - 0.5 * prim.size_m[1] * w.R.col(2), e2 = w.p + 0.5 * prim.size_m[1] * w.R.col(2);
+            std::fprintf(geometry, "%.3f,cylinder,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f\n", t + dt, a, e1.x(), e1.y(), e1.z(), e2.x(),
+                         e2.y(), e2.z(), prim.size_m[0]);
+          }
+        }
+        for (const auto& sp : spheres[static_cast<std::size_t>(a)]) {
+          std::fprintf(geometry, "%.3f,sphere,%d,%.4f,%.4f,%.4f,,,,%.4f\n", t + dt, a, sp.center_m.x(), sp.center_m.y(),
+                       sp.center_m.z(), sp.radius_m);
+        }
+      }
+      for (const auto& o : truth) {
+        std::fprintf(geometry, "%.3f,obstacle,-1,%.4f,%.4f,%.4f,,,,%.4f\n", t + dt, o.center_m.x(), o.center_m.y(), o.center_m.z(),
+                     o.radius_m);
+      }
+    }
+    if (csv) {
+      std::fprintf(csv, "%.4f", t + dt);
+      for (int a = 0; a < arms; ++a) {
+        const auto& out = outputs->arms[static_cast<std::size_t>(a)];
+        for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",%.6f", q[static_cast<std::size_t>(a)](j));
+        ArmData d;
+        forward_kinematics(models[static_cast<std::size_t>(a)], d, q[static_cast<std::size_t>(a)]);
+        const auto& tgt = inputs->arms[static_cast<std::size_t>(a)].target.position_m;
+        std::fprintf(csv, ",%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%s,%.5g,%d", tgt.x(), tgt.y(), tgt.z(), d.tool.p.x(), d.tool.p.y(),
+                     d.tool.p.z(), status_name(out.status), out.diagnostics.psi_min_mps, out.diagnostics.pso_iterations);
+        for (int i = 0; i <= kMaxPsoIterations; ++i) {
+          if (i <= out.diagnostics.pso_iterations) {
+            std::fprintf(csv, ",%.5g", out.diagnostics.psi_sum[static_cast<std::size_t>(i)]);
+          } else {
+            std::fprintf(csv, ",");
+          }
+        }
+      }
+      for (const auto& o : truth) std::fprintf(csv, ",%.5f,%.5f,%.5f,%.4f", o.center_m.x(), o.center_m.y(), o.center_m.z(), o.radius_m);
+      std::fprintf(csv, ",%.5f,%.2f\n", report.min_distance_m, cycle_us.back());
+    }
+  }
+
+  // Goal: every arm with a task ends within 1 cm and 0.05 rad of its final target.
+  bool goal = true;
+  for (int a = 0; a < arms; ++a) {
+    const auto& task = *tasks[static_cast<std::size_t>(a)];
+    if (task.waypoints.empty()) continue;
+    const Pose final_target = task_target(task, 1e9, fk_of(a));
+    ArmData d;
+    forward_kinematics(models[static_cast<std::size_t>(a)], d, q[static_cast<std::size_t>(a)]);
+    const Twist e = pose_error(final_target, d.tool);
+    goal = goal && e.head<3>().norm() < kGoalPosition_m && e.tail<3>().norm() < kGoalOrientation_rad;
+  }
+  std::vector<double> sorted = cycle_us;
+  std::sort(sorted.begin(), sorted.end());
+  double mean = 0.0;
+  for (double v : cycle_us) mean += v;
+  mean /= static_cast<double>(cycle_us.size());
+  EpisodeSummary out;
+  out.scenario = sc.name;
+  out.planner = sc.planner_name;
+  out.cycles = steps;
+  out.collisions = sphere_collisions;
+  out.exact_contact_cycles = exact_contact_cycles;
+  out.min_clearance_m = min_clearance;
+  out.max_tracking_error_m = max_tracking;
+  out.goal_reached = goal;
+  out.cycle_mean_us = mean;
+  out.cycle_p99_us = sorted[static_cast<std::size_t>(0.99 * static_cast<double>(sorted.size() - 1))];
+  out.cycle_max_us = sorted.back();
+  for (int i = 0; i < 5; ++i) out.arm_cycles[static_cast<std::size_t>(i)] = status_count[static_cast<std::size_t>(i)];
+  return out;
+}
+
+}  // namespace cfk::sim

@@ -1,0 +1,35 @@
+#pragma once
+
+#include <array>
+#include <cstdio>
+#include <string>
+
+#include "scenario/scenario.hpp"
+
+namespace cfk::sim {
+
+/// Optional per-cycle outputs of an episode (nullptr: none).
+struct EpisodeFiles {
+  std::FILE* csv = nullptr;       ///< every cycle: joints, targets, tool, status, psi, obstacles, clearance
+  std::FILE* geometry = nullptr;  ///< every 0.5 s: cylinders, spheres, obstacles (3-D snapshots)
+};
+
+/// What an episode shows (cfk-run prints it as JSON).
+struct EpisodeSummary {
+  std::string scenario, planner;
+  int cycles = 0;
+  int collisions = 0;            ///< cycles with overlapping model spheres (arms, obstacles)
+  int exact_contact_cycles = 0;  ///< cycles with an FCL distance <= 0 (URDF geometry)
+  double min_clearance_m = 0.0;
+  double max_tracking_error_m = 0.0;  ///< once an arm has tracked unobstructed for 1 s
+  bool goal_reached = false;          ///< every tasked arm within 1 cm and 0.05 rad of its final target
+  double cycle_mean_us = 0.0, cycle_p99_us = 0.0, cycle_max_us = 0.0;
+  std::array<int, 5> arm_cycles{};  ///< by control::ArmStatus
+  [[nodiscard]] std::string json() const;
+};
+
+/// Steps the controller against an ideal kinematic plant (q <- q_cmd each period) through the
+/// scenario. Throws ScenarioError when the controller refuses the scenario.
+EpisodeSummary run_episode(const Scenario& scenario, const EpisodeFiles& files = EpisodeFiles{});
+
+}  // namespace cfk::sim
