@@ -14,3 +14,6 @@ target_link_libraries(cfk_episode PUBLIC cfk_scenario PRIVATE fcl)
 
 add_executable(cfk-run run/cfk_run.cpp)
 target_link_libraries(cfk-run PRIVATE cfk_episode)
+
+add_executable(cfk-suite run/cfk_suite.cpp)
+target_link_libraries(cfk-suite PRIVATE cfk_episode)

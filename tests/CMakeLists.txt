@@ -95,6 +95,11 @@ if(TARGET cfk-run)
   cfk_add_run_check(pick_and_place_two_arms pick_and_place_two_arms EXPECT_CONTACTS=0 EXPECT_COLLISIONS=0 EXPECT_GOAL=true)
   cfk_add_run_check(pick_and_place_right_baseline_collides pick_and_place_right PLANNER=none MIN_CONTACTS=10)
   cfk_add_run_check(pick_and_place_two_arms_baseline_collides pick_and_place_two_arms PLANNER=none MIN_CONTACTS=10)
+  if(NOT CFK_SANITIZE)  # 20 s here, minutes under the sanitizers; the plain build is the one that counts
+    cfk_add_test(scenario suite_50_episodes
+      COMMAND ${CMAKE_COMMAND} -DSUITE=$<TARGET_FILE:cfk-suite> -DEPISODES=50 -DJSON=${CMAKE_CURRENT_BINARY_DIR}/suite50.json
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/scenario/check_suite.cmake)
+  endif()
   cfk_add_test(scenario cfk_run_rejects_a_bad_file COMMAND cfk-run ${CMAKE_CURRENT_SOURCE_DIR}/scenario/does-not-exist.json)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "cfk-run: error: .*cannot open file")
 endif()
