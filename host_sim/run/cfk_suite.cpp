@@ -4,6 +4,7 @@
 // (cfk, paper, and the baseline without any collision term). Prints a table and writes JSON.
 //
 //   cfk-suite [--episodes N] [--seed S] [--planners cfk,paper,none] [--json FILE] [--quiet]
+//   cfk-suite --replay K --csv FILE [--geometry FILE] [--planners cfk]   one episode, for tools/plot
 //
 // Exit status 0; the numbers are the result (the ctest of the same name asserts on them).
 
@@ -15,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "generated/baxter_model.hpp"
+#include "kinematics/kinematics.hpp"
 #include "run/episode.hpp"
 
 namespace {
@@ -27,7 +30,44 @@ JointVector neutral() {
   return q;
 }
 
+/// Spheres of the robot that no joint moves: the base-fixed ones and each shoulder's spheres on
+/// the first joint's axis. An obstacle driven into them cannot be avoided by any planner, so the
+/// suite's crossing paths keep clear of them (world frame, robot at the origin).
+std::vector<std::pair<Eigen::Vector3d, double>> immovable_spheres() {
+  std::vector<std::pair<Eigen::Vector3d, double>> out;
+  const SphereSetTable& set = generated::kBaxterSpheresTight;
+  for (int i = 0; i < set.num_static_spheres; ++i) {
+    const SphereTable& t = set.static_spheres[static_cast<std::size_t>(i)];
+    out.emplace_back(Eigen::Vector3d(t.center_m[0], t.center_m[1], t.center_m[2]), t.radius_m);
+  }
+  for (int a = 0; a < kArmsPerRobot; ++a) {
+    ArmModel model;
+    if (make_arm_model(generated::kBaxter.arms[static_cast<std::size_t>(a)], model) != ModelStatus::kOk) continue;
+    ArmData data;
+    forward_kinematics(model, data, JointVector::Zero());
+    for (int i = 0; i < set.num_arm_spheres[static_cast<std::size_t>(a)]; ++i) {
+      const SphereTable& t = set.arm_spheres[static_cast<std::size_t>(a)][static_cast<std::size_t>(i)];
+      const Eigen::Vector3d c(t.center_m[0], t.center_m[1], t.center_m[2]);
+      if (t.body == 0 && model.axis[0].cross(c).norm() < 1e-12) out.emplace_back(transform_point(data.body[0], c), t.radius_m);
+    }
+  }
+  return out;
+}
+
+/// Whether the obstacle's path over [0, duration] keeps `margin` from every immovable sphere.
+bool clear_of_robot(const sim::ObstacleSpec& o, double duration_s, const std::vector<std::pair<Eigen::Vector3d, double>>& fixed) {
+  constexpr double kMargin_m = 0.05;
+  for (double t = 0.0; t <= duration_s; t += 0.05) {
+    const Eigen::Vector3d x = o.trajectory.position(t);
+    for (const auto& [c, r] : fixed) {
+      if ((x - c).norm() < r + o.radius_m + kMargin_m) return false;
+    }
+  }
+  return true;
+}
+
 sim::Scenario episode(std::mt19937_64& rng, int index) {
+  static const std::vector<std::pair<Eigen::Vector3d, double>> fixed = immovable_spheres();
   std::uniform_real_distribution<double> u(-1.0, 1.0), unit(0.0, 1.0);
   sim::Scenario s;
   s.name = "suite_" + std::to_string(index);
@@ -53,12 +93,14 @@ sim::Scenario episode(std::mt19937_64& rng, int index) {
   const int obstacles = 1 + static_cast<int>(unit(rng) * 3.0);
   for (int o = 0; o < obstacles; ++o) {
     sim::ObstacleSpec spec;
-    spec.radius_m = 0.05 + 0.05 * unit(rng);
-    const double side = unit(rng) < 0.5 ? -1.0 : 1.0;
-    spec.trajectory.kind = sim::Trajectory::Kind::kLinear;
-    spec.trajectory.start_m = Eigen::Vector3d(0.45 + 0.5 * unit(rng), 1.5 * side, -0.2 + 0.55 * unit(rng));
-    spec.trajectory.velocity_mps = Eigen::Vector3d(0.05 * u(rng), -side * (0.15 + 0.2 * unit(rng)), 0.03 * u(rng));
-    spec.trajectory.t0_s = 2.0 * unit(rng);
+    do {  // a crossing path through the arms' workspace that does not run into the robot's body
+      spec.radius_m = 0.05 + 0.05 * unit(rng);
+      const double side = unit(rng) < 0.5 ? -1.0 : 1.0;
+      spec.trajectory.kind = sim::Trajectory::Kind::kLinear;
+      spec.trajectory.start_m = Eigen::Vector3d(0.45 + 0.5 * unit(rng), 1.5 * side, -0.2 + 0.55 * unit(rng));
+      spec.trajectory.velocity_mps = Eigen::Vector3d(0.05 * u(rng), -side * (0.15 + 0.2 * unit(rng)), 0.03 * u(rng));
+      spec.trajectory.t0_s = 2.0 * unit(rng);
+    } while (!clear_of_robot(spec, s.duration_s, fixed));
     s.obstacles.push_back(spec);
   }
   return s;
@@ -77,6 +119,8 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 2026;
   std::string planners = "cfk,paper,none", json_path;
   bool quiet = false;
+  int replay = -1;
+  std::string csv_path, geometry_path;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--episodes" && i + 1 < argc) {
@@ -89,8 +133,15 @@ int main(int argc, char** argv) {
       json_path = argv[++i];
     } else if (a == "--quiet") {
       quiet = true;
+    } else if (a == "--replay" && i + 1 < argc) {
+      replay = std::atoi(argv[++i]);
+    } else if (a == "--csv" && i + 1 < argc) {
+      csv_path = argv[++i];
+    } else if (a == "--geometry" && i + 1 < argc) {
+      geometry_path = argv[++i];
     } else {
-      std::fprintf(stderr, "usage: cfk-suite [--episodes N] [--seed S] [--planners cfk,paper,none] [--json FILE] [--quiet]\n");
+      std::fprintf(stderr, "usage: cfk-suite [--episodes N] [--seed S] [--planners cfk,paper,none] [--json FILE] [--quiet]\n"
+                           "       cfk-suite --replay K [--csv FILE] [--geometry FILE] [--planners PLANNER]\n");
       return 2;
     }
   }
@@ -99,6 +150,18 @@ int main(int argc, char** argv) {
   for (std::string p; std::getline(list, p, ',');) tallies.push_back(Tally{p});
 
   std::mt19937_64 rng(seed);
+  if (replay >= 0) {
+    sim::Scenario s;
+    for (int e = 0; e <= replay; ++e) s = episode(rng, e);
+    s.planner_name = tallies.front().planner;
+    if (!sim::apply_planner(s.planner_name, s.parameters)) return 2;
+    std::FILE* csv = csv_path.empty() ? nullptr : std::fopen(csv_path.c_str(), "w");
+    std::FILE* geometry = geometry_path.empty() ? nullptr : std::fopen(geometry_path.c_str(), "w");
+    std::printf("%s\n", sim::run_episode(s, sim::EpisodeFiles{csv, geometry}).json().c_str());
+    if (csv) std::fclose(csv);
+    if (geometry) std::fclose(geometry);
+    return 0;
+  }
   for (int e = 0; e < episodes; ++e) {
     const sim::Scenario base = episode(rng, e);
     for (Tally& t : tallies) {
