@@ -39,7 +39,7 @@ struct HalfSpace {
   double offset;
 };
 
-/// ORCA's permitted half-space for S_m's new velocity, given its current velocity v_m and the
+/// ORCA's permitted half-space for the velocity S_m takes next, given its current velocity v_m and the
 /// share of the avoidance S_m takes: 0.5 for a sphere of another controller's robot (that robot
 /// takes the other half), 1 for an obstacle that does not avoid. normal . v_m' >= normal .
 /// (v_m + share * omega).
