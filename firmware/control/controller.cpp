@@ -27,12 +27,6 @@ bool finite_parameters(const Parameters& p) {
          std::isfinite(p.tracking_weight);
 }
 
-Eigen::Vector3d vec(const std::array<double, 3>& a) { return Eigen::Vector3d(a[0], a[1], a[2]); }
-
-bool valid_target(const ik::Target& t) {
-  return t.position_m.allFinite() && t.orientation.coeffs().allFinite() &&
-         std::abs(t.orientation.norm() - 1.0) <= ik::kQuaternionTolerance;
-}
 
 }  // namespace
 
@@ -58,7 +52,7 @@ SetupStatus Controller::configure(const Setup& setup) noexcept {
     for (int s = 0; s < spheres_->num_static_spheres; ++s) {
       const SphereTable& t = spheres_->static_spheres[static_cast<unsigned>(s)];
       WorldSphere& w = statics_[static_cast<unsigned>(num_statics_)];
-      w.center_m = transform_point(base, vec(t.center_m));
+      w.center_m = transform_point(base, vector_from_table(t.center_m));
       w.radius_m = t.radius_m;
       w.velocity_mps.setZero();
       static_robot_[static_cast<unsigned>(num_statics_)] = r;
@@ -78,7 +72,7 @@ int Controller::arm_spheres(int arm, const JointVector& q, WorldSphere* out) con
   const int n = spheres_->num_arm_spheres[static_cast<unsigned>(side)];
   for (int m = 0; m < n; ++m) {
     const SphereTable& t = spheres_->arm_spheres[static_cast<unsigned>(side)][static_cast<unsigned>(m)];
-    out[m].center_m = transform_point(data.body[static_cast<unsigned>(t.body)], vec(t.center_m));
+    out[m].center_m = transform_point(data.body[static_cast<unsigned>(t.body)], vector_from_table(t.center_m));
     out[m].radius_m = t.radius_m;
     out[m].velocity_mps.setZero();
   }
@@ -96,7 +90,7 @@ bool Controller::masked(int arm, int sphere, int static_index) const noexcept {
   // A sphere on the first joint's axis never moves: against a base-fixed body it cannot start a
   // collision, and its own clearance to the torso it is mounted on is not the planner's to fix.
   if (sphere_table.body == 0 &&
-      models_[static_cast<unsigned>(arm)].axis[0].cross(vec(sphere_table.center_m)).norm() < 1e-12) {
+      models_[static_cast<unsigned>(arm)].axis[0].cross(vector_from_table(sphere_table.center_m)).norm() < 1e-12) {
     return true;
   }
   const int robot = arm / kArmsPerRobot;
@@ -169,7 +163,7 @@ void Controller::evaluate(int arm, const Inputs& inputs, const Pose& target, con
     const WorldSphere& now = now_[ua][static_cast<unsigned>(m)];
     // DESIGN §2: a candidate's sphere velocity is its displacement over one period.
     const Eigen::Vector3d v_m =
-        (transform_point(data.body[static_cast<unsigned>(t.body)], vec(t.center_m)) - now.center_m) / p.period_s;
+        (transform_point(data.body[static_cast<unsigned>(t.body)], vector_from_table(t.center_m)) - now.center_m) / p.period_s;
     for (int o = 0; o < inputs.num_obstacles; ++o) {
       const Obstacle& ob = inputs.obstacles[static_cast<unsigned>(o)];
       pair(now.center_m, now.radius_m, v_m, WorldSphere{ob.center_m, ob.radius_m, ob.velocity_mps});
@@ -246,7 +240,7 @@ int Controller::build_constraints(int arm, const Inputs& inputs, StepConstraint*
     const Entry& e = kept[static_cast<unsigned>(k)];
     const SphereTable& t = spheres_->arm_spheres[static_cast<unsigned>(side)][static_cast<unsigned>(e.sphere)];
     Jacobian3 J;
-    if (point_jacobian(data, t.body, vec(t.center_m), J) != KinematicsStatus::kOk) J.setZero();
+    if (point_jacobian(data, t.body, vector_from_table(t.center_m), J) != KinematicsStatus::kOk) J.setZero();
     out[k].row = (e.h.normal.transpose() * J).transpose() / p.period_s;
     out[k].offset = e.h.offset;
   }
@@ -381,9 +375,9 @@ void Controller::step(const Inputs& inputs, Outputs& outputs) noexcept {
     for (int m = 0; m < num_spheres_[ua]; ++m) {
       const SphereTable& t = spheres_->arm_spheres[static_cast<unsigned>(side)][static_cast<unsigned>(m)];
       Jacobian3 J;
-      if (point_jacobian(data, t.body, vec(t.center_m), J) != KinematicsStatus::kOk) J.setZero();
+      if (point_jacobian(data, t.body, vector_from_table(t.center_m), J) != KinematicsStatus::kOk) J.setZero();
       WorldSphere& w = now_[ua][static_cast<unsigned>(m)];
-      w.center_m = transform_point(data.body[static_cast<unsigned>(t.body)], vec(t.center_m));
+      w.center_m = transform_point(data.body[static_cast<unsigned>(t.body)], vector_from_table(t.center_m));
       w.radius_m = t.radius_m;
       w.velocity_mps = J * in.qd_radps;
     }
@@ -402,7 +396,7 @@ void Controller::step(const Inputs& inputs, Outputs& outputs) noexcept {
       last_qd_[ua].setZero();
       continue;
     }
-    if (!obstacles_valid || (in.has_target && !valid_target(in.target))) {
+    if (!obstacles_valid || (in.has_target && !ik::valid_target(in.target))) {
       hold_arm(a, current_q_[ua], ArmStatus::kInvalidInput, out);
     } else if (!in.has_target) {
       hold_arm(a, current_q_[ua], ArmStatus::kHolding, out);

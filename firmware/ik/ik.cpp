@@ -13,11 +13,6 @@ namespace {
 // Distance mode: the SQP's initial pull toward the seed (see SqpSolver).
 constexpr double kSeedAttraction = 1e-2;
 
-bool valid_target(const Target& t) {
-  return t.position_m.allFinite() && t.orientation.coeffs().allFinite() &&
-         std::abs(t.orientation.norm() - 1.0) <= kQuaternionTolerance;
-}
-
 /// Higher is better for every mode's selection.
 double score(Mode mode, const ArmModel& model, const JointVector& q, const JointVector& seed) {
   if (mode == Mode::kManipulability) return manipulability(model, q);
@@ -25,6 +20,11 @@ double score(Mode mode, const ArmModel& model, const JointVector& q, const Joint
 }
 
 }  // namespace
+
+bool valid_target(const Target& t) noexcept {
+  return t.position_m.allFinite() && t.orientation.coeffs().allFinite() &&
+         std::abs(t.orientation.norm() - 1.0) <= kQuaternionTolerance;
+}
 
 double manipulability(const ArmModel& model, const JointVector& q) noexcept {
   ArmData data;

@@ -48,6 +48,10 @@ struct Result {
   double error = 0.0;       ///< largest pose-error component of q (m or rad)
 };
 
+/// True for a finite target with a unit quaternion (within kQuaternionTolerance); solve() returns
+/// kInvalidInput for any other.
+[[nodiscard]] bool valid_target(const Target& target) noexcept;
+
 /// Inverse kinematics of one arm: damped least squares and an SQP, interleaved one iteration at
 /// a time on one core from the same seed, within one iteration budget (TRAC-IK's two-thread race
 /// made deterministic). Allocates nothing; same inputs, same bits on every target.

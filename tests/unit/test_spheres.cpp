@@ -16,7 +16,6 @@ namespace {
 
 const SphereSetTable* const kSets[] = {&generated::kBaxterSpheresPaper, &generated::kBaxterSpheresTight};
 
-Eigen::Vector3d vec(const std::array<double, 3>& a) { return Eigen::Vector3d(a[0], a[1], a[2]); }
 
 /// Points on the surface of a primitive (in the frame its pose is given in).
 std::vector<Eigen::Vector3d> surface_points(const PrimitiveTable& p, std::mt19937_64& rng, int n) {
@@ -51,7 +50,7 @@ std::vector<Eigen::Vector3d> surface_points(const PrimitiveTable& p, std::mt1993
 
 bool covered(const Eigen::Vector3d& x, const SphereTable* spheres, int n, int body) {
   for (int i = 0; i < n; ++i) {
-    if (spheres[i].body == body && (x - vec(spheres[i].center_m)).norm() <= spheres[i].radius_m + 1e-12) return true;
+    if (spheres[i].body == body && (x - vector_from_table(spheres[i].center_m)).norm() <= spheres[i].radius_m + 1e-12) return true;
   }
   return false;
 }
@@ -118,7 +117,7 @@ TEST(Spheres, ReportVolumeAddedOverTheCylinders) {
   auto in_set = [&](const SphereSetTable& set, const Eigen::Vector3d& x) {
     for (int i = 0; i < set.num_arm_spheres[0]; ++i) {
       const SphereTable& s = set.arm_spheres[0][static_cast<unsigned>(i)];
-      if ((x - transform_point(data.body[static_cast<unsigned>(s.body)], vec(s.center_m))).norm() <= s.radius_m) return true;
+      if ((x - transform_point(data.body[static_cast<unsigned>(s.body)], vector_from_table(s.center_m))).norm() <= s.radius_m) return true;
     }
     return false;
   };
