@@ -31,6 +31,7 @@ add_subdirectory(firmware)
 if(NOT CFK_FIRMWARE_ONLY AND NOT CMAKE_CROSSCOMPILING)
   add_subdirectory(codegen)
   add_subdirectory(host_sim)
+  add_subdirectory(hal)
 endif()
 
 enable_testing()

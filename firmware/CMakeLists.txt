@@ -13,6 +13,9 @@ add_library(cfk_firmware STATIC
   collision/safety_filter.cpp
   pso/pso.cpp
   control/controller.cpp
+  proto/frames.cpp
+  proto/drive.cpp
+  proto/link.cpp
 )
 target_include_directories(cfk_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cfk_firmware PUBLIC Eigen3::Eigen)

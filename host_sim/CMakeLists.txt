@@ -1,5 +1,4 @@
-# Host-side simulation: scenario files and the kinematic runner (the ODE simulator comes with the
-# CAN/HIL issue). Host code: STL, exceptions and nlohmann-json are fine here.
+# Host-side simulation: scenario files, the kinematic runner, and cfk-sim (ODE arms as CAN nodes). Host code: STL, exceptions and nlohmann-json are fine here.
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fcl REQUIRED)
 
@@ -17,3 +16,13 @@ target_link_libraries(cfk-run PRIVATE cfk_episode)
 
 add_executable(cfk-suite run/cfk_suite.cpp)
 target_link_libraries(cfk-suite PRIVATE cfk_episode)
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
+add_library(cfk_ode_world STATIC ode/world.cpp)
+target_include_directories(cfk_ode_world PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(cfk_ode_world PUBLIC dDOUBLE)
+target_link_libraries(cfk_ode_world PUBLIC cfk_scenario PkgConfig::ODE)
+
+add_executable(cfk-sim sim/cfk_sim.cpp)
+target_link_libraries(cfk-sim PRIVATE cfk_ode_world cfk_socketcan nlohmann_json::nlohmann_json)

@@ -14,8 +14,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-constexpr double kGoalPosition_m = 0.01;
-constexpr double kGoalOrientation_rad = 0.05;
 /// Tracking error counts only once an arm has tracked unobstructed for this long (s): right after
 /// an avoidance the arm is still catching up with its target.
 constexpr double kSteadyTracking_s = 1.0;
@@ -217,12 +215,7 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
   bool goal = true;
   for (int a = 0; a < arms; ++a) {
     const auto& task = *tasks[static_cast<std::size_t>(a)];
-    if (task.waypoints.empty()) continue;
-    const Pose final_target = task_target(task, 1e9, fk_of(a));
-    ArmData d;
-    forward_kinematics(models[static_cast<std::size_t>(a)], d, q[static_cast<std::size_t>(a)]);
-    const Twist e = pose_error(final_target, d.tool);
-    goal = goal && e.head<3>().norm() < kGoalPosition_m && e.tail<3>().norm() < kGoalOrientation_rad;
+    if (!task.waypoints.empty()) goal = goal && goal_error(task, models[static_cast<std::size_t>(a)], q[static_cast<std::size_t>(a)]).reached();
   }
   std::vector<double> sorted = cycle_us;
   std::sort(sorted.begin(), sorted.end());

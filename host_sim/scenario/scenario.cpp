@@ -7,6 +7,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "generated/baxter_model.hpp"
+#include "ik/pose_error.hpp"
+#include "kinematics/kinematics.hpp"
+
 namespace cfk::sim {
 namespace {
 
@@ -281,6 +285,29 @@ Scenario load_scenario(const std::string& path) {
   std::ostringstream text;
   text << in.rdbuf();
   return parse_scenario(text.str(), path);
+}
+
+ArmModel world_arm_model(const Scenario& scenario, int arm) {
+  ArmModel m;
+  if (make_arm_model(generated::kBaxter.arms[static_cast<std::size_t>(arm % kArmsPerRobot)], m) != ModelStatus::kOk) {
+    throw ScenarioError("the generated Baxter model is invalid");
+  }
+  m.mount = scenario.robots.at(static_cast<std::size_t>(arm / kArmsPerRobot)).base * m.mount;
+  return m;
+}
+
+const ArmTask& arm_task(const Scenario& scenario, int arm) {
+  return scenario.robots.at(static_cast<std::size_t>(arm / kArmsPerRobot)).arms[static_cast<std::size_t>(arm % kArmsPerRobot)];
+}
+
+GoalError goal_error(const ArmTask& task, const ArmModel& world_model, const JointVector& q) {
+  auto fk = [&world_model](const JointVector& x) {
+    ArmData d;
+    forward_kinematics(world_model, d, x);
+    return d.tool;
+  };
+  const Twist e = pose_error(task_target(task, 1e9, fk), fk(q));
+  return GoalError{e.head<3>().norm(), e.tail<3>().norm()};
 }
 
 }  // namespace cfk::sim

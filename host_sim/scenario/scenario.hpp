@@ -78,6 +78,21 @@ Scenario parse_scenario(const std::string& text, const std::string& name);
 /// Planner parameters for "cfk", "paper" or "none" on top of `p`; false for another name.
 bool apply_planner(const std::string& name, control::Parameters& p);
 
+/// Arm `arm` of the scenario (robot arm / 2, left 0 / right 1) with its robot's base folded into
+/// the mount, so that forward kinematics gives world-frame poses. Throws on a bad generated model.
+ArmModel world_arm_model(const Scenario& scenario, int arm);
+/// The task of arm `arm`.
+const ArmTask& arm_task(const Scenario& scenario, int arm);
+
+/// How far an arm at joints q is from its task's final target (world frame).
+struct GoalError {
+  double position_m = 0.0;
+  double orientation_rad = 0.0;
+  /// The goal criterion of every run: within 1 cm and 0.05 rad.
+  [[nodiscard]] bool reached() const { return position_m < 0.01 && orientation_rad < 0.05; }
+};
+GoalError goal_error(const ArmTask& task, const ArmModel& world_model, const JointVector& q);
+
 /// The target pose of an arm's task at time t (smoothstep between waypoints, slerp for the
 /// orientation); `fk_tool` gives the tool pose of a joint configuration (world frame).
 template <typename Fk>

@@ -1,0 +1,397 @@
+#include "proto/frames.hpp"
+
+#include <cmath>
+#include <cstring>
+
+namespace cfk::proto {
+namespace {
+
+void put_u16(std::uint8_t* p, std::uint16_t v) noexcept {
+  p[0] = static_cast<std::uint8_t>(v & 0xFFU);
+  p[1] = static_cast<std::uint8_t>(v >> 8U);
+}
+std::uint16_t get_u16(const std::uint8_t* p) noexcept {
+  return static_cast<std::uint16_t>(p[0] | (p[1] << 8U));
+}
+void put_i16(std::uint8_t* p, std::int16_t v) noexcept { put_u16(p, static_cast<std::uint16_t>(v)); }
+std::int16_t get_i16(const std::uint8_t* p) noexcept { return static_cast<std::int16_t>(get_u16(p)); }
+
+/// Quantises v / lsb to a non-reserved int16, or fails.
+EncodeStatus quantise(double v, double lsb, std::int16_t& out) noexcept {
+  if (!std::isfinite(v)) return EncodeStatus::kNonFinite;
+  const double counts = std::nearbyint(v / lsb);
+  if (!(counts > kInvalidLow && counts < kInvalidHigh)) return EncodeStatus::kOutOfRange;
+  out = static_cast<std::int16_t>(counts);
+  return EncodeStatus::kOk;
+}
+
+template <int N>
+EncodeStatus quantise_all(const double* v, double lsb, std::array<std::int16_t, N>& out) noexcept {
+  for (int i = 0; i < N; ++i) {
+    const EncodeStatus s = quantise(v[i], lsb, out[static_cast<unsigned>(i)]);
+    if (s != EncodeStatus::kOk) return s;
+  }
+  return EncodeStatus::kOk;
+}
+
+bool reserved(std::int16_t v) noexcept { return v == kInvalidHigh || v == kInvalidLow; }
+
+/// Format and length check shared by every decoder.
+DecodeStatus check_frame(const CanFrame& f, std::uint32_t id, bool fd, int len) noexcept {
+  if ((f.id & 0x7FFU) != id) return DecodeStatus::kWrongId;
+  if ((f.flags & (hal::kFrameRtr | hal::kFrameError | hal::kFrameExtended)) != 0U) return DecodeStatus::kWrongFormat;
+  if (((f.flags & hal::kFrameFd) != 0U) != fd) return DecodeStatus::kWrongFormat;
+  if (f.len != len) return DecodeStatus::kWrongLength;
+  return DecodeStatus::kOk;
+}
+
+bool crc_ok(const CanFrame& f, int crc_at) noexcept {
+  return frame_crc(f.id, f.data.data(), crc_at) == get_u16(&f.data[static_cast<unsigned>(crc_at)]);
+}
+
+void start_frame(CanFrame& f, std::uint32_t id, bool fd, int len) noexcept {
+  f = CanFrame{};
+  f.id = id;
+  f.len = static_cast<std::uint8_t>(len);
+  f.flags = fd ? static_cast<std::uint8_t>(hal::kFrameFd | hal::kFrameBrs) : std::uint8_t{0};
+}
+
+void seal(CanFrame& f, int crc_at) noexcept {
+  put_u16(&f.data[static_cast<unsigned>(crc_at)], frame_crc(f.id, f.data.data(), crc_at));
+}
+
+bool node_ok(int node) noexcept { return node >= 1 && node <= kMaxNodes; }
+
+/// Unpacks 7 int16 at `at`; false when one is reserved.
+bool unpack_joints(const CanFrame& f, int at, std::array<std::int16_t, kNumJoints>& out) noexcept {
+  for (int j = 0; j < kNumJoints; ++j) {
+    out[static_cast<unsigned>(j)] = get_i16(&f.data[static_cast<unsigned>(at + 2 * j)]);
+    if (reserved(out[static_cast<unsigned>(j)])) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+const char* to_string(DecodeStatus s) noexcept {
+  switch (s) {
+    case DecodeStatus::kOk: return "ok";
+    case DecodeStatus::kWrongId: return "wrong_id";
+    case DecodeStatus::kWrongFormat: return "wrong_format";
+    case DecodeStatus::kWrongLength: return "wrong_length";
+    case DecodeStatus::kBadCrc: return "bad_crc";
+    case DecodeStatus::kReservedValue: return "reserved_value";
+    case DecodeStatus::kOutOfLimits: return "out_of_limits";
+    case DecodeStatus::kBadField: return "bad_field";
+    case DecodeStatus::kDuplicate: return "duplicate";
+    case DecodeStatus::kStale: return "stale";
+    case DecodeStatus::kSequenceJump: return "sequence_jump";
+  }
+  return "?";
+}
+
+std::uint16_t frame_crc(std::uint32_t id, const std::uint8_t* data, int len) noexcept {
+  std::uint16_t crc = 0xFFFF;
+  auto feed = [&crc](std::uint8_t byte) {
+    crc = static_cast<std::uint16_t>(crc ^ (byte << 8U));
+    for (int bit = 0; bit < 8; ++bit) {
+      crc = (crc & 0x8000U) != 0U ? static_cast<std::uint16_t>((crc << 1U) ^ 0x1021U) : static_cast<std::uint16_t>(crc << 1U);
+    }
+  };
+  feed(static_cast<std::uint8_t>(id & 0xFFU));
+  feed(static_cast<std::uint8_t>((id >> 8U) & 0x07U));
+  for (int i = 0; i < len && i < hal::kMaxCanPayload; ++i) feed(data[i]);
+  return crc;
+}
+
+DecodeStatus check_sequence(const SequenceRule& rule, std::uint8_t seq) noexcept {
+  if (!rule.has_last) return DecodeStatus::kOk;
+  const auto delta = static_cast<std::uint8_t>(seq - rule.last);
+  if (delta == 0) return DecodeStatus::kDuplicate;
+  if (delta <= rule.max_delta) return DecodeStatus::kOk;
+  return delta >= 128U ? DecodeStatus::kStale : DecodeStatus::kSequenceJump;
+}
+
+JointCounts joint_counts(const ArmModel& model, double slack_rad, double velocity_factor) noexcept {
+  JointCounts c;
+  for (int j = 0; j < kNumJoints; ++j) {
+    const auto u = static_cast<unsigned>(j);
+    c.position_lo[u] = static_cast<std::int32_t>(std::nearbyint((model.lower_rad(j) - slack_rad) / kPositionLsb_rad));
+    c.position_hi[u] = static_cast<std::int32_t>(std::nearbyint((model.upper_rad(j) + slack_rad) / kPositionLsb_rad));
+    c.velocity_max[u] =
+        static_cast<std::int32_t>(std::nearbyint(velocity_factor * model.velocity_limit_radps(j) / kVelocityLsb_radps));
+    c.effort_max[u] = static_cast<std::int32_t>(std::nearbyint(2.0 * model.effort_limit_nm(j) / kEffortLsb_nm));
+  }
+  return c;
+}
+
+EncodeStatus encode_command(int node, const ArmCommand& c, CanFrame& frame) noexcept {
+  if (!node_ok(node)) return EncodeStatus::kOutOfRange;
+  std::array<std::int16_t, kNumJoints> p{}, v{};
+  EncodeStatus s = quantise_all<kNumJoints>(c.position_rad.data(), kPositionLsb_rad, p);
+  if (s == EncodeStatus::kOk) s = quantise_all<kNumJoints>(c.velocity_radps.data(), kVelocityLsb_radps, v);
+  if (s != EncodeStatus::kOk) return s;
+  CanFrame f;
+  start_frame(f, kCommandBase + static_cast<std::uint32_t>(node), true, kCommandLen);
+  for (int j = 0; j < kNumJoints; ++j) {
+    put_i16(&f.data[static_cast<unsigned>(kCmdPosition + 2 * j)], p[static_cast<unsigned>(j)]);
+    put_i16(&f.data[static_cast<unsigned>(kCmdVelocity + 2 * j)], v[static_cast<unsigned>(j)]);
+  }
+  f.data[kCmdControl] = c.control;
+  f.data[kCmdSequence] = c.sequence;
+  seal(f, kCmdCrc);
+  frame = f;
+  return EncodeStatus::kOk;
+}
+
+DecodeStatus decode_command(const CanFrame& f, int node, const JointCounts& limits, const SequenceRule& sequence,
+                            ArmCommand& out) noexcept {
+  DecodeStatus s = check_frame(f, kCommandBase + static_cast<std::uint32_t>(node), true, kCommandLen);
+  if (s != DecodeStatus::kOk) return s;
+  if (!crc_ok(f, kCmdCrc)) return DecodeStatus::kBadCrc;
+  std::array<std::int16_t, kNumJoints> p{}, v{};
+  if (!unpack_joints(f, kCmdPosition, p) || !unpack_joints(f, kCmdVelocity, v)) return DecodeStatus::kReservedValue;
+  for (unsigned j = 0; j < kNumJoints; ++j) {
+    if (p[j] < limits.position_lo[j] || p[j] > limits.position_hi[j]) return DecodeStatus::kOutOfLimits;
+    if (v[j] > limits.velocity_max[j] || -v[j] > limits.velocity_max[j]) return DecodeStatus::kOutOfLimits;
+  }
+  const std::uint8_t control = f.data[kCmdControl];
+  if ((control & ~(kControlValidMask | kControlModeMask)) != 0U || (control & kControlModeMask) != 0U) {
+    return DecodeStatus::kBadField;  // reserved bits set, or a mode other than position
+  }
+  s = check_sequence(sequence, f.data[kCmdSequence]);
+  if (s != DecodeStatus::kOk) return s;
+  for (int j = 0; j < kNumJoints; ++j) {
+    out.position_rad(j) = p[static_cast<unsigned>(j)] * kPositionLsb_rad;
+    out.velocity_radps(j) = v[static_cast<unsigned>(j)] * kVelocityLsb_radps;
+  }
+  out.control = control;
+  out.sequence = f.data[kCmdSequence];
+  return DecodeStatus::kOk;
+}
+
+EncodeStatus encode_state(int node, const ArmState& st, CanFrame& frame) noexcept {
+  if (!node_ok(node)) return EncodeStatus::kOutOfRange;
+  std::array<std::int16_t, kNumJoints> p{}, v{}, e{};
+  EncodeStatus s = quantise_all<kNumJoints>(st.position_rad.data(), kPositionLsb_rad, p);
+  if (s == EncodeStatus::kOk) s = quantise_all<kNumJoints>(st.velocity_radps.data(), kVelocityLsb_radps, v);
+  if (s == EncodeStatus::kOk) s = quantise_all<kNumJoints>(st.effort_nm.data(), kEffortLsb_nm, e);
+  if (s != EncodeStatus::kOk) return s;
+  CanFrame f;
+  start_frame(f, kStateBase + static_cast<std::uint32_t>(node), true, kStateLen);
+  for (int j = 0; j < kNumJoints; ++j) {
+    put_i16(&f.data[static_cast<unsigned>(kStatePosition + 2 * j)], p[static_cast<unsigned>(j)]);
+    put_i16(&f.data[static_cast<unsigned>(kStateVelocity + 2 * j)], v[static_cast<unsigned>(j)]);
+    put_i16(&f.data[static_cast<unsigned>(kStateEffort + 2 * j)], e[static_cast<unsigned>(j)]);
+  }
+  f.data[kStateDrive] = static_cast<std::uint8_t>(st.drive);
+  f.data[kStateFaultMask] = st.fault_mask;
+  f.data[kStateApplied] = st.applied;
+  f.data[kStateCounter] = st.counter;
+  seal(f, kStateCrc);
+  frame = f;
+  return EncodeStatus::kOk;
+}
+
+DecodeStatus decode_state(const CanFrame& f, int node, const JointCounts& limits, const SequenceRule& counter,
+                          ArmState& out) noexcept {
+  DecodeStatus s = check_frame(f, kStateBase + static_cast<std::uint32_t>(node), true, kStateLen);
+  if (s != DecodeStatus::kOk) return s;
+  if (!crc_ok(f, kStateCrc)) return DecodeStatus::kBadCrc;
+  std::array<std::int16_t, kNumJoints> p{}, v{}, e{};
+  if (!unpack_joints(f, kStatePosition, p) || !unpack_joints(f, kStateVelocity, v) || !unpack_joints(f, kStateEffort, e)) {
+    return DecodeStatus::kReservedValue;
+  }
+  for (unsigned j = 0; j < kNumJoints; ++j) {
+    if (p[j] < limits.position_lo[j] || p[j] > limits.position_hi[j]) return DecodeStatus::kOutOfLimits;
+    if (v[j] > limits.velocity_max[j] || -v[j] > limits.velocity_max[j]) return DecodeStatus::kOutOfLimits;
+    if (e[j] > limits.effort_max[j] || -e[j] > limits.effort_max[j]) return DecodeStatus::kOutOfLimits;
+  }
+  if (f.data[kStateDrive] >= kNumDriveStates || (f.data[kStateFaultMask] & 0x80U) != 0U) return DecodeStatus::kBadField;
+  s = check_sequence(counter, f.data[kStateCounter]);
+  if (s != DecodeStatus::kOk) return s;
+  for (int j = 0; j < kNumJoints; ++j) {
+    out.position_rad(j) = p[static_cast<unsigned>(j)] * kPositionLsb_rad;
+    out.velocity_radps(j) = v[static_cast<unsigned>(j)] * kVelocityLsb_radps;
+    out.effort_nm(j) = e[static_cast<unsigned>(j)] * kEffortLsb_nm;
+  }
+  out.drive = static_cast<DriveState>(f.data[kStateDrive]);
+  out.fault_mask = f.data[kStateFaultMask];
+  out.applied = f.data[kStateApplied];
+  out.counter = f.data[kStateCounter];
+  return DecodeStatus::kOk;
+}
+
+EncodeStatus encode_sphere_frame(int robot, const SphereFrame& s, CanFrame& frame) noexcept {
+  if (robot < 0 || robot >= kMaxRobots || s.num_spheres < 1 || s.num_spheres > kSpheresPerFrame ||
+      s.fragment_count < 1 || s.fragment_count > kMaxSphereFragments || s.fragment >= s.fragment_count) {
+    return EncodeStatus::kOutOfRange;
+  }
+  CanFrame f;
+  start_frame(f, kSphereBase + static_cast<std::uint32_t>(robot), true, kSphereLen);
+  f.data[kSphereSequence] = s.sequence;
+  f.data[kSphereFragment] = static_cast<std::uint8_t>((s.fragment << 4U) | s.fragment_count);
+  f.data[kSphereCount] = static_cast<std::uint8_t>(s.num_spheres);
+  for (int i = 0; i < s.num_spheres; ++i) {
+    const BroadcastSphere& b = s.spheres[static_cast<unsigned>(i)];
+    std::uint8_t* p = &f.data[static_cast<unsigned>(kSphereFirst + kSphereStride * i)];
+    for (int k = 0; k < 3; ++k) {
+      std::int16_t c = 0, v = 0;
+      EncodeStatus st = quantise(b.center_m[static_cast<unsigned>(k)], kSphereCenterLsb_m, c);
+      if (st == EncodeStatus::kOk) st = quantise(b.velocity_mps[static_cast<unsigned>(k)], kSphereVelocityLsb_mps, v);
+      if (st != EncodeStatus::kOk) return st;
+      put_i16(p + 2 * k, c);
+      put_i16(p + 6 + 2 * k, v);
+    }
+    if (!std::isfinite(b.radius_m)) return EncodeStatus::kNonFinite;
+    const double r = std::nearbyint(b.radius_m / kSphereRadiusLsb_m);
+    if (!(r >= 1.0 && r < 65535.0)) return EncodeStatus::kOutOfRange;
+    put_u16(p + 12, static_cast<std::uint16_t>(r));
+  }
+  seal(f, kSphereCrc);
+  frame = f;
+  return EncodeStatus::kOk;
+}
+
+DecodeStatus decode_sphere_frame(const CanFrame& f, int robot, const SequenceRule& sequence, SphereFrame& out) noexcept {
+  DecodeStatus s = check_frame(f, kSphereBase + static_cast<std::uint32_t>(robot), true, kSphereLen);
+  if (s != DecodeStatus::kOk) return s;
+  if (!crc_ok(f, kSphereCrc)) return DecodeStatus::kBadCrc;
+  const int fragment = f.data[kSphereFragment] >> 4U, count = f.data[kSphereFragment] & 0x0FU, n = f.data[kSphereCount];
+  if (count < 1 || count > kMaxSphereFragments || fragment >= count || n < 1 || n > kSpheresPerFrame ||
+      f.data[kSphereCount + 1] != 0U) {
+    return DecodeStatus::kBadField;
+  }
+  SphereFrame tmp;
+  for (int i = 0; i < n; ++i) {
+    const std::uint8_t* p = &f.data[static_cast<unsigned>(kSphereFirst + kSphereStride * i)];
+    BroadcastSphere& b = tmp.spheres[static_cast<unsigned>(i)];
+    for (int k = 0; k < 3; ++k) {
+      const std::int16_t c = get_i16(p + 2 * k), v = get_i16(p + 6 + 2 * k);
+      if (reserved(c) || reserved(v)) return DecodeStatus::kReservedValue;
+      b.center_m[static_cast<unsigned>(k)] = c * kSphereCenterLsb_m;
+      b.velocity_mps[static_cast<unsigned>(k)] = v * kSphereVelocityLsb_mps;
+    }
+    const std::uint16_t r = get_u16(p + 12);
+    if (r == 0U || r == 0xFFFFU) return DecodeStatus::kReservedValue;
+    b.radius_m = r * kSphereRadiusLsb_m;
+  }
+  // Only the first fragment of a cycle advances the sequence; the others repeat it.
+  SequenceRule rule = sequence;
+  if (fragment > 0 && rule.has_last && f.data[kSphereSequence] == rule.last) rule.has_last = false;
+  s = check_sequence(rule, f.data[kSphereSequence]);
+  if (s != DecodeStatus::kOk) return s;
+  tmp.sequence = f.data[kSphereSequence];
+  tmp.fragment = static_cast<std::uint8_t>(fragment);
+  tmp.fragment_count = static_cast<std::uint8_t>(count);
+  tmp.num_spheres = n;
+  out = tmp;
+  return DecodeStatus::kOk;
+}
+
+void encode_emcy(int node, const Emcy& e, CanFrame& frame) noexcept {
+  start_frame(frame, kEmcyBase + static_cast<std::uint32_t>(node), false, kEmcyLen);
+  put_u16(&frame.data[kEmcyCode], static_cast<std::uint16_t>(e.code));
+  frame.data[kEmcyRegister] = e.error_register;
+  frame.data[kEmcyJoints] = e.joint_mask;
+  std::memcpy(&frame.data[kEmcyDetail], &e.detail, sizeof e.detail);  // little-endian targets only
+}
+
+DecodeStatus decode_emcy(const CanFrame& f, int node, Emcy& out) noexcept {
+  const DecodeStatus s = check_frame(f, kEmcyBase + static_cast<std::uint32_t>(node), false, kEmcyLen);
+  if (s != DecodeStatus::kOk) return s;
+  const std::uint16_t code = get_u16(&f.data[kEmcyCode]);
+  switch (static_cast<EmcyCode>(code)) {
+    case EmcyCode::kNoError:
+    case EmcyCode::kCommandTimeout:
+    case EmcyCode::kFollowingError:
+    case EmcyCode::kStepTooLarge:
+    case EmcyCode::kPositionLimit: break;
+    default: return DecodeStatus::kBadField;
+  }
+  out.code = static_cast<EmcyCode>(code);
+  out.error_register = f.data[kEmcyRegister];
+  out.joint_mask = f.data[kEmcyJoints];
+  std::memcpy(&out.detail, &f.data[kEmcyDetail], sizeof out.detail);
+  return DecodeStatus::kOk;
+}
+
+void encode_heartbeat(int node, NmtState state, CanFrame& frame) noexcept {
+  start_frame(frame, kHeartbeatBase + static_cast<std::uint32_t>(node), false, kHeartbeatLen);
+  frame.data[0] = static_cast<std::uint8_t>(state);
+}
+
+DecodeStatus decode_heartbeat(const CanFrame& f, int node, NmtState& out) noexcept {
+  const DecodeStatus s = check_frame(f, kHeartbeatBase + static_cast<std::uint32_t>(node), false, kHeartbeatLen);
+  if (s != DecodeStatus::kOk) return s;
+  switch (static_cast<NmtState>(f.data[0])) {
+    case NmtState::kBootUp:
+    case NmtState::kStopped:
+    case NmtState::kOperational:
+    case NmtState::kPreOperational: out = static_cast<NmtState>(f.data[0]); return DecodeStatus::kOk;
+  }
+  return DecodeStatus::kBadField;
+}
+
+void encode_nmt(const Nmt& n, CanFrame& frame) noexcept {
+  start_frame(frame, kNmtId, false, kNmtLen);
+  frame.data[0] = static_cast<std::uint8_t>(n.command);
+  frame.data[1] = n.node;
+}
+
+DecodeStatus decode_nmt(const CanFrame& f, Nmt& out) noexcept {
+  const DecodeStatus s = check_frame(f, kNmtId, false, kNmtLen);
+  if (s != DecodeStatus::kOk) return s;
+  if (f.data[1] > kMaxNodes) return DecodeStatus::kBadField;
+  switch (static_cast<NmtCommand>(f.data[0])) {
+    case NmtCommand::kStart:
+    case NmtCommand::kStop:
+    case NmtCommand::kPreOperational:
+    case NmtCommand::kResetNode:
+    case NmtCommand::kResetComm:
+      out.command = static_cast<NmtCommand>(f.data[0]);
+      out.node = f.data[1];
+      return DecodeStatus::kOk;
+  }
+  return DecodeStatus::kBadField;
+}
+
+void encode_sync(std::uint8_t counter, CanFrame& frame) noexcept {
+  start_frame(frame, kSyncId, false, kSyncLen);
+  frame.data[0] = counter;
+}
+
+DecodeStatus decode_sync(const CanFrame& f, std::uint8_t& counter) noexcept {
+  const DecodeStatus s = check_frame(f, kSyncId, false, kSyncLen);
+  if (s != DecodeStatus::kOk) return s;
+  if (f.data[0] < 1U || f.data[0] > kSyncCounterMax) return DecodeStatus::kBadField;
+  counter = f.data[0];
+  return DecodeStatus::kOk;
+}
+
+double frame_time_ns(const CanFrame& f, double nominal_bps, double data_bps, bool worst_case_stuffing) noexcept {
+  const int n = f.len;
+  const bool fd = (f.flags & hal::kFrameFd) != 0U;
+  const bool extended = (f.flags & hal::kFrameExtended) != 0U;
+  const int id_bits = extended ? 31 : 11;  // 11 bits, or 11 + SRR + IDE + 18
+  if (!fd) {
+    // SOF, id, RTR, IDE/r1, r0, DLC, data, CRC 15 | CRC delimiter, ACK, ACK delimiter, EOF 7, IFS 3
+    const int stuffed = 1 + id_bits + 3 + 4 + 8 * n + 15;
+    const int stuff = worst_case_stuffing ? (stuffed - 1) / 4 : 0;
+    return 1e9 * (stuffed + stuff + 13) / nominal_bps;
+  }
+  // Arbitration phase: SOF, id, RRS, IDE/r1, FDF, res, BRS; then at the data rate ESI, DLC, data,
+  // stuff count (4), CRC 17 or 21 with its fixed stuff bits; back at the nominal rate the CRC
+  // delimiter, ACK, ACK delimiter, EOF and IFS.
+  const int arbitration = 1 + id_bits + (extended ? 4 : 5);
+  const int crc_bits = n > 16 ? 21 : 17;
+  const int data_dynamic = 1 + 4 + 8 * n;
+  const int fixed_stuff = (4 + crc_bits + 3) / 4;
+  const double rate = (f.flags & hal::kFrameBrs) != 0U ? data_bps : nominal_bps;
+  const int stuff_arbitration = worst_case_stuffing ? (arbitration - 1) / 4 : 0;
+  const int stuff_data = worst_case_stuffing ? data_dynamic / 4 : 0;
+  return 1e9 * (arbitration + stuff_arbitration + 13) / nominal_bps +
+         1e9 * (data_dynamic + stuff_data + 4 + crc_bits + fixed_stuff) / rate;
+}
+
+}  // namespace cfk::proto

@@ -1,0 +1,364 @@
+// cfk-controller: the Linux controller. Reads a scenario for the tasks, obstacles and planner
+// parameters, runs cfk::control::Controller at the scenario's rate, commands the arms over
+// SocketCAN (DESIGN §4) and reads their states; writes a JSON summary of the run (cycle times,
+// period jitter, overruns, frames sent and rejected).
+//
+//   cfk-controller SCENARIO [--iface vcan0] [--mode lockstep|realtime] [--rate HZ] [--duration S]
+//                  [--planner cfk|paper|none] [--summary FILE] [--csv FILE] [--start-timeout S]
+//                  [--die-at-cycle N]
+//
+// lockstep: after each SYNC, wait for every arm's next state (the simulator runs one period per
+//   SYNC), so a run is deterministic and as fast as the machine allows.
+// --die-at-cycle N (fault injection for the HIL tests): SIGKILL itself right after commanding
+//   cycle N, mid-motion, with no NMT stop and no summary; the drives must hold on their own.
+// realtime: wake at absolute deadlines (clock_nanosleep, CLOCK_MONOTONIC), use the states that
+//   arrived, command, SYNC; overruns and period jitter are recorded.
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "control/controller.hpp"
+#include "kinematics/kinematics.hpp"
+#include "linux/socketcan.hpp"
+#include "proto/link.hpp"
+#include "scenario/scenario.hpp"
+
+namespace {
+
+using namespace cfk;
+using nlohmann::json;
+
+int usage() {
+  std::fprintf(stderr,
+               "usage: cfk-controller SCENARIO [--iface vcan0] [--mode lockstep|realtime] [--rate HZ] [--duration S]\n"
+               "                      [--planner cfk|paper|none] [--summary FILE] [--csv FILE] [--start-timeout S]\n"
+               "                      [--die-at-cycle N]\n");
+  return 2;
+}
+
+std::uint64_t now_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::uint64_t>(ts.tv_sec) * 1000000000ULL + static_cast<std::uint64_t>(ts.tv_nsec);
+}
+
+volatile std::sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+
+/// min / mean / p99 / max of a sample (us).
+json stats(std::vector<double> v) {
+  if (v.empty()) return json{{"n", 0}};
+  std::sort(v.begin(), v.end());
+  double mean = 0.0;
+  for (double x : v) mean += x;
+  mean /= static_cast<double>(v.size());
+  return json{{"n", v.size()}, {"min", v.front()}, {"mean", mean},
+              {"p99", v[static_cast<std::size_t>(0.99 * static_cast<double>(v.size() - 1))]}, {"max", v.back()}};
+}
+
+const char* status_name(control::ArmStatus s) {
+  switch (s) {
+    case control::ArmStatus::kTracking: return "tracking";
+    case control::ArmStatus::kAvoiding: return "avoiding";
+    case control::ArmStatus::kUnsafe: return "unsafe";
+    case control::ArmStatus::kHolding: return "holding";
+    case control::ArmStatus::kInvalidInput: return "invalid_input";
+  }
+  return "?";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) return usage();
+  std::string scenario_path = argv[1], iface = "vcan0", mode = "lockstep", planner, summary_path, csv_path;
+  double rate = 0.0, duration = -1.0, start_timeout = 10.0;
+  long die_at_cycle = -1;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
+    if (a == "--iface") iface = value();
+    else if (a == "--mode") mode = value();
+    else if (a == "--rate") rate = std::atof(value().c_str());
+    else if (a == "--duration") duration = std::atof(value().c_str());
+    else if (a == "--planner") planner = value();
+    else if (a == "--summary") summary_path = value();
+    else if (a == "--csv") csv_path = value();
+    else if (a == "--start-timeout") start_timeout = std::atof(value().c_str());
+    else if (a == "--die-at-cycle") die_at_cycle = std::atol(value().c_str());
+    else return usage();
+  }
+  if (mode != "lockstep" && mode != "realtime") return usage();
+
+  sim::Scenario sc;
+  try {
+    sc = sim::load_scenario(scenario_path);
+  } catch (const sim::ScenarioError& e) {
+    std::fprintf(stderr, "cfk-controller: error: %s\n", e.what());
+    return 1;
+  }
+  if (!planner.empty()) {
+    sc.planner_name = planner;
+    if (!sim::apply_planner(planner, sc.parameters)) {
+      std::fprintf(stderr, "cfk-controller: error: --planner must be cfk, paper or none\n");
+      return 1;
+    }
+  }
+  if (rate > 0.0) sc.parameters.period_s = 1.0 / rate;
+  if (duration <= 0.0) duration = sc.duration_s;
+  const double dt = sc.parameters.period_s;
+  const auto period_ns = static_cast<std::uint64_t>(std::llround(dt * 1e9));
+
+  control::Setup setup;
+  setup.num_robots = static_cast<int>(sc.robots.size());
+  for (std::size_t r = 0; r < sc.robots.size(); ++r) setup.robot_base[r] = sc.robots[r].base;
+  setup.parameters = sc.parameters;
+  auto controller = std::make_unique<control::Controller>();
+  if (controller->configure(setup) != control::SetupStatus::kOk) {
+    std::fprintf(stderr, "cfk-controller: error: %s: the controller refused the scenario's robots or parameters\n", sc.name.c_str());
+    return 1;
+  }
+  const int arms = controller->num_arms();
+
+  std::vector<hal::IdFilter> filters;
+  std::vector<proto::ArmLink> links(static_cast<std::size_t>(arms));
+  for (int a = 0; a < arms; ++a) {
+    const auto n = static_cast<std::uint32_t>(proto::node_of_arm(a));
+    links[static_cast<std::size_t>(a)].configure(static_cast<int>(n), controller->arm_model(a), 3);
+    filters.push_back({proto::kStateBase + n, 0x7FF});
+    filters.push_back({proto::kEmcyBase + n, 0x7FF});
+    filters.push_back({proto::kHeartbeatBase + n, 0x7FF});
+  }
+  std::string error;
+  auto bus = hal::SocketCan::open(iface, filters, error);
+  if (!bus) {
+    std::fprintf(stderr, "cfk-controller: error: %s\n", error.c_str());
+    return 1;
+  }
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+
+  std::uint64_t frames_in = 0, error_frames = 0, other_frames = 0;
+  auto drain = [&]() {
+    hal::CanFrame f;
+    hal::BusStatus s;
+    while ((s = bus->receive(f)) != hal::BusStatus::kEmpty) {
+      if (s == hal::BusStatus::kErrorFrame) { ++error_frames; continue; }
+      if (s != hal::BusStatus::kOk) break;
+      ++frames_in;
+      bool ours = false;
+      for (auto& l : links) ours = l.on_frame(f, f.timestamp_ns) != proto::DecodeStatus::kWrongId || ours;
+      other_frames += !ours;
+    }
+  };
+  auto send_nmt = [&](proto::NmtCommand c) {
+    hal::CanFrame f;
+    proto::encode_nmt(proto::Nmt{c, 0}, f);
+    return bus->send(f);
+  };
+
+  // Start-up: NMT start until every drive reports itself ready (the simulator may start later).
+  const std::uint64_t start_deadline = now_ns() + static_cast<std::uint64_t>(start_timeout * 1e9);
+  std::uint64_t next_nmt = 0;
+  for (;;) {
+    drain();
+    const bool ready = std::all_of(links.begin(), links.end(), [](const proto::ArmLink& l) {
+      return l.has_state() && l.state().drive == proto::DriveState::kReady;
+    });
+    if (ready) break;
+    if (now_ns() > start_deadline || g_stop) {
+      std::fprintf(stderr, "cfk-controller: error: the drives did not report ready within %.1f s (is cfk-sim running on %s?)\n",
+                   start_timeout, iface.c_str());
+      return 1;
+    }
+    if (now_ns() >= next_nmt) {
+      (void)send_nmt(proto::NmtCommand::kStart);
+      next_nmt = now_ns() + 200000000ULL;
+    }
+    bus->wait(20000000);
+  }
+
+  std::FILE* csv = csv_path.empty() ? nullptr : std::fopen(csv_path.c_str(), "w");
+  if (csv) {
+    std::fprintf(csv, "t");
+    for (int a = 0; a < arms; ++a) {
+      for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",a%d_q%d", a, j);
+      for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",a%d_cmd%d", a, j);
+      std::fprintf(csv, ",a%d_status", a);
+    }
+    std::fprintf(csv, ",cycle_us\n");
+  }
+
+  auto inputs = std::make_unique<control::Inputs>();
+  auto outputs = std::make_unique<control::Outputs>();
+  std::vector<double> cycle_us, period_error_us, wake_latency_us;
+  std::vector<int> status_count(5, 0);
+  std::uint64_t overruns = 0, stale_cycles = 0, lockstep_timeouts = 0, no_buffer = 0, encode_failures = 0, commands_sent = 0;
+  std::uint64_t fault_cycles = 0;
+  const int cycles = static_cast<int>(std::lround(duration / dt));
+  const std::uint64_t state_timeout_ns = std::max<std::uint64_t>(2 * period_ns, 50000000ULL);
+  std::uint64_t deadline = now_ns() + period_ns, last_wake = 0;
+  auto fk_of = [&](int a) {
+    return [&, a](const JointVector& q) {
+      ArmData d;
+      forward_kinematics(controller->arm_model(a), d, q);
+      return d.tool;
+    };
+  };
+  int k = 0;
+  for (; k < cycles && !g_stop; ++k) {
+    const double t = k * dt;
+    if (mode == "realtime") {
+      timespec ts{static_cast<time_t>(deadline / 1000000000ULL), static_cast<long>(deadline % 1000000000ULL)};
+      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR && !g_stop) {
+      }
+      const std::uint64_t wake = now_ns();
+      wake_latency_us.push_back(1e-3 * static_cast<double>(wake - deadline));
+      if (last_wake != 0) period_error_us.push_back(1e-3 * (static_cast<double>(wake - last_wake) - static_cast<double>(period_ns)));
+      last_wake = wake;
+      drain();
+    }
+    const std::uint64_t now = now_ns();
+    for (int a = 0; a < arms; ++a) {
+      const auto ua = static_cast<std::size_t>(a);
+      auto& in = inputs->arms[ua];
+      const proto::ArmLink& l = links[ua];
+      // The drive's measured joints; an arm whose state is stale or faulted gets no target.
+      const bool usable = l.fresh(now, mode == "lockstep" ? UINT64_MAX / 2 : state_timeout_ns) &&
+                          l.state().drive != proto::DriveState::kFault && l.state().drive != proto::DriveState::kDisabled;
+      in.q_rad = l.state().position_rad;
+      in.qd_radps = l.state().velocity_radps;
+      const sim::ArmTask& task = sim::arm_task(sc, a);
+      in.has_target = usable && !task.waypoints.empty();
+      const Pose target = sim::task_target(task, t + dt, fk_of(a));
+      in.target = ik::Target{target.p, Eigen::Quaterniond(target.R).normalized()};
+    }
+    inputs->num_obstacles = static_cast<int>(sc.obstacles.size());
+    for (std::size_t o = 0; o < sc.obstacles.size(); ++o) {
+      const auto& spec = sc.obstacles[o];
+      const Eigen::Vector3d p = spec.trajectory.position(t);
+      const Eigen::Vector3d before = spec.trajectory.position(t > dt ? t - dt : 0.0);
+      inputs->obstacles[o] = control::Obstacle{p, spec.radius_m, k == 0 ? Eigen::Vector3d::Zero() : Eigen::Vector3d((p - before) / dt)};
+    }
+    const std::uint64_t c0 = now_ns();
+    controller->step(*inputs, *outputs);
+    cycle_us.push_back(1e-3 * static_cast<double>(now_ns() - c0));
+
+    std::vector<std::uint8_t> counter_before(static_cast<std::size_t>(arms));
+    for (int a = 0; a < arms; ++a) {
+      const auto ua = static_cast<std::size_t>(a);
+      const proto::ArmLink& l = links[ua];
+      const auto& out = outputs->arms[ua];
+      counter_before[ua] = l.state().counter;
+      ++status_count[static_cast<std::size_t>(out.status)];
+      const bool fresh = l.fresh(now, mode == "lockstep" ? UINT64_MAX / 2 : state_timeout_ns);
+      if (!fresh) { ++stale_cycles; continue; }
+      if (l.state().drive == proto::DriveState::kFault || l.state().drive == proto::DriveState::kDisabled) { ++fault_cycles; continue; }
+      hal::CanFrame f;
+      if (l.command(out.q_cmd_rad, out.qd_cmd_radps, proto::kControlEnable, static_cast<std::uint64_t>(k), f) != proto::EncodeStatus::kOk) {
+        ++encode_failures;  // never sent: a non-finite or unrepresentable setpoint
+        continue;
+      }
+      const hal::BusStatus s = bus->send(f);
+      no_buffer += s == hal::BusStatus::kNoBuffer;
+      commands_sent += s == hal::BusStatus::kOk;
+    }
+    hal::CanFrame sync;
+    proto::encode_sync(proto::sync_counter_of(static_cast<std::uint64_t>(k)), sync);
+    no_buffer += bus->send(sync) == hal::BusStatus::kNoBuffer;
+    if (k == die_at_cycle) std::raise(SIGKILL);
+
+    if (csv) {
+      std::fprintf(csv, "%.4f", t);
+      for (int a = 0; a < arms; ++a) {
+        const auto ua = static_cast<std::size_t>(a);
+        for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",%.6f", inputs->arms[ua].q_rad(j));
+        for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",%.6f", outputs->arms[ua].q_cmd_rad(j));
+        std::fprintf(csv, ",%s", status_name(outputs->arms[ua].status));
+      }
+      std::fprintf(csv, ",%.1f\n", cycle_us.back());
+    }
+
+    if (mode == "lockstep") {
+      // Wait for every arm's state of the period the SYNC started.
+      const std::uint64_t give_up = now_ns() + 1000000000ULL;
+      for (;;) {
+        drain();
+        bool all = true;
+        for (int a = 0; a < arms; ++a) all = all && links[static_cast<std::size_t>(a)].state().counter != counter_before[static_cast<std::size_t>(a)];
+        if (all) break;
+        const std::uint64_t n = now_ns();
+        if (n >= give_up || g_stop) { ++lockstep_timeouts; break; }
+        bus->wait(static_cast<std::int64_t>(give_up - n));
+      }
+    } else {
+      const std::uint64_t done = now_ns();
+      deadline += period_ns;
+      if (done > deadline) {
+        ++overruns;
+        while (deadline < done) deadline += period_ns;  // skip the lost periods, keep the phase
+      }
+    }
+  }
+  (void)send_nmt(proto::NmtCommand::kStop);
+  if (csv) std::fclose(csv);
+
+  json out;
+  out["scenario"] = sc.name;
+  out["planner"] = sc.planner_name;
+  out["mode"] = mode;
+  out["rate_hz"] = 1.0 / dt;
+  out["cycles"] = k;
+  out["interrupted"] = g_stop != 0;
+  out["cycle_us"] = stats(cycle_us);
+  if (mode == "realtime") {
+    out["period_error_us"] = stats(period_error_us);
+    out["wake_latency_us"] = stats(wake_latency_us);
+    out["overruns"] = overruns;
+  }
+  out["commands_sent"] = commands_sent;
+  out["no_buffer"] = no_buffer;
+  out["encode_failures"] = encode_failures;
+  out["stale_state_cycles"] = stale_cycles;
+  out["fault_cycles"] = fault_cycles;
+  out["lockstep_timeouts"] = lockstep_timeouts;
+  out["frames_in"] = frames_in;
+  out["error_frames"] = error_frames;
+  out["other_frames"] = other_frames;
+  out["rx_overflow"] = bus->counters().rx_overflow;
+  out["arm_cycles"] = {{"tracking", status_count[0]}, {"avoiding", status_count[1]}, {"unsafe", status_count[2]},
+                       {"holding", status_count[3]}, {"invalid_input", status_count[4]}};
+  json arms_json = json::array();
+  std::uint64_t rejected = 0;
+  for (const auto& l : links) {
+    json r = json::object();
+    for (int i = 1; i < proto::kNumDecodeStatus; ++i) {
+      if (l.counters().rejected[static_cast<std::size_t>(i)] != 0) {
+        r[proto::to_string(static_cast<proto::DecodeStatus>(i))] = l.counters().rejected[static_cast<std::size_t>(i)];
+      }
+    }
+    rejected += l.counters().total_rejected();
+    arms_json.push_back({{"node", l.node()}, {"states", l.counters().states}, {"emcy", l.counters().emcy},
+                         {"heartbeats", l.counters().heartbeats}, {"rejected", r}});
+  }
+  out["arms"] = arms_json;
+  out["frames_rejected"] = rejected;
+  const std::string text = out.dump(2);
+  if (!summary_path.empty()) {
+    std::ofstream(summary_path) << text << "\n";
+  } else {
+    std::printf("%s\n", text.c_str());
+  }
+  return 0;
+}

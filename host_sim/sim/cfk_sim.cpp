@@ -1,0 +1,341 @@
+// cfk-sim: the Baxter arms of a scenario on ODE, each arm a CAN node (cfk::proto::DriveNode) on a
+// SocketCAN bus. Writes a JSON summary (contacts, goals, servo tracking, every frame counter).
+//
+//   cfk-sim SCENARIO [--iface vcan0] [--mode lockstep|realtime] [--duration S] [--timeout S]
+//           [--sync-grace S] [--summary FILE] [--csv FILE] [--physics-dt S]
+//
+// lockstep: one period of physics per SYNC (deterministic). When no SYNC comes for --sync-grace
+//   seconds of wall time (the controller is gone), the drives' clocks run on by themselves, one
+//   period per period of wall time, so their watchdogs can act.
+// realtime: one period of physics per period of wall time; commands apply at the next SYNC.
+// The run ends when every node has been stopped by NMT, or at --duration of simulated time.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "kinematics/kinematics.hpp"
+#include "linux/socketcan.hpp"
+#include "ode/world.hpp"
+#include "proto/drive.hpp"
+#include "scenario/scenario.hpp"
+
+namespace {
+
+using namespace cfk;
+using nlohmann::json;
+
+int usage() {
+  std::fprintf(stderr,
+               "usage: cfk-sim SCENARIO [--iface vcan0] [--mode lockstep|realtime] [--duration S] [--timeout S]\n"
+               "               [--sync-grace S] [--summary FILE] [--csv FILE] [--physics-dt S]\n");
+  return 2;
+}
+
+double wall_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+const char* drive_name(proto::DriveState s) {
+  switch (s) {
+    case proto::DriveState::kDisabled: return "disabled";
+    case proto::DriveState::kReady: return "ready";
+    case proto::DriveState::kEnabled: return "enabled";
+    case proto::DriveState::kHold: return "hold";
+    case proto::DriveState::kFault: return "fault";
+  }
+  return "?";
+}
+
+json status_counts(const std::array<std::uint32_t, proto::kNumDecodeStatus>& c) {
+  json j = json::object();
+  for (int i = 1; i < proto::kNumDecodeStatus; ++i) {
+    if (c[static_cast<std::size_t>(i)] != 0) j[proto::to_string(static_cast<proto::DecodeStatus>(i))] = c[static_cast<std::size_t>(i)];
+  }
+  return j;
+}
+
+/// What the summary tells about one arm over the run.
+struct ArmRecord {
+  double servo_error_max_rad = 0.0;    ///< |measured - setpoint| at the end of a moving period
+  double step_ratio_max = 0.0;         ///< max over periods and joints of |dq| / (v_max * period)
+  double tool_error_max_m = 0.0;       ///< tool (measured joints) vs tool (setpoint), moving periods
+  double last_command_s = -1.0;        ///< sim time of the last applied command
+  double hold_entered_s = -1.0;        ///< sim time the drive first went to hold after commands
+  JointVector hold_q = JointVector::Zero();
+  double motion_after_hold_max_rad = 0.0;
+  JointVector last_command_q = JointVector::Zero();   ///< measured joints when the last command was applied
+  double motion_after_last_command_max_rad = 0.0;     ///< how far the arm went after it, whatever happened
+  double speed_at_last_command_radps = 0.0;           ///< largest joint speed then (was it moving?)
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) return usage();
+  std::string scenario_path = argv[1], iface = "vcan0", mode = "lockstep", summary_path, csv_path;
+  double duration = -1.0, timeout = 0.2, grace = 0.5, physics_dt = 0.001;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
+    if (a == "--iface") iface = value();
+    else if (a == "--mode") mode = value();
+    else if (a == "--duration") duration = std::atof(value().c_str());
+    else if (a == "--timeout") timeout = std::atof(value().c_str());
+    else if (a == "--sync-grace") grace = std::atof(value().c_str());
+    else if (a == "--physics-dt") physics_dt = std::atof(value().c_str());
+    else if (a == "--summary") summary_path = value();
+    else if (a == "--csv") csv_path = value();
+    else return usage();
+  }
+  if ((mode != "lockstep" && mode != "realtime") || !(timeout > 0.0) || !(grace > 0.0) || !(physics_dt > 0.0)) return usage();
+
+  sim::Scenario sc;
+  try {
+    sc = sim::load_scenario(scenario_path);
+  } catch (const sim::ScenarioError& e) {
+    std::fprintf(stderr, "cfk-sim: error: %s\n", e.what());
+    return 1;
+  }
+  const double period = sc.parameters.period_s;
+  if (duration <= 0.0) duration = sc.duration_s + 1.0;
+
+  std::unique_ptr<sim::OdeWorld> world;
+  std::vector<ArmModel> models;
+  try {
+    world = std::make_unique<sim::OdeWorld>(sc, physics_dt);
+    for (int a = 0; a < world->num_arms(); ++a) models.push_back(sim::world_arm_model(sc, a));
+  } catch (const sim::ScenarioError& e) {
+    std::fprintf(stderr, "cfk-sim: error: %s\n", e.what());
+    return 1;
+  }
+  const int arms = world->num_arms();
+
+  std::vector<hal::IdFilter> filters{{proto::kNmtId, 0x7FF}, {proto::kSyncId, 0x7FF}};
+  for (int a = 0; a < arms; ++a) filters.push_back({proto::kCommandBase + static_cast<std::uint32_t>(proto::node_of_arm(a)), 0x7FF});
+  std::string error;
+  auto bus = hal::SocketCan::open(iface, filters, error);
+  if (!bus) {
+    std::fprintf(stderr, "cfk-sim: error: %s\n", error.c_str());
+    return 1;
+  }
+
+  std::vector<proto::DriveNode> drives(static_cast<std::size_t>(arms));
+  std::vector<ArmRecord> records(static_cast<std::size_t>(arms));
+  for (int a = 0; a < arms; ++a) {
+    proto::DriveConfig cfg;
+    cfg.node = proto::node_of_arm(a);
+    cfg.period_s = period;
+    cfg.command_timeout_s = timeout;
+    drives[static_cast<std::size_t>(a)].configure(cfg, models[static_cast<std::size_t>(a)]);
+    drives[static_cast<std::size_t>(a)].boot(world->q(a), 0.0);
+  }
+  std::FILE* csv = csv_path.empty() ? nullptr : std::fopen(csv_path.c_str(), "w");
+  if (csv) {
+    std::fprintf(csv, "t");
+    for (int a = 0; a < arms; ++a) {
+      for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",a%d_q%d", a, j);
+      for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",a%d_sp%d", a, j);
+      std::fprintf(csv, ",a%d_drive", a);
+    }
+    std::fprintf(csv, ",contact_steps\n");
+  }
+
+  std::uint64_t send_failures = 0, frames_in = 0, error_frames = 0;
+  auto flush = [&]() {
+    for (auto& d : drives) {
+      hal::CanFrame f;
+      while (d.pop(f)) send_failures += bus->send(f) != hal::BusStatus::kOk;
+    }
+  };
+  auto report_all = [&](double t) {
+    for (int a = 0; a < arms; ++a) drives[static_cast<std::size_t>(a)].report(world->q(a), world->qd(a), world->effort(a), t);
+  };
+  flush();  // boot-up heartbeats
+
+  double t = 0.0;
+  int periods = 0, sync_periods = 0, free_run_periods = 0;
+  double last_progress_wall = wall_s(), next_tick_wall = wall_s() + period;
+  bool stopped = false;
+  while (t < duration - 1e-9 && !stopped) {
+    bool sync = false;
+    const double deadline = mode == "lockstep" ? last_progress_wall + grace : next_tick_wall;
+    const double wait = deadline - wall_s();
+    if (wait > 0.0) bus->wait(static_cast<std::int64_t>(wait * 1e9));
+    hal::CanFrame f;
+    hal::BusStatus s;
+    bool nmt = false;
+    while ((s = bus->receive(f)) != hal::BusStatus::kEmpty) {
+      if (s == hal::BusStatus::kErrorFrame) { ++error_frames; continue; }
+      if (s != hal::BusStatus::kOk) break;
+      ++frames_in;
+      for (auto& d : drives) {
+        const proto::FrameUse use = d.on_frame(f, t);
+        if (use == proto::FrameUse::kAccepted && (f.id & 0x7FFU) == proto::kSyncId) sync = true;
+        if (use == proto::FrameUse::kAccepted && (f.id & 0x7FFU) == proto::kNmtId) nmt = true;
+      }
+      // In lockstep the period is run at the SYNC itself: frames after it belong to the next.
+      if (sync && mode == "lockstep") break;
+    }
+    if (nmt) report_all(t);  // a state frame on every NMT change, so the controller sees the drives at once
+    const double now = wall_s();
+    // Lockstep time starts with the first SYNC; only then do the drives' clocks run on alone.
+    const bool free_run = mode == "lockstep" ? (!sync && sync_periods > 0 && now >= last_progress_wall + grace) : now >= next_tick_wall;
+    if (!sync && !free_run) {
+      flush();
+      continue;
+    }
+    if (mode == "lockstep" && !sync) {
+      for (auto& d : drives) d.idle(t);
+      ++free_run_periods;
+      last_progress_wall = now - grace + period;  // from now on one period per period of wall time
+    } else if (mode == "lockstep") {
+      last_progress_wall = now;
+    }
+    if (mode == "realtime") {
+      if (!sync) for (auto& d : drives) d.idle(t);
+      next_tick_wall += period;
+    }
+    sync_periods += sync;
+    std::vector<JointVector> before(static_cast<std::size_t>(arms));
+    for (int a = 0; a < arms; ++a) {
+      before[static_cast<std::size_t>(a)] = world->q(a);
+      world->set_setpoint(a, drives[static_cast<std::size_t>(a)].setpoint());
+    }
+    world->advance(t, period);
+    t += period;
+    ++periods;
+    report_all(t);
+    for (int a = 0; a < arms; ++a) {
+      const auto ua = static_cast<std::size_t>(a);
+      const proto::DriveNode& d = drives[ua];
+      ArmRecord& r = records[ua];
+      const JointVector q = world->q(a);
+      const proto::Setpoint& sp = d.setpoint();
+      for (int j = 0; j < kNumJoints; ++j) {
+        r.step_ratio_max = std::max(r.step_ratio_max, std::fabs(q(j) - before[ua](j)) / (models[ua].velocity_limit_radps(j) * period));
+      }
+      if (sp.moving) {
+        r.last_command_s = t - period;
+        r.last_command_q = q;
+        r.motion_after_last_command_max_rad = 0.0;
+        r.speed_at_last_command_radps = world->qd(a).cwiseAbs().maxCoeff();
+        r.servo_error_max_rad = std::max(r.servo_error_max_rad, (q - sp.q_to).cwiseAbs().maxCoeff());
+        ArmData dm, ds;
+        forward_kinematics(models[ua], dm, q);
+        forward_kinematics(models[ua], ds, sp.q_to);
+        r.tool_error_max_m = std::max(r.tool_error_max_m, (dm.tool.p - ds.tool.p).norm());
+      }
+      if (r.last_command_s >= 0.0) {
+        r.motion_after_last_command_max_rad = std::max(r.motion_after_last_command_max_rad, (q - r.last_command_q).cwiseAbs().maxCoeff());
+      }
+      if (r.hold_entered_s < 0.0 && r.last_command_s >= 0.0 && d.state() == proto::DriveState::kHold) {
+        r.hold_entered_s = t - period;  // the drive held from the start of this period
+        r.hold_q = before[ua];
+      }
+      if (r.hold_entered_s >= 0.0) r.motion_after_hold_max_rad = std::max(r.motion_after_hold_max_rad, (q - r.hold_q).cwiseAbs().maxCoeff());
+    }
+    flush();
+    if (csv) {
+      std::fprintf(csv, "%.4f", t);
+      for (int a = 0; a < arms; ++a) {
+        const JointVector q = world->q(a);
+        for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",%.6f", q(j));
+        for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",%.6f", drives[static_cast<std::size_t>(a)].setpoint().q_to(j));
+        std::fprintf(csv, ",%s", drive_name(drives[static_cast<std::size_t>(a)].state()));
+      }
+      std::fprintf(csv, ",%d\n", world->contacts().contact_steps);
+    }
+    stopped = std::all_of(drives.begin(), drives.end(), [](const proto::DriveNode& d) { return d.nmt() == proto::NmtState::kStopped; });
+  }
+  flush();
+  if (csv) std::fclose(csv);
+
+  const sim::ContactReport& contacts = world->contacts();
+  json out;
+  out["scenario"] = sc.name;
+  out["mode"] = mode;
+  out["sim_time_s"] = t;
+  out["periods"] = periods;
+  out["sync_periods"] = sync_periods;
+  out["free_run_periods"] = free_run_periods;
+  out["stopped_by_nmt"] = stopped;
+  out["frames_in"] = frames_in;
+  out["error_frames"] = error_frames;
+  out["send_failures"] = send_failures;
+  out["rx_overflow"] = bus->counters().rx_overflow;
+  out["contacts"] = {{"contact_steps", contacts.contact_steps},
+                     {"arm_arm", contacts.pairs_by_kind[0]},
+                     {"arm_obstacle", contacts.pairs_by_kind[1]},
+                     {"arm_body", contacts.pairs_by_kind[2]},
+                     {"max_depth_m", contacts.max_depth_m}};
+  json events = json::array();
+  for (const auto& e : contacts.first) {
+    static const char* kinds[] = {"arm_arm", "arm_obstacle", "arm_body"};
+    events.push_back({{"t", e.t_s}, {"kind", kinds[static_cast<int>(e.kind)]}, {"arm", e.arm}, {"body", e.body},
+                      {"other", e.other}, {"other_body", e.other_body}, {"depth_m", e.depth_m}});
+  }
+  out["contacts"]["first"] = events;
+  bool goals = true;
+  json arms_json = json::array();
+  for (int a = 0; a < arms; ++a) {
+    const auto ua = static_cast<std::size_t>(a);
+    const proto::DriveCounters& c = drives[ua].counters();
+    const ArmRecord& r = records[ua];
+    const sim::ArmTask& task = sim::arm_task(sc, a);
+    const sim::GoalError g = sim::goal_error(task, models[ua], world->q(a));
+    const bool tasked = !task.waypoints.empty();
+    goals = goals && (!tasked || g.reached());
+    json refused = json::object();
+    static const char* refusals[] = {"not_operational", "faulted", "step_too_large", "fault_persists", "reset_while_enabled"};
+    for (int i = 0; i < proto::kNumCommandRefusals; ++i) {
+      if (c.command_refused[static_cast<std::size_t>(i)] != 0) refused[refusals[i]] = c.command_refused[static_cast<std::size_t>(i)];
+    }
+    arms_json.push_back({{"node", proto::node_of_arm(a)},
+                         {"drive", drive_name(drives[ua].state())},
+                         {"tasked", tasked},
+                         {"goal_reached", !tasked || g.reached()},
+                         {"goal_position_error_m", g.position_m},
+                         {"goal_orientation_error_rad", g.orientation_rad},
+                         {"servo_error_max_rad", r.servo_error_max_rad},
+                         {"tool_error_max_m", r.tool_error_max_m},
+                         {"step_ratio_max", r.step_ratio_max},
+                         {"last_command_s", r.last_command_s},
+                         {"hold_entered_s", r.hold_entered_s},
+                         {"motion_after_hold_max_rad", r.motion_after_hold_max_rad},
+                         {"motion_after_last_command_max_rad", r.motion_after_last_command_max_rad},
+                         {"speed_at_last_command_radps", r.speed_at_last_command_radps},
+                         {"one_period_travel_max_rad", (models[ua].velocity_limit_radps * period).maxCoeff()},
+                         {"commands_accepted", c.commands_accepted},
+                         {"commands_applied", c.commands_applied},
+                         {"commands_superseded", c.commands_superseded},
+                         {"syncs", c.syncs},
+                         {"syncs_without_command", c.syncs_without_command},
+                         {"timeouts", c.timeouts},
+                         {"faults", c.faults},
+                         {"emcy_sent", c.emcy_sent},
+                         {"rejected_total", c.rejected()},
+                         {"command_rejected", status_counts(c.command_rejected)},
+                         {"command_refused", refused},
+                         {"nmt_rejected", status_counts(c.nmt_rejected)},
+                         {"sync_rejected", status_counts(c.sync_rejected)}});
+  }
+  out["arms"] = arms_json;
+  out["goal_reached"] = goals;
+  const std::string text = out.dump(2);
+  if (!summary_path.empty()) {
+    std::ofstream(summary_path) << text << "\n";
+  } else {
+    std::printf("%s\n", text.c_str());
+  }
+  return 0;
+}

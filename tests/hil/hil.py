@@ -1,0 +1,277 @@
+#!/usr/bin/python3
+"""Hardware-in-the-loop cases: cfk-controller and cfk-sim as separate processes on vcan0, in
+lockstep. Run inside tools/vcan-run (which provides vcan0, through User-Mode Linux where the
+kernel has no CAN). Each case checks what the simulator (ODE) and the controller report, prints a
+table of the figures and exits non-zero on the first failed expectation.
+
+    hil.py CASE --build DIR --scenarios DIR --out DIR
+    CASE: one_arm | two_arms | kill | flood | busload
+"""
+import argparse
+import json
+import os
+import random
+import select
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import time
+
+# Bounds the cases assert (README, "HIL figures").
+TOOL_TRACKING_BOUND_M = 0.005    # tool of the measured joints vs tool of the setpoint, moving periods
+STEP_RATIO_BOUND = 1.01          # per-period joint motion / (velocity limit x period)
+HOLD_DRIFT_BOUND_RAD = 1e-3      # motion once the drive holds
+
+failures = []
+
+
+def expect(ok, what):
+    print(("  ok    " if ok else "  FAIL  ") + what)
+    if not ok:
+        failures.append(what)
+
+
+def run_pair(args, scenario, tag, sim_extra=(), ctl_extra=(), during=None):
+    """Starts cfk-sim, then cfk-controller; `during(ctl)` runs while they work. Returns summaries."""
+    out = args.out
+    sim_json, ctl_json = f"{out}/{tag}_sim.json", f"{out}/{tag}_controller.json"
+    for p in (sim_json, ctl_json):
+        if os.path.exists(p):
+            os.remove(p)
+    sim = subprocess.Popen([f"{args.build}/host_sim/cfk-sim", scenario, "--summary", sim_json,
+                            "--csv", f"{out}/{tag}_sim.csv", *sim_extra])
+    ctl = subprocess.Popen([f"{args.build}/hal/cfk-controller", scenario, "--summary", ctl_json,
+                            "--csv", f"{out}/{tag}_controller.csv", *ctl_extra])
+    extra = during(ctl) if during else None
+    ctl_rc = ctl.wait(timeout=600)
+    sim_rc = sim.wait(timeout=600)
+    sim_s = json.load(open(sim_json)) if os.path.exists(sim_json) else None
+    ctl_s = json.load(open(ctl_json)) if os.path.exists(ctl_json) else None
+    return sim_rc, ctl_rc, sim_s, ctl_s, extra
+
+
+def check_motion(sim_s, ctl_s, expect_rejections=False):
+    c = sim_s["contacts"]
+    expect(c["contact_steps"] == 0, f"ODE reports no contact (contact steps {c['contact_steps']}, "
+           f"arm-arm {c['arm_arm']}, arm-obstacle {c['arm_obstacle']}, arm-body {c['arm_body']})")
+    expect(sim_s["goal_reached"], "every tasked arm reached its goal (1 cm, 0.05 rad)")
+    for a in sim_s["arms"]:
+        if not a["tasked"]:
+            continue
+        expect(a["tool_error_max_m"] <= TOOL_TRACKING_BOUND_M,
+               f"node {a['node']}: tool tracking error {1000 * a['tool_error_max_m']:.2f} mm <= {1000 * TOOL_TRACKING_BOUND_M:.0f} mm")
+        expect(a["step_ratio_max"] <= STEP_RATIO_BOUND,
+               f"node {a['node']}: largest per-period motion {a['step_ratio_max']:.4f} x one period's travel")
+        expect(a["faults"] == 0 and a["timeouts"] == 0, f"node {a['node']}: no drive fault, no timeout")
+        print(f"        node {a['node']}: goal error {1000 * a['goal_position_error_m']:.2f} mm / "
+              f"{a['goal_orientation_error_rad']:.4f} rad, servo error max {a['servo_error_max_rad']:.5f} rad")
+    expect(ctl_s["lockstep_timeouts"] == 0, f"controller never waited in vain for a state ({ctl_s['lockstep_timeouts']})")
+    expect(ctl_s["encode_failures"] == 0 and ctl_s["no_buffer"] == 0, "every command encoded and sent")
+    if not expect_rejections:
+        expect(ctl_s["frames_rejected"] == 0, f"controller rejected no frame ({ctl_s['frames_rejected']})")
+        expect(all(a["rejected_total"] == 0 for a in sim_s["arms"]), "drives rejected no frame")
+    applied = sum(a["commands_applied"] for a in sim_s["arms"])
+    expect(applied == ctl_s["commands_sent"], f"every command sent was applied ({applied} of {ctl_s['commands_sent']})")
+    cu = ctl_s["cycle_us"]
+    print(f"        controller cycle: mean {cu['mean']:.0f} us, p99 {cu['p99']:.0f} us, max {cu['max']:.0f} us over {cu['n']} cycles")
+
+
+def case_pick_and_place(args, name):
+    scenario = f"{args.scenarios}/{name}.json"
+    sim_rc, ctl_rc, sim_s, ctl_s, _ = run_pair(args, scenario, name)
+    expect(sim_rc == 0 and ctl_rc == 0, f"both programs exit 0 (sim {sim_rc}, controller {ctl_rc})")
+    if sim_s and ctl_s:
+        expect(sim_s["stopped_by_nmt"], "the controller stopped the drives (NMT stop) at the end")
+        check_motion(sim_s, ctl_s)
+
+
+def case_kill(args):
+    scenario = f"{args.scenarios}/pick_and_place_right.json"
+    kill_cycle = 350  # 3.5 s: the right arm is on its way to the pick pose
+    sim_rc, ctl_rc, sim_s, ctl_s, _ = run_pair(args, scenario, "kill", sim_extra=("--duration", "5.5"),
+                                                ctl_extra=("--die-at-cycle", str(kill_cycle)))
+    expect(ctl_rc == -signal.SIGKILL, f"the controller was killed (exit {ctl_rc})")
+    expect(sim_rc == 0 and sim_s is not None, "the simulator ran on and wrote its summary")
+    if not sim_s:
+        return
+    expect(sim_s["free_run_periods"] > 0, f"the drives' clocks ran on without SYNC ({sim_s['free_run_periods']} periods)")
+    a = next(x for x in sim_s["arms"] if x["tasked"])
+    period = 0.01
+    expect(a["speed_at_last_command_radps"] > 0.05, f"the arm was moving when the controller died "
+           f"({a['speed_at_last_command_radps']:.3f} rad/s)")
+    expect(a["timeouts"] >= 1 and a["drive"] == "hold", f"the drive timed out and holds (timeouts {a['timeouts']}, state {a['drive']})")
+    latency = a["hold_entered_s"] - a["last_command_s"]
+    expect(0 < latency <= 0.2 + period + 1e-6, f"hold {1000 * latency:.0f} ms after the last command (timeout 200 ms + one period)")
+    expect(a["motion_after_last_command_max_rad"] <= a["one_period_travel_max_rad"],
+           f"after the last command the arm moved {a['motion_after_last_command_max_rad']:.5f} rad "
+           f"<= one period's travel {a['one_period_travel_max_rad']:.3f} rad")
+    expect(a["step_ratio_max"] <= STEP_RATIO_BOUND, f"no per-period jump beyond one period's travel ({a['step_ratio_max']:.4f})")
+    expect(a["motion_after_hold_max_rad"] <= HOLD_DRIFT_BOUND_RAD, f"holding: drift {a['motion_after_hold_max_rad']:.2e} rad")
+    expect(sim_s["contacts"]["contact_steps"] == 0, "no contact")
+
+
+# ----- frame accounting for the flood case: an independent reading of the bus log -----
+
+def crc16(data):
+    crc = 0xFFFF
+    for b in data:
+        crc ^= b << 8
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x1021) & 0xFFFF if crc & 0x8000 else (crc << 1) & 0xFFFF
+    return crc
+
+
+def parse_candump(path):
+    """candump -L lines: (time) iface ID#DATA | ID##FDATA | ID#R."""
+    frames = []
+    for line in open(path):
+        parts = line.split()
+        if len(parts) < 3:
+            continue
+        ident, _, rest = parts[2].partition("#")
+        ext = len(ident) == 8
+        can_id = int(ident, 16)
+        if rest.startswith("#"):
+            flags = int(rest[1], 16)
+            frames.append(dict(id=can_id, ext=ext, fd=True, rtr=False, data=bytes.fromhex(rest[2:]), flags=flags))
+        elif rest.startswith("R"):
+            frames.append(dict(id=can_id, ext=ext, fd=False, rtr=True, data=b""))
+        else:
+            frames.append(dict(id=can_id, ext=ext, fd=False, rtr=False, data=bytes.fromhex(rest)))
+    return frames
+
+
+def frame_ok(f, base_id, fd, length, crc_at=None):
+    if f["ext"] or f["rtr"] or f["fd"] != fd or len(f["data"]) != length:
+        return False
+    if crc_at is not None:
+        d = f["data"]
+        ident = base_id & 0x7FF
+        if crc16(bytes([ident & 0xFF, ident >> 8]) + d[:crc_at]) != d[crc_at] | (d[crc_at + 1] << 8):
+            return False
+    if base_id == 0x080 and not fd:
+        return 1 <= f["data"][0] <= 240
+    return True
+
+
+FLOOD_COMMANDS = (20, 900)  # the floods run from the 20th to the 900th command of the right arm
+
+
+def start_floods():
+    return [
+        # random identifiers, lengths and payloads, CAN FD with bit-rate switch
+        subprocess.Popen(["cangen", "vcan0", "-f", "-b", "-I", "r", "-L", "r", "-D", "r", "-g", "2", "-i"]),
+        # every format (classic, FD, RTR, extended) on the right arm's command and state ids
+        subprocess.Popen(["cangen", "vcan0", "-m", "-I", "202", "-L", "r", "-D", "r", "-g", "10", "-i"]),
+        subprocess.Popen(["cangen", "vcan0", "-m", "-I", "182", "-L", "r", "-D", "r", "-g", "10", "-i"]),
+        # CAN FD frames on the SYNC identifier (classic only)
+        subprocess.Popen(["cangen", "vcan0", "-f", "-I", "080", "-L", "r", "-D", "r", "-g", "20", "-i"]),
+    ]
+
+
+def flood_and_flip(node, every):
+    """Watches the node's commands; between FLOOD_COMMANDS it runs the cangen floods and sends a
+    copy of every `every`-th command with one random bit flipped. The floods start only once both
+    programs are cycling and stop well before the end, so every bad frame reaches a listener."""
+    s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
+    s.setsockopt(socket.SOL_CAN_RAW, socket.CAN_RAW_FD_FRAMES, 1)
+    s.setsockopt(socket.SOL_CAN_RAW, socket.CAN_RAW_FILTER, struct.pack("=II", 0x200 + node, 0x7FF))
+    s.bind(("vcan0",))
+    rng = random.Random(2026)
+    floods, flipped, seen = [], 0, 0
+    deadline = time.time() + 300
+    while seen < FLOOD_COMMANDS[1] and time.time() < deadline:
+        r, _, _ = select.select([s], [], [], 0.5)
+        if not r:
+            continue
+        frame = bytearray(s.recv(72))
+        # only the controller's own commands count (FD, 32 bytes, standard id, valid CRC)
+        if len(frame) != 72 or frame[4] != 32 or struct.unpack("=I", frame[:4])[0] != 0x200 + node:
+            continue
+        payload = bytes(frame[8:40])
+        if crc16(bytes([(0x200 + node) & 0xFF, (0x200 + node) >> 8]) + payload[:30]) != payload[30] | (payload[31] << 8):
+            continue
+        seen += 1
+        if seen == FLOOD_COMMANDS[0]:
+            floods = start_floods()
+        if seen < FLOOD_COMMANDS[0] or seen % every:
+            continue
+        byte = rng.randrange(32)
+        frame[8 + byte] ^= 1 << rng.randrange(8)
+        s.send(bytes(frame))
+        flipped += 1
+    for p in floods:
+        p.terminate()
+        p.wait()
+    return flipped, seen
+
+
+def case_flood(args):
+    scenario = f"{args.scenarios}/pick_and_place_right.json"
+    log = f"{args.out}/flood_bus.log"
+    dump = subprocess.Popen(["candump", "-L", "-r", "4000000", "vcan0"], stdout=open(log, "w"))
+    time.sleep(0.3)
+    result = {}
+
+    def during(ctl):
+        result["flipped"], result["seen"] = flood_and_flip(2, 3)
+
+    sim_rc, ctl_rc, sim_s, ctl_s, _ = run_pair(args, scenario, "flood", during=during)
+    time.sleep(0.3)
+    dump.terminate()
+    dump.wait()
+    expect(sim_rc == 0 and ctl_rc == 0, f"both programs exit 0 (sim {sim_rc}, controller {ctl_rc})")
+    if not (sim_s and ctl_s):
+        return
+    check_motion(sim_s, ctl_s, expect_rejections=True)
+    expect(result.get("seen", 0) >= FLOOD_COMMANDS[1], f"the floods ran from command {FLOOD_COMMANDS[0]} to {FLOOD_COMMANDS[1]}; "
+           f"{result.get('flipped', 0)} bit-flipped copies of commands sent")
+    frames = parse_candump(log)
+    expect(sim_s["rx_overflow"] == 0 and ctl_s["rx_overflow"] == 0, "no frame lost in a receive queue")
+    # What each receiver should have rejected, read independently from the bus log.
+    for node in (1, 2):
+        bad_cmd = sum(1 for f in frames if f["id"] & 0x7FF == 0x200 + node and not frame_ok(f, 0x200 + node, True, 32, 30))
+        bad_sync = sum(1 for f in frames if f["id"] & 0x7FF == 0x080 and not frame_ok(f, 0x080, False, 1))
+        bad_nmt = sum(1 for f in frames if f["id"] & 0x7FF == 0x000 and not frame_ok(f, 0x000, False, 2))
+        a = next(x for x in sim_s["arms"] if x["node"] == node)
+        got_cmd = sum(a["command_rejected"].values()) + sum(a["command_refused"].values())
+        got_sync, got_nmt = sum(a["sync_rejected"].values()), sum(a["nmt_rejected"].values())
+        expect(got_cmd == bad_cmd, f"drive {node}: {got_cmd} commands rejected = {bad_cmd} bad ones on the bus {a['command_rejected']}")
+        expect(got_sync == bad_sync, f"drive {node}: {got_sync} SYNC rejected = {bad_sync} bad ones on the bus")
+        expect(got_nmt == bad_nmt, f"drive {node}: {got_nmt} NMT rejected = {bad_nmt} bad ones on the bus")
+        bad_state = sum(1 for f in frames if f["id"] & 0x7FF == 0x180 + node and not frame_ok(f, 0x180 + node, True, 48, 46))
+        bad_emcy = sum(1 for f in frames if f["id"] & 0x7FF == 0x080 + node and not frame_ok(f, 0x080 + node, False, 8))
+        bad_hb = sum(1 for f in frames if f["id"] & 0x7FF == 0x700 + node and not frame_ok(f, 0x700 + node, False, 1))
+        link = next(x for x in ctl_s["arms"] if x["node"] == node)
+        got = sum(link["rejected"].values())
+        expect(got == bad_state + bad_emcy + bad_hb,
+               f"controller, node {node}: {got} rejected = {bad_state} states + {bad_emcy} EMCY + {bad_hb} heartbeats bad on the bus {link['rejected']}")
+    total_bad = sum(a["rejected_total"] for a in sim_s["arms"]) + ctl_s["frames_rejected"]
+    print(f"        {len(frames)} frames on the bus, {total_bad} rejected and counted")
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("case", choices=["one_arm", "two_arms", "kill", "flood"])
+    p.add_argument("--build", required=True)
+    p.add_argument("--scenarios", required=True)
+    p.add_argument("--out", required=True)
+    args = p.parse_args()
+    os.makedirs(args.out, exist_ok=True)
+    print(f"HIL case {args.case}")
+    if args.case == "one_arm":
+        case_pick_and_place(args, "pick_and_place_right")
+    elif args.case == "two_arms":
+        case_pick_and_place(args, "pick_and_place_two_arms")
+    elif args.case == "kill":
+        case_kill(args)
+    elif args.case == "flood":
+        case_flood(args)
+    print(f"HIL case {args.case}: {'FAILED (' + str(len(failures)) + ')' if failures else 'passed'}")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
