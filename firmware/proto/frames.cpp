@@ -90,18 +90,20 @@ const char* to_string(DecodeStatus s) noexcept {
   return "?";
 }
 
-std::uint16_t frame_crc(std::uint32_t id, const std::uint8_t* data, int len) noexcept {
-  std::uint16_t crc = 0xFFFF;
-  auto feed = [&crc](std::uint8_t byte) {
-    crc = static_cast<std::uint16_t>(crc ^ (byte << 8U));
+std::uint16_t crc16_ccitt(const std::uint8_t* data, int len, std::uint16_t crc) noexcept {
+  for (int i = 0; i < len; ++i) {
+    crc = static_cast<std::uint16_t>(crc ^ (data[i] << 8U));
     for (int bit = 0; bit < 8; ++bit) {
       crc = (crc & 0x8000U) != 0U ? static_cast<std::uint16_t>((crc << 1U) ^ 0x1021U) : static_cast<std::uint16_t>(crc << 1U);
     }
-  };
-  feed(static_cast<std::uint8_t>(id & 0xFFU));
-  feed(static_cast<std::uint8_t>((id >> 8U) & 0x07U));
-  for (int i = 0; i < len && i < hal::kMaxCanPayload; ++i) feed(data[i]);
+  }
   return crc;
+}
+
+std::uint16_t frame_crc(std::uint32_t id, const std::uint8_t* data, int len) noexcept {
+  const std::uint8_t id_bytes[2] = {static_cast<std::uint8_t>(id & 0xFFU), static_cast<std::uint8_t>((id >> 8U) & 0x07U)};
+  const int n = len < 0 ? 0 : (len > hal::kMaxCanPayload ? hal::kMaxCanPayload : len);
+  return crc16_ccitt(data, n, crc16_ccitt(id_bytes, 2));
 }
 
 DecodeStatus check_sequence(const SequenceRule& rule, std::uint8_t seq) noexcept {

@@ -38,8 +38,10 @@ enum class EncodeStatus : std::uint8_t {
   kOutOfRange,  ///< the value does not fit the signal (or would hit a reserved value)
 };
 
-/// CRC-16/CCITT-FALSE (polynomial 0x1021, initial 0xFFFF, no reflection, no final xor) over the
-/// 11-bit identifier as two little-endian bytes, then `len` payload bytes.
+/// CRC-16/CCITT-FALSE: polynomial 0x1021, initial value `crc` (0xFFFF), no reflection, no final
+/// xor ("123456789" gives 0x29B1).
+[[nodiscard]] std::uint16_t crc16_ccitt(const std::uint8_t* data, int len, std::uint16_t crc = 0xFFFF) noexcept;
+/// The frames' CRC: over the 11-bit identifier as two little-endian bytes, then `len` payload bytes.
 [[nodiscard]] std::uint16_t frame_crc(std::uint32_t id, const std::uint8_t* data, int len) noexcept;
 
 /// Sequence acceptance: a frame is accepted when (seq - last) mod 256 is in [1, max_delta];
