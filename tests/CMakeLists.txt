@@ -105,6 +105,23 @@ if(TARGET cfk-run)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "cfk-run: error: .*cannot open file")
 endif()
 
+# --- The ODE simulator and hardware-in-the-loop over vcan (host only) ---------------------------
+if(TARGET cfk-sim)
+  cfk_gtest(test_ode_world LABEL sim SOURCES sim/test_ode_world.cpp LIBS cfk_ode_world)
+  # Each HIL case boots its own vcan0 (User-Mode Linux where the kernel has no CAN) and runs
+  # cfk-controller and cfk-sim as separate processes. Not under the sanitizers: the plain build is
+  # the one that meets the bus in lockstep, and ASan's shadow memory does not fit a UML guest.
+  if(NOT CFK_SANITIZE)
+    foreach(hil_case one_arm two_arms kill flood baseline_collides busload)
+      cfk_add_test(hil ${hil_case}
+        COMMAND ${PROJECT_SOURCE_DIR}/tools/vcan-run /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/hil/hil.py ${hil_case}
+                --build ${PROJECT_BINARY_DIR} --scenarios ${PROJECT_SOURCE_DIR}/host_sim/scenarios
+                --out ${CMAKE_CURRENT_BINARY_DIR}/hil)
+      set_tests_properties(${CFK_LAST_TEST} PROPERTIES TIMEOUT 600)
+    endforeach()
+  endif()
+endif()
+
 # --- Codegen (host only) ------------------------------------------------------------------------
 if(TARGET cfk-codegen)
   cfk_gtest(test_sha256 LABEL codegen SOURCES codegen/test_sha256.cpp LIBS cfk_codegen_lib)

@@ -5,7 +5,7 @@ kernel has no CAN). Each case checks what the simulator (ODE) and the controller
 table of the figures and exits non-zero on the first failed expectation.
 
     hil.py CASE --build DIR --scenarios DIR --out DIR
-    CASE: one_arm | two_arms | kill | flood | busload
+    CASE: one_arm | two_arms | kill | flood | baseline_collides | busload
 """
 import argparse
 import json
@@ -252,9 +252,61 @@ def case_flood(args):
     print(f"        {len(frames)} frames on the bus, {total_bad} rejected and counted")
 
 
+def case_baseline_collides(args):
+    """The same loop with avoidance off must collide: proves ODE's contacts reach the summary."""
+    scenario = f"{args.scenarios}/pick_and_place_two_arms.json"
+    sim_rc, ctl_rc, sim_s, ctl_s, _ = run_pair(args, scenario, "baseline", ctl_extra=("--planner", "none"))
+    expect(sim_rc == 0 and ctl_rc == 0, f"both programs exit 0 (sim {sim_rc}, controller {ctl_rc})")
+    if sim_s:
+        c = sim_s["contacts"]
+        expect(c["contact_steps"] > 0, f"without avoidance ODE reports contacts ({c['contact_steps']} steps, "
+               f"arm-arm {c['arm_arm']}, arm-obstacle {c['arm_obstacle']}, arm-body {c['arm_body']}, "
+               f"deepest {1000 * c['max_depth_m']:.0f} mm)")
+
+
+def canbusload_totals(path):
+    frames = bits = 0
+    for line in open(path).read().replace("\r", "\n").splitlines():
+        parts = line.split()
+        if len(parts) >= 4 and parts[0].startswith("vcan0@"):
+            frames += int(parts[1])
+            bits += int(parts[2])
+    return frames, bits
+
+
+def case_busload(args):
+    scenario = f"{args.scenarios}/pick_and_place_right.json"
+    log = f"{args.out}/busload_bus.log"
+    dump = subprocess.Popen(["candump", "-L", "-r", "4000000", "vcan0"], stdout=open(log, "w"))
+    meters = {mode: subprocess.Popen(["canbusload", "vcan0@1000000", *flags], stdout=open(f"{args.out}/canbusload_{mode}.txt", "w"))
+              for mode, flags in (("no_stuffing", ["-i"]), ("worst_case", []))}
+    time.sleep(0.5)
+    sim_rc, ctl_rc, sim_s, ctl_s, _ = run_pair(args, scenario, "busload")
+    time.sleep(2.5)  # canbusload reports once a second: let the last window close
+    for p in [dump, *meters.values()]:
+        p.send_signal(signal.SIGINT)
+        p.wait()
+    expect(sim_rc == 0 and ctl_rc == 0, f"both programs exit 0 (sim {sim_rc}, controller {ctl_rc})")
+    ours = json.loads(subprocess.run([f"{args.build}/hal/cfk-busload", log, "--rates", "100,1000"],
+                                     check=True, capture_output=True, text=True).stdout)
+    for mode in ("no_stuffing", "worst_case"):
+        frames, bits = canbusload_totals(f"{args.out}/canbusload_{mode}.txt")
+        expect(frames == ours["classic_frames"] and bits == round(ours["classic_bits"][mode]),
+               f"classic frames, {mode.replace('_', ' ')}: canbusload {frames} frames / {bits} bits = "
+               f"cfk-busload {ours['classic_frames']} / {ours['classic_bits'][mode]:.0f}")
+    print("        (Debian 12's canbusload counts classic frames only; the FD frames are cfk-busload's arithmetic)")
+    for mode in ("no_stuffing", "worst_case"):
+        m = ours[mode]
+        print(f"        {mode.replace('_', ' '):12s}: {m['cycle_us']:.1f} us of bus per cycle; load at 100 Hz "
+              f"{100 * m['load']['100_hz']:.1f} %, at 1 kHz {100 * m['load']['1000_hz']:.1f} % (1 Mbit/s, 5 Mbit/s data)")
+    expect(0.40 <= ours["no_stuffing"]["load"]["1000_hz"] <= 0.52,
+           f"two arms at 1 kHz: {100 * ours['no_stuffing']['load']['1000_hz']:.1f} % (DESIGN §4: about 46 %)")
+    json.dump(ours, open(f"{args.out}/busload.json", "w"), indent=2)
+
+
 def main():
     p = argparse.ArgumentParser()
-    p.add_argument("case", choices=["one_arm", "two_arms", "kill", "flood"])
+    p.add_argument("case", choices=["one_arm", "two_arms", "kill", "flood", "baseline_collides", "busload"])
     p.add_argument("--build", required=True)
     p.add_argument("--scenarios", required=True)
     p.add_argument("--out", required=True)
@@ -269,6 +321,10 @@ def main():
         case_kill(args)
     elif args.case == "flood":
         case_flood(args)
+    elif args.case == "baseline_collides":
+        case_baseline_collides(args)
+    elif args.case == "busload":
+        case_busload(args)
     print(f"HIL case {args.case}: {'FAILED (' + str(len(failures)) + ')' if failures else 'passed'}")
     return 1 if failures else 0
 

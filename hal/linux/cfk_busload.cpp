@@ -1,0 +1,134 @@
+// cfk-busload: bus load of a recorded cfk bus (candump -L log) by the codec's own frame-time
+// arithmetic (cfk::proto::frame_time_ns), per control cycle and at given rates.
+//
+//   cfk-busload LOG [--nominal BPS] [--data BPS] [--rates HZ,HZ,...]
+//
+// Cycle traffic (SYNC, commands, states, sphere broadcasts) is counted per SYNC; heartbeats, EMCY
+// and NMT are counted per second of the drives' clock (heartbeats every 100 ms per node). Prints
+// JSON: frame counts, bits, the per-cycle bus time and the load at each rate, with no stuffing
+// and with worst-case stuffing; and the classic frames' bit totals, which Debian 12's canbusload
+// (classic frames only) can check.
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "proto/frames.hpp"
+
+namespace {
+
+using namespace cfk;
+
+bool parse_line(const std::string& line, hal::CanFrame& f) {
+  std::istringstream in(line);
+  std::string stamp, iface, body;
+  if (!(in >> stamp >> iface >> body)) return false;
+  const auto hash = body.find('#');
+  if (hash == std::string::npos) return false;
+  const std::string id = body.substr(0, hash);
+  std::string rest = body.substr(hash + 1);
+  f = hal::CanFrame{};
+  f.id = static_cast<std::uint32_t>(std::stoul(id, nullptr, 16));
+  if (id.size() == 8) f.flags = static_cast<std::uint8_t>(f.flags | hal::kFrameExtended);
+  if (!rest.empty() && rest[0] == '#') {
+    const int flags = std::stoi(rest.substr(1, 1), nullptr, 16);
+    f.flags = static_cast<std::uint8_t>(f.flags | hal::kFrameFd | ((flags & 1) != 0 ? hal::kFrameBrs : 0));
+    rest = rest.substr(2);
+  } else if (!rest.empty() && rest[0] == 'R') {
+    f.flags = static_cast<std::uint8_t>(f.flags | hal::kFrameRtr);
+    f.len = rest.size() > 1 ? static_cast<std::uint8_t>(std::stoi(rest.substr(1))) : 0;
+    return true;
+  }
+  if (rest.size() % 2 != 0 || rest.size() > 128) return false;
+  f.len = static_cast<std::uint8_t>(rest.size() / 2);
+  for (std::size_t i = 0; i < f.len; ++i) f.data[i] = static_cast<std::uint8_t>(std::stoul(rest.substr(2 * i, 2), nullptr, 16));
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: cfk-busload LOG [--nominal BPS] [--data BPS] [--rates HZ,HZ,...]\n");
+    return 2;
+  }
+  double nominal = 1e6, data = 5e6;
+  std::vector<double> rates{100.0, 1000.0};
+  for (int i = 2; i + 1 < argc; i += 2) {
+    const std::string a = argv[i], v = argv[i + 1];
+    if (a == "--nominal") nominal = std::stod(v);
+    else if (a == "--data") data = std::stod(v);
+    else if (a == "--rates") {
+      rates.clear();
+      std::stringstream ss(v);
+      std::string r;
+      while (std::getline(ss, r, ',')) rates.push_back(std::stod(r));
+    } else {
+      std::fprintf(stderr, "cfk-busload: unknown option %s\n", a.c_str());
+      return 2;
+    }
+  }
+  std::ifstream in(argv[1]);
+  if (!in) {
+    std::fprintf(stderr, "cfk-busload: error: cannot open %s\n", argv[1]);
+    return 1;
+  }
+  long frames = 0, syncs = 0, heartbeats = 0, classic = 0, unparsed = 0;
+  double cycle_ns[2] = {0, 0}, periodic_ns[2] = {0, 0};
+  double classic_bits[2] = {0, 0};  // nominal-rate bits of the classic frames: no stuffing, worst case
+  std::vector<int> nodes_seen(proto::kMaxNodes + 1, 0);
+  std::string line;
+  while (std::getline(in, line)) {
+    hal::CanFrame f;
+    if (!parse_line(line, f)) {
+      unparsed += !line.empty();
+      continue;
+    }
+    ++frames;
+    const std::uint32_t id = f.id & 0x7FFU;
+    const bool periodic = id == proto::kNmtId || (id > proto::kEmcyBase && id <= proto::kEmcyBase + proto::kMaxNodes) ||
+                          (id > proto::kHeartbeatBase && id <= proto::kHeartbeatBase + proto::kMaxNodes);
+    if (id == proto::kSyncId) ++syncs;
+    if (id > proto::kHeartbeatBase && id <= proto::kHeartbeatBase + proto::kMaxNodes) {
+      ++heartbeats;
+      nodes_seen[id - proto::kHeartbeatBase] = 1;
+    }
+    for (int w = 0; w < 2; ++w) {
+      const double t = proto::frame_time_ns(f, nominal, data, w == 1);
+      (periodic ? periodic_ns : cycle_ns)[w] += t;
+      if ((f.flags & hal::kFrameFd) == 0U) classic_bits[w] += t * nominal / 1e9;
+    }
+    classic += (f.flags & hal::kFrameFd) == 0U;
+  }
+  if (syncs == 0) {
+    std::fprintf(stderr, "cfk-busload: error: no SYNC in %s: not a cfk bus log\n", argv[1]);
+    return 1;
+  }
+  int nodes = 0;
+  for (int n : nodes_seen) nodes += n;
+  // The drives' clock ran one period per SYNC; heartbeats come every 100 ms per node.
+  const double drive_seconds = nodes > 0 ? 0.1 * static_cast<double>(heartbeats) / nodes : 0.0;
+  nlohmann::json out;
+  out["log"] = argv[1];
+  out["nominal_bps"] = nominal;
+  out["data_bps"] = data;
+  out["frames"] = frames;
+  out["unparsed_lines"] = unparsed;
+  out["cycles"] = syncs;
+  out["classic_frames"] = classic;
+  out["classic_bits"] = {{"no_stuffing", classic_bits[0]}, {"worst_case", classic_bits[1]}};
+  const char* names[2] = {"no_stuffing", "worst_case"};
+  for (int w = 0; w < 2; ++w) {
+    const double per_cycle = cycle_ns[w] / static_cast<double>(syncs);
+    const double per_second = drive_seconds > 0.0 ? periodic_ns[w] / drive_seconds : 0.0;
+    nlohmann::json load = nlohmann::json::object();
+    for (double r : rates) load[std::to_string(static_cast<int>(r)) + "_hz"] = (per_cycle * r + per_second) / 1e9;
+    out[names[w]] = {{"cycle_us", per_cycle / 1e3}, {"periodic_us_per_s", per_second / 1e3}, {"load", load}};
+  }
+  std::printf("%s\n", out.dump(2).c_str());
+  return 0;
+}
