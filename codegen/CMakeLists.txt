@@ -17,8 +17,14 @@ set(CFK_CODEGEN_BAXTER_ARGS
   --arm left=base:left_gripper --arm right=base:right_gripper --spheres codegen/models/baxter.spheres
   CACHE INTERNAL "")
 
+# The DBC of the CAN protocol, from the codec's layout (firmware/proto/layout.hpp).
+add_executable(cfk-dbc src/dbc.cpp)
+target_include_directories(cfk-dbc PRIVATE ${PROJECT_SOURCE_DIR}/firmware)
+target_compile_options(cfk-dbc PRIVATE ${CFK_STRICT_WARNINGS})
+
 add_custom_target(regenerate
   COMMAND cfk-codegen ${CFK_CODEGEN_BAXTER_ARGS} --out firmware/generated/baxter_model.hpp
+  COMMAND cfk-dbc --out codegen/cfk.dbc
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-  COMMENT "Regenerating firmware/generated/baxter_model.hpp"
+  COMMENT "Regenerating firmware/generated/baxter_model.hpp and codegen/cfk.dbc"
   VERBATIM)

@@ -133,6 +133,12 @@ if(TARGET cfk-codegen)
             "-DARGS=${codegen_args}" -DCHECKED_IN=firmware/generated/baxter_model.hpp
             -P ${CMAKE_CURRENT_SOURCE_DIR}/codegen/check_up_to_date.cmake)
 
+  cfk_add_test(codegen cfk_dbc_up_to_date
+    COMMAND ${CMAKE_COMMAND} -DCODEGEN=$<TARGET_FILE:cfk-dbc> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+            -DOUT=${CMAKE_CURRENT_BINARY_DIR}/regenerated/cfk.dbc -DARGS= -DCHECKED_IN=codegen/cfk.dbc
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/codegen/check_up_to_date.cmake)
+  cfk_gtest(test_dbc LABEL codegen SOURCES codegen/test_dbc.cpp)
+
   set(bad_inputs
     "missing_file|cannot open file"
     "malformed_xml|not a valid URDF"

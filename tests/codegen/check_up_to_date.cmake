@@ -1,5 +1,6 @@
-# Regenerates the model header into the build tree and fails if it differs from the checked-in one.
+# Regenerates a generated file into the build tree and fails if it differs from the checked-in one.
 #   cmake -DCODEGEN=<exe> -DSOURCE_DIR=<repo> -DOUT=<file> -DARGS=<|-separated> -DCHECKED_IN=<rel path> -P ...
+# When ARGS has --urdf, the header must also carry that input's SHA-256.
 string(REPLACE "|" ";" ARGS "${ARGS}")
 get_filename_component(out_dir "${OUT}" DIRECTORY)
 file(MAKE_DIRECTORY "${out_dir}")
@@ -11,12 +12,16 @@ endif()
 execute_process(COMMAND "${CMAKE_COMMAND}" -E compare_files "${OUT}" "${SOURCE_DIR}/${CHECKED_IN}"
                 RESULT_VARIABLE differs)
 if(differs)
-  message(FATAL_ERROR "${CHECKED_IN} is out of date with its URDF: run "
+  message(FATAL_ERROR "${CHECKED_IN} is out of date with its source: run "
                       "`cmake --build --preset host --target regenerate` and commit the result")
 endif()
 
 # The hash in the header is the input's SHA-256, computed independently by CMake.
 list(FIND ARGS --urdf i)
+if(i EQUAL -1)
+  message(STATUS "${CHECKED_IN} is up to date")
+  return()
+endif()
 math(EXPR i "${i} + 1")
 list(GET ARGS ${i} urdf)
 file(SHA256 "${SOURCE_DIR}/${urdf}" expected)
