@@ -7,9 +7,14 @@ target_include_directories(cfk_scenario PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cfk_scenario PUBLIC cfk_firmware PRIVATE nlohmann_json::nlohmann_json)
 target_compile_options(cfk_scenario PRIVATE ${CFK_STRICT_WARNINGS})
 
+add_library(cfk_cycle_log STATIC run/cycle_log.cpp)
+target_include_directories(cfk_cycle_log PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cfk_cycle_log PUBLIC cfk_firmware)
+target_compile_options(cfk_cycle_log PRIVATE ${CFK_STRICT_WARNINGS})
+
 add_library(cfk_episode STATIC run/episode.cpp run/exact_clearance.cpp)
 target_include_directories(cfk_episode PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(cfk_episode PUBLIC cfk_scenario PRIVATE fcl)
+target_link_libraries(cfk_episode PUBLIC cfk_scenario PRIVATE fcl cfk_cycle_log)
 
 add_executable(cfk-run run/cfk_run.cpp)
 target_link_libraries(cfk-run PRIVATE cfk_episode)

@@ -4,8 +4,11 @@
 // period jitter, overruns, frames sent and rejected).
 //
 //   cfk-controller SCENARIO [--iface vcan0] [--mode lockstep|realtime] [--rate HZ] [--duration S]
-//                  [--planner cfk|paper|none] [--summary FILE] [--csv FILE] [--start-timeout S]
-//                  [--die-at-cycle N]
+//                  [--planner cfk|paper|none] [--summary FILE] [--csv FILE] [--geometry FILE]
+//                  [--start-timeout S] [--die-at-cycle N]
+//
+// --csv and --geometry write what tools/plot reads (the same files as cfk-run's; the clearance
+// column stays empty: the exact clearance is the simulator's to know).
 //
 // lockstep: after each SYNC, wait for every arm's next state (the simulator runs one period per
 //   SYNC), so a run is deterministic and as fast as the machine allows.
@@ -32,6 +35,7 @@
 #include "kinematics/kinematics.hpp"
 #include "linux/socketcan.hpp"
 #include "proto/link.hpp"
+#include "run/cycle_log.hpp"
 #include "scenario/scenario.hpp"
 
 namespace {
@@ -42,7 +46,8 @@ using nlohmann::json;
 int usage() {
   std::fprintf(stderr,
                "usage: cfk-controller SCENARIO [--iface vcan0] [--mode lockstep|realtime] [--rate HZ] [--duration S]\n"
-               "                      [--planner cfk|paper|none] [--summary FILE] [--csv FILE] [--start-timeout S]\n"
+               "                      [--planner cfk|paper|none] [--summary FILE] [--csv FILE] [--geometry FILE]\n"
+               "                      [--start-timeout S]\n"
                "                      [--die-at-cycle N]\n");
   return 2;
 }
@@ -67,22 +72,12 @@ json stats(std::vector<double> v) {
               {"p99", v[static_cast<std::size_t>(0.99 * static_cast<double>(v.size() - 1))]}, {"max", v.back()}};
 }
 
-const char* status_name(control::ArmStatus s) {
-  switch (s) {
-    case control::ArmStatus::kTracking: return "tracking";
-    case control::ArmStatus::kAvoiding: return "avoiding";
-    case control::ArmStatus::kUnsafe: return "unsafe";
-    case control::ArmStatus::kHolding: return "holding";
-    case control::ArmStatus::kInvalidInput: return "invalid_input";
-  }
-  return "?";
-}
 
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 2) return usage();
-  std::string scenario_path = argv[1], iface = "vcan0", mode = "lockstep", planner, summary_path, csv_path;
+  std::string scenario_path = argv[1], iface = "vcan0", mode = "lockstep", planner, summary_path, csv_path, geometry_path;
   double rate = 0.0, duration = -1.0, start_timeout = 10.0;
   long die_at_cycle = -1;
   for (int i = 2; i < argc; ++i) {
@@ -95,6 +90,7 @@ int main(int argc, char** argv) {
     else if (a == "--planner") planner = value();
     else if (a == "--summary") summary_path = value();
     else if (a == "--csv") csv_path = value();
+    else if (a == "--geometry") geometry_path = value();
     else if (a == "--start-timeout") start_timeout = std::atof(value().c_str());
     else if (a == "--die-at-cycle") die_at_cycle = std::atol(value().c_str());
     else return usage();
@@ -189,16 +185,17 @@ int main(int argc, char** argv) {
     bus->wait(20000000);
   }
 
-  std::FILE* csv = csv_path.empty() ? nullptr : std::fopen(csv_path.c_str(), "w");
-  if (csv) {
-    std::fprintf(csv, "t");
-    for (int a = 0; a < arms; ++a) {
-      for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",a%d_q%d", a, j);
-      for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",a%d_cmd%d", a, j);
-      std::fprintf(csv, ",a%d_status", a);
-    }
-    std::fprintf(csv, ",cycle_us\n");
+  std::FILE* csv_file = csv_path.empty() ? nullptr : std::fopen(csv_path.c_str(), "w");
+  std::FILE* geometry_file = geometry_path.empty() ? nullptr : std::fopen(geometry_path.c_str(), "w");
+  if ((!csv_path.empty() && !csv_file) || (!geometry_path.empty() && !geometry_file)) {
+    std::fprintf(stderr, "cfk-controller: error: cannot write %s\n", !csv_file ? csv_path.c_str() : geometry_path.c_str());
+    return 1;
   }
+  sim::CycleCsv csv(csv_file, arms, static_cast<int>(sc.obstacles.size()));
+  sim::GeometryCsv geometry(geometry_file);
+  const int geometry_every = std::max(1, static_cast<int>(std::lround(0.5 / dt)));
+  std::vector<JointVector> measured(static_cast<std::size_t>(arms));
+  std::vector<control::Obstacle> obstacles_now(sc.obstacles.size());
 
   auto inputs = std::make_unique<control::Inputs>();
   auto outputs = std::make_unique<control::Outputs>();
@@ -279,16 +276,10 @@ int main(int argc, char** argv) {
     no_buffer += bus->send(sync) == hal::BusStatus::kNoBuffer;
     if (k == die_at_cycle) std::raise(SIGKILL);
 
-    if (csv) {
-      std::fprintf(csv, "%.4f", t);
-      for (int a = 0; a < arms; ++a) {
-        const auto ua = static_cast<std::size_t>(a);
-        for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",%.6f", inputs->arms[ua].q_rad(j));
-        for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",%.6f", outputs->arms[ua].q_cmd_rad(j));
-        std::fprintf(csv, ",%s", status_name(outputs->arms[ua].status));
-      }
-      std::fprintf(csv, ",%.1f\n", cycle_us.back());
-    }
+    for (int a = 0; a < arms; ++a) measured[static_cast<std::size_t>(a)] = inputs->arms[static_cast<std::size_t>(a)].q_rad;
+    for (std::size_t o = 0; o < sc.obstacles.size(); ++o) obstacles_now[o] = inputs->obstacles[o];
+    csv.row(t, *controller, *inputs, *outputs, measured, obstacles_now, std::nan(""), cycle_us.back());
+    if (geometry_file && k % geometry_every == 0) geometry.snapshot(t, *controller, measured, obstacles_now);
 
     if (mode == "lockstep") {
       // Wait for every arm's state of the period the SYNC started.
@@ -312,7 +303,8 @@ int main(int argc, char** argv) {
     }
   }
   (void)send_nmt(proto::NmtCommand::kStop);
-  if (csv) std::fclose(csv);
+  if (csv_file) std::fclose(csv_file);
+  if (geometry_file) std::fclose(geometry_file);
 
   json out;
   out["scenario"] = sc.name;

@@ -7,6 +7,7 @@
 
 #include "generated/baxter_model.hpp"
 #include "ik/pose_error.hpp"
+#include "run/cycle_log.hpp"
 #include "run/exact_clearance.hpp"
 
 namespace cfk::sim {
@@ -17,17 +18,6 @@ using Clock = std::chrono::steady_clock;
 /// Tracking error counts only once an arm has tracked unobstructed for this long (s): right after
 /// an avoidance the arm is still catching up with its target.
 constexpr double kSteadyTracking_s = 1.0;
-
-const char* status_name(control::ArmStatus s) {
-  switch (s) {
-    case control::ArmStatus::kTracking: return "tracking";
-    case control::ArmStatus::kAvoiding: return "avoiding";
-    case control::ArmStatus::kUnsafe: return "unsafe";
-    case control::ArmStatus::kHolding: return "holding";
-    case control::ArmStatus::kInvalidInput: return "invalid_input";
-  }
-  return "?";
-}
 
 }  // namespace
 
@@ -75,21 +65,8 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
   std::vector<JointVector> q(static_cast<std::size_t>(arms)), qd(static_cast<std::size_t>(arms), JointVector::Zero());
   for (int a = 0; a < arms; ++a) q[static_cast<std::size_t>(a)] = tasks[static_cast<std::size_t>(a)]->initial_rad;
 
-  std::FILE* csv = files.csv;
-  if (csv) {
-    std::fprintf(csv, "t");
-    for (int a = 0; a < arms; ++a) {
-      for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",a%d_q%d", a, j);
-      std::fprintf(csv, ",a%d_target_x,a%d_target_y,a%d_target_z,a%d_tool_x,a%d_tool_y,a%d_tool_z,a%d_status,a%d_psi_min,a%d_pso_iterations",
-                   a, a, a, a, a, a, a, a, a);
-      for (int k = 0; k <= kMaxPsoIterations; ++k) std::fprintf(csv, ",a%d_psi_sum%d", a, k);
-    }
-    for (std::size_t o = 0; o < sc.obstacles.size(); ++o) std::fprintf(csv, ",o%zu_x,o%zu_y,o%zu_z,o%zu_r", o, o, o, o);
-    std::fprintf(csv, ",min_clearance,cycle_us\n");
-  }
-
-  std::FILE* geometry = files.geometry;
-  if (geometry) std::fprintf(geometry, "t,kind,arm,x1,y1,z1,x2,y2,z2,r\n");
+  CycleCsv csv(files.csv, arms, static_cast<int>(sc.obstacles.size()));
+  GeometryCsv geometry(files.geometry);
   const int geometry_every = std::max(1, static_cast<int>(0.5 / dt + 0.5));
 
   const int steps = static_cast<int>(sc.duration_s / dt + 0.5);
@@ -162,53 +139,8 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
     min_clearance = std::min(min_clearance, report.min_distance_m);
     exact_contact_cycles += report.contacts > 0;
 
-    if (geometry && (k + 1) % geometry_every == 0) {
-      for (int a = 0; a < arms; ++a) {
-        ArmData d;
-        forward_kinematics(models[static_cast<std::size_t>(a)], d, q[static_cast<std::size_t>(a)]);
-        const ArmTable& table = generated::kBaxter.arms[static_cast<std::size_t>(a % kArmsPerRobot)];
-        for (int b = 0; b < kNumJoints; ++b) {
-          const BodyTable& body = table.bodies[static_cast<std::size_t>(b)];
-          for (int p = 0; p < body.num_primitives; ++p) {
-            const PrimitiveTable& prim = body.primitives[static_cast<std::size_t>(p)];
-            if (prim.kind != PrimitiveKind::kCylinder) continue;
-            const Pose w = d.body[static_cast<std::size_t>(b)] * pose_from_table(prim.pose);
-            const Eigen::Vector3d e1 = w.p - 0.5 * prim.size_m[1] * w.R.col(2), e2 = w.p + 0.5 * prim.size_m[1] * w.R.col(2);
-            std::fprintf(geometry, "%.3f,cylinder,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f\n", t + dt, a, e1.x(), e1.y(), e1.z(), e2.x(),
-                         e2.y(), e2.z(), prim.size_m[0]);
-          }
-        }
-        for (const auto& sp : spheres[static_cast<std::size_t>(a)]) {
-          std::fprintf(geometry, "%.3f,sphere,%d,%.4f,%.4f,%.4f,,,,%.4f\n", t + dt, a, sp.center_m.x(), sp.center_m.y(),
-                       sp.center_m.z(), sp.radius_m);
-        }
-      }
-      for (const auto& o : truth) {
-        std::fprintf(geometry, "%.3f,obstacle,-1,%.4f,%.4f,%.4f,,,,%.4f\n", t + dt, o.center_m.x(), o.center_m.y(), o.center_m.z(),
-                     o.radius_m);
-      }
-    }
-    if (csv) {
-      std::fprintf(csv, "%.4f", t + dt);
-      for (int a = 0; a < arms; ++a) {
-        const auto& out = outputs->arms[static_cast<std::size_t>(a)];
-        for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",%.6f", q[static_cast<std::size_t>(a)](j));
-        ArmData d;
-        forward_kinematics(models[static_cast<std::size_t>(a)], d, q[static_cast<std::size_t>(a)]);
-        const auto& tgt = inputs->arms[static_cast<std::size_t>(a)].target.position_m;
-        std::fprintf(csv, ",%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%s,%.5g,%d", tgt.x(), tgt.y(), tgt.z(), d.tool.p.x(), d.tool.p.y(),
-                     d.tool.p.z(), status_name(out.status), out.diagnostics.psi_min_mps, out.diagnostics.pso_iterations);
-        for (int i = 0; i <= kMaxPsoIterations; ++i) {
-          if (i <= out.diagnostics.pso_iterations) {
-            std::fprintf(csv, ",%.5g", out.diagnostics.psi_sum[static_cast<std::size_t>(i)]);
-          } else {
-            std::fprintf(csv, ",");
-          }
-        }
-      }
-      for (const auto& o : truth) std::fprintf(csv, ",%.5f,%.5f,%.5f,%.4f", o.center_m.x(), o.center_m.y(), o.center_m.z(), o.radius_m);
-      std::fprintf(csv, ",%.5f,%.2f\n", report.min_distance_m, cycle_us.back());
-    }
+    if (files.geometry && (k + 1) % geometry_every == 0) geometry.snapshot(t + dt, *controller, q, truth);
+    csv.row(t + dt, *controller, *inputs, *outputs, q, truth, report.min_distance_m, cycle_us.back());
   }
 
   // Goal: every arm with a task ends within 1 cm and 0.05 rad of its final target.
