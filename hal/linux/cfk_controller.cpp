@@ -116,13 +116,11 @@ int main(int argc, char** argv) {
   const double dt = sc.parameters.period_s;
   const auto period_ns = static_cast<std::uint64_t>(std::llround(dt * 1e9));
 
-  control::Setup setup;
-  setup.num_robots = static_cast<int>(sc.robots.size());
-  for (std::size_t r = 0; r < sc.robots.size(); ++r) setup.robot_base[r] = sc.robots[r].base;
-  setup.parameters = sc.parameters;
-  auto controller = std::make_unique<control::Controller>();
-  if (controller->configure(setup) != control::SetupStatus::kOk) {
-    std::fprintf(stderr, "cfk-controller: error: %s: the controller refused the scenario's robots or parameters\n", sc.name.c_str());
+  std::unique_ptr<control::Controller> controller;
+  try {
+    controller = sim::make_controller(sc);
+  } catch (const sim::ScenarioError& e) {
+    std::fprintf(stderr, "cfk-controller: error: %s\n", e.what());
     return 1;
   }
   const int arms = controller->num_arms();
@@ -242,12 +240,7 @@ int main(int argc, char** argv) {
       in.target = ik::Target{target.p, Eigen::Quaterniond(target.R).normalized()};
     }
     inputs->num_obstacles = static_cast<int>(sc.obstacles.size());
-    for (std::size_t o = 0; o < sc.obstacles.size(); ++o) {
-      const auto& spec = sc.obstacles[o];
-      const Eigen::Vector3d p = spec.trajectory.position(t);
-      const Eigen::Vector3d before = spec.trajectory.position(t > dt ? t - dt : 0.0);
-      inputs->obstacles[o] = control::Obstacle{p, spec.radius_m, k == 0 ? Eigen::Vector3d::Zero() : Eigen::Vector3d((p - before) / dt)};
-    }
+    for (std::size_t o = 0; o < sc.obstacles.size(); ++o) inputs->obstacles[o] = sim::measured_obstacle(sc.obstacles[o], t, dt);
     const std::uint64_t c0 = now_ns();
     controller->step(*inputs, *outputs);
     cycle_us.push_back(1e-3 * static_cast<double>(now_ns() - c0));

@@ -35,14 +35,7 @@ std::string EpisodeSummary::json() const {
 }
 
 EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
-  control::Setup setup;
-  setup.num_robots = static_cast<int>(sc.robots.size());
-  for (std::size_t r = 0; r < sc.robots.size(); ++r) setup.robot_base[r] = sc.robots[r].base;
-  setup.parameters = sc.parameters;
-  auto controller = std::make_unique<control::Controller>();
-  if (controller->configure(setup) != control::SetupStatus::kOk) {
-    throw ScenarioError(sc.name + ": the controller refused the scenario's robots or parameters");
-  }
+  auto controller = make_controller(sc);
   const int arms = controller->num_arms();
   const double dt = sc.parameters.period_s;
   std::vector<ArmModel> models;
@@ -58,7 +51,9 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
       return d.tool;
     };
   };
-  const ExactClearance exact(setup.num_robots, setup.robot_base);
+  std::array<Pose, kMaxRobots> bases{};
+  for (std::size_t r = 0; r < sc.robots.size(); ++r) bases[r] = sc.robots[r].base;
+  const ExactClearance exact(static_cast<int>(sc.robots.size()), bases);
 
   auto inputs = std::make_unique<control::Inputs>();
   auto outputs = std::make_unique<control::Outputs>();
@@ -79,13 +74,7 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
     const double t = k * dt;
     inputs->num_obstacles = static_cast<int>(sc.obstacles.size());
     std::vector<control::Obstacle> truth;
-    for (std::size_t o = 0; o < sc.obstacles.size(); ++o) {
-      const auto& spec = sc.obstacles[o];
-      const Eigen::Vector3d now = spec.trajectory.position(t);
-      // Measured velocity: the backward difference a tracker would report.
-      const Eigen::Vector3d before = spec.trajectory.position(t > dt ? t - dt : 0.0);
-      inputs->obstacles[o] = control::Obstacle{now, spec.radius_m, k == 0 ? Eigen::Vector3d::Zero() : Eigen::Vector3d((now - before) / dt)};
-    }
+    for (std::size_t o = 0; o < sc.obstacles.size(); ++o) inputs->obstacles[o] = measured_obstacle(sc.obstacles[o], t, dt);
     for (int a = 0; a < arms; ++a) {
       auto& in = inputs->arms[static_cast<std::size_t>(a)];
       in.q_rad = q[static_cast<std::size_t>(a)];

@@ -287,6 +287,25 @@ Scenario load_scenario(const std::string& path) {
   return parse_scenario(text.str(), path);
 }
 
+std::unique_ptr<control::Controller> make_controller(const Scenario& sc) {
+  control::Setup setup;
+  setup.num_robots = static_cast<int>(sc.robots.size());
+  for (std::size_t r = 0; r < sc.robots.size() && r < kMaxRobots; ++r) setup.robot_base[r] = sc.robots[r].base;
+  setup.parameters = sc.parameters;
+  auto controller = std::make_unique<control::Controller>();
+  if (controller->configure(setup) != control::SetupStatus::kOk) {
+    throw ScenarioError(sc.name + ": the controller refused the scenario's robots or parameters");
+  }
+  return controller;
+}
+
+control::Obstacle measured_obstacle(const ObstacleSpec& spec, double t_s, double dt_s) {
+  const Eigen::Vector3d now = spec.trajectory.position(t_s);
+  if (t_s <= 0.0) return control::Obstacle{now, spec.radius_m, Eigen::Vector3d::Zero()};
+  const Eigen::Vector3d before = spec.trajectory.position(t_s > dt_s ? t_s - dt_s : 0.0);
+  return control::Obstacle{now, spec.radius_m, Eigen::Vector3d((now - before) / dt_s)};
+}
+
 ArmModel world_arm_model(const Scenario& scenario, int arm) {
   ArmModel m;
   if (make_arm_model(generated::kBaxter.arms[static_cast<std::size_t>(arm % kArmsPerRobot)], m) != ModelStatus::kOk) {

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -77,6 +78,14 @@ Scenario parse_scenario(const std::string& text, const std::string& name);
 
 /// Planner parameters for "cfk", "paper" or "none" on top of `p`; false for another name.
 bool apply_planner(const std::string& name, control::Parameters& p);
+
+/// The controller the scenario describes (its robots and planner parameters). Throws ScenarioError
+/// when the controller refuses them.
+std::unique_ptr<control::Controller> make_controller(const Scenario& scenario);
+
+/// Obstacle `spec` as a tracker would measure it at time t: its position, and its velocity as the
+/// backward difference over the control period dt (zero at t = 0).
+control::Obstacle measured_obstacle(const ObstacleSpec& spec, double t_s, double dt_s);
 
 /// Arm `arm` of the scenario (robot arm / 2, left 0 / right 1) with its robot's base folded into
 /// the mount, so that forward kinematics gives world-frame poses. Throws on a bad generated model.
