@@ -175,6 +175,9 @@ void DriveNode::check_watchdog(double now_s) noexcept {
     // Hold the last setpoint: the arm has been moving toward it, so nothing jumps.
     state_ = DriveState::kHold;
     hold_at(setpoint_.q_to);
+    // The command stream was lost: its sequence restarts with the next valid command (which must
+    // still lie within one period's travel of the held position).
+    sequence_.has_last = false;
     ++counters_.timeouts;
     emcy(EmcyCode::kCommandTimeout, 0, static_cast<std::uint32_t>(1000.0 * (now_s - last_valid_s_)));
   }

@@ -200,7 +200,7 @@ int main(int argc, char** argv) {
   std::vector<double> cycle_us, period_error_us, wake_latency_us;
   std::vector<int> status_count(5, 0);
   std::uint64_t overruns = 0, stale_cycles = 0, lockstep_timeouts = 0, no_buffer = 0, encode_failures = 0, commands_sent = 0;
-  std::uint64_t fault_cycles = 0;
+  std::uint64_t fault_cycles = 0, skipped_periods = 0;
   const int cycles = static_cast<int>(std::lround(duration / dt));
   const std::uint64_t state_timeout_ns = std::max<std::uint64_t>(2 * period_ns, 50000000ULL);
   std::uint64_t deadline = now_ns() + period_ns, last_wake = 0;
@@ -291,7 +291,13 @@ int main(int argc, char** argv) {
       deadline += period_ns;
       if (done > deadline) {
         ++overruns;
-        while (deadline < done) deadline += period_ns;  // skip the lost periods, keep the phase
+        // Skip the lost periods and keep the phase; the cycle number (scenario time, SYNC counter,
+        // sequence) counts them, so controller and drives agree on the time.
+        while (deadline < done) {
+          deadline += period_ns;
+          ++k;
+          ++skipped_periods;
+        }
       }
     }
   }
@@ -311,6 +317,7 @@ int main(int argc, char** argv) {
     out["period_error_us"] = stats(period_error_us);
     out["wake_latency_us"] = stats(wake_latency_us);
     out["overruns"] = overruns;
+    out["skipped_periods"] = skipped_periods;
   }
   out["commands_sent"] = commands_sent;
   out["no_buffer"] = no_buffer;

@@ -413,6 +413,11 @@ TEST_F(Drive, HoldsWhenCommandsStopForTheTimeout) {
   EXPECT_NEAR(t_ - 0.01 - last, 0.2, 1e-6) << "hold exactly at the timeout";
   EXPECT_DOUBLE_EQ(drive_.setpoint().q_to(0), q(0)) << "holds the last setpoint: no jump";
   EXPECT_EQ(drive_.counters().timeouts, 1U);
+  // The stream restarts: a command far ahead in sequence re-arms the drive, within one step.
+  seq_ = static_cast<std::uint8_t>(seq_ + 50);
+  EXPECT_EQ(command(q, kControlEnable), FrameUse::kAccepted);
+  sync();
+  EXPECT_EQ(drive_.state(), DriveState::kEnabled);
 }
 
 TEST_F(Drive, InvalidFramesDoNotFeedTheWatchdog) {
