@@ -25,6 +25,42 @@ cfk_add_symbol_check(firmware_links_no_allocator cfk_firmware)
 cfk_add_symbol_check(symbol_check_catches_canary cfk_nm_canary
   PASS_REGULAR_EXPRESSION "forbidden symbol.*malloc")
 
+# --- The golden workload on the Cortex-M7 image, under QEMU with -icount (deterministic) --------
+# The workload is recorded by the host preset (cfk-record-workload); build that first (tools/test does).
+set(CFK_HOST_BUILD_DIR "${PROJECT_SOURCE_DIR}/build/host" CACHE PATH "The host preset's build, for parity tests")
+if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
+  set(workload "${CFK_HOST_BUILD_DIR}/tests/golden_workload.bin")
+  if(EXISTS "${workload}")
+    add_executable(cfk-golden-m7 target/golden_workload.cpp ${CFK_M7_WORKLOAD_ASM})
+    target_compile_definitions(cfk-golden-m7 PRIVATE CFK_TARGET_M7)
+    set_source_files_properties(${CFK_M7_WORKLOAD_ASM} PROPERTIES
+      COMPILE_DEFINITIONS "CFK_WORKLOAD_FILE=\"${workload}\"" OBJECT_DEPENDS "${workload}")
+    target_compile_options(cfk-golden-m7 PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-fno-exceptions -fno-rtti -fno-threadsafe-statics>)
+    target_link_libraries(cfk-golden-m7 PRIVATE cfk_firmware)
+    cfk_m7_image(cfk-golden-m7)
+    set(qemu qemu-system-arm -machine mps2-an500 -cpu cortex-m7 -nographic -icount shift=0
+             -semihosting-config enable=on,target=native -kernel)
+    string(REPLACE ";" "|" qemu "${qemu}")
+    cfk_add_test(target golden_workload_m7
+      COMMAND ${CMAKE_COMMAND} "-DQEMU=${qemu}" -DIMAGE=$<TARGET_FILE:cfk-golden-m7>
+              -DOUT=${CMAKE_CURRENT_BINARY_DIR}/golden_m7.txt
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/target/check_golden_m7.cmake)
+    cfk_add_test(target golden_parity_with_host
+      COMMAND ${CMAKE_COMMAND} -DHOST_PROGRAM=${CFK_HOST_BUILD_DIR}/tests/cfk-golden-host -DWORKLOAD=${workload}
+              -DTARGET_OUTPUT=${CMAKE_CURRENT_BINARY_DIR}/golden_m7.txt
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/target/check_golden_parity.cmake)
+    set_tests_properties(${CFK_LAST_TEST} PROPERTIES DEPENDS cortex-m7/target.golden_workload_m7 SKIP_REGULAR_EXPRESSION "SKIPPED:")
+    cfk_add_test(target memory_budget
+      COMMAND ${PROJECT_SOURCE_DIR}/tools/size-report $<TARGET_FILE:cfk-golden-m7> --stack-from ${CMAKE_CURRENT_BINARY_DIR}/golden_m7.txt
+              --check)
+    set_tests_properties(${CFK_LAST_TEST} PROPERTIES DEPENDS cortex-m7/target.golden_workload_m7)
+  else()
+    cfk_add_test(target golden_workload_m7 COMMAND ${CMAKE_COMMAND} -E echo
+                 "skipped: no ${workload}; build the host preset first (tools/test does)")
+    set_tests_properties(${CFK_LAST_TEST} PROPERTIES SKIP_REGULAR_EXPRESSION "skipped:")
+  endif()
+endif()
+
 if(CFK_FIRMWARE_ONLY)
   return()
 endif()
@@ -69,14 +105,25 @@ set_tests_properties(${CFK_LAST_TEST} PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  S
 # --- Cross-target parity: the same IK results, bit for bit, as the host build -------------------
 add_executable(cfk-ik-digest target/ik_digest.cpp)
 target_link_libraries(cfk-ik-digest PRIVATE cfk_test_support)
+add_executable(cfk-golden-host target/golden_workload.cpp)
+target_link_libraries(cfk-golden-host PRIVATE cfk_firmware)
+if(TARGET cfk_episode)
+  add_executable(cfk-record-workload target/record_workload.cpp)
+  target_link_libraries(cfk-record-workload PRIVATE cfk_episode)
+  # 300 cycles of the two-arm pick and place from cycle 510, where the arms avoid the sphere.
+  add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/golden_workload.bin
+    COMMAND cfk-record-workload ${PROJECT_SOURCE_DIR}/host_sim/scenarios/pick_and_place_two_arms.json
+            ${CMAKE_CURRENT_BINARY_DIR}/golden_workload.bin --from 510 --cycles 300
+    DEPENDS cfk-record-workload ${PROJECT_SOURCE_DIR}/host_sim/scenarios/pick_and_place_two_arms.json VERBATIM)
+  add_custom_target(golden_workload ALL DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/golden_workload.bin)
+endif()
 if(CMAKE_CROSSCOMPILING)
-  set(CFK_HOST_BUILD_DIR "${PROJECT_SOURCE_DIR}/build/host" CACHE PATH "The host preset's build, for parity tests")
   string(REPLACE ";" "|" emulator "${CMAKE_CROSSCOMPILING_EMULATOR}")
   cfk_add_test(target ik_parity_with_host
     COMMAND ${CMAKE_COMMAND} -DHOST_PROGRAM=${CFK_HOST_BUILD_DIR}/tests/cfk-ik-digest
             "-DTARGET_COMMAND=${emulator}|$<TARGET_FILE:cfk-ik-digest>"
             -P ${CMAKE_CURRENT_SOURCE_DIR}/target/check_parity.cmake)
-  set_tests_properties(${CFK_LAST_TEST} PROPERTIES SKIP_RETURN_CODE 77)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES SKIP_RETURN_CODE 77 SKIP_REGULAR_EXPRESSION "SKIPPED:")
 endif()
 
 # --- Scenarios and the kinematic runner (host only) -------------------------------------------

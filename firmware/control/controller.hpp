@@ -117,12 +117,42 @@ struct WorldSphere {
 /// take the whole avoidance), an arm not yet planned moves at its measured velocity and takes
 /// half (ORCA's u/2) — joint handling of one controller's arms, in Gauss-Seidel order.
 ///
-/// Worst-case work of one cycle (every loop bounded at compile time):
-///   arms x [ N x T x (IK: ik_iterations x (1 + SqpSolver::kMaxLineSearch) FK)
-///            + N x T x (FK + spheres x neighbours velocity obstacles)
-///            + (cfk) kSafetyFilterSweeps x (1 + kMaxOrcaConstraints) projections ]
-/// with N <= kMaxParticles, T <= kMaxPsoIterations, spheres <= kMaxSpheresPerArm and neighbours
-/// <= kMaxArms x kMaxSpheresPerArm + kMaxObstacles + kMaxRobots x kMaxStaticSpheres.
+/// Worst-case work of one cycle, counted in its four kinds of unit operation (every loop is
+/// bounded at compile time; see worst_case_work for the formula):
+struct CycleWork {
+  long ik_iterations = 0;       ///< DLS or SQP iterations (each <= 1 + SqpSolver::kMaxLineSearch FK)
+  long fk = 0;                  ///< forward kinematics outside the IK
+  long velocity_obstacles = 0;  ///< sphere pairs tested (eq. 6-9)
+  long projections = 0;         ///< half-space or box projections of the cfk step filter
+};
+
+/// The formula: per arm, E = N (1 + T) + 1 candidate evaluations (N particles, then T PSO
+/// iterations of N, then the brake candidate), each one IK solve of at most `ik_iterations`
+/// iterations, one FK and spheres x neighbours velocity obstacles; the cfk planner adds the ORCA
+/// constraints (spheres x neighbours velocity obstacles and one FK) and, per particle step,
+/// kSafetyFilterSweeps x (1 + kMaxOrcaConstraints) projections; two FK per arm for the sphere
+/// states. neighbours = obstacles + static spheres + (arms - 1) x spheres. With the capacities
+/// (kMaxParticles, kMaxPsoIterations, kMaxIkIterations, kMaxSpheresPerArm, kMaxArms,
+/// kMaxObstacles, kMaxRobots x kMaxStaticSpheres) it bounds every configuration.
+[[nodiscard]] constexpr CycleWork worst_case_work(int arms, int particles, int pso_iterations, int ik_iterations,
+                                                  int spheres_per_arm, int obstacles, int static_spheres,
+                                                  bool cfk_planner) noexcept {
+  const long evaluations = static_cast<long>(particles) * (1 + pso_iterations) + 1;
+  const long neighbours = obstacles + static_spheres + static_cast<long>(arms - 1) * spheres_per_arm;
+  const long pairs = static_cast<long>(spheres_per_arm) * neighbours;
+  CycleWork w;
+  w.ik_iterations = arms * evaluations * ik_iterations;
+  w.fk = arms * (evaluations + 2 + (cfk_planner ? 1 : 0));
+  w.velocity_obstacles = arms * (evaluations + (cfk_planner ? 1 : 0)) * pairs;
+  w.projections = cfk_planner ? arms * (evaluations - 1) * kSafetyFilterSweeps * (1L + kMaxOrcaConstraints) : 0;
+  return w;
+}
+
+/// The bound over every configuration the capacities allow.
+inline constexpr CycleWork kMaxCycleWork =
+    worst_case_work(kMaxArms, kMaxParticles, kMaxPsoIterations, kMaxIkIterations, kMaxSpheresPerArm, kMaxObstacles,
+                    kMaxRobots * kMaxStaticSpheres, true);
+
 class Controller {
  public:
   [[nodiscard]] SetupStatus configure(const Setup& setup) noexcept;

@@ -83,6 +83,7 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
       in.has_target = !tasks[static_cast<std::size_t>(a)]->waypoints.empty();
       in.target = ik::Target{target.p, Eigen::Quaterniond(target.R).normalized()};
     }
+    if (files.on_inputs) files.on_inputs(k, *inputs);
     const auto t0 = Clock::now();
     controller->step(*inputs, *outputs);
     cycle_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());

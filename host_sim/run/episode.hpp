@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cstdio>
+#include <functional>
 #include <string>
 
 #include "scenario/scenario.hpp"
@@ -12,6 +13,8 @@ namespace cfk::sim {
 struct EpisodeFiles {
   std::FILE* csv = nullptr;       ///< every cycle: joints, targets, tool, status, psi, obstacles, clearance
   std::FILE* geometry = nullptr;  ///< every 0.5 s: cylinders, spheres, obstacles (3-D snapshots)
+  /// Called with every cycle's controller inputs just before the step (recording workloads).
+  std::function<void(int cycle, const control::Inputs& inputs)> on_inputs;
 };
 
 /// What an episode shows (cfk-run prints it as JSON).

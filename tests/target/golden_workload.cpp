@@ -1,0 +1,203 @@
+// The golden workload: a recorded stretch of the two-arm pick and place (controller inputs of
+// 300 cycles, workload_format.hpp) run through Controller::step, printing every cycle's
+// setpoints bit for bit and its cost. The same source runs on the host (cost 0, the workload read
+// from a file) and on the Cortex-M7 image under QEMU (cost in SysTick ticks, the workload linked
+// in); the parity test compares the setpoints, the timing test the costs.
+//
+// Output lines:
+//   calibrate INSTRUCTIONS TICKS        (M7) a loop of known length: instructions per tick
+//   unit ik_iteration|fk|vo|projection TICKS   (M7) measured unit costs (max over repeats)
+//   budget TICKS                        (M7) worst_case_work() of the workload x unit costs
+//   setpoints K <16 hex digits per double: q_cmd then qd_cmd, per arm>
+//   cost K TICKS
+//   summary cycles N max TICKS min TICKS stack BYTES
+
+#include <cstdio>
+#include <cstring>
+
+#include "collision/rvo.hpp"
+#include "collision/safety_filter.hpp"
+#include "control/controller.hpp"
+#include "generated/baxter_model.hpp"
+#include "workload_format.hpp"
+
+#if defined(CFK_TARGET_M7)
+#include "cortex_m7/board.hpp"
+extern "C" const std::uint8_t cfk_workload_begin[];
+extern "C" const std::uint8_t cfk_workload_end[];
+#else
+#include <fstream>
+#include <iterator>
+#include <vector>
+#endif
+
+namespace {
+
+using namespace cfk;
+
+std::uint64_t now() noexcept {
+#if defined(CFK_TARGET_M7)
+  return hal::m7::ticks();
+#else
+  return 0;
+#endif
+}
+
+void print_hex(double v) {
+  std::uint64_t bits = 0;
+  std::memcpy(&bits, &v, sizeof bits);
+  std::printf(" %016llx", static_cast<unsigned long long>(bits));
+}
+
+control::Controller g_controller;  // static storage: the cycle's state stays off the stack
+control::Inputs g_inputs;
+control::Outputs g_outputs;
+
+#if defined(CFK_TARGET_M7)
+/// Unit costs for the budget: the most expensive of a few repeats of each unit operation.
+struct UnitCosts {
+  std::uint64_t ik_iteration = 0, fk = 0, vo = 0, projection = 0;
+};
+
+UnitCosts measure_units() {
+  UnitCosts u;
+  ArmModel m;
+  if (make_arm_model(generated::kBaxter.arms[1], m) != ModelStatus::kOk) return u;
+  ArmData d;
+  JointVector q = joint_midpoint(m);
+  for (int r = 0; r < 8; ++r) {
+    q(r % kNumJoints) += 0.1;
+    std::uint64_t t0 = now();
+    forward_kinematics(m, d, q);
+    std::uint64_t t1 = now();
+    if (t1 - t0 > u.fk) u.fk = t1 - t0;
+    // An unreachable target spends the whole IK budget; the cost per iteration is the average.
+    ik::Options opt;
+    opt.max_iterations = 40;
+    const ik::Target far{Eigen::Vector3d(3.0 + r, 0.0, 0.0), Eigen::Quaterniond::Identity()};
+    t0 = now();
+    const ik::Result res = ik::solve(m, far, q, opt);
+    t1 = now();
+    if (res.iterations > 0 && (t1 - t0) / static_cast<std::uint64_t>(res.iterations) > u.ik_iteration) {
+      u.ik_iteration = (t1 - t0) / static_cast<std::uint64_t>(res.iterations);
+    }
+    t0 = now();
+    const VelocityObstacle vo = velocity_obstacle(Eigen::Vector3d(0.1 * r, 0, 0), 0.08, Eigen::Vector3d(0.5, 0.1, 0), 0.1,
+                                                  Eigen::Vector3d(-0.2, 0.05 * r, 0), 5.0, 0.01);
+    t1 = now();
+    (void)vo;
+    if (t1 - t0 > u.vo) u.vo = t1 - t0;
+    StepConstraint cs[kMaxOrcaConstraints];
+    for (int c = 0; c < kMaxOrcaConstraints; ++c) {
+      cs[c].row = JointVector::Constant(0.1 + 0.01 * c);
+      cs[c].row(c % kNumJoints) = -1.0;
+      cs[c].offset = -0.001 * (c + r);
+    }
+    t0 = now();
+    const JointVector step = project_step(JointVector::Constant(0.02), JointVector::Constant(-0.03), JointVector::Constant(0.03), cs,
+                                          kMaxOrcaConstraints);
+    t1 = now();
+    (void)step;
+    const std::uint64_t per = (t1 - t0) / static_cast<std::uint64_t>(kSafetyFilterSweeps * (1 + kMaxOrcaConstraints));
+    if (per > u.projection) u.projection = per;
+  }
+  return u;
+}
+
+/// Instructions per SysTick tick under -icount: time a loop of a known instruction count.
+void calibrate() {
+  constexpr std::uint32_t kLoops = 1000000;
+  const std::uint64_t t0 = now();
+  std::uint32_t n = kLoops;
+  __asm volatile("1: subs %0, %0, #1\n bne 1b" : "+r"(n) : : "cc");  // 2 instructions a loop
+  const std::uint64_t t1 = now();
+  std::printf("calibrate %lu %llu\n", static_cast<unsigned long>(2 * kLoops), static_cast<unsigned long long>(t1 - t0));
+}
+#endif
+
+int run(const std::uint8_t* data, std::size_t size) {
+  workload::Reader r(data, size);
+  workload::Header h;
+  control::Setup setup;
+  if (!workload::read_setup(r, h, setup)) {
+    std::printf("error: malformed workload (%u bytes)\n", static_cast<unsigned>(size));
+    return 1;
+  }
+  if (g_controller.configure(setup) != control::SetupStatus::kOk) {
+    std::printf("error: the controller refused the workload's setup\n");
+    return 1;
+  }
+  const int arms = g_controller.num_arms();
+#if defined(CFK_TARGET_M7)
+  calibrate();
+  const UnitCosts u = measure_units();
+  std::printf("unit ik_iteration %llu\nunit fk %llu\nunit vo %llu\nunit projection %llu\n",
+              static_cast<unsigned long long>(u.ik_iteration), static_cast<unsigned long long>(u.fk),
+              static_cast<unsigned long long>(u.vo), static_cast<unsigned long long>(u.projection));
+  const control::Parameters& p = setup.parameters;
+  const int spheres = p.spheres == control::SphereModel::kTight ? generated::kBaxterSpheresTight.num_arm_spheres[0]
+                                                                : generated::kBaxterSpheresPaper.num_arm_spheres[0];
+  const int statics = (p.spheres == control::SphereModel::kTight ? generated::kBaxterSpheresTight : generated::kBaxterSpheresPaper)
+                          .num_static_spheres * setup.num_robots;
+  const control::CycleWork w = control::worst_case_work(arms, p.particles, p.pso_iterations, p.ik_iterations, spheres,
+                                                        static_cast<int>(h.obstacles), statics, p.planner == control::Planner::kCfk);
+  const std::uint64_t budget = static_cast<std::uint64_t>(w.ik_iterations) * u.ik_iteration + static_cast<std::uint64_t>(w.fk) * u.fk +
+                               static_cast<std::uint64_t>(w.velocity_obstacles) * u.vo +
+                               static_cast<std::uint64_t>(w.projections) * u.projection;
+  std::printf("work ik_iterations %ld fk %ld vo %ld projections %ld\nbudget %llu\n", w.ik_iterations, w.fk,
+              w.velocity_obstacles, w.projections, static_cast<unsigned long long>(budget));
+#endif
+  std::uint64_t max_cost = 0, min_cost = ~std::uint64_t{0};
+  for (std::uint32_t k = 0; k < h.cycles; ++k) {
+    if (!workload::read_cycle(r, h, g_inputs)) {
+      std::printf("error: workload ends at cycle %lu of %lu\n", static_cast<unsigned long>(k), static_cast<unsigned long>(h.cycles));
+      return 1;
+    }
+    const std::uint64_t t0 = now();
+    g_controller.step(g_inputs, g_outputs);
+    const std::uint64_t cost = now() - t0;
+    if (cost > max_cost) max_cost = cost;
+    if (cost < min_cost) min_cost = cost;
+    std::printf("setpoints %lu", static_cast<unsigned long>(k));
+    for (int a = 0; a < arms; ++a) {
+      const auto& out = g_outputs.arms[static_cast<std::size_t>(a)];
+      for (int j = 0; j < kNumJoints; ++j) print_hex(out.q_cmd_rad(j));
+      for (int j = 0; j < kNumJoints; ++j) print_hex(out.qd_cmd_radps(j));
+    }
+    std::printf("\ncost %lu %llu\n", static_cast<unsigned long>(k), static_cast<unsigned long long>(cost));
+  }
+#if defined(CFK_TARGET_M7)
+  const std::size_t stack = hal::m7::stack_used_bytes();
+#else
+  const std::size_t stack = 0;
+#endif
+  std::printf("summary cycles %lu max %llu min %llu stack %lu\n", static_cast<unsigned long>(h.cycles),
+              static_cast<unsigned long long>(max_cost), static_cast<unsigned long long>(min_cost), static_cast<unsigned long>(stack));
+  return 0;
+}
+
+}  // namespace
+
+#if defined(CFK_TARGET_M7)
+int main() {
+  // newlib would malloc stdout's buffer on first use; this image has no heap (_sbrk traps).
+  static char stdout_buffer[512];
+  std::setvbuf(stdout, stdout_buffer, _IOLBF, sizeof stdout_buffer);
+  hal::m7::start_ticks();
+  return run(cfk_workload_begin, static_cast<std::size_t>(cfk_workload_end - cfk_workload_begin));
+}
+#else
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: cfk-golden-host WORKLOAD.bin\n");
+    return 2;
+  }
+  std::ifstream in(argv[1], std::ios::binary);
+  const std::vector<std::uint8_t> data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (data.empty()) {
+    std::fprintf(stderr, "cfk-golden-host: error: cannot read %s\n", argv[1]);
+    return 1;
+  }
+  return run(data.data(), data.size());
+}
+#endif
