@@ -34,6 +34,10 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
 endif()
 if(NOT CFK_FIRMWARE_ONLY AND NOT CMAKE_CROSSCOMPILING)
   add_subdirectory(codegen)
+endif()
+if(NOT CFK_FIRMWARE_ONLY)
+  # Linux targets (host and aarch64): the scenario reader and cfk-controller; the simulator,
+  # FCL and ODE only on the host (host_sim/CMakeLists.txt decides).
   add_subdirectory(host_sim)
   add_subdirectory(hal)
 endif()

@@ -1,6 +1,5 @@
 # Implementations of the firmware's HAL: SocketCAN and the Linux controller program. (The
 # Cortex-M7 port lives in hal/cortex_m7.)
-find_package(nlohmann_json 3 REQUIRED)
 
 add_library(cfk_socketcan STATIC linux/socketcan.cpp)
 target_include_directories(cfk_socketcan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -8,7 +7,7 @@ target_link_libraries(cfk_socketcan PUBLIC cfk_firmware)
 target_compile_options(cfk_socketcan PRIVATE ${CFK_STRICT_WARNINGS})
 
 add_executable(cfk-controller linux/cfk_controller.cpp)
-target_link_libraries(cfk-controller PRIVATE cfk_socketcan cfk_scenario cfk_cycle_log nlohmann_json::nlohmann_json)
+target_link_libraries(cfk-controller PRIVATE cfk_socketcan cfk_scenario cfk_cycle_log cfk_json)
 
 add_executable(cfk-busload linux/cfk_busload.cpp)
-target_link_libraries(cfk-busload PRIVATE cfk_firmware nlohmann_json::nlohmann_json)
+target_link_libraries(cfk-busload PRIVATE cfk_firmware cfk_json)

@@ -1,10 +1,23 @@
 # Host-side simulation: scenario files, the kinematic runner, and cfk-sim (ODE arms as CAN nodes). Host code: STL, exceptions and nlohmann-json are fine here.
-find_package(nlohmann_json 3 REQUIRED)
-find_package(fcl REQUIRED)
+# nlohmann-json is one architecture-independent header; a cross build must not put the host's
+# /usr/include on its include path, so it sees the header through a folder of its own.
+if(CMAKE_CROSSCOMPILING)
+  if(NOT EXISTS /usr/include/nlohmann/json.hpp)
+    message(FATAL_ERROR "nlohmann-json3-dev is missing (tools/setup installs it)")
+  endif()
+  file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/json-include)
+  file(CREATE_LINK /usr/include/nlohmann ${CMAKE_BINARY_DIR}/json-include/nlohmann SYMBOLIC)
+  add_library(cfk_json INTERFACE)
+  target_include_directories(cfk_json SYSTEM INTERFACE ${CMAKE_BINARY_DIR}/json-include)
+else()
+  find_package(nlohmann_json 3 REQUIRED)
+  add_library(cfk_json INTERFACE)
+  target_link_libraries(cfk_json INTERFACE nlohmann_json::nlohmann_json)
+endif()
 
 add_library(cfk_scenario STATIC scenario/scenario.cpp)
 target_include_directories(cfk_scenario PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(cfk_scenario PUBLIC cfk_firmware PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(cfk_scenario PUBLIC cfk_firmware PRIVATE cfk_json)
 target_compile_options(cfk_scenario PRIVATE ${CFK_STRICT_WARNINGS})
 
 add_library(cfk_cycle_log STATIC run/cycle_log.cpp)
@@ -12,6 +25,11 @@ target_include_directories(cfk_cycle_log PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cfk_cycle_log PUBLIC cfk_firmware)
 target_compile_options(cfk_cycle_log PRIVATE ${CFK_STRICT_WARNINGS})
 
+if(CMAKE_CROSSCOMPILING)
+  return()  # cross builds: the scenario reader and the CSV writers, for cfk-controller
+endif()
+
+find_package(fcl REQUIRED)
 add_library(cfk_episode STATIC run/episode.cpp run/exact_clearance.cpp)
 target_include_directories(cfk_episode PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cfk_episode PUBLIC cfk_scenario PRIVATE fcl cfk_cycle_log)
@@ -30,4 +48,4 @@ target_compile_definitions(cfk_ode_world PUBLIC dDOUBLE)
 target_link_libraries(cfk_ode_world PUBLIC cfk_scenario PkgConfig::ODE)
 
 add_executable(cfk-sim sim/cfk_sim.cpp)
-target_link_libraries(cfk-sim PRIVATE cfk_ode_world cfk_socketcan nlohmann_json::nlohmann_json)
+target_link_libraries(cfk-sim PRIVATE cfk_ode_world cfk_socketcan cfk_json)

@@ -152,6 +152,16 @@ if(TARGET cfk-run)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "cfk-run: error: .*cannot open file")
 endif()
 
+# --- cfk-controller's start-up errors (host and aarch64, the latter through qemu-aarch64) --------
+if(TARGET cfk-controller)
+  cfk_add_test(hal controller_rejects_a_missing_scenario COMMAND cfk-controller ${CMAKE_CURRENT_SOURCE_DIR}/scenario/does-not-exist.json)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "cfk-controller: error: .*cannot open file")
+  cfk_add_test(hal controller_names_a_missing_bus
+    COMMAND cfk-controller ${PROJECT_SOURCE_DIR}/host_sim/scenarios/pick_and_place_right.json --iface nosuchcan0)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES
+    PASS_REGULAR_EXPRESSION "cfk-controller: error: (socket\\(PF_CAN\\): .*tools/vcan-run|no CAN interface 'nosuchcan0')")
+endif()
+
 # --- The ODE simulator and hardware-in-the-loop over vcan (host only) ---------------------------
 if(TARGET cfk-sim)
   cfk_gtest(test_ode_world LABEL sim SOURCES sim/test_ode_world.cpp LIBS cfk_ode_world)

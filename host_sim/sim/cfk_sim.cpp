@@ -2,13 +2,14 @@
 // SocketCAN bus. Writes a JSON summary (contacts, goals, servo tracking, every frame counter).
 //
 //   cfk-sim SCENARIO [--iface vcan0] [--mode lockstep|realtime] [--duration S] [--timeout S]
-//           [--sync-grace S] [--summary FILE] [--csv FILE] [--physics-dt S]
+//           [--sync-grace S] [--summary FILE] [--csv FILE] [--physics-dt S] [--start-timeout S]
 //
 // lockstep: one period of physics per SYNC (deterministic). When no SYNC comes for --sync-grace
 //   seconds of wall time (the controller is gone), the drives' clocks run on by themselves, one
 //   period per period of wall time, so their watchdogs can act.
 // realtime: one period of physics per period of wall time; commands apply at the next SYNC.
-// The run ends when every node has been stopped by NMT, or at --duration of simulated time.
+// The run ends when every node has been stopped by NMT, or at --duration of simulated time; in
+// lockstep it gives up when no SYNC comes within --start-timeout seconds (default 60) of starting.
 
 #include <algorithm>
 #include <cmath>
@@ -35,7 +36,7 @@ using nlohmann::json;
 int usage() {
   std::fprintf(stderr,
                "usage: cfk-sim SCENARIO [--iface vcan0] [--mode lockstep|realtime] [--duration S] [--timeout S]\n"
-               "               [--sync-grace S] [--summary FILE] [--csv FILE] [--physics-dt S]\n");
+               "               [--sync-grace S] [--summary FILE] [--csv FILE] [--physics-dt S] [--start-timeout S]\n");
   return 2;
 }
 
@@ -83,7 +84,7 @@ struct ArmRecord {
 int main(int argc, char** argv) {
   if (argc < 2) return usage();
   std::string scenario_path = argv[1], iface = "vcan0", mode = "lockstep", summary_path, csv_path;
-  double duration = -1.0, timeout = 0.2, grace = 0.5, physics_dt = 0.001;
+  double duration = -1.0, timeout = 0.2, grace = 0.5, physics_dt = 0.001, start_timeout = 60.0;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
@@ -93,6 +94,7 @@ int main(int argc, char** argv) {
     else if (a == "--timeout") timeout = std::atof(value().c_str());
     else if (a == "--sync-grace") grace = std::atof(value().c_str());
     else if (a == "--physics-dt") physics_dt = std::atof(value().c_str());
+    else if (a == "--start-timeout") start_timeout = std::atof(value().c_str());
     else if (a == "--summary") summary_path = value();
     else if (a == "--csv") csv_path = value();
     else return usage();
@@ -164,7 +166,8 @@ int main(int argc, char** argv) {
 
   double t = 0.0;
   int periods = 0, sync_periods = 0, free_run_periods = 0;
-  double last_progress_wall = wall_s(), next_tick_wall = wall_s() + period;
+  const double started_wall = wall_s();
+  double last_progress_wall = started_wall, next_tick_wall = started_wall + period;
   bool stopped = false;
   while (t < duration - 1e-9 && !stopped) {
     bool sync = false;
@@ -188,6 +191,11 @@ int main(int argc, char** argv) {
     }
     if (nmt) report_all(t);  // a state frame on every NMT change, so the controller sees the drives at once
     const double now = wall_s();
+    if (mode == "lockstep" && sync_periods == 0 && now - started_wall > start_timeout) {
+      std::fprintf(stderr, "cfk-sim: error: no SYNC within %.0f s of starting (is cfk-controller running on %s?)\n", start_timeout,
+                   iface.c_str());
+      return 1;
+    }
     // Lockstep time starts with the first SYNC; only then do the drives' clocks run on alone.
     const bool free_run = mode == "lockstep" ? (!sync && sync_periods > 0 && now >= last_progress_wall + grace) : now >= next_tick_wall;
     if (!sync && !free_run) {
