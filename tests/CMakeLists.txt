@@ -29,18 +29,23 @@ cfk_add_symbol_check(symbol_check_catches_canary cfk_nm_canary
 # The workload is recorded by the host preset (cfk-record-workload); build that first (tools/test does).
 set(CFK_HOST_BUILD_DIR "${PROJECT_SOURCE_DIR}/build/host" CACHE PATH "The host preset's build, for parity tests")
 if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
+  # cfk_m7_workload_image(<target> <workload.bin>): the golden-workload program with <workload.bin>
+  # linked into flash.
+  function(cfk_m7_workload_image target workload_file)
+    add_executable(${target} ${ARGN} target/golden_workload.cpp ${CFK_M7_WORKLOAD_ASM})
+    target_compile_definitions(${target} PRIVATE CFK_TARGET_M7 "CFK_WORKLOAD_FILE=\"${workload_file}\"")
+    target_compile_options(${target} PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-fno-exceptions -fno-rtti -fno-threadsafe-statics>)
+    target_link_libraries(${target} PRIVATE cfk_firmware)
+    cfk_m7_image(${target})
+  endfunction()
+  set(qemu qemu-system-arm -machine mps2-an500 -cpu cortex-m7 -nographic -icount shift=0
+           -semihosting-config enable=on,target=native -kernel)
+  string(REPLACE ";" "|" qemu "${qemu}")
+
   set(workload "${CFK_HOST_BUILD_DIR}/tests/golden_workload.bin")
   if(EXISTS "${workload}")
-    add_executable(cfk-golden-m7 target/golden_workload.cpp ${CFK_M7_WORKLOAD_ASM})
-    target_compile_definitions(cfk-golden-m7 PRIVATE CFK_TARGET_M7)
-    set_source_files_properties(${CFK_M7_WORKLOAD_ASM} PROPERTIES
-      COMPILE_DEFINITIONS "CFK_WORKLOAD_FILE=\"${workload}\"" OBJECT_DEPENDS "${workload}")
-    target_compile_options(cfk-golden-m7 PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-fno-exceptions -fno-rtti -fno-threadsafe-statics>)
-    target_link_libraries(cfk-golden-m7 PRIVATE cfk_firmware)
-    cfk_m7_image(cfk-golden-m7)
-    set(qemu qemu-system-arm -machine mps2-an500 -cpu cortex-m7 -nographic -icount shift=0
-             -semihosting-config enable=on,target=native -kernel)
-    string(REPLACE ";" "|" qemu "${qemu}")
+    cfk_m7_workload_image(cfk-golden-m7 "${workload}")
+    set_source_files_properties(${CFK_M7_WORKLOAD_ASM} PROPERTIES OBJECT_DEPENDS "${workload}")
     cfk_add_test(target golden_workload_m7
       COMMAND ${CMAKE_COMMAND} "-DQEMU=${qemu}" -DIMAGE=$<TARGET_FILE:cfk-golden-m7>
               -DOUT=${CMAKE_CURRENT_BINARY_DIR}/golden_m7.txt
@@ -58,6 +63,18 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
     cfk_add_test(target golden_workload_m7 COMMAND ${CMAKE_COMMAND} -E echo
                  "skipped: no ${workload}; build the host preset first (tools/test does)")
     set_tests_properties(${CFK_LAST_TEST} PROPERTIES SKIP_REGULAR_EXPRESSION "skipped:")
+  endif()
+  # tools/bench cycles: one image per recorded Table I workload, built only on request.
+  file(GLOB bench_workloads "${CFK_HOST_BUILD_DIR}/tests/workloads/*.bin")
+  set(bench_images "")
+  foreach(w IN LISTS bench_workloads)
+    get_filename_component(name "${w}" NAME_WE)
+    cfk_m7_workload_image(cfk-cycles-${name}-m7 "${w}" EXCLUDE_FROM_ALL)
+    target_compile_definitions(cfk-cycles-${name}-m7 PRIVATE CFK_QUIET_SETPOINTS)
+    list(APPEND bench_images cfk-cycles-${name}-m7)
+  endforeach()
+  if(bench_images)
+    add_custom_target(bench_images DEPENDS ${bench_images})
   endif()
 endif()
 
@@ -116,6 +133,26 @@ if(TARGET cfk_episode)
             ${CMAKE_CURRENT_BINARY_DIR}/golden_workload.bin --from 510 --cycles 300
     DEPENDS cfk-record-workload ${PROJECT_SOURCE_DIR}/host_sim/scenarios/pick_and_place_two_arms.json VERBATIM)
   add_custom_target(golden_workload ALL DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/golden_workload.bin)
+  # tools/bench cycles: every Table I environment recorded whole, and the replay under callgrind.
+  set(bench_workloads "")
+  foreach(name 1arm_1obstacle 2arms 2arms_1obstacle 2arms_2obstacles 2arms_3obstacles 2baxters 3baxters)
+    foreach(planner paper cfk)
+      set(out ${CMAKE_CURRENT_BINARY_DIR}/workloads/table1_${name}-${planner}.bin)
+      add_custom_command(OUTPUT ${out}
+        COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/workloads
+        COMMAND cfk-record-workload ${PROJECT_SOURCE_DIR}/host_sim/scenarios/table1_${name}.json ${out} --from 0 --cycles 0
+                --planner ${planner}
+        DEPENDS cfk-record-workload ${PROJECT_SOURCE_DIR}/host_sim/scenarios/table1_${name}.json VERBATIM)
+      list(APPEND bench_workloads ${out})
+    endforeach()
+  endforeach()
+  add_custom_target(bench_workloads DEPENDS ${bench_workloads})
+  find_path(CFK_CALLGRIND_INCLUDE valgrind/callgrind.h)
+  if(CFK_CALLGRIND_INCLUDE)
+    add_executable(cfk-cycle-count EXCLUDE_FROM_ALL target/golden_workload.cpp)
+    target_compile_definitions(cfk-cycle-count PRIVATE CFK_CALLGRIND CFK_QUIET_SETPOINTS)
+    target_link_libraries(cfk-cycle-count PRIVATE cfk_firmware)
+  endif()
 endif()
 if(CMAKE_CROSSCOMPILING)
   string(REPLACE ";" "|" emulator "${CMAKE_CROSSCOMPILING_EMULATOR}")

@@ -2,7 +2,7 @@
 // SocketCAN bus. Writes a JSON summary (contacts, goals, servo tracking, every frame counter).
 //
 //   cfk-sim SCENARIO [--iface vcan0] [--mode lockstep|realtime] [--duration S] [--timeout S]
-//           [--sync-grace S] [--summary FILE] [--csv FILE] [--physics-dt S] [--start-timeout S]
+//           [--sync-grace S] [--summary FILE] [--csv FILE] [--physics-dt S] [--start-timeout S] [--rate HZ]
 //
 // lockstep: one period of physics per SYNC (deterministic). When no SYNC comes for --sync-grace
 //   seconds of wall time (the controller is gone), the drives' clocks run on by themselves, one
@@ -36,7 +36,7 @@ using nlohmann::json;
 int usage() {
   std::fprintf(stderr,
                "usage: cfk-sim SCENARIO [--iface vcan0] [--mode lockstep|realtime] [--duration S] [--timeout S]\n"
-               "               [--sync-grace S] [--summary FILE] [--csv FILE] [--physics-dt S] [--start-timeout S]\n");
+               "               [--sync-grace S] [--summary FILE] [--csv FILE] [--physics-dt S] [--start-timeout S] [--rate HZ]\n");
   return 2;
 }
 
@@ -84,7 +84,7 @@ struct ArmRecord {
 int main(int argc, char** argv) {
   if (argc < 2) return usage();
   std::string scenario_path = argv[1], iface = "vcan0", mode = "lockstep", summary_path, csv_path;
-  double duration = -1.0, timeout = 0.2, grace = 0.5, physics_dt = 0.001, start_timeout = 60.0;
+  double duration = -1.0, timeout = 0.2, grace = 0.5, physics_dt = 0.001, start_timeout = 60.0, rate = 0.0;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
@@ -95,6 +95,7 @@ int main(int argc, char** argv) {
     else if (a == "--sync-grace") grace = std::atof(value().c_str());
     else if (a == "--physics-dt") physics_dt = std::atof(value().c_str());
     else if (a == "--start-timeout") start_timeout = std::atof(value().c_str());
+    else if (a == "--rate") rate = std::atof(value().c_str());
     else if (a == "--summary") summary_path = value();
     else if (a == "--csv") csv_path = value();
     else return usage();
@@ -108,6 +109,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cfk-sim: error: %s\n", e.what());
     return 1;
   }
+  if (rate > 0.0) sc.parameters.period_s = 1.0 / rate;  // as cfk-controller --rate
   const double period = sc.parameters.period_s;
   if (duration <= 0.0) duration = sc.duration_s + 1.0;
 

@@ -2,13 +2,14 @@
 // 300 cycles, workload_format.hpp) run through Controller::step, printing every cycle's
 // setpoints bit for bit and its cost. The same source runs on the host (cost 0, the workload read
 // from a file) and on the Cortex-M7 image under QEMU (cost in SysTick ticks, the workload linked
-// in); the parity test compares the setpoints, the timing test the costs.
+// in); the parity test compares the setpoints, the timing test the costs. Built with CFK_CALLGRIND
+// it brackets each step with callgrind's client requests (tools/bench cycles).
 //
 // Output lines:
 //   calibrate INSTRUCTIONS TICKS        (M7) a loop of known length: instructions per tick
 //   unit ik_iteration|fk|vo|projection TICKS   (M7) measured unit costs (max over repeats)
 //   budget TICKS                        (M7) worst_case_work() of the workload x unit costs
-//   setpoints K <16 hex digits per double: q_cmd then qd_cmd, per arm>
+//   setpoints K <16 hex digits per double: q_cmd then qd_cmd, per arm>   (not with CFK_QUIET_SETPOINTS)
 //   cost K TICKS
 //   summary cycles N max TICKS min TICKS stack BYTES
 
@@ -29,6 +30,9 @@ extern "C" const std::uint8_t cfk_workload_end[];
 #include <fstream>
 #include <iterator>
 #include <vector>
+#endif
+#if defined(CFK_CALLGRIND)
+#include <valgrind/callgrind.h>
 #endif
 
 namespace {
@@ -154,17 +158,27 @@ int run(const std::uint8_t* data, std::size_t size) {
       return 1;
     }
     const std::uint64_t t0 = now();
+#if defined(CFK_CALLGRIND)
+    CALLGRIND_TOGGLE_COLLECT;  // count exactly the step: one dump per cycle
     g_controller.step(g_inputs, g_outputs);
+    CALLGRIND_TOGGLE_COLLECT;
+    CALLGRIND_DUMP_STATS;
+#else
+    g_controller.step(g_inputs, g_outputs);
+#endif
     const std::uint64_t cost = now() - t0;
     if (cost > max_cost) max_cost = cost;
     if (cost < min_cost) min_cost = cost;
+#if !defined(CFK_QUIET_SETPOINTS)
     std::printf("setpoints %lu", static_cast<unsigned long>(k));
     for (int a = 0; a < arms; ++a) {
       const auto& out = g_outputs.arms[static_cast<std::size_t>(a)];
       for (int j = 0; j < kNumJoints; ++j) print_hex(out.q_cmd_rad(j));
       for (int j = 0; j < kNumJoints; ++j) print_hex(out.qd_cmd_radps(j));
     }
-    std::printf("\ncost %lu %llu\n", static_cast<unsigned long>(k), static_cast<unsigned long long>(cost));
+    std::printf("\n");
+#endif
+    std::printf("cost %lu %llu\n", static_cast<unsigned long>(k), static_cast<unsigned long long>(cost));
   }
 #if defined(CFK_TARGET_M7)
   const std::size_t stack = hal::m7::stack_used_bytes();

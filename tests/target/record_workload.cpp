@@ -2,7 +2,8 @@
 // the controller setup and the inputs of cycles [FROM, FROM + N) in the golden-workload format
 // (workload_format.hpp), for the Cortex-M7 image and its host twin.
 //
-//   cfk-record-workload SCENARIO OUT --from FROM --cycles N
+//   cfk-record-workload SCENARIO OUT --from FROM --cycles N [--planner cfk|paper|none]
+//   (N = 0: to the end of the scenario)
 
 #include <cstdio>
 #include <cstring>
@@ -39,9 +40,11 @@ int main(int argc, char** argv) {
     return 2;
   }
   int from = 0, cycles = 200;
+  std::string planner;
   for (int i = 3; i + 1 < argc; i += 2) {
     if (std::strcmp(argv[i], "--from") == 0) from = std::atoi(argv[i + 1]);
     else if (std::strcmp(argv[i], "--cycles") == 0) cycles = std::atoi(argv[i + 1]);
+    else if (std::strcmp(argv[i], "--planner") == 0) planner = argv[i + 1];
   }
   sim::Scenario sc;
   try {
@@ -50,7 +53,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cfk-record-workload: error: %s\n", e.what());
     return 1;
   }
+  if (!planner.empty() && !sim::apply_planner(planner, sc.parameters)) {
+    std::fprintf(stderr, "cfk-record-workload: error: --planner must be cfk, paper or none\n");
+    return 1;
+  }
   const control::Parameters& p = sc.parameters;
+  if (cycles <= 0) cycles = static_cast<int>(sc.duration_s / p.period_s + 0.5) - from;
   Writer w;
   w.u32(workload::kMagic);
   w.u32(workload::kVersion);
