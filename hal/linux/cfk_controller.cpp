@@ -276,7 +276,7 @@ int main(int argc, char** argv) {
 
     if (mode == "lockstep") {
       // Wait for every arm's state of the period the SYNC started.
-      const std::uint64_t give_up = now_ns() + 1000000000ULL;
+      const std::uint64_t give_up = now_ns() + 5000000000ULL;  // a failure detector, not a deadline
       for (;;) {
         drain();
         bool all = true;

@@ -5,7 +5,7 @@
 //           [--sync-grace S] [--summary FILE] [--csv FILE] [--physics-dt S] [--start-timeout S] [--rate HZ]
 //
 // lockstep: one period of physics per SYNC (deterministic). When no SYNC comes for --sync-grace
-//   seconds of wall time (the controller is gone), the drives' clocks run on by themselves, one
+//   seconds of wall time (default 2; the controller is gone), the drives' clocks run on by themselves, one
 //   period per period of wall time, so their watchdogs can act.
 // realtime: one period of physics per period of wall time; commands apply at the next SYNC.
 // The run ends when every node has been stopped by NMT, or at --duration of simulated time; in
@@ -84,7 +84,7 @@ struct ArmRecord {
 int main(int argc, char** argv) {
   if (argc < 2) return usage();
   std::string scenario_path = argv[1], iface = "vcan0", mode = "lockstep", summary_path, csv_path;
-  double duration = -1.0, timeout = 0.2, grace = 0.5, physics_dt = 0.001, start_timeout = 60.0, rate = 0.0;
+  double duration = -1.0, timeout = 0.2, grace = 2.0, physics_dt = 0.001, start_timeout = 60.0, rate = 0.0;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
