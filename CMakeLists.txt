@@ -8,6 +8,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(CFK_FIRMWARE_ONLY "Build only the firmware core and its target checks (bare-metal)" OFF)
 option(CFK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CFK_FUZZ "Build only the libFuzzer targets (clang), everything instrumented with ASan and UBSan" OFF)
 set(CFK_PRESET "host" CACHE STRING "Name of the configure preset; prefixes test names and labels them")
 
 # Eigen is header-only; cross builds use the host's copy (fixed-size, no allocation).
@@ -15,6 +16,10 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE PATHS /usr/share/eigen3/cmake)
 
 if(CFK_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(CFK_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -26,6 +31,10 @@ add_compile_definitions(EIGEN_DONT_VECTORIZE)
 
 # Strict warnings for the project's own code (not for tests' third-party headers).
 set(CFK_STRICT_WARNINGS -Wall -Wextra -Wshadow -Wconversion -Wdouble-promotion -Werror)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  # clang's -Wconversion also means -Wsign-conversion, which GCC's (the project's compilers) does not.
+  list(APPEND CFK_STRICT_WARNINGS -Wno-sign-conversion)
+endif()
 
 add_subdirectory(firmware)
 if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
@@ -39,8 +48,14 @@ if(NOT CFK_FIRMWARE_ONLY)
   # Linux targets (host and aarch64): the scenario reader and cfk-controller; the simulator,
   # FCL and ODE only on the host (host_sim/CMakeLists.txt decides).
   add_subdirectory(host_sim)
-  add_subdirectory(hal)
+  if(NOT CFK_FUZZ)
+    add_subdirectory(hal)
+  endif()
 endif()
 
 enable_testing()
-add_subdirectory(tests)
+if(CFK_FUZZ)
+  add_subdirectory(tests/fuzz)
+else()
+  add_subdirectory(tests)
+endif()

@@ -25,8 +25,8 @@ target_include_directories(cfk_cycle_log PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cfk_cycle_log PUBLIC cfk_firmware)
 target_compile_options(cfk_cycle_log PRIVATE ${CFK_STRICT_WARNINGS})
 
-if(CMAKE_CROSSCOMPILING)
-  return()  # cross builds: the scenario reader and the CSV writers, for cfk-controller
+if(CMAKE_CROSSCOMPILING OR CFK_FUZZ)
+  return()  # cross builds: the scenario reader and the CSV writers, for cfk-controller; fuzzing: the reader
 endif()
 
 find_package(fcl REQUIRED)

@@ -209,7 +209,12 @@ Robot extract_robot(const std::string& urdf_path, const std::string& robot_name,
   if (!file) throw InputError(urdf_path + ": cannot open file");
   std::ostringstream text;
   text << file.rdbuf();
-  const auto model = urdf::parseURDF(text.str());
+  return extract_robot_text(text.str(), urdf_path, robot_name, arms);
+}
+
+Robot extract_robot_text(const std::string& text, const std::string& urdf_path, const std::string& robot_name,
+                         const std::vector<ArmSpec>& arms) {
+  const auto model = urdf::parseURDF(text);
   if (!model) {
     throw InputError(urdf_path + ": not a valid URDF (malformed XML or missing elements; "
                      "urdfdom's message is above)");

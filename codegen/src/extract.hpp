@@ -72,5 +72,8 @@ struct Robot {
 /// message that names the file, link or joint at fault.
 Robot extract_robot(const std::string& urdf_path, const std::string& robot_name,
                     const std::vector<ArmSpec>& arms);
+/// The same on URDF text; `urdf_path` only names it in messages.
+Robot extract_robot_text(const std::string& text, const std::string& urdf_path, const std::string& robot_name,
+                         const std::vector<ArmSpec>& arms);
 
 }  // namespace cfk::codegen

@@ -91,13 +91,12 @@ const char* to_string(DecodeStatus s) noexcept {
 }
 
 std::uint16_t crc16_ccitt(const std::uint8_t* data, int len, std::uint16_t crc) noexcept {
+  unsigned c = crc;
   for (int i = 0; i < len; ++i) {
-    crc = static_cast<std::uint16_t>(crc ^ (data[i] << 8U));
-    for (int bit = 0; bit < 8; ++bit) {
-      crc = (crc & 0x8000U) != 0U ? static_cast<std::uint16_t>((crc << 1U) ^ 0x1021U) : static_cast<std::uint16_t>(crc << 1U);
-    }
+    c ^= static_cast<unsigned>(data[i]) << 8U;
+    for (int bit = 0; bit < 8; ++bit) c = (c & 0x8000U) != 0U ? ((c << 1U) ^ 0x1021U) & 0xFFFFU : (c << 1U) & 0xFFFFU;
   }
-  return crc;
+  return static_cast<std::uint16_t>(c);
 }
 
 std::uint16_t frame_crc(std::uint32_t id, const std::uint8_t* data, int len) noexcept {

@@ -208,7 +208,7 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
   Json root;
   try {
     root = Json::parse(text);
-  } catch (const Json::parse_error& e) {
+  } catch (const Json::exception& e) {  // parse errors, and numbers beyond double (found by fuzzing)
     throw ScenarioError(file + ": not valid JSON: " + e.what());
   }
   const Field f(root, "", file);

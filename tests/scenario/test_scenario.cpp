@@ -74,6 +74,13 @@ TEST(Scenario, BadFieldsAreNamed) {
   expect_error(with(R"("xyz": [1, 0, 0])", R"("xyz": [1, 0, "a"])"), "robots[0].base.xyz[2]", "must be a number");
 }
 
+// Regressions found by fuzzing (tests/fuzz): each input is refused with a ScenarioError.
+TEST(Scenario, FuzzFindingsAreClearErrors) {
+  // A number beyond double: nlohmann throws out_of_range (406), which used to escape the parser.
+  expect_error("1111111e111111111111111111111111111111111111111111111111111111111{\n  \"na", "", "not valid JSON");
+  expect_error(with(R"("duration": 2.0)", R"("duration": 1e999)"), "", "not valid JSON");
+}
+
 TEST(Scenario, MissingFileIsAClearError) {
   try {
     load_scenario("/nonexistent/scenario.json");

@@ -1,0 +1,24 @@
+# libFuzzer targets (the `fuzz` preset: clang 14, ASan + UBSan on everything). Each ctest runs its
+# target for CFK_FUZZ_SECONDS on a scratch corpus seeded from the checked-in corpus (and, for the
+# parsers, from the project's own scenario and URDF files); tools/fuzz TARGET SECONDS runs longer.
+set(CFK_FUZZ_SECONDS 20 CACHE STRING "Seconds each fuzz target runs in ctest")
+
+function(cfk_fuzz_target name)
+  cmake_parse_arguments(F "" "" "SOURCES;LIBS;SEEDS" ${ARGN})
+  add_executable(cfk-fuzz-${name} ${F_SOURCES})
+  target_link_libraries(cfk-fuzz-${name} PRIVATE ${F_LIBS})
+  target_link_options(cfk-fuzz-${name} PRIVATE -fsanitize=fuzzer)
+  set(scratch ${CMAKE_CURRENT_BINARY_DIR}/corpus/${name})
+  set(full "${CFK_PRESET}/fuzz.${name}")
+  add_test(NAME ${full}
+    COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
+            ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh $<TARGET_FILE:cfk-fuzz-${name}> ${CFK_FUZZ_SECONDS} ${scratch} ${F_SEEDS})
+  set_tests_properties(${full} PROPERTIES LABELS "fuzz;${CFK_PRESET}" TIMEOUT 600)
+endfunction()
+
+cfk_fuzz_target(frames SOURCES fuzz_frames.cpp LIBS cfk_firmware SEEDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/frames)
+cfk_fuzz_target(drive SOURCES fuzz_drive.cpp LIBS cfk_firmware SEEDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/drive)
+cfk_fuzz_target(scenario SOURCES fuzz_scenario.cpp LIBS cfk_scenario
+  SEEDS ${PROJECT_SOURCE_DIR}/host_sim/scenarios ${CMAKE_CURRENT_SOURCE_DIR}/corpus/scenario)
+cfk_fuzz_target(urdf SOURCES fuzz_urdf.cpp LIBS cfk_codegen_lib
+  SEEDS ${PROJECT_SOURCE_DIR}/codegen/models ${CMAKE_CURRENT_SOURCE_DIR}/corpus/urdf)

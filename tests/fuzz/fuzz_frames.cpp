@@ -1,0 +1,84 @@
+// libFuzzer target: any bytes as a CAN frame through every decoder. Invariants: no crash or UB
+// (ASan/UBSan), a decoder that accepts leaves values within the signal's limits, and an accepted
+// command or state re-encodes to exactly the same bytes.
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+
+#include "generated/baxter_model.hpp"
+#include "proto/frames.hpp"
+
+using namespace cfk;
+using namespace cfk::proto;
+
+namespace {
+
+const ArmModel& model() {
+  static ArmModel m = [] {
+    ArmModel x;
+    if (make_arm_model(generated::kBaxter.arms[1], x) != ModelStatus::kOk) std::abort();
+    return x;
+  }();
+  return m;
+}
+
+void require(bool ok) {
+  if (!ok) std::abort();
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size < 5) return 0;
+  CanFrame f;
+  // Bytes 0-1: identifier (a few ids of ours are made likely), 2: flags, 3: length, 4: sequence rule.
+  const std::uint16_t raw_id = static_cast<std::uint16_t>(data[0] | (data[1] << 8));
+  static const std::uint32_t kOurs[] = {kNmtId, kSyncId, kCommandBase + 2, kStateBase + 2, kEmcyBase + 2, kHeartbeatBase + 2, kSphereBase + 1};
+  f.id = (raw_id & 0x8000U) != 0U ? kOurs[raw_id % 7] : (raw_id & 0x7FFU);
+  f.flags = static_cast<std::uint8_t>(data[2] & 0x1FU);
+  f.len = static_cast<std::uint8_t>(data[3] % (hal::kMaxCanPayload + 1));
+  SequenceRule rule{(data[4] & 1U) != 0U, static_cast<std::uint8_t>(data[4] >> 1U), 3};
+  const std::size_t n = size - 5 < hal::kMaxCanPayload ? size - 5 : hal::kMaxCanPayload;
+  std::memcpy(f.data.data(), data + 5, n);
+  // A valid CRC now and then, so the checks after it are reached.
+  if ((data[2] & 0x80U) != 0U && f.len >= 2) {
+    const std::uint16_t crc = frame_crc(f.id, f.data.data(), f.len - 2);
+    f.data[static_cast<std::size_t>(f.len - 2)] = static_cast<std::uint8_t>(crc & 0xFFU);
+    f.data[static_cast<std::size_t>(f.len - 1)] = static_cast<std::uint8_t>(crc >> 8U);
+  }
+
+  const JointCounts cmd_limits = joint_counts(model(), 0.0, 1.0);
+  ArmCommand c;
+  if (decode_command(f, 2, cmd_limits, rule, c) == DecodeStatus::kOk) {
+    for (int j = 0; j < kNumJoints; ++j) {
+      require(std::isfinite(c.position_rad(j)) && c.position_rad(j) >= model().lower_rad(j) - kPositionLsb_rad &&
+              c.position_rad(j) <= model().upper_rad(j) + kPositionLsb_rad);
+      require(std::fabs(c.velocity_radps(j)) <= model().velocity_limit_radps(j) + kVelocityLsb_radps);
+    }
+    CanFrame again;
+    require(encode_command(2, c, again) == EncodeStatus::kOk);
+    require(std::memcmp(again.data.data(), f.data.data(), kCommandLen) == 0);
+  }
+  ArmState s;
+  if (decode_state(f, 2, joint_counts(model(), 0.02, 1.5), rule, s) == DecodeStatus::kOk) {
+    CanFrame again;
+    require(encode_state(2, s, again) == EncodeStatus::kOk);
+    require(std::memcmp(again.data.data(), f.data.data(), kStateLen) == 0);
+  }
+  SphereFrame sp;
+  if (decode_sphere_frame(f, 1, rule, sp) == DecodeStatus::kOk) {
+    require(sp.num_spheres >= 1 && sp.num_spheres <= kSpheresPerFrame && sp.fragment < sp.fragment_count);
+    for (int i = 0; i < sp.num_spheres; ++i) require(sp.spheres[static_cast<std::size_t>(i)].radius_m > 0.0);
+  }
+  Emcy e;
+  (void)decode_emcy(f, 2, e);
+  NmtState h;
+  (void)decode_heartbeat(f, 2, h);
+  Nmt nmt;
+  if (decode_nmt(f, nmt) == DecodeStatus::kOk) require(nmt.node <= kMaxNodes);
+  std::uint8_t counter = 0;
+  if (decode_sync(f, counter) == DecodeStatus::kOk) require(counter >= 1 && counter <= kSyncCounterMax);
+  (void)frame_time_ns(f, 1e6, 5e6, (data[2] & 0x40U) != 0U);
+  return 0;
+}
