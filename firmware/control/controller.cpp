@@ -11,9 +11,8 @@ namespace {
 
 /// Added to a particle's fitness per unit of pose error when its IK did not converge.
 constexpr double kIkFailurePenalty = 100.0;
-/// Obstacles beyond these are refused as measurement errors (kInvalidInput).
-constexpr double kMaxObstacleRadius_m = 2.0;
-constexpr double kMaxObstacleSpeed_mps = 10.0;
+/// A target this much beyond the arm's reach (m) is refused as out of the workspace.
+constexpr double kReachMargin_m = 0.01;
 /// Speed margin (m/s) added to a sphere's measured speed when culling ORCA pairs by R_m.
 constexpr double kConstraintSpeedMargin_mps = 1.0;
 
@@ -48,6 +47,12 @@ SetupStatus Controller::configure(const Setup& setup) noexcept {
         return SetupStatus::kBadModel;
       }
       model.mount = base * model.mount;
+      // Reach: the shoulder (joint 0's origin) to the tool can be no longer than the chain's links.
+      const auto ua = static_cast<unsigned>(kArmsPerRobot * r + side);
+      shoulder_[ua] = (model.mount * model.origin[0]).p;
+      double reach = model.tool.p.norm();
+      for (int k = 1; k < kNumJoints; ++k) reach += model.origin[static_cast<unsigned>(k)].p.norm();
+      reach_m_[ua] = reach;
     }
     for (int s = 0; s < spheres_->num_static_spheres; ++s) {
       const SphereTable& t = spheres_->static_spheres[static_cast<unsigned>(s)];
@@ -342,6 +347,17 @@ void Controller::plan_arm(int arm, const Inputs& inputs, ArmOutput& out) noexcep
   last_qd_[ua] = out.qd_cmd_radps;
 }
 
+InputFault Controller::target_fault(int arm, const ik::Target& target) const noexcept {
+  if (!ik::valid_target(target)) return InputFault::kBadTarget;
+  const auto ua = static_cast<unsigned>(arm);
+  if ((target.position_m - shoulder_[ua]).norm() > reach_m_[ua] + kReachMargin_m) return InputFault::kTargetOutOfReach;
+  for (int s = 0; s < num_statics_; ++s) {
+    const WorldSphere& w = statics_[static_cast<unsigned>(s)];
+    if ((target.position_m - w.center_m).norm() < w.radius_m) return InputFault::kTargetInStaticBody;
+  }
+  return InputFault::kNone;
+}
+
 void Controller::step(const Inputs& inputs, Outputs& outputs) noexcept {
   if (!configured_) {
     for (auto& arm : outputs.arms) arm = ArmOutput{};
@@ -349,12 +365,17 @@ void Controller::step(const Inputs& inputs, Outputs& outputs) noexcept {
   }
   ++cycle_;
   const Parameters& p = setup_.parameters;
-  bool obstacles_valid = inputs.num_obstacles >= 0 && inputs.num_obstacles <= kMaxObstacles;
-  for (int o = 0; obstacles_valid && o < inputs.num_obstacles; ++o) {
+  InputFault obstacle_fault = inputs.num_obstacles >= 0 && inputs.num_obstacles <= kMaxObstacles ? InputFault::kNone
+                                                                                                   : InputFault::kBadObstacleCount;
+  for (int o = 0; obstacle_fault == InputFault::kNone && o < inputs.num_obstacles; ++o) {
     const Obstacle& ob = inputs.obstacles[static_cast<unsigned>(o)];
-    obstacles_valid = ob.center_m.allFinite() && ob.velocity_mps.allFinite() && std::isfinite(ob.radius_m) &&
-                      ob.radius_m > 0.0 && ob.radius_m <= kMaxObstacleRadius_m &&
-                      ob.velocity_mps.norm() <= kMaxObstacleSpeed_mps;
+    if (!ob.center_m.allFinite() || !ob.velocity_mps.allFinite() || !std::isfinite(ob.radius_m)) {
+      obstacle_fault = InputFault::kObstacleNonFinite;
+    } else if (!(ob.radius_m > 0.0 && ob.radius_m <= kMaxObstacleRadius_m)) {
+      obstacle_fault = InputFault::kObstacleRadius;
+    } else if (ob.velocity_mps.norm() > kMaxObstacleSpeed_mps) {
+      obstacle_fault = InputFault::kObstacleSpeed;
+    }
   }
 
   // Every arm's spheres now: positions from the measured joints, velocities J_m qd.
@@ -393,11 +414,16 @@ void Controller::step(const Inputs& inputs, Outputs& outputs) noexcept {
       out.qd_cmd_radps.setZero();
       out.status = ArmStatus::kInvalidInput;
       out.diagnostics = ArmDiagnostics{};
+      out.diagnostics.input_fault = InputFault::kNonFiniteJoints;
       last_qd_[ua].setZero();
       continue;
     }
-    if (!obstacles_valid || (in.has_target && !ik::valid_target(in.target))) {
+    const InputFault fault = obstacle_fault != InputFault::kNone ? obstacle_fault
+                             : in.has_target                     ? target_fault(a, in.target)
+                                                                 : InputFault::kNone;
+    if (fault != InputFault::kNone) {
       hold_arm(a, current_q_[ua], ArmStatus::kInvalidInput, out);
+      out.diagnostics.input_fault = fault;
     } else if (!in.has_target) {
       hold_arm(a, current_q_[ua], ArmStatus::kHolding, out);
     } else {
@@ -405,6 +431,7 @@ void Controller::step(const Inputs& inputs, Outputs& outputs) noexcept {
     }
     if (!out.q_cmd_rad.allFinite() || !out.qd_cmd_radps.allFinite()) {
       hold_arm(a, current_q_[ua], ArmStatus::kInvalidInput, out);
+      out.diagnostics.input_fault = InputFault::kNonFiniteOutput;
     }
     last_q_cmd_[ua] = out.q_cmd_rad;
     last_q_cmd_valid_[ua] = true;

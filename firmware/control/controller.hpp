@@ -83,7 +83,26 @@ enum class ArmStatus : std::uint8_t {
   kInvalidInput,  ///< non-finite joints, a bad target, or an obstacle with a bad radius: holds
 };
 
+/// Why an arm is kInvalidInput (kNone otherwise): one reason per kind of bad input.
+enum class InputFault : std::uint8_t {
+  kNone,
+  kNonFiniteJoints,     ///< measured joints or velocities NaN/Inf: the last command is repeated at rest
+  kBadTarget,           ///< NaN/Inf position, non-unit or non-finite orientation
+  kTargetOutOfReach,    ///< further from the shoulder than the arm can reach
+  kTargetInStaticBody,  ///< inside a sphere of a robot's torso, pedestal or head
+  kBadObstacleCount,    ///< num_obstacles outside 0..kMaxObstacles
+  kObstacleNonFinite,   ///< an obstacle's centre, radius or velocity NaN/Inf
+  kObstacleRadius,      ///< radius <= 0 or > kMaxObstacleRadius_m
+  kObstacleSpeed,       ///< speed > kMaxObstacleSpeed_mps
+  kNonFiniteOutput,     ///< the planner produced a non-finite step (never observed): holds
+};
+
+/// Limits beyond which an obstacle report is taken for a sensor fault, not a body.
+inline constexpr double kMaxObstacleRadius_m = 2.0;
+inline constexpr double kMaxObstacleSpeed_mps = 10.0;
+
 struct ArmDiagnostics {
+  InputFault input_fault = InputFault::kNone;
   double psi_min_mps = 0.0;     ///< smallest psi of the chosen step over all pairs examined
   int violations = 0;           ///< pairs with psi < epsilon for the chosen step
   int pairs = 0;                ///< pairs examined (after the neighbour region R_m)
@@ -184,6 +203,7 @@ class Controller {
                 const JointVector& q_ik, const JointVector& q_step, Candidate& c) const noexcept;
   int build_constraints(int arm, const Inputs& inputs, StepConstraint* out) const noexcept;
   [[nodiscard]] bool masked(int arm, int sphere, int static_index) const noexcept;
+  [[nodiscard]] InputFault target_fault(int arm, const ik::Target& target) const noexcept;
 
   Setup setup_{};
   int num_arms_ = 0;
@@ -194,6 +214,8 @@ class Controller {
   std::array<int, kMaxRobots * kMaxStaticSpheres> static_robot_{};
   int num_statics_ = 0;
   std::array<JointVector, kMaxArms> last_qd_{};
+  std::array<Eigen::Vector3d, kMaxArms> shoulder_{};  ///< joint 0's origin, world frame
+  std::array<double, kMaxArms> reach_m_{};           ///< upper bound of shoulder-to-tool distance
   std::uint64_t cycle_ = 0;
 
   // Per-cycle state of every arm's spheres: now (measured) and as planned this cycle.

@@ -6,6 +6,8 @@
 #include <cstring>
 #include <memory>
 
+#include <functional>
+
 #include <gtest/gtest.h>
 
 #include "control/controller.hpp"
@@ -198,6 +200,61 @@ TEST(Controller, BadInputHoldsAndSaysWhy) {
   bad = one_baxter(Planner::kCfk);
   bad.parameters.particles = kMaxParticles + 1;
   EXPECT_EQ(c->configure(bad), SetupStatus::kBadParameters);
+}
+
+TEST(Controller, EachKindOfBadInputHasItsOwnReasonAndTheArmHolds) {
+  auto c = std::make_unique<Controller>();
+  ASSERT_EQ(c->configure(one_baxter(Planner::kCfk)), SetupStatus::kOk);
+  const ik::Target good = target_of(c->arm_model(1), neutral());
+  auto run = [&](const std::function<void(Inputs&)>& spoil) {
+    Inputs in;
+    in.arms[0].q_rad = in.arms[1].q_rad = neutral();
+    in.arms[1].has_target = true;
+    in.arms[1].target = good;
+    spoil(in);
+    Outputs out;
+    c->step(in, out);
+    const ArmOutput& arm = out.arms[1];
+    EXPECT_EQ(arm.status, ArmStatus::kInvalidInput);
+    EXPECT_TRUE(arm.q_cmd_rad.allFinite() && arm.qd_cmd_radps.allFinite());
+    if (in.arms[1].q_rad.allFinite()) {
+      // Holds: no further than one period of braking from where it is.
+      EXPECT_LT((arm.q_cmd_rad - in.arms[1].q_rad).cwiseAbs().maxCoeff(), 1e-6);
+    }
+    return arm.diagnostics.input_fault;
+  };
+  EXPECT_EQ(run([](Inputs& in) { in.arms[1].q_rad(3) = std::nan(""); }), InputFault::kNonFiniteJoints);
+  EXPECT_EQ(run([](Inputs& in) { in.arms[1].target.orientation.coeffs() *= 2.0; }), InputFault::kBadTarget);
+  EXPECT_EQ(run([](Inputs& in) { in.arms[1].target.position_m.x() = std::numeric_limits<double>::infinity(); }),
+            InputFault::kBadTarget);
+  EXPECT_EQ(run([](Inputs& in) { in.arms[1].target.position_m = Eigen::Vector3d(3.0, -3.0, 0.3); }),
+            InputFault::kTargetOutOfReach);
+  const WorldSphere* statics = nullptr;
+  ASSERT_GT(c->static_spheres(&statics), 0);
+  const Eigen::Vector3d torso = statics[0].center_m;
+  EXPECT_EQ(run([&](Inputs& in) { in.arms[1].target.position_m = torso; }), InputFault::kTargetInStaticBody);
+  EXPECT_EQ(run([](Inputs& in) { in.num_obstacles = kMaxObstacles + 1; }), InputFault::kBadObstacleCount);
+  auto one_obstacle = [](double r, const Eigen::Vector3d& v) {
+    return [r, v](Inputs& in) {
+      in.num_obstacles = 1;
+      in.obstacles[0] = Obstacle{Eigen::Vector3d(1.0, -1.0, 0.5), r, v};
+    };
+  };
+  EXPECT_EQ(run(one_obstacle(std::nan(""), Eigen::Vector3d::Zero())), InputFault::kObstacleNonFinite);
+  EXPECT_EQ(run(one_obstacle(0.1, Eigen::Vector3d(0, std::nan(""), 0))), InputFault::kObstacleNonFinite);
+  EXPECT_EQ(run(one_obstacle(0.0, Eigen::Vector3d::Zero())), InputFault::kObstacleRadius);
+  EXPECT_EQ(run(one_obstacle(-0.1, Eigen::Vector3d::Zero())), InputFault::kObstacleRadius);
+  EXPECT_EQ(run(one_obstacle(kMaxObstacleRadius_m * 1.01, Eigen::Vector3d::Zero())), InputFault::kObstacleRadius);
+  EXPECT_EQ(run(one_obstacle(0.1, Eigen::Vector3d(kMaxObstacleSpeed_mps * 1.01, 0, 0))), InputFault::kObstacleSpeed);
+  // And a good input has no fault.
+  Inputs in;
+  in.arms[0].q_rad = in.arms[1].q_rad = neutral();
+  in.arms[1].has_target = true;
+  in.arms[1].target = good;
+  Outputs out;
+  c->step(in, out);
+  EXPECT_EQ(out.arms[1].status, ArmStatus::kTracking);
+  EXPECT_EQ(out.arms[1].diagnostics.input_fault, InputFault::kNone);
 }
 
 TEST(Controller, IdenticalInputsGiveIdenticalSetpoints) {
