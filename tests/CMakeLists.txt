@@ -239,7 +239,9 @@ if(TARGET cfk-codegen)
     "unknown_link|no link named 'left_claw'"
     "short_chain|has 6 movable joints.*cfk needs exactly 7 revolute joints"
     "prismatic_joint|left_w1 \\(prismatic\\).*cfk needs exactly 7 revolute joints"
-    "joint_without_limits|does not specify limits")
+    "joint_without_limits|does not specify limits"
+    "joint_is_its_own_child|not a valid URDF"
+    "joint_loop_above_tip|form a loop")
   foreach(entry IN LISTS bad_inputs)
     string(REPLACE "|" ";" parts "${entry}")
     list(GET parts 0 case)
@@ -248,6 +250,7 @@ if(TARGET cfk-codegen)
       COMMAND ${CMAKE_COMMAND} -DCODEGEN=$<TARGET_FILE:cfk-codegen> -DURDF=${PROJECT_SOURCE_DIR}/codegen/models/baxter.urdf
               -DWORK=${CMAKE_CURRENT_BINARY_DIR}/bad_inputs -DCASE=${case} "-DEXPECT=${expect}"
               -P ${CMAKE_CURRENT_SOURCE_DIR}/codegen/run_bad_input.cmake)
+    set_tests_properties(${CFK_LAST_TEST} PROPERTIES TIMEOUT 60)  # a loop must not hang it
   endforeach()
 endif()
 

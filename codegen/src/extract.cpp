@@ -35,6 +35,9 @@ const char* type_name(int type) {
 /// transform from `root`'s frame.
 void rigid_set(const urdf::LinkConstSharedPtr& root, const Eigen::Isometry3d& from_root,
                std::vector<std::pair<urdf::LinkConstSharedPtr, Eigen::Isometry3d>>& out) {
+  for (const auto& [link, pose] : out) {
+    if (link == root) throw InputError("fixed joints below link '" + root->name + "' form a loop");
+  }
   out.emplace_back(root, from_root);
   for (const auto& joint : root->child_joints) {
     if (joint->type != urdf::Joint::FIXED) continue;
@@ -121,10 +124,17 @@ Arm extract_arm(const urdf::ModelInterface& model, const ArmSpec& spec, const st
   if (!tip) throw InputError(path + ": arm '" + spec.name + "': no link named '" + spec.tip_link + "'");
 
   std::vector<urdf::JointConstSharedPtr> chain;  // base -> tip
+  // urdfdom accepts joints that form a loop away from the root; a walk up from the tip is bounded
+  // by the number of links (found by fuzzing: it used to go round for ever).
+  const std::size_t max_depth = model.links_.size();
   for (auto link = tip; link != base; link = link->getParent()) {
     if (!link->parent_joint) {
       throw InputError(path + ": arm '" + spec.name + "': link '" + spec.tip_link +
                        "' is not below link '" + spec.base_link + "'");
+    }
+    if (chain.size() >= max_depth) {
+      throw InputError(path + ": arm '" + spec.name + "': the joints above link '" + spec.tip_link +
+                       "' form a loop (a kinematic tree has none)");
     }
     chain.insert(chain.begin(), link->parent_joint);
   }

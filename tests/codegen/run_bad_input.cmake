@@ -33,6 +33,23 @@ elseif(CASE STREQUAL "joint_without_limits")
     message(FATAL_ERROR "test fixture: e1 limit not found in ${URDF}")
   endif()
   file(WRITE "${input}" "${broken}")
+elseif(CASE STREQUAL "joint_is_its_own_child")
+  # Found by fuzzing (tests/fuzz, urdf): a joint whose child is its parent makes a loop in the tree.
+  string(REPLACE "<parent link=\"left_upper_shoulder\"/><child link=\"left_lower_shoulder\"/>"
+                 "<parent link=\"left_upper_shoulder\"/><child link=\"left_upper_shoulder\"/>" broken "${text}")
+  if(broken STREQUAL text)
+    message(FATAL_ERROR "test fixture: left_s1's parent/child not found in ${URDF}")
+  endif()
+  file(WRITE "${input}" "${broken}")
+elseif(CASE STREQUAL "joint_loop_above_tip")
+  # Found by fuzzing (tests/fuzz, urdf): two links that are each other's parent, away from the
+  # root; urdfdom accepts the file and the walk from the tip went round for ever.
+  set(loop "<link name=\"loop_a\"/><link name=\"loop_b\"/>"
+           "<joint name=\"loop_ab\" type=\"fixed\"><parent link=\"loop_a\"/><child link=\"loop_b\"/></joint>"
+           "<joint name=\"loop_ba\" type=\"fixed\"><parent link=\"loop_b\"/><child link=\"loop_a\"/></joint></robot>")
+  string(REPLACE "</robot>" "${loop}" broken "${text}")
+  file(WRITE "${input}" "${broken}")
+  set(left_tip loop_a)
 else()
   message(FATAL_ERROR "unknown case ${CASE}")
 endif()
