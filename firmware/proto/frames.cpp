@@ -71,6 +71,28 @@ bool unpack_joints(const CanFrame& f, int at, std::array<std::int16_t, kNumJoint
   return true;
 }
 
+/// Packs 7 int16 at `at`.
+void pack_joints(CanFrame& f, int at, const std::array<std::int16_t, kNumJoints>& v) noexcept {
+  for (int j = 0; j < kNumJoints; ++j) put_i16(&f.data[static_cast<unsigned>(at + 2 * j)], v[static_cast<unsigned>(j)]);
+}
+
+/// lo <= v <= hi for every joint (counts).
+bool within(const std::array<std::int16_t, kNumJoints>& v, const std::array<std::int32_t, kNumJoints>& lo,
+            const std::array<std::int32_t, kNumJoints>& hi) noexcept {
+  for (unsigned j = 0; j < kNumJoints; ++j) {
+    if (v[j] < lo[j] || v[j] > hi[j]) return false;
+  }
+  return true;
+}
+
+/// |v| <= max for every joint (counts).
+bool within(const std::array<std::int16_t, kNumJoints>& v, const std::array<std::int32_t, kNumJoints>& max) noexcept {
+  for (unsigned j = 0; j < kNumJoints; ++j) {
+    if (v[j] > max[j] || -v[j] > max[j]) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 const char* to_string(DecodeStatus s) noexcept {
@@ -134,10 +156,8 @@ EncodeStatus encode_command(int node, const ArmCommand& c, CanFrame& frame) noex
   if (s != EncodeStatus::kOk) return s;
   CanFrame f;
   start_frame(f, kCommandBase + static_cast<std::uint32_t>(node), true, kCommandLen);
-  for (int j = 0; j < kNumJoints; ++j) {
-    put_i16(&f.data[static_cast<unsigned>(kCmdPosition + 2 * j)], p[static_cast<unsigned>(j)]);
-    put_i16(&f.data[static_cast<unsigned>(kCmdVelocity + 2 * j)], v[static_cast<unsigned>(j)]);
-  }
+  pack_joints(f, kCmdPosition, p);
+  pack_joints(f, kCmdVelocity, v);
   f.data[kCmdControl] = c.control;
   f.data[kCmdSequence] = c.sequence;
   seal(f, kCmdCrc);
@@ -152,10 +172,7 @@ DecodeStatus decode_command(const CanFrame& f, int node, const JointCounts& limi
   if (!crc_ok(f, kCmdCrc)) return DecodeStatus::kBadCrc;
   std::array<std::int16_t, kNumJoints> p{}, v{};
   if (!unpack_joints(f, kCmdPosition, p) || !unpack_joints(f, kCmdVelocity, v)) return DecodeStatus::kReservedValue;
-  for (unsigned j = 0; j < kNumJoints; ++j) {
-    if (p[j] < limits.position_lo[j] || p[j] > limits.position_hi[j]) return DecodeStatus::kOutOfLimits;
-    if (v[j] > limits.velocity_max[j] || -v[j] > limits.velocity_max[j]) return DecodeStatus::kOutOfLimits;
-  }
+  if (!within(p, limits.position_lo, limits.position_hi) || !within(v, limits.velocity_max)) return DecodeStatus::kOutOfLimits;
   const std::uint8_t control = f.data[kCmdControl];
   if ((control & ~(kControlValidMask | kControlModeMask)) != 0U || (control & kControlModeMask) != 0U) {
     return DecodeStatus::kBadField;  // reserved bits set, or a mode other than position
@@ -180,11 +197,9 @@ EncodeStatus encode_state(int node, const ArmState& st, CanFrame& frame) noexcep
   if (s != EncodeStatus::kOk) return s;
   CanFrame f;
   start_frame(f, kStateBase + static_cast<std::uint32_t>(node), true, kStateLen);
-  for (int j = 0; j < kNumJoints; ++j) {
-    put_i16(&f.data[static_cast<unsigned>(kStatePosition + 2 * j)], p[static_cast<unsigned>(j)]);
-    put_i16(&f.data[static_cast<unsigned>(kStateVelocity + 2 * j)], v[static_cast<unsigned>(j)]);
-    put_i16(&f.data[static_cast<unsigned>(kStateEffort + 2 * j)], e[static_cast<unsigned>(j)]);
-  }
+  pack_joints(f, kStatePosition, p);
+  pack_joints(f, kStateVelocity, v);
+  pack_joints(f, kStateEffort, e);
   f.data[kStateDrive] = static_cast<std::uint8_t>(st.drive);
   f.data[kStateFaultMask] = st.fault_mask;
   f.data[kStateApplied] = st.applied;
@@ -203,10 +218,8 @@ DecodeStatus decode_state(const CanFrame& f, int node, const JointCounts& limits
   if (!unpack_joints(f, kStatePosition, p) || !unpack_joints(f, kStateVelocity, v) || !unpack_joints(f, kStateEffort, e)) {
     return DecodeStatus::kReservedValue;
   }
-  for (unsigned j = 0; j < kNumJoints; ++j) {
-    if (p[j] < limits.position_lo[j] || p[j] > limits.position_hi[j]) return DecodeStatus::kOutOfLimits;
-    if (v[j] > limits.velocity_max[j] || -v[j] > limits.velocity_max[j]) return DecodeStatus::kOutOfLimits;
-    if (e[j] > limits.effort_max[j] || -e[j] > limits.effort_max[j]) return DecodeStatus::kOutOfLimits;
+  if (!within(p, limits.position_lo, limits.position_hi) || !within(v, limits.velocity_max) || !within(e, limits.effort_max)) {
+    return DecodeStatus::kOutOfLimits;
   }
   if (f.data[kStateDrive] >= kNumDriveStates || (f.data[kStateFaultMask] & 0x80U) != 0U) return DecodeStatus::kBadField;
   s = check_sequence(counter, f.data[kStateCounter]);
