@@ -25,6 +25,7 @@
 #include <cstring>
 #include <ctime>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -36,6 +37,7 @@
 #include "linux/socketcan.hpp"
 #include "proto/link.hpp"
 #include "run/cycle_log.hpp"
+#include "run/json_summary.hpp"
 #include "scenario/scenario.hpp"
 
 namespace {
@@ -204,6 +206,14 @@ int main(int argc, char** argv) {
   const int cycles = static_cast<int>(std::lround(duration / dt));
   const std::uint64_t state_timeout_ns = std::max<std::uint64_t>(2 * period_ns, 50000000ULL);
   std::uint64_t deadline = now_ns() + period_ns, last_wake = 0;
+  // Lockstep waits for every state, so a state is never stale there; realtime allows two periods.
+  const std::uint64_t fresh_within_ns = mode == "lockstep" ? std::numeric_limits<std::uint64_t>::max() / 2 : state_timeout_ns;
+  enum class LinkUse { kUsable, kStale, kNotEnabled };
+  std::vector<LinkUse> link_use(static_cast<std::size_t>(arms), LinkUse::kStale);
+  std::vector<std::uint8_t> counter_before(static_cast<std::size_t>(arms));
+  cycle_us.reserve(static_cast<std::size_t>(cycles));
+  period_error_us.reserve(static_cast<std::size_t>(cycles));
+  wake_latency_us.reserve(static_cast<std::size_t>(cycles));
   auto fk_of = [&](int a) {
     return [&, a](const JointVector& q) {
       ArmData d;
@@ -229,9 +239,12 @@ int main(int argc, char** argv) {
       const auto ua = static_cast<std::size_t>(a);
       auto& in = inputs->arms[ua];
       const proto::ArmLink& l = links[ua];
-      // The drive's measured joints; an arm whose state is stale or faulted gets no target.
-      const bool usable = l.fresh(now, mode == "lockstep" ? UINT64_MAX / 2 : state_timeout_ns) &&
-                          l.state().drive != proto::DriveState::kFault && l.state().drive != proto::DriveState::kDisabled;
+      // The drive's measured joints; an arm whose state is stale or faulted gets no target and no command.
+      const proto::DriveState drive = l.state().drive;
+      link_use[ua] = !l.fresh(now, fresh_within_ns)                                                  ? LinkUse::kStale
+                     : drive == proto::DriveState::kFault || drive == proto::DriveState::kDisabled ? LinkUse::kNotEnabled
+                                                                                                     : LinkUse::kUsable;
+      const bool usable = link_use[ua] == LinkUse::kUsable;
       in.q_rad = l.state().position_rad;
       in.qd_radps = l.state().velocity_radps;
       const sim::ArmTask& task = sim::arm_task(sc, a);
@@ -245,16 +258,14 @@ int main(int argc, char** argv) {
     controller->step(*inputs, *outputs);
     cycle_us.push_back(1e-3 * static_cast<double>(now_ns() - c0));
 
-    std::vector<std::uint8_t> counter_before(static_cast<std::size_t>(arms));
     for (int a = 0; a < arms; ++a) {
       const auto ua = static_cast<std::size_t>(a);
       const proto::ArmLink& l = links[ua];
       const auto& out = outputs->arms[ua];
       counter_before[ua] = l.state().counter;
       ++status_count[static_cast<std::size_t>(out.status)];
-      const bool fresh = l.fresh(now, mode == "lockstep" ? UINT64_MAX / 2 : state_timeout_ns);
-      if (!fresh) { ++stale_cycles; continue; }
-      if (l.state().drive == proto::DriveState::kFault || l.state().drive == proto::DriveState::kDisabled) { ++fault_cycles; continue; }
+      if (link_use[ua] == LinkUse::kStale) { ++stale_cycles; continue; }
+      if (link_use[ua] == LinkUse::kNotEnabled) { ++fault_cycles; continue; }
       hal::CanFrame f;
       if (l.command(out.q_cmd_rad, out.qd_cmd_radps, proto::kControlEnable, static_cast<std::uint64_t>(k), f) != proto::EncodeStatus::kOk) {
         ++encode_failures;  // never sent: a non-finite or unrepresentable setpoint
@@ -334,23 +345,12 @@ int main(int argc, char** argv) {
   json arms_json = json::array();
   std::uint64_t rejected = 0;
   for (const auto& l : links) {
-    json r = json::object();
-    for (int i = 1; i < proto::kNumDecodeStatus; ++i) {
-      if (l.counters().rejected[static_cast<std::size_t>(i)] != 0) {
-        r[proto::to_string(static_cast<proto::DecodeStatus>(i))] = l.counters().rejected[static_cast<std::size_t>(i)];
-      }
-    }
     rejected += l.counters().total_rejected();
     arms_json.push_back({{"node", l.node()}, {"states", l.counters().states}, {"emcy", l.counters().emcy},
-                         {"heartbeats", l.counters().heartbeats}, {"rejected", r}});
+                         {"heartbeats", l.counters().heartbeats}, {"rejected", sim::status_counts(l.counters().rejected)}});
   }
   out["arms"] = arms_json;
   out["frames_rejected"] = rejected;
-  const std::string text = out.dump(2);
-  if (!summary_path.empty()) {
-    std::ofstream(summary_path) << text << "\n";
-  } else {
-    std::printf("%s\n", text.c_str());
-  }
+  sim::write_summary(out, summary_path);
   return 0;
 }

@@ -26,6 +26,7 @@
 #include "linux/socketcan.hpp"
 #include "ode/world.hpp"
 #include "proto/drive.hpp"
+#include "run/json_summary.hpp"
 #include "scenario/scenario.hpp"
 
 namespace {
@@ -57,13 +58,6 @@ const char* drive_name(proto::DriveState s) {
   return "?";
 }
 
-json status_counts(const std::array<std::uint32_t, proto::kNumDecodeStatus>& c) {
-  json j = json::object();
-  for (int i = 1; i < proto::kNumDecodeStatus; ++i) {
-    if (c[static_cast<std::size_t>(i)] != 0) j[proto::to_string(static_cast<proto::DecodeStatus>(i))] = c[static_cast<std::size_t>(i)];
-  }
-  return j;
-}
 
 /// What the summary tells about one arm over the run.
 struct ArmRecord {
@@ -334,18 +328,13 @@ int main(int argc, char** argv) {
                          {"faults", c.faults},
                          {"emcy_sent", c.emcy_sent},
                          {"rejected_total", c.rejected()},
-                         {"command_rejected", status_counts(c.command_rejected)},
+                         {"command_rejected", sim::status_counts(c.command_rejected)},
                          {"command_refused", refused},
-                         {"nmt_rejected", status_counts(c.nmt_rejected)},
-                         {"sync_rejected", status_counts(c.sync_rejected)}});
+                         {"nmt_rejected", sim::status_counts(c.nmt_rejected)},
+                         {"sync_rejected", sim::status_counts(c.sync_rejected)}});
   }
   out["arms"] = arms_json;
   out["goal_reached"] = goals;
-  const std::string text = out.dump(2);
-  if (!summary_path.empty()) {
-    std::ofstream(summary_path) << text << "\n";
-  } else {
-    std::printf("%s\n", text.c_str());
-  }
+  sim::write_summary(out, summary_path);
   return 0;
 }
