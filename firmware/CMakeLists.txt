@@ -16,6 +16,8 @@ add_library(cfk_firmware STATIC
   proto/frames.cpp
   proto/drive.cpp
   proto/link.cpp
+  proto/peer.cpp
+  node/controller_node.cpp
 )
 target_include_directories(cfk_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cfk_firmware PUBLIC Eigen3::Eigen)

@@ -32,6 +32,11 @@ inline constexpr int kMaxRobots = 3;
 inline constexpr int kMaxArms = kArmsPerRobot * kMaxRobots;
 inline constexpr int kMaxObstacles = 8;
 
+/// A cell of several controllers (DESIGN §4, 0x280+k): the spheres one robot broadcasts per cycle
+/// (15 fragments of 4, the frame's limit), and the other robots' spheres one controller takes in.
+inline constexpr int kMaxBroadcastSpheres = 60;
+inline constexpr int kMaxPeerSpheres = (kMaxRobots - 1) * kMaxBroadcastSpheres;
+
 /// PSO (paper Algorithm 1): particles N and iterations T per arm and cycle.
 inline constexpr int kMaxParticles = 8;
 inline constexpr int kMaxPsoIterations = 8;

@@ -27,6 +27,14 @@ bool finite_parameters(const Parameters& p) {
 }
 
 
+/// A measured sphere (obstacle or peer) that cannot be a body: non-finite, absurd radius or speed.
+InputFault sphere_fault(const Eigen::Vector3d& center, double radius, const Eigen::Vector3d& velocity) {
+  if (!center.allFinite() || !velocity.allFinite() || !std::isfinite(radius)) return InputFault::kObstacleNonFinite;
+  if (!(radius > 0.0 && radius <= kMaxObstacleRadius_m)) return InputFault::kObstacleRadius;
+  if (velocity.norm() > kMaxObstacleSpeed_mps) return InputFault::kObstacleSpeed;
+  return InputFault::kNone;
+}
+
 }  // namespace
 
 SetupStatus Controller::configure(const Setup& setup) noexcept {
@@ -80,6 +88,22 @@ int Controller::arm_spheres(int arm, const JointVector& q, WorldSphere* out) con
     out[m].center_m = transform_point(data.body[static_cast<unsigned>(t.body)], vector_from_table(t.center_m));
     out[m].radius_m = t.radius_m;
     out[m].velocity_mps.setZero();
+  }
+  return n;
+}
+
+int Controller::planned_spheres(WorldSphere* out, int capacity) const noexcept {
+  const double dt = setup_.parameters.period_s;
+  int n = 0;
+  for (int a = 0; a < num_arms_; ++a) {
+    const auto ua = static_cast<unsigned>(a);
+    if (!is_planned_[ua]) continue;
+    for (int m = 0; m < num_spheres_[ua] && n < capacity; ++m) {
+      const WorldSphere& p = planned_[ua][static_cast<unsigned>(m)];
+      out[n] = p;
+      out[n].center_m = p.center_m + p.velocity_mps * dt;  // the sphere at the commanded setpoint
+      ++n;
+    }
   }
   return n;
 }
@@ -173,6 +197,10 @@ void Controller::evaluate(int arm, const Inputs& inputs, const Pose& target, con
       const Obstacle& ob = inputs.obstacles[static_cast<unsigned>(o)];
       pair(now.center_m, now.radius_m, v_m, WorldSphere{ob.center_m, ob.radius_m, ob.velocity_mps});
     }
+    for (int k = 0; k < inputs.num_peer_spheres; ++k) {
+      const PeerSphere& ps = inputs.peer_spheres[static_cast<unsigned>(k)];
+      pair(now.center_m, now.radius_m, v_m, WorldSphere{ps.center_m, ps.radius_m, ps.velocity_mps});
+    }
     for (int s = 0; s < num_statics_; ++s) {
       if (!masked(arm, m, s)) pair(now.center_m, now.radius_m, v_m, statics_[static_cast<unsigned>(s)]);
     }
@@ -222,6 +250,10 @@ int Controller::build_constraints(int arm, const Inputs& inputs, StepConstraint*
     for (int o = 0; o < inputs.num_obstacles; ++o) {
       const Obstacle& ob = inputs.obstacles[static_cast<unsigned>(o)];
       consider(m, now, WorldSphere{ob.center_m, ob.radius_m, ob.velocity_mps}, 1.0);
+    }
+    for (int k = 0; k < inputs.num_peer_spheres; ++k) {
+      const PeerSphere& ps = inputs.peer_spheres[static_cast<unsigned>(k)];
+      consider(m, now, WorldSphere{ps.center_m, ps.radius_m, ps.velocity_mps}, ps.reciprocal ? 0.5 : 1.0);
     }
     for (int s = 0; s < num_statics_; ++s) {
       if (!masked(arm, m, s)) consider(m, now, statics_[static_cast<unsigned>(s)], 1.0);
@@ -369,13 +401,14 @@ void Controller::step(const Inputs& inputs, Outputs& outputs) noexcept {
                                                                                                    : InputFault::kBadObstacleCount;
   for (int o = 0; obstacle_fault == InputFault::kNone && o < inputs.num_obstacles; ++o) {
     const Obstacle& ob = inputs.obstacles[static_cast<unsigned>(o)];
-    if (!ob.center_m.allFinite() || !ob.velocity_mps.allFinite() || !std::isfinite(ob.radius_m)) {
-      obstacle_fault = InputFault::kObstacleNonFinite;
-    } else if (!(ob.radius_m > 0.0 && ob.radius_m <= kMaxObstacleRadius_m)) {
-      obstacle_fault = InputFault::kObstacleRadius;
-    } else if (ob.velocity_mps.norm() > kMaxObstacleSpeed_mps) {
-      obstacle_fault = InputFault::kObstacleSpeed;
-    }
+    obstacle_fault = sphere_fault(ob.center_m, ob.radius_m, ob.velocity_mps);
+  }
+  if (obstacle_fault == InputFault::kNone && (inputs.num_peer_spheres < 0 || inputs.num_peer_spheres > kMaxPeerSpheres)) {
+    obstacle_fault = InputFault::kBadPeerSphere;
+  }
+  for (int k = 0; obstacle_fault == InputFault::kNone && k < inputs.num_peer_spheres; ++k) {
+    const PeerSphere& ps = inputs.peer_spheres[static_cast<unsigned>(k)];
+    if (sphere_fault(ps.center_m, ps.radius_m, ps.velocity_mps) != InputFault::kNone) obstacle_fault = InputFault::kBadPeerSphere;
   }
 
   // Every arm's spheres now: positions from the measured joints, velocities J_m qd.
@@ -384,7 +417,7 @@ void Controller::step(const Inputs& inputs, Outputs& outputs) noexcept {
     const ArmInput& in = inputs.arms[ua];
     is_planned_[ua] = false;
     joints_valid_[ua] = in.q_rad.allFinite() && in.qd_radps.allFinite();
-    if (!joints_valid_[ua]) {
+    if (!plans_arm(a) || !joints_valid_[ua]) {
       num_spheres_[ua] = 0;
       continue;
     }
@@ -408,6 +441,12 @@ void Controller::step(const Inputs& inputs, Outputs& outputs) noexcept {
     const auto ua = static_cast<unsigned>(a);
     const ArmInput& in = inputs.arms[ua];
     ArmOutput& out = outputs.arms[ua];
+    if (!plans_arm(a)) {
+      // Another controller's arm: nothing to command here (its spheres came in as peer spheres).
+      out = ArmOutput{};
+      out.q_cmd_rad = joint_midpoint(models_[ua]);
+      continue;
+    }
     if (!joints_valid_[ua]) {
       // No trustworthy joint reading: repeat the last command, at rest.
       out.q_cmd_rad = last_q_cmd_valid_[ua] ? last_q_cmd_[ua] : joint_midpoint(models_[ua]);
@@ -437,12 +476,12 @@ void Controller::step(const Inputs& inputs, Outputs& outputs) noexcept {
     last_q_cmd_valid_[ua] = true;
 
     // This arm's plan is now known to the arms after it.
-    WorldSphere planned_spheres[kMaxSpheresPerArm];
-    const int n = arm_spheres(a, out.q_cmd_rad, planned_spheres);
+    WorldSphere at_setpoint[kMaxSpheresPerArm];
+    const int n = arm_spheres(a, out.q_cmd_rad, at_setpoint);
     for (int m = 0; m < n; ++m) {
       WorldSphere& w = planned_[ua][static_cast<unsigned>(m)];
       w = now_[ua][static_cast<unsigned>(m)];
-      w.velocity_mps = (planned_spheres[m].center_m - w.center_m) / p.period_s;
+      w.velocity_mps = (at_setpoint[m].center_m - w.center_m) / p.period_s;
     }
     is_planned_[ua] = true;
   }

@@ -50,6 +50,10 @@ struct Parameters {
 struct Setup {
   int num_robots = 1;                        ///< 1..kMaxRobots, arms 2k (left) and 2k+1 (right)
   std::array<Pose, kMaxRobots> robot_base{};  ///< each robot's base in the world frame
+  /// Robots this controller plans (bit k: robot k). In a cell of several controllers each plans its
+  /// own robot; the others' arms reach it as broadcast spheres (Inputs::peer_spheres), their
+  /// torsos, heads and pedestals are known from robot_base. Default: every robot.
+  std::uint8_t planned_robots = 0xFF;
   Parameters parameters{};
 };
 
@@ -69,10 +73,22 @@ struct Obstacle {
   Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();
 };
 
+/// A sphere of a robot planned by another controller, from its broadcast. Reciprocal: the other
+/// controller avoids too, so this one takes half of each correction (ORCA's u/2, DESIGN §2);
+/// not reciprocal (a stale broadcast: static, inflated): this one takes it all.
+struct PeerSphere {
+  Eigen::Vector3d center_m = Eigen::Vector3d::Zero();
+  double radius_m = 0.0;
+  Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();
+  bool reciprocal = true;
+};
+
 struct Inputs {
   std::array<ArmInput, kMaxArms> arms{};
   int num_obstacles = 0;
   std::array<Obstacle, kMaxObstacles> obstacles{};
+  int num_peer_spheres = 0;
+  std::array<PeerSphere, kMaxPeerSpheres> peer_spheres{};
 };
 
 enum class ArmStatus : std::uint8_t {
@@ -94,6 +110,7 @@ enum class InputFault : std::uint8_t {
   kObstacleNonFinite,   ///< an obstacle's centre, radius or velocity NaN/Inf
   kObstacleRadius,      ///< radius <= 0 or > kMaxObstacleRadius_m
   kObstacleSpeed,       ///< speed > kMaxObstacleSpeed_mps
+  kBadPeerSphere,       ///< peer sphere count out of range, or a peer sphere non-finite, too big or too fast
   kNonFiniteOutput,     ///< the planner produced a non-finite step (never observed): holds
 };
 
@@ -150,14 +167,15 @@ struct CycleWork {
 /// iterations, one FK and spheres x neighbours velocity obstacles; the cfk planner adds the ORCA
 /// constraints (spheres x neighbours velocity obstacles and one FK) and, per particle step,
 /// kSafetyFilterSweeps x (1 + kMaxOrcaConstraints) projections; two FK per arm for the sphere
-/// states. neighbours = obstacles + static spheres + (arms - 1) x spheres. With the capacities
-/// (kMaxParticles, kMaxPsoIterations, kMaxIkIterations, kMaxSpheresPerArm, kMaxArms,
-/// kMaxObstacles, kMaxRobots x kMaxStaticSpheres) it bounds every configuration.
+/// states. neighbours = obstacles + peer spheres + static spheres + (arms - 1) x spheres. With the
+/// capacities (kMaxParticles, kMaxPsoIterations, kMaxIkIterations, kMaxSpheresPerArm, kMaxArms,
+/// kMaxObstacles, kMaxPeerSpheres, kMaxRobots x kMaxStaticSpheres) it bounds every configuration.
 [[nodiscard]] constexpr CycleWork worst_case_work(int arms, int particles, int pso_iterations, int ik_iterations,
                                                   int spheres_per_arm, int obstacles, int static_spheres,
-                                                  bool cfk_planner) noexcept {
+                                                  bool cfk_planner, int peer_spheres = 0) noexcept {
   const long evaluations = static_cast<long>(particles) * (1 + pso_iterations) + 1;
-  const long neighbours = obstacles + static_spheres + static_cast<long>(arms - 1) * spheres_per_arm;
+  const long neighbours =
+      obstacles + peer_spheres + static_spheres + static_cast<long>(arms - 1) * spheres_per_arm;
   const long pairs = static_cast<long>(spheres_per_arm) * neighbours;
   CycleWork w;
   w.ik_iterations = arms * evaluations * ik_iterations;
@@ -170,7 +188,7 @@ struct CycleWork {
 /// The bound over every configuration the capacities allow.
 inline constexpr CycleWork kMaxCycleWork =
     worst_case_work(kMaxArms, kMaxParticles, kMaxPsoIterations, kMaxIkIterations, kMaxSpheresPerArm, kMaxObstacles,
-                    kMaxRobots * kMaxStaticSpheres, true);
+                    kMaxRobots * kMaxStaticSpheres, true, kMaxPeerSpheres);
 
 class Controller {
  public:
@@ -183,6 +201,14 @@ class Controller {
   /// Sphere centres of `arm` at joints q (world frame), for tests and tools; returns the count.
   int arm_spheres(int arm, const JointVector& q, WorldSphere* out) const noexcept;
   [[nodiscard]] int static_spheres(const WorldSphere** out) const noexcept;
+  /// After step(): the spheres of every arm planned here at their commanded setpoints, with the
+  /// velocities of the planned step — what this controller broadcasts to the others in a cell
+  /// (where its arms will be when they read it, and how fast they go). Returns the count
+  /// (at most `capacity`).
+  int planned_spheres(WorldSphere* out, int capacity) const noexcept;
+  [[nodiscard]] bool plans_arm(int arm) const noexcept {
+    return ((setup_.planned_robots >> (arm / kArmsPerRobot)) & 1U) != 0U;
+  }
 
  private:
   struct Candidate {

@@ -5,13 +5,19 @@
 //
 //   cfk-controller SCENARIO [--iface vcan0] [--mode lockstep|realtime] [--rate HZ] [--duration S]
 //                  [--planner cfk|paper|none] [--summary FILE] [--csv FILE] [--geometry FILE]
-//                  [--start-timeout S] [--die-at-cycle N]
+//                  [--start-timeout S] [--die-at-cycle N] [--robot K]
 //
 // --csv and --geometry write what tools/plot reads (the same files as cfk-run's; the clearance
 // column stays empty: the exact clearance is the simulator's to know).
 //
 // lockstep: after each SYNC, wait for every arm's next state (the simulator runs one period per
 //   SYNC), so a run is deterministic and as fast as the machine allows.
+// --robot K (a cell of several controllers on one bus, DESIGN §4): plan and command robot K of the
+//   scenario only, broadcast its spheres every cycle (0x280+K) and take the other robots' from
+//   their broadcasts (node::ControllerNode). The controller of robot 0 produces SYNC; in lockstep
+//   it sends it only once every live peer's broadcast of the cycle is on the bus (a peer that has
+//   not broadcast for 1 s of wall time is no longer waited for, until it is heard again), so every
+//   controller's commands precede the SYNC and a cell run is as deterministic as a single one.
 // --die-at-cycle N (fault injection for the HIL tests): SIGKILL itself right after commanding
 //   cycle N, mid-motion, with no NMT stop and no summary; the drives must hold on their own.
 // realtime: wake at absolute deadlines (clock_nanosleep, CLOCK_MONOTONIC), use the states that
@@ -35,7 +41,7 @@
 #include "control/controller.hpp"
 #include "kinematics/kinematics.hpp"
 #include "linux/socketcan.hpp"
-#include "proto/link.hpp"
+#include "node/controller_node.hpp"
 #include "run/cycle_log.hpp"
 #include "run/json_summary.hpp"
 #include "scenario/scenario.hpp"
@@ -50,15 +56,16 @@ int usage() {
                "usage: cfk-controller SCENARIO [--iface vcan0] [--mode lockstep|realtime] [--rate HZ] [--duration S]\n"
                "                      [--planner cfk|paper|none] [--summary FILE] [--csv FILE] [--geometry FILE]\n"
                "                      [--start-timeout S]\n"
-               "                      [--die-at-cycle N]\n");
+               "                      [--die-at-cycle N] [--robot K]\n");
   return 2;
 }
 
-std::uint64_t now_ns() {
+std::uint64_t clock_ns(clockid_t clock) {
   timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
+  clock_gettime(clock, &ts);
   return static_cast<std::uint64_t>(ts.tv_sec) * 1000000000ULL + static_cast<std::uint64_t>(ts.tv_nsec);
 }
+std::uint64_t now_ns() { return clock_ns(CLOCK_MONOTONIC); }
 
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
@@ -82,6 +89,7 @@ int main(int argc, char** argv) {
   std::string scenario_path = argv[1], iface = "vcan0", mode = "lockstep", planner, summary_path, csv_path, geometry_path;
   double rate = 0.0, duration = -1.0, start_timeout = 10.0;
   long die_at_cycle = -1;
+  int robot = -1;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
@@ -95,6 +103,7 @@ int main(int argc, char** argv) {
     else if (a == "--geometry") geometry_path = value();
     else if (a == "--start-timeout") start_timeout = std::atof(value().c_str());
     else if (a == "--die-at-cycle") die_at_cycle = std::atol(value().c_str());
+    else if (a == "--robot") robot = std::atoi(value().c_str());
     else return usage();
   }
   if (mode != "lockstep" && mode != "realtime") return usage();
@@ -118,23 +127,37 @@ int main(int argc, char** argv) {
   const double dt = sc.parameters.period_s;
   const auto period_ns = static_cast<std::uint64_t>(std::llround(dt * 1e9));
 
-  std::unique_ptr<control::Controller> controller;
-  try {
-    controller = sim::make_controller(sc);
-  } catch (const sim::ScenarioError& e) {
-    std::fprintf(stderr, "cfk-controller: error: %s\n", e.what());
+  // Lockstep waits for every state, so a state is never stale there; realtime allows two periods.
+  const bool lockstep = mode == "lockstep";
+  node::NodeConfig config;
+  config.robot = robot;
+  config.state_fresh_ns = lockstep ? std::numeric_limits<std::uint64_t>::max() / 2
+                                   : std::max<std::uint64_t>(2 * period_ns, 50000000ULL);
+  auto controller_node = std::make_unique<node::ControllerNode>();
+  node::ControllerNode& cn = *controller_node;
+  if (robot < -1 || robot >= static_cast<int>(sc.robots.size())) {
+    std::fprintf(stderr, "cfk-controller: error: --robot %d: the scenario has robots 0..%zu\n", robot, sc.robots.size() - 1);
     return 1;
   }
-  const int arms = controller->num_arms();
+  if (cn.configure(sim::controller_setup(sc), config) != control::SetupStatus::kOk) {
+    std::fprintf(stderr, "cfk-controller: error: %s: the controller refused the scenario's robots or parameters\n",
+                 sc.name.c_str());
+    return 1;
+  }
+  const control::Controller& controller = cn.controller();
+  const int arms = controller.num_arms();
+  const bool sync_producer = robot <= 0;
 
   std::vector<hal::IdFilter> filters;
-  std::vector<proto::ArmLink> links(static_cast<std::size_t>(arms));
   for (int a = 0; a < arms; ++a) {
+    if (!cn.commands_arm(a)) continue;
     const auto n = static_cast<std::uint32_t>(proto::node_of_arm(a));
-    links[static_cast<std::size_t>(a)].configure(static_cast<int>(n), controller->arm_model(a), 3);
     filters.push_back({proto::kStateBase + n, 0x7FF});
     filters.push_back({proto::kEmcyBase + n, 0x7FF});
     filters.push_back({proto::kHeartbeatBase + n, 0x7FF});
+  }
+  for (int i = 0; i < cn.num_peers(); ++i) {
+    filters.push_back({proto::kSphereBase + static_cast<std::uint32_t>(cn.peer(i).robot()), 0x7FF});
   }
   std::string error;
   auto bus = hal::SocketCan::open(iface, filters, error);
@@ -145,23 +168,17 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
 
-  std::uint64_t frames_in = 0, error_frames = 0, other_frames = 0;
+  // Lockstep runs on the cycle's clock (scenario time), realtime on the kernel's receive stamps.
+  int k = 0;
+  std::uint64_t error_frames = 0;
   auto drain = [&]() {
     hal::CanFrame f;
     hal::BusStatus s;
     while ((s = bus->receive(f)) != hal::BusStatus::kEmpty) {
       if (s == hal::BusStatus::kErrorFrame) { ++error_frames; continue; }
       if (s != hal::BusStatus::kOk) break;
-      ++frames_in;
-      bool ours = false;
-      for (auto& l : links) ours = l.on_frame(f, f.timestamp_ns) != proto::DecodeStatus::kWrongId || ours;
-      other_frames += !ours;
+      (void)cn.on_frame(f, lockstep ? static_cast<std::uint64_t>(k) * period_ns : f.timestamp_ns);
     }
-  };
-  auto send_nmt = [&](proto::NmtCommand c) {
-    hal::CanFrame f;
-    proto::encode_nmt(proto::Nmt{c, 0}, f);
-    return bus->send(f);
   };
 
   // Start-up: NMT start until every drive reports itself ready (the simulator may start later).
@@ -169,17 +186,14 @@ int main(int argc, char** argv) {
   std::uint64_t next_nmt = 0;
   for (;;) {
     drain();
-    const bool ready = std::all_of(links.begin(), links.end(), [](const proto::ArmLink& l) {
-      return l.has_state() && l.state().drive == proto::DriveState::kReady;
-    });
-    if (ready) break;
+    if (cn.drives_ready()) break;
     if (now_ns() > start_deadline || g_stop) {
       std::fprintf(stderr, "cfk-controller: error: the drives did not report ready within %.1f s (is cfk-sim running on %s?)\n",
                    start_timeout, iface.c_str());
       return 1;
     }
     if (now_ns() >= next_nmt) {
-      (void)send_nmt(proto::NmtCommand::kStart);
+      (void)cn.send_nmt(proto::NmtCommand::kStart, *bus);
       next_nmt = now_ns() + 200000000ULL;
     }
     bus->wait(20000000);
@@ -199,32 +213,24 @@ int main(int argc, char** argv) {
 
   auto inputs = std::make_unique<control::Inputs>();
   auto outputs = std::make_unique<control::Outputs>();
-  std::vector<double> cycle_us, period_error_us, wake_latency_us;
-  std::vector<int> status_count(5, 0);
-  std::uint64_t overruns = 0, stale_cycles = 0, lockstep_timeouts = 0, no_buffer = 0, encode_failures = 0, commands_sent = 0;
-  std::uint64_t fault_cycles = 0, skipped_periods = 0;
+  std::vector<double> cycle_us, cycle_cpu_us, period_error_us, wake_latency_us;
+  std::uint64_t overruns = 0, lockstep_timeouts = 0, peer_waits_given_up = 0, skipped_periods = 0;
   const int cycles = static_cast<int>(std::lround(duration / dt));
-  const std::uint64_t state_timeout_ns = std::max<std::uint64_t>(2 * period_ns, 50000000ULL);
   std::uint64_t deadline = now_ns() + period_ns, last_wake = 0;
-  // Lockstep waits for every state, so a state is never stale there; realtime allows two periods.
-  const std::uint64_t fresh_within_ns = mode == "lockstep" ? std::numeric_limits<std::uint64_t>::max() / 2 : state_timeout_ns;
-  enum class LinkUse { kUsable, kStale, kNotEnabled };
-  std::vector<LinkUse> link_use(static_cast<std::size_t>(arms), LinkUse::kStale);
-  std::vector<std::uint8_t> counter_before(static_cast<std::size_t>(arms));
   cycle_us.reserve(static_cast<std::size_t>(cycles));
+  cycle_cpu_us.reserve(static_cast<std::size_t>(cycles));
   period_error_us.reserve(static_cast<std::size_t>(cycles));
   wake_latency_us.reserve(static_cast<std::size_t>(cycles));
   auto fk_of = [&](int a) {
     return [&, a](const JointVector& q) {
       ArmData d;
-      forward_kinematics(controller->arm_model(a), d, q);
+      forward_kinematics(controller.arm_model(a), d, q);
       return d.tool;
     };
   };
-  int k = 0;
   for (; k < cycles && !g_stop; ++k) {
     const double t = k * dt;
-    if (mode == "realtime") {
+    if (!lockstep) {
       timespec ts{static_cast<time_t>(deadline / 1000000000ULL), static_cast<long>(deadline % 1000000000ULL)};
       while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR && !g_stop) {
       }
@@ -234,70 +240,59 @@ int main(int argc, char** argv) {
       last_wake = wake;
       drain();
     }
-    const std::uint64_t now = now_ns();
     for (int a = 0; a < arms; ++a) {
-      const auto ua = static_cast<std::size_t>(a);
-      auto& in = inputs->arms[ua];
-      const proto::ArmLink& l = links[ua];
-      // The drive's measured joints; an arm whose state is stale or faulted gets no target and no command.
-      const proto::DriveState drive = l.state().drive;
-      link_use[ua] = !l.fresh(now, fresh_within_ns)                                                  ? LinkUse::kStale
-                     : drive == proto::DriveState::kFault || drive == proto::DriveState::kDisabled ? LinkUse::kNotEnabled
-                                                                                                     : LinkUse::kUsable;
-      const bool usable = link_use[ua] == LinkUse::kUsable;
-      in.q_rad = l.state().position_rad;
-      in.qd_radps = l.state().velocity_radps;
+      auto& in = inputs->arms[static_cast<std::size_t>(a)];
       const sim::ArmTask& task = sim::arm_task(sc, a);
-      in.has_target = usable && !task.waypoints.empty();
+      in.has_target = cn.commands_arm(a) && !task.waypoints.empty();
       const Pose target = sim::task_target(task, t + dt, fk_of(a));
       in.target = ik::Target{target.p, Eigen::Quaterniond(target.R).normalized()};
     }
     inputs->num_obstacles = static_cast<int>(sc.obstacles.size());
     for (std::size_t o = 0; o < sc.obstacles.size(); ++o) inputs->obstacles[o] = sim::measured_obstacle(sc.obstacles[o], t, dt);
-    const std::uint64_t c0 = now_ns();
-    controller->step(*inputs, *outputs);
+    const std::uint64_t c0 = now_ns(), cpu0 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
+    cn.cycle(static_cast<std::uint64_t>(k), lockstep ? static_cast<std::uint64_t>(k) * period_ns : c0, *inputs, *outputs, *bus);
     cycle_us.push_back(1e-3 * static_cast<double>(now_ns() - c0));
+    cycle_cpu_us.push_back(1e-3 * static_cast<double>(clock_ns(CLOCK_THREAD_CPUTIME_ID) - cpu0));
 
-    for (int a = 0; a < arms; ++a) {
-      const auto ua = static_cast<std::size_t>(a);
-      const proto::ArmLink& l = links[ua];
-      const auto& out = outputs->arms[ua];
-      counter_before[ua] = l.state().counter;
-      ++status_count[static_cast<std::size_t>(out.status)];
-      if (link_use[ua] == LinkUse::kStale) { ++stale_cycles; continue; }
-      if (link_use[ua] == LinkUse::kNotEnabled) { ++fault_cycles; continue; }
-      hal::CanFrame f;
-      if (l.command(out.q_cmd_rad, out.qd_cmd_radps, proto::kControlEnable, static_cast<std::uint64_t>(k), f) != proto::EncodeStatus::kOk) {
-        ++encode_failures;  // never sent: a non-finite or unrepresentable setpoint
-        continue;
+    if (lockstep) {
+      // The SYNC producer waits for every live peer's broadcast of this cycle (they follow the
+      // peers' commands on the bus); everyone waits for its arms' states of the period the SYNC
+      // started and for the peers' broadcasts it plans the next cycle with.
+      bool sync_sent = !sync_producer;
+      const std::uint64_t peers_give_up = now_ns() + (k == 0 ? static_cast<std::uint64_t>(start_timeout * 1e9) : 1000000000ULL);
+      std::uint64_t states_give_up = now_ns() + 5000000000ULL;  // a failure detector, not a deadline
+      for (;;) {
+        drain();
+        const bool peers_pending = cn.awaiting_peers(static_cast<std::uint64_t>(k));
+        if (!sync_sent && !peers_pending) {
+          (void)cn.send_sync(static_cast<std::uint64_t>(k), *bus);
+          if (k == die_at_cycle) std::raise(SIGKILL);
+          sync_sent = true;
+          states_give_up = now_ns() + 5000000000ULL;
+        }
+        if (sync_sent && !peers_pending && cn.states_arrived()) break;
+        const std::uint64_t n = now_ns();
+        if (peers_pending && n >= peers_give_up) {
+          ++peer_waits_given_up;
+          cn.give_up_on_peers(static_cast<std::uint64_t>(k));
+          continue;
+        }
+        if (sync_sent && n >= states_give_up) { ++lockstep_timeouts; break; }
+        if (g_stop) break;
+        const std::uint64_t until = std::min(peers_pending ? peers_give_up : states_give_up, sync_sent ? states_give_up : peers_give_up);
+        bus->wait(static_cast<std::int64_t>(until > n ? until - n : 0));
       }
-      const hal::BusStatus s = bus->send(f);
-      no_buffer += s == hal::BusStatus::kNoBuffer;
-      commands_sent += s == hal::BusStatus::kOk;
+    } else if (sync_producer) {
+      (void)cn.send_sync(static_cast<std::uint64_t>(k), *bus);
     }
-    hal::CanFrame sync;
-    proto::encode_sync(proto::sync_counter_of(static_cast<std::uint64_t>(k)), sync);
-    no_buffer += bus->send(sync) == hal::BusStatus::kNoBuffer;
     if (k == die_at_cycle) std::raise(SIGKILL);
 
     for (int a = 0; a < arms; ++a) measured[static_cast<std::size_t>(a)] = inputs->arms[static_cast<std::size_t>(a)].q_rad;
     for (std::size_t o = 0; o < sc.obstacles.size(); ++o) obstacles_now[o] = inputs->obstacles[o];
-    csv.row(t, *controller, *inputs, *outputs, measured, obstacles_now, std::nan(""), cycle_us.back());
-    if (geometry_file && k % geometry_every == 0) geometry.snapshot(t, *controller, measured, obstacles_now);
+    csv.row(t, controller, *inputs, *outputs, measured, obstacles_now, std::nan(""), cycle_us.back());
+    if (geometry_file && k % geometry_every == 0) geometry.snapshot(t, controller, measured, obstacles_now);
 
-    if (mode == "lockstep") {
-      // Wait for every arm's state of the period the SYNC started.
-      const std::uint64_t give_up = now_ns() + 5000000000ULL;  // a failure detector, not a deadline
-      for (;;) {
-        drain();
-        bool all = true;
-        for (int a = 0; a < arms; ++a) all = all && links[static_cast<std::size_t>(a)].state().counter != counter_before[static_cast<std::size_t>(a)];
-        if (all) break;
-        const std::uint64_t n = now_ns();
-        if (n >= give_up || g_stop) { ++lockstep_timeouts; break; }
-        bus->wait(static_cast<std::int64_t>(give_up - n));
-      }
-    } else {
+    if (!lockstep) {
       const std::uint64_t done = now_ns();
       deadline += period_ns;
       if (done > deadline) {
@@ -312,44 +307,66 @@ int main(int argc, char** argv) {
       }
     }
   }
-  (void)send_nmt(proto::NmtCommand::kStop);
+  (void)cn.send_nmt(proto::NmtCommand::kStop, *bus);
   if (csv_file) std::fclose(csv_file);
   if (geometry_file) std::fclose(geometry_file);
 
+  const node::NodeCounters& nc = cn.counters();
   json out;
   out["scenario"] = sc.name;
   out["planner"] = sc.planner_name;
   out["mode"] = mode;
+  out["robot"] = robot;
+  out["sync_producer"] = sync_producer;
   out["rate_hz"] = 1.0 / dt;
   out["cycles"] = k;
   out["interrupted"] = g_stop != 0;
-  out["cycle_us"] = stats(cycle_us);
-  if (mode == "realtime") {
+  out["cycle_us"] = stats(cycle_us);          // wall time of a cycle (includes being preempted)
+  out["cycle_cpu_us"] = stats(cycle_cpu_us);  // the thread's CPU time in a cycle
+  if (!lockstep) {
     out["period_error_us"] = stats(period_error_us);
     out["wake_latency_us"] = stats(wake_latency_us);
     out["overruns"] = overruns;
     out["skipped_periods"] = skipped_periods;
   }
-  out["commands_sent"] = commands_sent;
-  out["no_buffer"] = no_buffer;
-  out["encode_failures"] = encode_failures;
-  out["stale_state_cycles"] = stale_cycles;
-  out["fault_cycles"] = fault_cycles;
+  out["commands_sent"] = nc.commands_sent;
+  out["no_buffer"] = nc.no_buffer;
+  out["encode_failures"] = nc.encode_failures;
+  out["stale_state_cycles"] = nc.stale_cycles;
+  out["fault_cycles"] = nc.fault_cycles;
   out["lockstep_timeouts"] = lockstep_timeouts;
-  out["frames_in"] = frames_in;
+  out["frames_in"] = nc.frames_in;
   out["error_frames"] = error_frames;
-  out["other_frames"] = other_frames;
+  out["other_frames"] = nc.other_frames;
   out["rx_overflow"] = bus->counters().rx_overflow;
-  out["arm_cycles"] = {{"tracking", status_count[0]}, {"avoiding", status_count[1]}, {"unsafe", status_count[2]},
-                       {"holding", status_count[3]}, {"invalid_input", status_count[4]}};
+  out["arm_cycles"] = {{"tracking", nc.arm_status[0]}, {"avoiding", nc.arm_status[1]}, {"unsafe", nc.arm_status[2]},
+                       {"holding", nc.arm_status[3]}, {"invalid_input", nc.arm_status[4]}};
   json arms_json = json::array();
   std::uint64_t rejected = 0;
-  for (const auto& l : links) {
+  for (int a = 0; a < arms; ++a) {
+    if (!cn.commands_arm(a)) continue;
+    const proto::ArmLink& l = cn.link(a);
     rejected += l.counters().total_rejected();
     arms_json.push_back({{"node", l.node()}, {"states", l.counters().states}, {"emcy", l.counters().emcy},
                          {"heartbeats", l.counters().heartbeats}, {"rejected", sim::status_counts(l.counters().rejected)}});
   }
   out["arms"] = arms_json;
+  json peers_json = json::array();
+  for (int i = 0; i < cn.num_peers(); ++i) {
+    const proto::PeerLink& p = cn.peer(i);
+    rejected += p.counters().total_rejected();
+    peers_json.push_back({{"robot", p.robot()}, {"sets", p.counters().sets}, {"fragments", p.counters().fragments},
+                          {"incomplete_sets", p.counters().incomplete_sets}, {"status_at_end", proto::to_string(cn.peer_status(i))},
+                          {"rejected", sim::status_counts(p.counters().rejected)}});
+  }
+  if (robot >= 0) {
+    out["peers"] = peers_json;
+    out["broadcast_frames"] = nc.broadcast_frames;
+    out["broadcast_failures"] = nc.broadcast_failures;
+    out["peer_stop_cycles"] = nc.peer_stop_cycles;
+    out["stale_peer_cycles"] = nc.stale_peer_cycles;
+    out["peer_waits_given_up"] = peer_waits_given_up;
+  }
   out["frames_rejected"] = rejected;
   sim::write_summary(out, summary_path);
   return 0;

@@ -287,13 +287,17 @@ Scenario load_scenario(const std::string& path) {
   return parse_scenario(text.str(), path);
 }
 
-std::unique_ptr<control::Controller> make_controller(const Scenario& sc) {
+control::Setup controller_setup(const Scenario& sc) {
   control::Setup setup;
   setup.num_robots = static_cast<int>(sc.robots.size());
   for (std::size_t r = 0; r < sc.robots.size() && r < kMaxRobots; ++r) setup.robot_base[r] = sc.robots[r].base;
   setup.parameters = sc.parameters;
+  return setup;
+}
+
+std::unique_ptr<control::Controller> make_controller(const Scenario& sc) {
   auto controller = std::make_unique<control::Controller>();
-  if (controller->configure(setup) != control::SetupStatus::kOk) {
+  if (controller->configure(controller_setup(sc)) != control::SetupStatus::kOk) {
     throw ScenarioError(sc.name + ": the controller refused the scenario's robots or parameters");
   }
   return controller;

@@ -79,6 +79,9 @@ Scenario parse_scenario(const std::string& text, const std::string& name);
 /// Planner parameters for "cfk", "paper" or "none" on top of `p`; false for another name.
 bool apply_planner(const std::string& name, control::Parameters& p);
 
+/// The controller setup the scenario describes (every robot planned).
+control::Setup controller_setup(const Scenario& scenario);
+
 /// The controller the scenario describes (its robots and planner parameters). Throws ScenarioError
 /// when the controller refuses them.
 std::unique_ptr<control::Controller> make_controller(const Scenario& scenario);

@@ -318,6 +318,7 @@ int main(int argc, char** argv) {
                          {"motion_after_hold_max_rad", r.motion_after_hold_max_rad},
                          {"motion_after_last_command_max_rad", r.motion_after_last_command_max_rad},
                          {"speed_at_last_command_radps", r.speed_at_last_command_radps},
+                         {"final_speed_radps", world->qd(a).cwiseAbs().maxCoeff()},
                          {"one_period_travel_max_rad", (models[ua].velocity_limit_radps * period).maxCoeff()},
                          {"commands_accepted", c.commands_accepted},
                          {"commands_applied", c.commands_applied},

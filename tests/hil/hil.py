@@ -5,7 +5,7 @@ kernel has no CAN). Each case checks what the simulator (ODE) and the controller
 table of the figures and exits non-zero on the first failed expectation.
 
     hil.py CASE --build DIR --scenarios DIR --out DIR
-    CASE: one_arm | two_arms | kill | flood | baseline_collides | busload
+    CASE: one_arm | two_arms | kill | flood | baseline_collides | busload | cell | cell_peer_killed
 """
 import argparse
 import json
@@ -264,6 +264,108 @@ def case_baseline_collides(args):
                f"deepest {1000 * c['max_depth_m']:.0f} mm)")
 
 
+# ----- a cell of three controllers (issue 7): one cfk-sim, one cfk-controller per robot -----
+
+CELL = "cell_three_baxters"
+
+
+def run_cell(args, tag, ctl_extra=None, sim_extra=()):
+    """Starts cfk-sim for the whole cell and one cfk-controller --robot k per robot. Returns the
+    exit codes and summaries (controllers in robot order)."""
+    scenario = f"{args.scenarios}/{CELL}.json"
+    robots = len(json.load(open(scenario))["robots"])
+    out = args.out
+    sim_json = f"{out}/{tag}_sim.json"
+    ctl_json = [f"{out}/{tag}_controller{k}.json" for k in range(robots)]
+    for p in (sim_json, *ctl_json):
+        if os.path.exists(p):
+            os.remove(p)
+    sim = subprocess.Popen([f"{args.build}/host_sim/cfk-sim", scenario, "--summary", sim_json,
+                            "--csv", f"{out}/{tag}_sim.csv", *sim_extra])
+    ctls = [subprocess.Popen([f"{args.build}/hal/cfk-controller", scenario, "--robot", str(k), "--summary", ctl_json[k],
+                              "--csv", f"{out}/{tag}_controller{k}.csv", "--start-timeout", "60",
+                              *((ctl_extra or {}).get(k, ()))]) for k in range(robots)]
+    ctl_rc = [c.wait(timeout=900) for c in ctls]
+    sim_rc = sim.wait(timeout=900)
+    sim_s = json.load(open(sim_json)) if os.path.exists(sim_json) else None
+    ctl_s = [json.load(open(p)) if os.path.exists(p) else None for p in ctl_json]
+    return sim_rc, ctl_rc, sim_s, ctl_s
+
+
+def print_cell_cycles(ctl_s, period_us):
+    for k, c in enumerate(ctl_s):
+        if c:
+            cu, cpu = c["cycle_us"], c["cycle_cpu_us"]
+            print(f"        controller {k}: cycle CPU time mean {cpu['mean']:.0f} us, p99 {cpu['p99']:.0f} us, "
+                  f"max {cpu['max']:.0f} us; wall p99 {cu['p99']:.0f} us (one UML CPU for all four programs); "
+                  f"period {period_us:.0f} us")
+
+
+def case_cell(args):
+    sim_rc, ctl_rc, sim_s, ctl_s = run_cell(args, "cell")
+    expect(sim_rc == 0 and all(rc == 0 for rc in ctl_rc), f"every program exits 0 (sim {sim_rc}, controllers {ctl_rc})")
+    if not sim_s or not all(ctl_s):
+        return
+    expect(sim_s["stopped_by_nmt"], "the controllers stopped every drive (NMT stop) at the end")
+    c = sim_s["contacts"]
+    expect(c["contact_steps"] == 0, f"ODE reports no contact (contact steps {c['contact_steps']}, "
+           f"arm-arm {c['arm_arm']}, arm-obstacle {c['arm_obstacle']}, arm-body {c['arm_body']})")
+    expect(sim_s["goal_reached"], "every arm of the three robots reached its goal (1 cm, 0.05 rad)")
+    for a in sim_s["arms"]:
+        expect(a["step_ratio_max"] <= STEP_RATIO_BOUND and a["faults"] == 0 and a["timeouts"] == 0,
+               f"node {a['node']}: no per-period jump ({a['step_ratio_max']:.4f}), no fault, no timeout; "
+               f"goal error {1000 * a['goal_position_error_m']:.2f} mm, tracking {1000 * a['tool_error_max_m']:.2f} mm")
+        expect(a["rejected_total"] == 0, f"node {a['node']}: the drive rejected no frame")
+    applied = sum(a["commands_applied"] for a in sim_s["arms"])
+    sent = sum(x["commands_sent"] for x in ctl_s)
+    expect(applied == sent, f"every command sent was applied ({applied} of {sent})")
+    period_us = 1e6 / ctl_s[0]["rate_hz"]
+    for k, x in enumerate(ctl_s):
+        cycles = x["cycles"]
+        expect(x["lockstep_timeouts"] == 0 and x["peer_waits_given_up"] == 0 and x["frames_rejected"] == 0,
+               f"controller {k}: never waited in vain, rejected nothing ({x['frames_rejected']})")
+        for p in x["peers"]:
+            expect(p["sets"] == cycles and p["incomplete_sets"] == 0,
+                   f"controller {k}: every broadcast of robot {p['robot']} arrived complete ({p['sets']} of {cycles})")
+        # Start-up: a controller hears its peers from its second cycle on, and holds for the first.
+        expect(x["peer_stop_cycles"] <= 1, f"controller {k}: stopped for a silent peer only at start-up "
+               f"({x['peer_stop_cycles']} cycles)")
+        expect(x["cycle_cpu_us"]["p99"] < period_us,
+               f"controller {k}: cycle p99 {x['cycle_cpu_us']['p99']:.0f} us (CPU time) within the {period_us:.0f} us period")
+    print_cell_cycles(ctl_s, period_us)
+
+
+def case_cell_peer_killed(args):
+    """Robot 1's controller dies mid-motion: its drives hold on their own; the other two see its
+    broadcast go stale (static, inflated spheres), then silent, and slow to a stop."""
+    kill_cycle = 300  # 3 s: every arm is crossing
+    sim_rc, ctl_rc, sim_s, ctl_s = run_cell(args, "cell_killed", ctl_extra={1: ("--die-at-cycle", str(kill_cycle))})
+    expect(ctl_rc[1] == -signal.SIGKILL, f"robot 1's controller was killed (exit {ctl_rc[1]})")
+    expect(sim_rc == 0 and ctl_rc[0] == 0 and ctl_rc[2] == 0, f"the others and the simulator run on (sim {sim_rc}, controllers {ctl_rc})")
+    if not sim_s or not ctl_s[0] or not ctl_s[2]:
+        return
+    c = sim_s["contacts"]
+    expect(c["contact_steps"] == 0, f"ODE reports no contact (contact steps {c['contact_steps']}, arm-arm {c['arm_arm']})")
+    for a in sim_s["arms"]:
+        if a["node"] in (3, 4):
+            expect(a["timeouts"] >= 1 and a["drive"] == "hold", f"node {a['node']} (robot 1): the drive timed out and holds")
+            expect(a["motion_after_last_command_max_rad"] <= a["one_period_travel_max_rad"],
+                   f"node {a['node']}: after its last command it moved {a['motion_after_last_command_max_rad']:.5f} rad "
+                   f"<= one period's travel")
+        expect(a["step_ratio_max"] <= STEP_RATIO_BOUND, f"node {a['node']}: no per-period jump ({a['step_ratio_max']:.4f})")
+    for k in (0, 2):
+        x = ctl_s[k]
+        p = next(p for p in x["peers"] if p["robot"] == 1)
+        expect(p["status_at_end"] == "silent", f"controller {k}: robot 1 is silent at the end ({p['status_at_end']})")
+        expect(x["stale_peer_cycles"] > 0, f"controller {k}: robot 1's spheres were used stale and inflated "
+               f"for {x['stale_peer_cycles']} cycles before it counted as silent")
+        expect(x["peer_stop_cycles"] > 1, f"controller {k}: stopped its arms for {x['peer_stop_cycles']} cycles")
+        expect(x["frames_rejected"] == 0, f"controller {k}: rejected no frame")
+    for a in sim_s["arms"]:
+        if a["node"] not in (3, 4):
+            expect(a["final_speed_radps"] <= 1e-3, f"node {a['node']}: at rest at the end ({a['final_speed_radps']:.2e} rad/s)")
+
+
 def canbusload_totals(path):
     frames = bits = 0
     for line in open(path).read().replace("\r", "\n").splitlines():
@@ -306,7 +408,8 @@ def case_busload(args):
 
 def main():
     p = argparse.ArgumentParser()
-    p.add_argument("case", choices=["one_arm", "two_arms", "kill", "flood", "baseline_collides", "busload"])
+    p.add_argument("case", choices=["one_arm", "two_arms", "kill", "flood", "baseline_collides", "busload", "cell",
+                                    "cell_peer_killed"])
     p.add_argument("--build", required=True)
     p.add_argument("--scenarios", required=True)
     p.add_argument("--out", required=True)
@@ -325,6 +428,10 @@ def main():
         case_baseline_collides(args)
     elif args.case == "busload":
         case_busload(args)
+    elif args.case == "cell":
+        case_cell(args)
+    elif args.case == "cell_peer_killed":
+        case_cell_peer_killed(args)
     print(f"HIL case {args.case}: {'FAILED (' + str(len(failures)) + ')' if failures else 'passed'}")
     return 1 if failures else 0
 

@@ -1,0 +1,155 @@
+#include "proto/peer.hpp"
+
+#include <cmath>
+
+namespace cfk::proto {
+
+static_assert(kMaxBroadcastSpheres == kMaxSphereFragments * kSpheresPerFrame,
+              "a robot's broadcast is at most kMaxSphereFragments frames of kSpheresPerFrame spheres");
+
+const char* to_string(PeerStatus s) noexcept {
+  switch (s) {
+    case PeerStatus::kNeverHeard: return "never_heard";
+    case PeerStatus::kFresh: return "fresh";
+    case PeerStatus::kStale: return "stale";
+    case PeerStatus::kSilent: return "silent";
+  }
+  return "?";
+}
+
+std::uint32_t PeerCounters::total_rejected() const noexcept {
+  std::uint32_t n = 0;
+  for (int i = 1; i < kNumDecodeStatus; ++i) n += rejected[static_cast<unsigned>(i)];
+  return n;
+}
+
+void PeerLink::configure(int robot, std::uint8_t max_sequence_delta, const PeerTiming& timing) noexcept {
+  robot_ = robot;
+  timing_ = timing;
+  sequence_ = SequenceRule{false, 0, max_sequence_delta};
+  assembling_ = false;
+  has_set_ = false;
+  counters_ = PeerCounters{};
+}
+
+DecodeStatus PeerLink::on_frame(const CanFrame& frame, std::uint64_t now_ns) noexcept {
+  if ((frame.flags & hal::kFrameError) != 0U || (frame.id & 0x7FFU) != kSphereBase + static_cast<std::uint32_t>(robot_)) {
+    return DecodeStatus::kWrongId;
+  }
+  // A peer silent for longer than silent_after may have restarted: its sequence counts from anew.
+  if (sequence_.has_last && now_ns - last_accepted_ns_ > timing_.silent_after_ns) {
+    sequence_.has_last = false;
+    assembling_ = false;
+  }
+  // The fragments of the broadcast being reassembled share its sequence, in whatever order they come.
+  SequenceRule rule = sequence_;
+  if (assembling_ && frame.len > kSphereSequence && frame.data[kSphereSequence] == assembly_sequence_) rule.has_last = false;
+  SphereFrame s;
+  DecodeStatus st = decode_sphere_frame(frame, robot_, rule, s);
+  if (st == DecodeStatus::kOk) {
+    if (assembling_ && s.sequence != assembly_sequence_) {
+      ++counters_.incomplete_sets;  // a newer broadcast began: the older one can never complete
+      assembling_ = false;
+    }
+    const auto bit = static_cast<std::uint16_t>(1U << s.fragment);
+    if (!assembling_ && has_set_ && s.sequence == set_sequence_) {
+      ++counters_.rejected[static_cast<unsigned>(DecodeStatus::kDuplicate)];  // a fragment of the set already complete
+      return DecodeStatus::kDuplicate;
+    }
+    if (!assembling_) {
+      assembling_ = true;
+      assembly_sequence_ = s.sequence;
+      assembly_mask_ = 0;
+      assembly_count_ = s.fragment_count;
+      assembly_last_size_ = 0;
+    }
+    if ((assembly_mask_ & bit) != 0U) {
+      st = DecodeStatus::kDuplicate;  // the same fragment of the same broadcast again
+    } else if (s.fragment_count != assembly_count_ ||
+               (s.fragment + 1 < s.fragment_count && s.num_spheres != kSpheresPerFrame)) {
+      st = DecodeStatus::kBadField;  // fragments of one broadcast disagree, or a short middle fragment
+    }
+  }
+  if (st != DecodeStatus::kOk) {
+    ++counters_.rejected[static_cast<unsigned>(st)];
+    return st;
+  }
+  ++counters_.fragments;
+  sequence_.has_last = true;
+  sequence_.last = s.sequence;
+  last_accepted_ns_ = now_ns;
+  for (int i = 0; i < s.num_spheres; ++i) {
+    assembly_[static_cast<unsigned>(kSpheresPerFrame * s.fragment + i)] = s.spheres[static_cast<unsigned>(i)];
+  }
+  assembly_mask_ = static_cast<std::uint16_t>(assembly_mask_ | (1U << s.fragment));
+  if (s.fragment + 1 == s.fragment_count) assembly_last_size_ = s.num_spheres;
+  if (assembly_mask_ == static_cast<std::uint16_t>((1U << assembly_count_) - 1U)) {
+    set_ = assembly_;
+    set_size_ = kSpheresPerFrame * (assembly_count_ - 1) + assembly_last_size_;
+    set_sequence_ = assembly_sequence_;
+    set_ns_ = now_ns;
+    has_set_ = true;
+    assembling_ = false;
+    ++counters_.sets;
+  }
+  return DecodeStatus::kOk;
+}
+
+PeerStatus PeerLink::status(std::uint64_t now_ns) const noexcept {
+  if (!has_set_) return PeerStatus::kNeverHeard;
+  const std::uint64_t age = now_ns > set_ns_ ? now_ns - set_ns_ : 0;
+  if (age > timing_.silent_after_ns) return PeerStatus::kSilent;
+  return age > timing_.stale_after_ns ? PeerStatus::kStale : PeerStatus::kFresh;
+}
+
+PeerStatus PeerLink::add_spheres(std::uint64_t now_ns, control::Inputs& in) const noexcept {
+  const PeerStatus st = status(now_ns);
+  if (st != PeerStatus::kFresh && st != PeerStatus::kStale) return st;
+  const double age_s = 1e-9 * static_cast<double>(now_ns > set_ns_ ? now_ns - set_ns_ : 0);
+  for (int i = 0; i < set_size_ && in.num_peer_spheres < kMaxPeerSpheres; ++i) {
+    const BroadcastSphere& b = set_[static_cast<unsigned>(i)];
+    control::PeerSphere& p = in.peer_spheres[static_cast<unsigned>(in.num_peer_spheres++)];
+    p.center_m = Eigen::Vector3d(b.center_m[0], b.center_m[1], b.center_m[2]);
+    if (st == PeerStatus::kFresh) {
+      p.radius_m = b.radius_m;
+      p.velocity_mps = Eigen::Vector3d(b.velocity_mps[0], b.velocity_mps[1], b.velocity_mps[2]);
+      p.reciprocal = true;
+    } else {
+      p.radius_m = b.radius_m + timing_.max_sphere_speed_mps * age_s;
+      p.velocity_mps.setZero();
+      p.reciprocal = false;
+    }
+  }
+  return st;
+}
+
+int encode_broadcast(int robot, const control::WorldSphere* spheres, int n, std::uint64_t cycle,
+                     std::array<CanFrame, kMaxSphereFragments>& frames) noexcept {
+  if (n < 1 || n > kMaxBroadcastSpheres) return 0;
+  // Each centre coordinate is rounded by up to half a step: the true centre lies within half the
+  // step's diagonal of the sent one.
+  const double grow = 0.5 * std::sqrt(3.0) * kSphereCenterLsb_m;
+  const int count = (n + kSpheresPerFrame - 1) / kSpheresPerFrame;
+  std::array<CanFrame, kMaxSphereFragments> out;
+  for (int f = 0; f < count; ++f) {
+    SphereFrame s;
+    s.sequence = sequence_of(cycle);
+    s.fragment = static_cast<std::uint8_t>(f);
+    s.fragment_count = static_cast<std::uint8_t>(count);
+    s.num_spheres = f + 1 < count ? kSpheresPerFrame : n - kSpheresPerFrame * f;
+    for (int i = 0; i < s.num_spheres; ++i) {
+      const control::WorldSphere& w = spheres[kSpheresPerFrame * f + i];
+      BroadcastSphere& b = s.spheres[static_cast<unsigned>(i)];
+      for (int k = 0; k < 3; ++k) {
+        b.center_m[static_cast<unsigned>(k)] = w.center_m(k);
+        b.velocity_mps[static_cast<unsigned>(k)] = w.velocity_mps(k);
+      }
+      b.radius_m = std::ceil((w.radius_m + grow) / kSphereRadiusLsb_m) * kSphereRadiusLsb_m;
+    }
+    if (encode_sphere_frame(robot, s, out[static_cast<unsigned>(f)]) != EncodeStatus::kOk) return 0;
+  }
+  for (int f = 0; f < count; ++f) frames[static_cast<unsigned>(f)] = out[static_cast<unsigned>(f)];
+  return count;
+}
+
+}  // namespace cfk::proto

@@ -1,0 +1,88 @@
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "control/controller.hpp"
+#include "proto/frames.hpp"
+
+/// The sphere broadcast of a cell of several controllers (DESIGN §4, 0x280 + robot k): each
+/// controller sends its arms' spheres every cycle, in fragments of kSpheresPerFrame, and reads the
+/// other robots'. A PeerLink reassembles one robot's broadcast and says how far to trust it:
+///
+///   fresh   (a complete set no older than stale_after): reciprocal agents at their broadcast
+///           velocities — the peer avoids too, each takes half (ORCA's u/2);
+///   stale   (older): the last spheres, static, each inflated by the distance it could have
+///           travelled since (max_sphere_speed x age) — this controller takes all the avoidance;
+///   silent  (older than silent_after, or never heard): no spheres — the caller brings its arms
+///           to a stop rather than guess where the peer is.
+///
+/// Every frame on the robot's id that is not used is counted by reason. No OS: times are the
+/// caller's clock (ns).
+
+namespace cfk::proto {
+
+struct PeerTiming {
+  std::uint64_t stale_after_ns = 30'000'000;    ///< 3 periods at 100 Hz
+  std::uint64_t silent_after_ns = 200'000'000;  ///< as long as the drives' command watchdog
+  double max_sphere_speed_mps = 3.0;            ///< a bound on any sphere of a Baxter arm
+};
+
+enum class PeerStatus : std::uint8_t { kNeverHeard, kFresh, kStale, kSilent };
+[[nodiscard]] const char* to_string(PeerStatus s) noexcept;
+
+struct PeerCounters {
+  std::array<std::uint32_t, kNumDecodeStatus> rejected{};  ///< by decode status (a repeated fragment: kDuplicate)
+  std::uint32_t fragments = 0;        ///< accepted fragments
+  std::uint32_t sets = 0;             ///< complete broadcasts
+  std::uint32_t incomplete_sets = 0;  ///< broadcasts given up: a newer one began before every fragment came
+  [[nodiscard]] std::uint32_t total_rejected() const noexcept;
+};
+
+class PeerLink {
+ public:
+  void configure(int robot, std::uint8_t max_sequence_delta, const PeerTiming& timing) noexcept;
+
+  /// Uses the frame when it is this robot's broadcast; kWrongId when it is not.
+  DecodeStatus on_frame(const CanFrame& frame, std::uint64_t now_ns) noexcept;
+
+  [[nodiscard]] PeerStatus status(std::uint64_t now_ns) const noexcept;
+  /// Appends this peer's spheres to `in` as the status says (see the file comment); returns it.
+  PeerStatus add_spheres(std::uint64_t now_ns, control::Inputs& in) const noexcept;
+
+  [[nodiscard]] bool has_set() const noexcept { return has_set_; }
+  [[nodiscard]] std::uint8_t set_sequence() const noexcept { return set_sequence_; }
+  [[nodiscard]] int set_size() const noexcept { return set_size_; }
+  [[nodiscard]] const PeerCounters& counters() const noexcept { return counters_; }
+  [[nodiscard]] int robot() const noexcept { return robot_; }
+
+ private:
+  int robot_ = 0;
+  PeerTiming timing_{};
+  SequenceRule sequence_{};
+  std::uint64_t last_accepted_ns_ = 0;
+  // The broadcast being reassembled.
+  bool assembling_ = false;
+  std::uint8_t assembly_sequence_ = 0;
+  std::uint16_t assembly_mask_ = 0;
+  std::uint8_t assembly_count_ = 0;
+  int assembly_last_size_ = 0;
+  std::array<BroadcastSphere, kMaxBroadcastSpheres> assembly_{};
+  // The last complete one.
+  bool has_set_ = false;
+  std::uint8_t set_sequence_ = 0;
+  std::uint64_t set_ns_ = 0;
+  int set_size_ = 0;
+  std::array<BroadcastSphere, kMaxBroadcastSpheres> set_{};
+  PeerCounters counters_{};
+};
+
+/// The frames of robot `robot`'s broadcast for control cycle `cycle` (sequence = cycle mod 256):
+/// `n` spheres (1..kMaxBroadcastSpheres) in ceil(n / kSpheresPerFrame) fragments written to
+/// `frames`. Radii are rounded up and grown by half a centre step's diagonal, so the quantised
+/// sphere still holds the true one. Returns the number of frames, or 0 (nothing written) when n
+/// is out of range or a value does not fit its signal.
+int encode_broadcast(int robot, const control::WorldSphere* spheres, int n, std::uint64_t cycle,
+                     std::array<CanFrame, kMaxSphereFragments>& frames) noexcept;
+
+}  // namespace cfk::proto
