@@ -1,7 +1,9 @@
 #include "run/exact_clearance.hpp"
 
 #include <memory>
+#include <exception>
 
+#include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/distance.h>
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/geometry/shape/sphere.h>
@@ -87,8 +89,25 @@ ClearanceReport ExactClearance::measure(const std::vector<ArmModel>& models, con
     fcl::DistanceRequestd request;
     request.enable_signed_distance = true;
     fcl::DistanceResultd result;
-    fcl::distance(&a, &b, request, result);
-    const double d = result.min_distance;
+    double d = 0.0;
+    try {
+      fcl::distance(&a, &b, request, result);
+      d = result.min_distance;
+    } catch (const std::exception&) {
+      // FCL 0.7's signed distance (libccd EPA) throws on some deeply overlapping cylinder pairs
+      // ("origin is outside of the polytope"): fall back to the boolean test; depth unknown (0).
+      fcl::CollisionRequestd creq;
+      fcl::CollisionResultd cres;
+      fcl::collide(&a, &b, creq, cres);
+      if (cres.isCollision()) {
+        d = 0.0;
+      } else {
+        fcl::DistanceRequestd unsigned_request;
+        fcl::DistanceResultd unsigned_result;
+        fcl::distance(&a, &b, unsigned_request, unsigned_result);
+        d = unsigned_result.min_distance;
+      }
+    }
     if (d < report.min_distance_m) report.min_distance_m = d;
     if (d <= 0.0) ++report.contacts;
   };
