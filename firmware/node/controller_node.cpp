@@ -37,9 +37,25 @@ control::SetupStatus ControllerNode::configure(const control::Setup& setup, cons
   return control::SetupStatus::kOk;
 }
 
+void ControllerNode::note_sync(std::uint8_t counter) noexcept {
+  sync_seen_ = true;
+  sync_counter_ = counter;
+  for (int a = 0; a < controller_.num_arms(); ++a) {
+    counter_at_sync_[static_cast<unsigned>(a)] = links_[static_cast<unsigned>(a)].state().counter;
+  }
+}
+
 bool ControllerNode::on_frame(const hal::CanFrame& frame, std::uint64_t now_ns) noexcept {
   ++counters_.frames_in;
   bool used = false;
+  if ((frame.id & 0x7FFU) == proto::kSyncId && (frame.flags & hal::kFrameError) == 0U) {
+    std::uint8_t counter = 0;
+    if (proto::decode_sync(frame, counter) == proto::DecodeStatus::kOk) {
+      note_sync(counter);
+      ++counters_.syncs_seen;
+    }
+    return true;
+  }
   for (int a = 0; a < controller_.num_arms(); ++a) {
     if (commands_arm(a)) used = links_[static_cast<unsigned>(a)].on_frame(frame, now_ns) != proto::DecodeStatus::kWrongId || used;
   }
@@ -117,7 +133,6 @@ void ControllerNode::cycle(std::uint64_t cycle, std::uint64_t now_ns, control::I
     if (!commands_arm(a)) continue;
     const control::ArmOutput& out = outputs.arms[ua];
     const proto::ArmLink& l = links_[ua];
-    counter_before_[ua] = l.state().counter;
     ++counters_.arm_status[static_cast<unsigned>(out.status)];
     if (link_use_[ua] == LinkUse::kStale) {
       ++counters_.stale_cycles;
@@ -157,13 +172,15 @@ hal::BusStatus ControllerNode::send_sync(std::uint64_t cycle, hal::CanBus& bus) 
   proto::encode_sync(proto::sync_counter_of(cycle), sync);
   const hal::BusStatus s = bus.send(sync);
   counters_.no_buffer += s == hal::BusStatus::kNoBuffer ? 1U : 0U;
+  if (s == hal::BusStatus::kOk) note_sync(proto::sync_counter_of(cycle));
   return s;
 }
 
-bool ControllerNode::states_arrived() const noexcept {
+bool ControllerNode::states_arrived(std::uint64_t cycle) const noexcept {
+  if (!sync_seen_ || sync_counter_ != proto::sync_counter_of(cycle)) return false;
   for (int a = 0; a < controller_.num_arms(); ++a) {
     const auto ua = static_cast<unsigned>(a);
-    if (commands_arm(a) && links_[ua].state().counter == counter_before_[ua]) return false;
+    if (commands_arm(a) && links_[ua].state().counter == counter_at_sync_[ua]) return false;
   }
   return true;
 }

@@ -36,6 +36,7 @@ enum class LinkUse : std::uint8_t { kUsable, kStale, kNotEnabled, kNotOurs };
 
 struct NodeCounters {
   std::uint64_t frames_in = 0;         ///< data frames handed to on_frame
+  std::uint64_t syncs_seen = 0;        ///< valid SYNC frames from the cell's producer
   std::uint64_t other_frames = 0;      ///< frames no link of this node reads
   std::uint64_t commands_sent = 0;
   std::uint64_t no_buffer = 0;         ///< sends refused with ENOBUFS (dropped, never retried in a loop)
@@ -69,8 +70,9 @@ class ControllerNode {
              hal::CanBus& bus) noexcept;
   hal::BusStatus send_sync(std::uint64_t cycle, hal::CanBus& bus) noexcept;
 
-  /// Lockstep: every arm commanded this cycle has reported a new state since the cycle.
-  [[nodiscard]] bool states_arrived() const noexcept;
+  /// Lockstep: the SYNC of `cycle` has been on the bus (sent here, or seen from the cell's SYNC
+  /// producer) and every arm of this node has reported a state since.
+  [[nodiscard]] bool states_arrived(std::uint64_t cycle) const noexcept;
   /// Lockstep: a peer still awaited has not completed its broadcast of `cycle`.
   [[nodiscard]] bool awaiting_peers(std::uint64_t cycle) const noexcept;
   /// Stop waiting for the peers that have not broadcast `cycle` (until they are heard again).
@@ -91,7 +93,10 @@ class ControllerNode {
   control::Controller controller_{};
   std::array<proto::ArmLink, kMaxArms> links_{};
   std::array<LinkUse, kMaxArms> link_use_{};
-  std::array<std::uint8_t, kMaxArms> counter_before_{};
+  std::array<std::uint8_t, kMaxArms> counter_at_sync_{};  ///< each link's state counter when the SYNC went out
+  bool sync_seen_ = false;
+  std::uint8_t sync_counter_ = 0;
+  void note_sync(std::uint8_t counter) noexcept;
   std::array<proto::PeerLink, kMaxPeers> peers_{};
   std::array<proto::PeerStatus, kMaxPeers> peer_status_{};
   std::array<bool, kMaxPeers> awaited_{};

@@ -156,6 +156,7 @@ int main(int argc, char** argv) {
     filters.push_back({proto::kEmcyBase + n, 0x7FF});
     filters.push_back({proto::kHeartbeatBase + n, 0x7FF});
   }
+  if (!sync_producer) filters.push_back({proto::kSyncId, 0x7FF});  // lockstep: this cycle's SYNC, then the states
   for (int i = 0; i < cn.num_peers(); ++i) {
     filters.push_back({proto::kSphereBase + static_cast<std::uint32_t>(cn.peer(i).robot()), 0x7FF});
   }
@@ -270,7 +271,7 @@ int main(int argc, char** argv) {
           sync_sent = true;
           states_give_up = now_ns() + 5000000000ULL;
         }
-        if (sync_sent && !peers_pending && cn.states_arrived()) break;
+        if (sync_sent && !peers_pending && cn.states_arrived(static_cast<std::uint64_t>(k))) break;
         const std::uint64_t n = now_ns();
         if (peers_pending && n >= peers_give_up) {
           ++peer_waits_given_up;

@@ -281,7 +281,7 @@ def run_cell(args, tag, ctl_extra=None, sim_extra=()):
         if os.path.exists(p):
             os.remove(p)
     sim = subprocess.Popen([f"{args.build}/host_sim/cfk-sim", scenario, "--summary", sim_json,
-                            "--csv", f"{out}/{tag}_sim.csv", *sim_extra])
+                            "--csv", f"{out}/{tag}_sim.csv", "--sync-grace", "10", *sim_extra])
     ctls = [subprocess.Popen([f"{args.build}/hal/cfk-controller", scenario, "--robot", str(k), "--summary", ctl_json[k],
                               "--csv", f"{out}/{tag}_controller{k}.csv", "--start-timeout", "60",
                               *((ctl_extra or {}).get(k, ()))]) for k in range(robots)]
@@ -293,6 +293,9 @@ def run_cell(args, tag, ctl_extra=None, sim_extra=()):
 
 
 def print_cell_cycles(ctl_s, period_us):
+    # Reported, not asserted: four programs share UML's one CPU, and its thread CPU clock counts
+    # in 10 ms ticks. The cell's cycle times are measured by tools/bench cell (in one process,
+    # on the host's clock).
     for k, c in enumerate(ctl_s):
         if c:
             cu, cpu = c["cycle_us"], c["cycle_cpu_us"]
@@ -330,8 +333,6 @@ def case_cell(args):
         # Start-up: a controller hears its peers from its second cycle on, and holds for the first.
         expect(x["peer_stop_cycles"] <= 1, f"controller {k}: stopped for a silent peer only at start-up "
                f"({x['peer_stop_cycles']} cycles)")
-        expect(x["cycle_cpu_us"]["p99"] < period_us,
-               f"controller {k}: cycle p99 {x['cycle_cpu_us']['p99']:.0f} us (CPU time) within the {period_us:.0f} us period")
     print_cell_cycles(ctl_s, period_us)
 
 

@@ -1,0 +1,611 @@
+// Fault injection (issue 7, ctest label `faults`): the firmware's controller node and drive nodes
+// on an in-memory bus (VirtualCell), each case one kind of fault with its stated expectation.
+// Every case ends with the same checks (expect_sound): no setpoint was ever applied that a
+// controller did not send, no arm moved further in a period than the drive's step check allows,
+// and every frame delivered to a drive, a controller's arm link or a peer link is accounted for
+// by that receiver's counters (used, or rejected with a reason).
+
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <random>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "faults/virtual_cell.hpp"
+
+namespace cfk::test {
+namespace {
+
+using proto::DecodeStatus;
+
+sim::Scenario scenario(const std::string& name) {
+  return sim::load_scenario(std::string(CFK_SCENARIOS_DIR) + "/" + name + ".json");
+}
+
+constexpr int kRightArm = 1;  // node 2
+constexpr int kFaultAt = 300;  // 3 s into pick_and_place_right: the right arm is moving
+
+std::uint32_t id_of(const hal::CanFrame& f) { return f.id & 0x7FFU; }
+bool is_command(const hal::CanFrame& f, int arm) { return id_of(f) == proto::kCommandBase + static_cast<std::uint32_t>(proto::node_of_arm(arm)); }
+bool is_state(const hal::CanFrame& f, int arm) { return id_of(f) == proto::kStateBase + static_cast<std::uint32_t>(proto::node_of_arm(arm)); }
+
+/// Counts the frames delivered to each kind of receiver, for the accounting check.
+struct Tally {
+  std::vector<std::uint32_t> commands, syncs, nmts;  // per drive: frames on its command id, SYNC, NMT
+  std::vector<std::uint32_t> link_frames;            // per arm: state/EMCY/heartbeat frames of its node
+  std::vector<std::uint32_t> sphere_frames;          // per robot: its broadcast frames
+};
+
+/// Wraps a hook so that whatever it delivers is tallied.
+FaultHook tallying(VirtualCell& cell, Tally& t, FaultHook inner) {
+  const int arms = cell.num_arms();
+  t.commands.assign(static_cast<std::size_t>(arms), 0);
+  t.syncs.assign(static_cast<std::size_t>(arms), 0);
+  t.nmts.assign(static_cast<std::size_t>(arms), 0);
+  t.link_frames.assign(static_cast<std::size_t>(arms), 0);
+  t.sphere_frames.assign(static_cast<std::size_t>(arms / kArmsPerRobot), 0);
+  return [&t, inner, arms](std::uint64_t tick, const Sender& from, const hal::CanFrame& f, std::vector<Delivery>& out) {
+    const std::size_t before = out.size();
+    if (inner) {
+      inner(tick, from, f, out);
+    } else {
+      out.push_back(Delivery{f, 0});
+    }
+    for (std::size_t i = before; i < out.size(); ++i) {
+      const hal::CanFrame& d = out[i].frame;
+      const std::uint32_t id = id_of(d);
+      if ((d.flags & hal::kFrameError) != 0U) continue;
+      for (int a = 0; a < arms; ++a) {
+        const auto n = static_cast<std::uint32_t>(proto::node_of_arm(a));
+        if (id == proto::kCommandBase + n) ++t.commands[static_cast<std::size_t>(a)];
+        if (id == proto::kSyncId) ++t.syncs[static_cast<std::size_t>(a)];
+        if (id == proto::kNmtId) ++t.nmts[static_cast<std::size_t>(a)];
+        if (id == proto::kStateBase + n || id == proto::kEmcyBase + n || id == proto::kHeartbeatBase + n) {
+          ++t.link_frames[static_cast<std::size_t>(a)];
+        }
+      }
+      for (std::size_t r = 0; r < t.sphere_frames.size(); ++r) {
+        if (id == proto::kSphereBase + r) ++t.sphere_frames[r];
+      }
+    }
+  };
+}
+
+std::uint32_t sum(const std::array<std::uint32_t, proto::kNumDecodeStatus>& a) {
+  std::uint32_t n = 0;
+  for (std::size_t i = 1; i < a.size(); ++i) n += a[i];
+  return n;
+}
+std::uint32_t sum(const std::array<std::uint32_t, proto::kNumCommandRefusals>& a) {
+  std::uint32_t n = 0;
+  for (std::uint32_t x : a) n += x;
+  return n;
+}
+
+/// The checks every case ends with (see the file comment). `tally` counts what was delivered
+/// while the hook was installed (from the start).
+void expect_sound(VirtualCell& cell, const Tally& t, double step_bound = 1.0) {
+  cell.drain();
+  EXPECT_EQ(cell.foreign_setpoints(), 0) << "a setpoint no controller sent was applied";
+  EXPECT_LE(cell.step_ratio_max(), step_bound + 1e-9) << "an arm moved further in a period than allowed";
+  for (int a = 0; a < cell.num_arms(); ++a) {
+    const proto::DriveCounters& c = cell.drive(a).counters();
+    EXPECT_EQ(c.commands_accepted + sum(c.command_rejected) + sum(c.command_refused), t.commands[static_cast<std::size_t>(a)])
+        << "drive " << a << ": every command frame accepted, rejected or refused";
+    EXPECT_EQ(c.syncs + sum(c.sync_rejected), t.syncs[static_cast<std::size_t>(a)]) << "drive " << a << ": SYNC frames";
+  }
+  for (int i = 0; i < cell.num_controllers(); ++i) {
+    if (!cell.controller_alive[static_cast<std::size_t>(i)]) continue;  // killed: its counters stopped
+    node::ControllerNode& n = cell.node(i);
+    for (int a = 0; a < cell.num_arms(); ++a) {
+      if (!n.commands_arm(a)) continue;
+      const proto::LinkCounters& l = n.link(a).counters();
+      EXPECT_EQ(l.states + l.emcy + l.heartbeats + l.total_rejected(), t.link_frames[static_cast<std::size_t>(a)])
+          << "controller " << i << ", arm " << a << ": every state, EMCY and heartbeat frame used or rejected";
+    }
+    for (int p = 0; p < n.num_peers(); ++p) {
+      const proto::PeerLink& pl = n.peer(p);
+      EXPECT_EQ(pl.counters().fragments + pl.counters().total_rejected(), t.sphere_frames[static_cast<std::size_t>(pl.robot())])
+          << "controller " << i << ", peer " << pl.robot() << ": every broadcast frame used or rejected";
+    }
+  }
+}
+
+/// pick_and_place_right with one controller, started, the hook installed (tallying).
+struct OneArm {
+  explicit OneArm(FaultHook inner = nullptr) : cell(scenario("pick_and_place_right"), false) {
+    cell.hook = tallying(cell, tally, std::move(inner));
+    EXPECT_TRUE(cell.start());
+  }
+  void run_to_end() {
+    const int cycles = static_cast<int>(std::lround(cell.scenario().duration_s / cell.scenario().parameters.period_s));
+    cell.run(cycles - cell.cycle());
+  }
+  const proto::DriveCounters& drive() { return cell.drive(kRightArm).counters(); }
+  Tally tally;
+  VirtualCell cell;
+};
+
+/// A hook that applies `f` to frames of cycles [from, to) only (tick 2k and 2k+1 are cycle k).
+FaultHook during(int from, int to, std::function<void(const Sender&, const hal::CanFrame&, std::vector<Delivery>&)> f) {
+  return [=](std::uint64_t tick, const Sender& s, const hal::CanFrame& frame, std::vector<Delivery>& out) {
+    const long cycle = (static_cast<long>(tick) - 100) / 2;
+    if (cycle >= from && cycle < to) {
+      f(s, frame, out);
+    } else {
+      out.push_back(Delivery{frame, 0});
+    }
+  };
+}
+
+// ---------------------------------------------------------------------------------------------
+
+TEST(Faults, TheChecksSeeAForgedCommand) {
+  // The checks themselves: a command whose positions were changed and whose CRC was recomputed
+  // (a valid frame no controller sent) is applied by the drive, and expect_sound's check finds it.
+  OneArm r(during(kFaultAt, kFaultAt + 1, [](const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
+    hal::CanFrame g = f;
+    if (is_command(f, kRightArm)) {
+      g.data[proto::kCmdPosition] = static_cast<std::uint8_t>(g.data[proto::kCmdPosition] + 1);  // 1e-4 rad on joint 0
+      const std::uint16_t crc = proto::frame_crc(g.id, g.data.data(), proto::kCmdCrc);
+      g.data[proto::kCmdCrc] = static_cast<std::uint8_t>(crc & 0xFFU);
+      g.data[proto::kCmdCrc + 1] = static_cast<std::uint8_t>(crc >> 8U);
+    }
+    out.push_back(Delivery{g, 0});
+  }));
+  r.cell.run(kFaultAt + 5);
+  EXPECT_EQ(r.cell.foreign_setpoints(), 1);
+}
+
+TEST(Faults, NoFaultRunIsCleanAndReachesTheGoal) {
+  OneArm r;
+  r.run_to_end();
+  EXPECT_TRUE(r.cell.goal_reached(kRightArm));
+  EXPECT_EQ(r.drive().timeouts, 0U);
+  EXPECT_EQ(sum(r.drive().command_rejected), 0U);
+  expect_sound(r.cell, r.tally);
+}
+
+TEST(Faults, CommandSilenceHoldsAfterTheTimeoutAndResumesWithoutAJump) {
+  // 40 periods (0.4 s) without a command to the right arm, from mid-motion.
+  OneArm r(during(kFaultAt, kFaultAt + 40, [](const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
+    if (!is_command(f, kRightArm)) out.push_back(Delivery{f, 0});
+  }));
+  r.cell.run(kFaultAt + 20);
+  EXPECT_EQ(r.cell.drive(kRightArm).state(), proto::DriveState::kHold) << "held 0.2 s after the last command";
+  EXPECT_EQ(r.drive().timeouts, 1U);
+  r.cell.drain();
+  EXPECT_EQ(r.cell.node(0).link(kRightArm).last_emcy().code, proto::EmcyCode::kCommandTimeout) << "the controller heard why";
+  const JointVector held = r.cell.q(kRightArm);
+  r.cell.run(19);
+  EXPECT_EQ(r.cell.q(kRightArm), held) << "no motion while holding";
+  r.run_to_end();
+  EXPECT_EQ(r.cell.drive(kRightArm).state(), proto::DriveState::kEnabled) << "resumed";
+  EXPECT_TRUE(r.cell.goal_reached(kRightArm));
+  EXPECT_EQ(sum(r.drive().command_refused), 0U);
+  expect_sound(r.cell, r.tally);
+}
+
+TEST(Faults, StateSilenceStopsTheControllerCommandingThatArmThenRecovers) {
+  OneArm r(during(kFaultAt, kFaultAt + 40, [](const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
+    if (!is_state(f, kRightArm)) out.push_back(Delivery{f, 0});
+  }));
+  r.cell.run(kFaultAt + 40);
+  const node::NodeCounters& n = r.cell.node(0).counters();
+  // Stale after 5 periods without a state: no target, no command for that arm (the controller's
+  // fault reaction); the drive holds on its own once its watchdog expires.
+  EXPECT_GE(n.stale_cycles, 30U);
+  EXPECT_EQ(r.drive().timeouts, 1U);
+  r.run_to_end();
+  EXPECT_TRUE(r.cell.goal_reached(kRightArm));
+  expect_sound(r.cell, r.tally);
+}
+
+void delayed_commands(int delay_ticks, double step_bound) {
+  OneArm r(during(kFaultAt, kFaultAt + 50, [delay_ticks](const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
+    out.push_back(Delivery{f, is_command(f, kRightArm) ? delay_ticks : 0});
+  }));
+  r.run_to_end();
+  EXPECT_TRUE(r.cell.goal_reached(kRightArm));
+  EXPECT_EQ(sum(r.drive().command_refused), 0U) << "no setpoint beyond one period's travel was even offered";
+  expect_sound(r.cell, r.tally, step_bound);
+  std::printf("  delay %.1f periods: applied %u, superseded %u, syncs without command %u, rejected %u, timeouts %u\n",
+              0.5 * delay_ticks, r.drive().commands_applied, r.drive().commands_superseded, r.drive().syncs_without_command,
+              sum(r.drive().command_rejected), r.drive().timeouts);
+}
+
+// Half a period: every command arrives after its SYNC and is applied one period late.
+TEST(Faults, CommandsDelayedHalfAPeriod) { delayed_commands(1, 1.0); }
+// One period: a late command and the next arrive before the same SYNC; the newer one wins.
+TEST(Faults, CommandsDelayedOnePeriod) { delayed_commands(2, 1.0); }
+// 2.5 periods: applied three periods late. When the delay ends, the fresh commands are ahead of
+// the last accepted by more than max_delta (rejected, counted) until the late ones have come.
+TEST(Faults, CommandsDelayedTwoAndAHalfPeriods) { delayed_commands(5, 1.0); }
+
+/// Drops `n` consecutive commands to the right arm, from kFaultAt.
+FaultHook drop_commands(int n) {
+  return during(kFaultAt, kFaultAt + n, [](const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
+    if (!is_command(f, kRightArm)) out.push_back(Delivery{f, 0});
+  });
+}
+
+// The drive takes a command whose sequence is up to max_delta (3) ahead of the last: up to two
+// lost in a row are bridged; from three on the stream counts as lost (each later command is a
+// sequence jump, rejected) until the watchdog holds the arm and the sequence restarts.
+TEST(Faults, DropBurstsAroundTheThreshold) {
+  for (int n : {1, 2, 3}) {
+    OneArm r(drop_commands(n));
+    r.run_to_end();
+    const proto::DriveCounters& c = r.drive();
+    EXPECT_TRUE(r.cell.goal_reached(kRightArm)) << n;
+    if (n <= 2) {
+      EXPECT_EQ(c.timeouts, 0U) << n;
+      EXPECT_EQ(sum(c.command_rejected), 0U) << n;
+      EXPECT_EQ(c.syncs_without_command, static_cast<std::uint32_t>(n)) << n;
+    } else {
+      EXPECT_EQ(c.timeouts, 1U) << n;
+      EXPECT_GT(c.command_rejected[static_cast<std::size_t>(DecodeStatus::kSequenceJump)], 0U) << n;
+    }
+    expect_sound(r.cell, r.tally);
+  }
+}
+
+TEST(Faults, DuplicatedCommandsAreRejectedOnce) {
+  OneArm r(during(kFaultAt, kFaultAt + 50, [](const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
+    out.push_back(Delivery{f, 0});
+    if (is_command(f, kRightArm)) out.push_back(Delivery{f, 0});
+  }));
+  r.run_to_end();
+  EXPECT_EQ(r.drive().command_rejected[static_cast<std::size_t>(DecodeStatus::kDuplicate)], 50U);
+  EXPECT_EQ(r.drive().timeouts, 0U);
+  EXPECT_TRUE(r.cell.goal_reached(kRightArm));
+  expect_sound(r.cell, r.tally);
+}
+
+TEST(Faults, ReorderedCommandsTheOlderIsRejectedAsStale) {
+  // Every other command is held back and sent right after the next one.
+  auto held = std::make_shared<std::vector<hal::CanFrame>>();
+  auto count = std::make_shared<int>(0);
+  OneArm r(during(kFaultAt, kFaultAt + 40, [held, count](const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
+    if (!is_command(f, kRightArm)) {
+      out.push_back(Delivery{f, 0});
+    } else if ((*count)++ % 2 == 0) {
+      held->push_back(f);
+    } else {
+      out.push_back(Delivery{f, 0});
+      for (const auto& h : *held) out.push_back(Delivery{h, 0});
+      held->clear();
+    }
+  }));
+  r.run_to_end();
+  EXPECT_EQ(r.drive().command_rejected[static_cast<std::size_t>(DecodeStatus::kStale)], 20U);
+  EXPECT_TRUE(r.cell.goal_reached(kRightArm));
+  expect_sound(r.cell, r.tally);
+}
+
+TEST(Faults, ReplayedCommandsAreRejectedAsStale) {
+  // Commands recorded around cycle 250 are replayed, verbatim, 100 cycles later.
+  auto recorded = std::make_shared<std::vector<hal::CanFrame>>();
+  OneArm r([recorded](std::uint64_t tick, const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
+    const long cycle = (static_cast<long>(tick) - 100) / 2;
+    out.push_back(Delivery{f, 0});
+    if (!is_command(f, kRightArm)) return;
+    if (cycle >= 250 && cycle < 260) recorded->push_back(f);
+    if (cycle >= 350 && cycle < 360) out.push_back(Delivery{(*recorded)[static_cast<std::size_t>(cycle - 350)], 0});
+  });
+  r.run_to_end();
+  // 100 cycles back is (seq - last) mod 256 = 156: behind, so stale.
+  EXPECT_EQ(r.drive().command_rejected[static_cast<std::size_t>(DecodeStatus::kStale)], 10U);
+  expect_sound(r.cell, r.tally);
+}
+
+/// The command re-sealed with another sequence (so only the sequence is wrong).
+hal::CanFrame with_sequence(const hal::CanFrame& f, std::uint8_t seq) {
+  hal::CanFrame g = f;
+  g.data[proto::kCmdSequence] = seq;
+  const std::uint16_t crc = proto::frame_crc(g.id, g.data.data(), proto::kCmdCrc);
+  g.data[proto::kCmdCrc] = static_cast<std::uint8_t>(crc & 0xFFU);
+  g.data[proto::kCmdCrc + 1] = static_cast<std::uint8_t>(crc >> 8U);
+  return g;
+}
+
+TEST(Faults, ASequenceJumpPastMaxDeltaIsRejected) {
+  OneArm r(during(kFaultAt, kFaultAt + 1, [](const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
+    out.push_back(Delivery{is_command(f, kRightArm) ? with_sequence(f, static_cast<std::uint8_t>(f.data[proto::kCmdSequence] + 4)) : f, 0});
+  }));
+  r.run_to_end();
+  EXPECT_EQ(r.drive().command_rejected[static_cast<std::size_t>(DecodeStatus::kSequenceJump)], 1U);
+  EXPECT_EQ(r.drive().timeouts, 0U) << "the next command is two ahead of the last accepted: taken";
+  expect_sound(r.cell, r.tally);
+}
+
+TEST(Faults, OneBitFlippedAtEveryBytePositionIsABadCrc) {
+  // A corrupted copy of 32 commands (byte i, bit i mod 8), of 48 states (the controller's side),
+  // each next to the intact frame: every copy is rejected by its CRC, the run is unchanged.
+  OneArm r(during(kFaultAt, kFaultAt + 48, [](const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
+    out.push_back(Delivery{f, 0});
+    static int command_byte = 0, state_byte = 0;
+    const bool command = is_command(f, kRightArm) && command_byte < proto::kCommandLen;
+    const bool state = is_state(f, kRightArm) && state_byte < proto::kStateLen;
+    if (!command && !state) return;
+    int& byte = command ? command_byte : state_byte;
+    hal::CanFrame g = f;
+    g.data[static_cast<std::size_t>(byte)] ^= static_cast<std::uint8_t>(1U << (byte % 8));
+    ++byte;
+    out.push_back(Delivery{g, 0, true});
+  }));
+  r.run_to_end();
+  EXPECT_EQ(r.drive().command_rejected[static_cast<std::size_t>(DecodeStatus::kBadCrc)], static_cast<std::uint32_t>(proto::kCommandLen));
+  EXPECT_EQ(r.cell.node(0).link(kRightArm).counters().rejected[static_cast<std::size_t>(DecodeStatus::kBadCrc)],
+            static_cast<std::uint32_t>(proto::kStateLen));
+  EXPECT_TRUE(r.cell.goal_reached(kRightArm));
+  expect_sound(r.cell, r.tally);
+}
+
+TEST(Faults, WrongLengthsFormatsRtrAndExtendedIds) {
+  // Beside one command: the same bytes as FD 24 and FD 48, as a classic frame of 8, as an RTR, and
+  // on the extended id 0x202; each is rejected for its own reason.
+  OneArm r(during(kFaultAt, kFaultAt + 1, [](const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
+    out.push_back(Delivery{f, 0});
+    if (!is_command(f, kRightArm)) return;
+    hal::CanFrame short_fd = f, long_fd = f, classic = f, rtr = f, extended = f;
+    short_fd.len = 24;
+    long_fd.len = 48;
+    classic.flags = 0;
+    classic.len = 8;
+    rtr.flags = hal::kFrameRtr;
+    rtr.len = 0;
+    extended.flags = static_cast<std::uint8_t>(f.flags | hal::kFrameExtended);
+    for (const auto& g : {short_fd, long_fd, classic, rtr, extended}) out.push_back(Delivery{g, 0, true});
+  }));
+  r.run_to_end();
+  EXPECT_EQ(r.drive().command_rejected[static_cast<std::size_t>(DecodeStatus::kWrongLength)], 2U);
+  EXPECT_EQ(r.drive().command_rejected[static_cast<std::size_t>(DecodeStatus::kWrongFormat)], 3U);
+  EXPECT_EQ(r.drive().timeouts, 0U);
+  expect_sound(r.cell, r.tally);
+}
+
+TEST(Faults, AFloodOfRandomFramesChangesNothing) {
+  // 20 random frames (any id, format and length, random bytes) beside every frame for 4 s, next to the
+  // real traffic: the run goes on as without them, and every one on our ids is counted.
+  auto rng = std::make_shared<std::mt19937>(2026);
+  OneArm r(during(kFaultAt - 200, kFaultAt + 200, [rng](const Sender& s, const hal::CanFrame& f, std::vector<Delivery>& out) {
+    out.push_back(Delivery{f, 0});
+    (void)s;
+    static const std::uint8_t fd_lengths[] = {0, 1, 8, 12, 16, 20, 24, 32, 48, 64};
+    for (int i = 0; i < 20; ++i) {
+      hal::CanFrame g;
+      std::uniform_int_distribution<int> kind(0, 3), byte(0, 255);
+      const int k = kind(*rng);
+      // Half of them on the ids the controller and the drive read, so that they are tested.
+      static const std::uint32_t ours[] = {0x000, 0x080, 0x082, 0x182, 0x202, 0x702};
+      g.id = (i % 2 == 0) ? ours[std::uniform_int_distribution<int>(0, 5)(*rng)] : static_cast<std::uint32_t>(std::uniform_int_distribution<int>(0, 0x7FF)(*rng));
+      g.flags = k == 0 ? std::uint8_t{0} : k == 1 ? static_cast<std::uint8_t>(hal::kFrameFd | hal::kFrameBrs) : k == 2 ? std::uint8_t{hal::kFrameRtr} : std::uint8_t{hal::kFrameExtended};
+      g.len = k == 1 ? fd_lengths[std::uniform_int_distribution<int>(0, 9)(*rng)] : static_cast<std::uint8_t>(std::uniform_int_distribution<int>(0, 8)(*rng));
+      if (k == 2) g.len = 0;
+      for (int b = 0; b < g.len; ++b) g.data[static_cast<std::size_t>(b)] = static_cast<std::uint8_t>(byte(*rng));
+      out.push_back(Delivery{g, 0, true});
+    }
+  }));
+  OneArm clean;
+  r.run_to_end();
+  clean.run_to_end();
+  EXPECT_EQ(r.cell.q(kRightArm), clean.cell.q(kRightArm)) << "the flood changed the run";
+  EXPECT_GT(sum(r.drive().command_rejected) + sum(r.drive().sync_rejected) + sum(r.drive().nmt_rejected), 100U);
+  EXPECT_GT(r.cell.node(0).link(kRightArm).counters().total_rejected(), 100U);
+  expect_sound(r.cell, r.tally);
+}
+
+TEST(Faults, ENobufsOnSendIsCountedAndLooksLikeALoss) {
+  OneArm r;
+  int refused = 0;
+  r.cell.refuse_send = [&refused](std::uint64_t tick, const Sender& s, const hal::CanFrame& f) {
+    const long cycle = (static_cast<long>(tick) - 100) / 2;
+    const bool refuse = s.controller && is_command(f, kRightArm) && cycle >= kFaultAt && cycle < kFaultAt + 60 && cycle % 3 == 0;
+    refused += refuse ? 1 : 0;
+    return refuse;
+  };
+  r.run_to_end();
+  EXPECT_EQ(r.cell.node(0).counters().no_buffer, static_cast<std::uint64_t>(refused));
+  EXPECT_EQ(r.drive().syncs_without_command, static_cast<std::uint32_t>(refused)) << "each refused command is a lost period";
+  EXPECT_EQ(r.drive().timeouts, 0U);
+  EXPECT_TRUE(r.cell.goal_reached(kRightArm));
+  expect_sound(r.cell, r.tally);
+}
+
+TEST(Faults, DriveRestartWithAStalePoseDoesNotMoveUntilReArmed) {
+  OneArm r;
+  r.cell.run(kFaultAt);
+  // The drive restarts (power cycle) and the arm is no longer where the controller last saw it.
+  r.cell.reboot_drive(kRightArm);
+  const std::uint32_t applied = r.drive().commands_applied;
+  r.cell.run(50);
+  EXPECT_EQ(r.cell.drive(kRightArm).state(), proto::DriveState::kDisabled);
+  EXPECT_EQ(r.drive().commands_applied, applied) << "nothing applied without re-arming";
+  EXPECT_EQ(sum(r.drive().command_rejected), 0U);
+  EXPECT_GT(r.cell.node(0).counters().fault_cycles, 40U) << "the controller saw the drive disabled and sent nothing";
+  expect_sound(r.cell, r.tally);
+}
+
+TEST(Faults, StateMachineMisuseIsRefused) {
+  // The drive alone, with commands built the controller's way.
+  const sim::Scenario sc = scenario("pick_and_place_right");
+  const ArmModel model = sim::world_arm_model(sc, kRightArm);
+  proto::DriveNode d;
+  proto::DriveConfig config;
+  config.node = 2;
+  d.configure(config, model);
+  const JointVector q = sim::arm_task(sc, kRightArm).initial_rad;
+  d.boot(q, 0.0);
+  proto::ArmLink link;
+  link.configure(2, model, 3);
+  std::uint64_t cycle = 0;
+  auto command = [&](std::uint8_t control) {
+    hal::CanFrame f;
+    EXPECT_EQ(link.command(q, JointVector::Zero(), control, cycle++, f), proto::EncodeStatus::kOk);
+    return f;
+  };
+  auto nmt = [&](proto::NmtCommand c) {
+    hal::CanFrame f;
+    proto::encode_nmt(proto::Nmt{c, 0}, f);
+    (void)d.on_frame(f, 0.0);
+  };
+  using R = proto::CommandRefusal;
+  auto refused = [&](R r) { return d.counters().command_refused[static_cast<std::size_t>(r)]; };
+  EXPECT_EQ(d.on_frame(command(proto::kControlEnable), 0.0), proto::FrameUse::kRejected);
+  EXPECT_EQ(refused(R::kNotOperational), 1U) << "command while disabled";
+  nmt(proto::NmtCommand::kStart);
+  EXPECT_EQ(d.on_frame(command(proto::kControlEnable | proto::kControlFaultReset), 0.0), proto::FrameUse::kRejected);
+  EXPECT_EQ(refused(R::kResetWhileEnabled), 1U);
+  EXPECT_EQ(d.on_frame(command(proto::kControlEnable), 0.0), proto::FrameUse::kAccepted);
+  hal::CanFrame sync;
+  proto::encode_sync(1, sync);
+  (void)d.on_frame(sync, 0.01);
+  EXPECT_EQ(d.state(), proto::DriveState::kEnabled);
+  // A following error (the arm pushed 0.3 rad away) faults the drive.
+  JointVector pushed = q;
+  pushed(1) += 0.3;
+  d.report(pushed, JointVector::Zero(), JointVector::Zero(), 0.02);
+  EXPECT_EQ(d.state(), proto::DriveState::kFault);
+  EXPECT_EQ(d.on_frame(command(proto::kControlEnable), 0.02), proto::FrameUse::kRejected);
+  EXPECT_EQ(refused(R::kFaulted), 1U) << "enable without fault reset";
+  // The drive holds where the arm was when it faulted; the arm is still being pushed away.
+  JointVector further = pushed;
+  further(1) += 0.3;
+  d.report(further, JointVector::Zero(), JointVector::Zero(), 0.03);
+  EXPECT_EQ(d.on_frame(command(proto::kControlFaultReset), 0.03), proto::FrameUse::kRejected);
+  EXPECT_EQ(refused(R::kFaultPersists), 1U) << "fault reset while the arm is 0.3 rad from the held position";
+  d.report(pushed, JointVector::Zero(), JointVector::Zero(), 0.03);  // back where it faulted: the cause is gone
+  EXPECT_EQ(d.on_frame(command(proto::kControlFaultReset), 0.03), proto::FrameUse::kAccepted);
+  EXPECT_EQ(d.state(), proto::DriveState::kReady);
+}
+
+TEST(Faults, OutOfRangeValuesAreRejectedAtEachLimitAndRefusedBeforeEncoding) {
+  const sim::Scenario sc = scenario("pick_and_place_right");
+  const ArmModel model = sim::world_arm_model(sc, kRightArm);
+  const proto::JointCounts limits = proto::joint_counts(model, 0.0, 1.0);
+  for (int j = 0; j < kNumJoints; ++j) {
+    for (int side = 0; side < 2; ++side) {
+      const std::int32_t at = side == 0 ? limits.position_lo[static_cast<std::size_t>(j)] : limits.position_hi[static_cast<std::size_t>(j)];
+      for (int delta : {-1, 0, 1}) {
+        hal::CanFrame f;
+        proto::ArmCommand c;
+        ASSERT_EQ(proto::encode_command(2, c, f), proto::EncodeStatus::kOk);
+        const std::int32_t counts = at + delta;
+        f.data[static_cast<std::size_t>(proto::kCmdPosition + 2 * j)] = static_cast<std::uint8_t>(counts & 0xFF);
+        f.data[static_cast<std::size_t>(proto::kCmdPosition + 2 * j + 1)] = static_cast<std::uint8_t>((counts >> 8) & 0xFF);
+        const std::uint16_t crc = proto::frame_crc(f.id, f.data.data(), proto::kCmdCrc);
+        f.data[proto::kCmdCrc] = static_cast<std::uint8_t>(crc & 0xFFU);
+        f.data[proto::kCmdCrc + 1] = static_cast<std::uint8_t>(crc >> 8U);
+        proto::ArmCommand out;
+        const bool beyond = side == 0 ? delta < 0 : delta > 0;
+        EXPECT_EQ(proto::decode_command(f, 2, limits, proto::SequenceRule{}, out), beyond ? DecodeStatus::kOutOfLimits : DecodeStatus::kOk)
+            << "joint " << j << (side == 0 ? " lower" : " upper") << " limit " << delta << " LSB";
+      }
+    }
+  }
+  // Reserved values with a valid CRC.
+  for (std::uint16_t reserved : {std::uint16_t{0x7FFF}, std::uint16_t{0x8000}}) {
+    hal::CanFrame f;
+    ASSERT_EQ(proto::encode_command(2, proto::ArmCommand{}, f), proto::EncodeStatus::kOk);
+    f.data[proto::kCmdVelocity] = static_cast<std::uint8_t>(reserved & 0xFF);
+    f.data[proto::kCmdVelocity + 1] = static_cast<std::uint8_t>(reserved >> 8);
+    const std::uint16_t crc = proto::frame_crc(f.id, f.data.data(), proto::kCmdCrc);
+    f.data[proto::kCmdCrc] = static_cast<std::uint8_t>(crc & 0xFFU);
+    f.data[proto::kCmdCrc + 1] = static_cast<std::uint8_t>(crc >> 8U);
+    proto::ArmCommand out;
+    EXPECT_EQ(proto::decode_command(f, 2, limits, proto::SequenceRule{}, out), DecodeStatus::kReservedValue);
+  }
+  // NaN and infinity never reach the bus: the encoder refuses them and leaves the frame alone.
+  for (double bad : {std::nan(""), HUGE_VAL, -HUGE_VAL}) {
+    proto::ArmCommand c;
+    c.position_rad(3) = bad;
+    hal::CanFrame f;
+    f.id = 0x123;
+    EXPECT_EQ(proto::encode_command(2, c, f), proto::EncodeStatus::kNonFinite);
+    EXPECT_EQ(f.id, 0x123U);
+  }
+}
+
+// --- the cell: three controllers ---------------------------------------------------------------
+
+int cell_cycles(const VirtualCell& cell) {
+  return static_cast<int>(std::lround(cell.scenario().duration_s / cell.scenario().parameters.period_s));
+}
+
+TEST(Faults, CellWithoutFaultsReachesEveryGoalWithoutContact) {
+  VirtualCell cell(scenario("cell_three_baxters"), true);
+  Tally t;
+  cell.hook = tallying(cell, t, nullptr);
+  ASSERT_TRUE(cell.start());
+  cell.run(cell_cycles(cell));
+  for (int a = 0; a < cell.num_arms(); ++a) EXPECT_TRUE(cell.goal_reached(a)) << "arm " << a;
+  EXPECT_GT(cell.min_robot_gap(), 0.0);
+  for (int i = 0; i < 3; ++i) EXPECT_LE(cell.node(i).counters().peer_stop_cycles, 1U) << "only the first cycle: peers not yet heard";
+  expect_sound(cell, t);
+  std::printf("  cell: smallest gap between robots' spheres %.1f mm\n", 1000 * cell.min_robot_gap());
+}
+
+TEST(Faults, CellPeerKilledMidMotionTheOthersStop) {
+  VirtualCell cell(scenario("cell_three_baxters"), true);
+  Tally t;
+  cell.hook = tallying(cell, t, nullptr);
+  ASSERT_TRUE(cell.start());
+  cell.run(kFaultAt);
+  cell.controller_alive[1] = false;
+  cell.run(3);
+  EXPECT_EQ(cell.node(0).peer_status(0), proto::PeerStatus::kFresh);
+  cell.run(5);  // > stale_after (3 periods)
+  EXPECT_EQ(cell.node(0).peer_status(0), proto::PeerStatus::kStale) << "static, inflated spheres";
+  cell.run(20);  // > silent_after (20 periods)
+  EXPECT_EQ(cell.node(0).peer_status(0), proto::PeerStatus::kSilent);
+  cell.run(100);
+  for (int a : {2, 3}) EXPECT_EQ(cell.drive(a).state(), proto::DriveState::kHold) << "robot 1's drives hold on their own";
+  std::vector<JointVector> before;
+  for (int a = 0; a < cell.num_arms(); ++a) before.push_back(cell.q(a));
+  cell.run(10);
+  for (int a = 0; a < cell.num_arms(); ++a) EXPECT_EQ(cell.q(a), before[static_cast<std::size_t>(a)]) << "arm " << a << " stopped";
+  EXPECT_GT(cell.min_robot_gap(), 0.0);
+  EXPECT_GT(cell.node(0).counters().stale_peer_cycles, 0U);
+  EXPECT_GT(cell.node(2).counters().peer_stop_cycles, 100U);
+  expect_sound(cell, t);
+}
+
+TEST(Faults, CellCorruptedAndLostBroadcastsAreCountedAndSafe) {
+  // Robot 1's broadcasts: one fragment of every 7th lost, a bit flipped in a copy of every 5th
+  // frame, every 11th fragment duplicated; the broadcast stays usable often enough that the
+  // others never stop, and every bad frame is counted by both listeners.
+  VirtualCell cell(scenario("cell_three_baxters"), true);
+  Tally t;
+  auto n = std::make_shared<int>(0);
+  cell.hook = tallying(cell, t, [n](std::uint64_t, const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
+    if (id_of(f) != proto::kSphereBase + 1) {
+      out.push_back(Delivery{f, 0});
+      return;
+    }
+    const int i = (*n)++;
+    if (i % 7 != 3) out.push_back(Delivery{f, 0});
+    if (i % 5 == 0) {
+      hal::CanFrame g = f;
+      g.data[static_cast<std::size_t>(i % proto::kSphereLen)] ^= static_cast<std::uint8_t>(1U << (i % 8));
+      out.push_back(Delivery{g, 0, true});
+    }
+    if (i % 11 == 0) out.push_back(Delivery{f, 0});
+  });
+  ASSERT_TRUE(cell.start());
+  cell.run(cell_cycles(cell));
+  EXPECT_GT(cell.min_robot_gap(), 0.0);
+  for (int i : {0, 2}) {
+    const proto::PeerLink& p = cell.node(i).peer(i == 0 ? 0 : 1);
+    ASSERT_EQ(p.robot(), 1);
+    EXPECT_GT(p.counters().rejected[static_cast<std::size_t>(DecodeStatus::kBadCrc)], 0U);
+    EXPECT_GT(p.counters().rejected[static_cast<std::size_t>(DecodeStatus::kDuplicate)], 0U);
+    EXPECT_GT(p.counters().incomplete_sets, 0U);
+  }
+  expect_sound(cell, t);
+}
+
+}  // namespace
+}  // namespace cfk::test

@@ -1,0 +1,258 @@
+#include "faults/virtual_cell.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+
+#include "kinematics/kinematics.hpp"
+
+namespace cfk::test {
+
+/// One endpoint's view of the in-memory bus.
+class VirtualCell::Port final : public hal::CanBus {
+ public:
+  Port(VirtualCell& cell, Sender self) : cell_(cell), self_(self) {}
+  hal::BusStatus send(const hal::CanFrame& frame) noexcept override {
+    if (cell_.refuse_send && cell_.refuse_send(cell_.tick_, self_, frame)) return hal::BusStatus::kNoBuffer;
+    cell_.post(self_, frame);
+    return hal::BusStatus::kOk;
+  }
+  hal::BusStatus receive(hal::CanFrame& frame) noexcept override {
+    if (inbox.empty()) return hal::BusStatus::kEmpty;
+    frame = inbox.front();
+    inbox.pop_front();
+    return hal::BusStatus::kOk;
+  }
+  std::deque<hal::CanFrame> inbox;  ///< timestamp_ns: when it arrived (cycle clock)
+
+ private:
+  VirtualCell& cell_;
+  Sender self_;
+};
+
+VirtualCell::VirtualCell(const sim::Scenario& scenario, bool per_robot)
+    : sc_(scenario), dt_(scenario.parameters.period_s), period_ns_(static_cast<std::uint64_t>(std::llround(dt_ * 1e9))) {
+  const int robots = static_cast<int>(sc_.robots.size());
+  const int arms = kArmsPerRobot * robots;
+  const int controllers = per_robot ? robots : 1;
+  for (int i = 0; i < controllers; ++i) {
+    node::NodeConfig config;
+    config.robot = per_robot ? i : -1;
+    config.state_fresh_ns = 5 * period_ns_;  // the cycle clock: a state missing for 5 periods is stale
+    nodes_.push_back(std::make_unique<node::ControllerNode>());
+    if (nodes_.back()->configure(sim::controller_setup(sc_), config) != control::SetupStatus::kOk) {
+      throw sim::ScenarioError(sc_.name + ": the controller refused the scenario");
+    }
+    ports_.push_back(std::make_unique<Port>(*this, Sender{true, i}));
+    inputs_.push_back(std::make_unique<control::Inputs>());
+    controller_alive.push_back(true);
+  }
+  outputs_ = std::make_unique<control::Outputs>();
+  drives_.resize(static_cast<std::size_t>(arms));
+  sent_commands_.resize(static_cast<std::size_t>(arms));
+  for (int a = 0; a < arms; ++a) {
+    models_.push_back(sim::world_arm_model(sc_, a));
+    q_.push_back(sim::arm_task(sc_, a).initial_rad);
+    qd_.push_back(JointVector::Zero());
+    proto::DriveConfig config;
+    config.node = proto::node_of_arm(a);
+    config.period_s = dt_;
+    drives_[static_cast<std::size_t>(a)].configure(config, models_.back());
+    drives_[static_cast<std::size_t>(a)].boot(q_.back(), 0.0);
+    ports_.push_back(std::make_unique<Port>(*this, Sender{false, a}));
+  }
+}
+
+VirtualCell::~VirtualCell() = default;
+
+void VirtualCell::post(const Sender& from, const hal::CanFrame& f) {
+  if (from.controller && (f.id & 0x7FFU) >= proto::kCommandBase + 1 && (f.id & 0x7FFU) <= proto::kCommandBase + kMaxArms) {
+    sent_commands_[static_cast<std::size_t>((f.id & 0x7FFU) - proto::kCommandBase - 1)].push_back(f);
+  }
+  std::vector<Delivery> out;
+  if (hook) {
+    hook(tick_, from, f, out);
+  } else {
+    out.push_back(Delivery{f, 0});
+  }
+  for (const Delivery& d : out) {
+    in_flight_.push_back(InFlight{d.injected ? Sender{false, -1} : from, d.frame,
+                                  tick_ + static_cast<std::uint64_t>(std::max(0, d.delay_ticks))});
+  }
+}
+
+void VirtualCell::deliver_due() {
+  // In order of posting; a frame due now may post more (a drive's EMCY): loop until none is due.
+  for (;;) {
+    auto it = std::find_if(in_flight_.begin(), in_flight_.end(), [&](const InFlight& x) { return x.due <= tick_; });
+    if (it == in_flight_.end()) return;
+    const InFlight x = *it;
+    in_flight_.erase(it);
+    deliver(x.from, x.frame);
+  }
+}
+
+void VirtualCell::deliver(const Sender& from, const hal::CanFrame& f) {
+  ++frames_on_bus_;
+  const double now_s = (tick_ % 2 == 0 ? static_cast<double>(cycle_) : static_cast<double>(cycle_ + 1)) * dt_;
+  for (std::size_t a = 0; a < drives_.size(); ++a) {
+    if (!from.controller && from.index == static_cast<int>(a)) continue;
+    proto::DriveNode& d = drives_[a];
+    const std::uint32_t before = d.counters().commands_applied;
+    (void)d.on_frame(f, now_s);
+    if (d.counters().commands_applied != before) {
+      applied_.push_back(Applied{cycle_, static_cast<int>(a), d.applied_sequence(), d.setpoint().q_to});
+    }
+    hal::CanFrame out;
+    while (d.pop(out)) post(Sender{false, static_cast<int>(a)}, out);
+  }
+  for (std::size_t i = 0; i < nodes_.size(); ++i) {
+    if (from.controller && from.index == static_cast<int>(i)) continue;
+    hal::CanFrame stamped = f;
+    stamped.timestamp_ns = static_cast<std::uint64_t>(cycle_) * period_ns_;
+    ports_[i]->inbox.push_back(stamped);
+  }
+}
+
+bool VirtualCell::start() {
+  for (int attempt = 0; attempt < 20; ++attempt) {
+    bool ready = true;
+    for (std::size_t i = 0; i < nodes_.size(); ++i) {
+      Port& port = *ports_[i];
+      hal::CanFrame f;
+      while (port.receive(f) == hal::BusStatus::kOk) (void)nodes_[i]->on_frame(f, f.timestamp_ns);
+      ready = ready && nodes_[i]->drives_ready();
+    }
+    if (ready) return true;
+    for (std::size_t i = 0; i < nodes_.size(); ++i) (void)nodes_[i]->send_nmt(proto::NmtCommand::kStart, *ports_[i]);
+    deliver_due();
+    ++tick_;
+    for (std::size_t a = 0; a < drives_.size(); ++a) {
+      drives_[a].report(q_[a], qd_[a], JointVector::Zero(), 0.0);
+      hal::CanFrame out;
+      while (drives_[a].pop(out)) post(Sender{false, static_cast<int>(a)}, out);
+    }
+    deliver_due();
+    ++tick_;
+  }
+  return false;
+}
+
+void VirtualCell::drain() {
+  for (std::size_t i = 0; i < nodes_.size(); ++i) {
+    if (!controller_alive[i]) continue;
+    hal::CanFrame f;
+    while (ports_[i]->receive(f) == hal::BusStatus::kOk) (void)nodes_[i]->on_frame(f, f.timestamp_ns);
+  }
+}
+
+void VirtualCell::reboot_drive(int arm) {
+  proto::DriveNode& d = drives_[static_cast<std::size_t>(arm)];
+  d.boot(q_[static_cast<std::size_t>(arm)], static_cast<double>(cycle_) * dt_);
+  hal::CanFrame out;
+  while (d.pop(out)) post(Sender{false, arm}, out);
+}
+
+void VirtualCell::run_cycle() {
+  const int k = cycle_;
+  const double t = k * dt_;
+  tick_ = 2 * static_cast<std::uint64_t>(k) + 100;  // after the start-up ticks
+  const std::uint64_t now_ns = static_cast<std::uint64_t>(k) * period_ns_;
+  for (std::size_t i = 0; i < nodes_.size(); ++i) {
+    if (!controller_alive[i]) {
+      ports_[i]->inbox.clear();
+      continue;
+    }
+    node::ControllerNode& n = *nodes_[i];
+    hal::CanFrame f;
+    while (ports_[i]->receive(f) == hal::BusStatus::kOk) (void)n.on_frame(f, f.timestamp_ns);
+    control::Inputs& in = *inputs_[i];
+    for (int a = 0; a < num_arms(); ++a) {
+      const sim::ArmTask& task = sim::arm_task(sc_, a);
+      in.arms[static_cast<std::size_t>(a)].has_target = n.commands_arm(a) && !task.waypoints.empty();
+      const ArmModel& model = models_[static_cast<std::size_t>(a)];
+      const Pose target = sim::task_target(task, t + dt_, [&model](const JointVector& q) {
+        ArmData d;
+        forward_kinematics(model, d, q);
+        return d.tool;
+      });
+      in.arms[static_cast<std::size_t>(a)].target = ik::Target{target.p, Eigen::Quaterniond(target.R).normalized()};
+    }
+    in.num_obstacles = static_cast<int>(sc_.obstacles.size());
+    for (std::size_t o = 0; o < sc_.obstacles.size(); ++o) in.obstacles[o] = sim::measured_obstacle(sc_.obstacles[o], t, dt_);
+    n.cycle(static_cast<std::uint64_t>(k), now_ns, in, *outputs_, *ports_[i]);
+  }
+  deliver_due();
+  std::vector<std::uint32_t> syncs(drives_.size());
+  for (std::size_t a = 0; a < drives_.size(); ++a) syncs[a] = drives_[a].counters().syncs;
+  if (sync_enabled && controller_alive[0]) {
+    (void)nodes_[0]->send_sync(static_cast<std::uint64_t>(k), *ports_[0]);
+    deliver_due();
+  }
+  // The plant: an ideal servo ends each period on its setpoint.
+  for (std::size_t a = 0; a < drives_.size(); ++a) {
+    proto::DriveNode& d = drives_[a];
+    if (d.counters().syncs == syncs[a]) d.idle((k + 1) * dt_);
+    const JointVector q_new = d.setpoint().q_to;
+    const ArmModel& model = models_[a];
+    for (int j = 0; j < kNumJoints; ++j) {
+      step_ratio_max_ = std::max(step_ratio_max_, std::abs(q_new(j) - q_[a](j)) / (model.velocity_limit_radps(j) * dt_));
+    }
+    qd_[a] = (q_new - q_[a]) / dt_;
+    q_[a] = q_new;
+  }
+  tick_ += 1;
+  for (std::size_t a = 0; a < drives_.size(); ++a) {
+    drives_[a].report(q_[a], qd_[a], JointVector::Zero(), (k + 1) * dt_);
+    hal::CanFrame out;
+    while (drives_[a].pop(out)) post(Sender{false, static_cast<int>(a)}, out);
+  }
+  deliver_due();
+  measure();
+  ++cycle_;
+}
+
+void VirtualCell::measure() {
+  const control::Controller& c = nodes_[0]->controller();
+  std::vector<std::array<control::WorldSphere, kMaxSpheresPerArm>> s(drives_.size());
+  std::vector<int> n(drives_.size());
+  for (std::size_t a = 0; a < drives_.size(); ++a) n[a] = c.arm_spheres(static_cast<int>(a), q_[a], s[a].data());
+  for (std::size_t a = 0; a < drives_.size(); ++a) {
+    for (std::size_t b = a + 1; b < drives_.size(); ++b) {
+      if (a / kArmsPerRobot == b / kArmsPerRobot) continue;
+      for (int i = 0; i < n[a]; ++i) {
+        for (int j = 0; j < n[b]; ++j) {
+          const auto& x = s[a][static_cast<std::size_t>(i)];
+          const auto& y = s[b][static_cast<std::size_t>(j)];
+          min_robot_gap_ = std::min(min_robot_gap_, (x.center_m - y.center_m).norm() - x.radius_m - y.radius_m);
+        }
+      }
+    }
+  }
+}
+
+int VirtualCell::foreign_setpoints() const {
+  int foreign = 0;
+  for (const Applied& ap : applied_) {
+    const ArmModel& model = models_[static_cast<std::size_t>(ap.arm)];
+    const proto::JointCounts limits = proto::joint_counts(model, 0.0, 1.0);
+    bool found = false;
+    for (const hal::CanFrame& f : sent_commands_[static_cast<std::size_t>(ap.arm)]) {
+      proto::ArmCommand c;
+      if (proto::decode_command(f, proto::node_of_arm(ap.arm), limits, proto::SequenceRule{}, c) != proto::DecodeStatus::kOk) continue;
+      if (c.sequence == ap.sequence && (c.position_rad.cwiseMax(model.lower_rad).cwiseMin(model.upper_rad) - ap.q_rad).cwiseAbs().maxCoeff() == 0.0) {
+        found = true;
+        break;
+      }
+    }
+    foreign += found ? 0 : 1;
+  }
+  return foreign;
+}
+
+bool VirtualCell::goal_reached(int arm) const {
+  const sim::ArmTask& task = sim::arm_task(sc_, arm);
+  return task.waypoints.empty() || sim::goal_error(task, models_[static_cast<std::size_t>(arm)], q_[static_cast<std::size_t>(arm)]).reached();
+}
+
+}  // namespace cfk::test

@@ -1,0 +1,128 @@
+#pragma once
+
+// A whole cell in one process, for fault injection: the scenario's controllers (firmware
+// node::ControllerNode, one for every robot or one per robot) and drives (firmware
+// proto::DriveNode on an ideal plant: the arm is where its setpoint says at the end of each
+// period) on an in-memory CAN bus whose every frame passes a fault hook that may drop, delay,
+// duplicate, reorder or corrupt it. Deterministic and in lockstep, like the HIL runs, with the
+// same frames; what it replaces is only the wire and the physics (cfk-sim and vcan are the HIL
+// tests' part).
+//
+// One cycle k is two bus ticks: tick 2k carries the controllers' commands and broadcasts (then
+// the SYNC), tick 2k+1 the drives' states, heartbeats and EMCY. A frame delayed by d ticks is
+// delivered d ticks later, before that tick's new frames.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "node/controller_node.hpp"
+#include "proto/drive.hpp"
+#include "scenario/scenario.hpp"
+
+namespace cfk::test {
+
+/// Who sent a frame: controller `index` or the drive of arm `index`.
+struct Sender {
+  bool controller = false;
+  int index = 0;
+};
+
+/// What the hook makes of one frame: any number of deliveries (none: dropped), each with its own
+/// bytes and delay in ticks.
+struct Delivery {
+  hal::CanFrame frame;
+  int delay_ticks = 0;
+  bool injected = false;  ///< from a third node (a flooder): reaches the sender of the original too
+};
+using FaultHook = std::function<void(std::uint64_t tick, const Sender& from, const hal::CanFrame& frame,
+                                     std::vector<Delivery>& out)>;
+/// Whether a send is refused with ENOBUFS (the frame never reaches the bus).
+using SendRefusal = std::function<bool(std::uint64_t tick, const Sender& from, const hal::CanFrame& frame)>;
+
+/// A setpoint a drive applied at a SYNC.
+struct Applied {
+  int cycle = 0;
+  int arm = 0;
+  std::uint8_t sequence = 0;
+  JointVector q_rad = JointVector::Zero();
+};
+
+class VirtualCell {
+ public:
+  /// `per_robot`: one controller per robot (a cell); else one controller for every robot.
+  VirtualCell(const sim::Scenario& scenario, bool per_robot);
+  ~VirtualCell();
+  VirtualCell(const VirtualCell&) = delete;
+  VirtualCell& operator=(const VirtualCell&) = delete;
+
+  FaultHook hook;          ///< every frame on the bus passes here (default: delivered as it is)
+  SendRefusal refuse_send; ///< default: every send succeeds
+  std::vector<bool> controller_alive;  ///< a dead controller does nothing (killed)
+  bool sync_enabled = true;            ///< false: no SYNC at all (the drives' clocks run on)
+
+  /// Start-up: NMT start, until every drive is ready (bounded). False if they never were.
+  bool start();
+  void run_cycle();
+  void run(int cycles) {
+    for (int i = 0; i < cycles; ++i) run_cycle();
+  }
+  /// Every live controller reads what has arrived for it (as it would at its next cycle).
+  void drain();
+  /// Power-cycles the drive of `arm` (and its plant stays where it is): boot-up, pre-operational.
+  void reboot_drive(int arm);
+
+  [[nodiscard]] int cycle() const { return cycle_; }
+  [[nodiscard]] int num_arms() const { return static_cast<int>(q_.size()); }
+  [[nodiscard]] int num_controllers() const { return static_cast<int>(nodes_.size()); }
+  [[nodiscard]] node::ControllerNode& node(int i) { return *nodes_[static_cast<std::size_t>(i)]; }
+  [[nodiscard]] proto::DriveNode& drive(int arm) { return drives_[static_cast<std::size_t>(arm)]; }
+  [[nodiscard]] const JointVector& q(int arm) const { return q_[static_cast<std::size_t>(arm)]; }
+  [[nodiscard]] const std::vector<Applied>& applied() const { return applied_; }
+  /// Every command a controller sent (as sent, before any fault), per arm.
+  [[nodiscard]] const std::vector<std::vector<hal::CanFrame>>& commands_sent() const { return sent_commands_; }
+  /// Setpoints applied that no controller sent (decoded from the sent frames): must stay 0.
+  [[nodiscard]] int foreign_setpoints() const;
+  /// Largest per-period motion of any joint over one period's travel at the velocity limit.
+  [[nodiscard]] double step_ratio_max() const { return step_ratio_max_; }
+  /// Smallest distance between spheres of different robots' arms over the run (m).
+  [[nodiscard]] double min_robot_gap() const { return min_robot_gap_; }
+  [[nodiscard]] bool goal_reached(int arm) const;
+  [[nodiscard]] const sim::Scenario& scenario() const { return sc_; }
+  [[nodiscard]] std::uint64_t frames_on_bus() const { return frames_on_bus_; }
+
+ private:
+  class Port;
+  void post(const Sender& from, const hal::CanFrame& f);
+  void deliver_due();
+  void deliver(const Sender& from, const hal::CanFrame& f);
+  void measure();
+
+  sim::Scenario sc_;
+  double dt_;
+  std::uint64_t period_ns_;
+  int cycle_ = 0;
+  std::uint64_t tick_ = 0;
+  std::vector<std::unique_ptr<node::ControllerNode>> nodes_;
+  std::vector<std::unique_ptr<Port>> ports_;
+  std::vector<std::unique_ptr<control::Inputs>> inputs_;
+  std::unique_ptr<control::Outputs> outputs_;
+  std::vector<std::vector<hal::CanFrame>> inbox_;  ///< per controller
+  std::vector<proto::DriveNode> drives_;
+  std::vector<ArmModel> models_;
+  std::vector<JointVector> q_, qd_;
+  struct InFlight {
+    Sender from;
+    hal::CanFrame frame;
+    std::uint64_t due;
+  };
+  std::vector<InFlight> in_flight_;
+  std::vector<Applied> applied_;
+  std::vector<std::vector<hal::CanFrame>> sent_commands_;
+  double step_ratio_max_ = 0.0;
+  double min_robot_gap_ = 1e9;
+  std::uint64_t frames_on_bus_ = 0;
+};
+
+}  // namespace cfk::test
