@@ -207,14 +207,14 @@ if(TARGET cfk-sim)
   # cfk-controller and cfk-sim as separate processes. Not under the sanitizers: the plain build is
   # the one that meets the bus in lockstep, and ASan's shadow memory does not fit a UML guest.
   if(NOT CFK_SANITIZE)
-    foreach(hil_case one_arm two_arms kill flood baseline_collides busload cell cell_peer_killed)
+    foreach(hil_case one_arm two_arms kill flood flood_full_speed baseline_collides busload cell cell_peer_killed)
       cfk_add_test(hil ${hil_case}
         COMMAND ${PROJECT_SOURCE_DIR}/tools/vcan-run /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/hil/hil.py ${hil_case}
                 --build ${PROJECT_BINARY_DIR} --scenarios ${PROJECT_SOURCE_DIR}/host_sim/scenarios
                 --out ${CMAKE_CURRENT_BINARY_DIR}/hil)
       set_tests_properties(${CFK_LAST_TEST} PROPERTIES TIMEOUT 900)
       # The bus-level fault cases (a controller killed, a flood, a peer killed) are also `faults`.
-      if(hil_case MATCHES "^(kill|flood|cell_peer_killed)$")
+      if(hil_case MATCHES "^(kill|flood|flood_full_speed|cell_peer_killed)$")
         set_tests_properties(${CFK_LAST_TEST} PROPERTIES LABELS "hil;faults;${CFK_PRESET}")
       endif()
     endforeach()
@@ -268,5 +268,12 @@ add_executable(cfk-bench-ik bench/bench_ik.cpp)
 target_link_libraries(cfk-bench-ik PRIVATE cfk_test_support)
 
 # --- Fault injection (issue 7): the controller and drive nodes on an in-memory bus with a fault hook
-cfk_gtest(test_faults LABEL faults SOURCES faults/test_faults.cpp faults/virtual_cell.cpp LIBS cfk_scenario)
+cfk_gtest(test_faults LABEL faults SOURCES faults/test_faults.cpp LIBS cfk_virtual_cell)
 target_compile_definitions(test_faults PRIVATE CFK_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/host_sim/scenarios")
+add_library(cfk_virtual_cell STATIC faults/virtual_cell.cpp)
+target_link_libraries(cfk_virtual_cell PUBLIC cfk_scenario)
+target_include_directories(cfk_virtual_cell PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+if(NOT CMAKE_CROSSCOMPILING)
+  add_executable(cfk-bench-cell bench/bench_cell.cpp)
+  target_link_libraries(cfk-bench-cell PRIVATE cfk_virtual_cell cfk_json)
+endif()

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "control/controller.hpp"
+#include "node/controller_node.hpp"
 #include "ik/ik.hpp"
 #include "support/counting_allocator.hpp"
 #include "support/fixtures.hpp"
@@ -110,6 +111,65 @@ TEST(NoAllocation, ControlCycleAllocatesNothing) {
     }
     EXPECT_EQ(test::allocations_counted(), 0u);
   }
+}
+
+/// A bus that swallows what is sent and hands out a fixed list (for the node's cycle).
+class ListBus final : public hal::CanBus {
+ public:
+  hal::BusStatus send(const hal::CanFrame&) noexcept override { return hal::BusStatus::kOk; }
+  hal::BusStatus receive(hal::CanFrame&) noexcept override { return hal::BusStatus::kEmpty; }
+};
+
+TEST(NoAllocation, CellNodeCycleAllocatesNothing) {
+  // Robot 0 of a two-robot cell: its arms' states and robot 1's broadcast arrive, the node plans,
+  // commands and broadcasts, 200 cycles.
+  control::Setup setup;
+  setup.num_robots = 2;
+  setup.robot_base[1].p = Eigen::Vector3d(1.5, 0.0, 0.0);
+  node::NodeConfig config;
+  config.robot = 0;
+  auto n = std::make_unique<node::ControllerNode>();
+  ASSERT_EQ(n->configure(setup, config), control::SetupStatus::kOk);
+  auto peer = std::make_unique<control::Controller>();
+  setup.planned_robots = 0x2;
+  ASSERT_EQ(peer->configure(setup), control::SetupStatus::kOk);
+  JointVector neutral;
+  neutral << 0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0;
+  auto in = std::make_unique<control::Inputs>();
+  auto peer_in = std::make_unique<control::Inputs>();
+  control::Outputs out;
+  for (auto& a : peer_in->arms) a.q_rad = neutral;
+  ListBus bus;
+  std::array<control::WorldSphere, kMaxBroadcastSpheres> spheres{};
+  std::array<hal::CanFrame, proto::kMaxSphereFragments> frames{};
+  test::CountingScope scope;
+  for (int k = 0; k < 200; ++k) {
+    const auto now = static_cast<std::uint64_t>(k) * 10'000'000ULL;
+    for (int a = 0; a < 2; ++a) {
+      proto::ArmState st;
+      st.position_rad = neutral;
+      st.drive = proto::DriveState::kEnabled;
+      st.counter = static_cast<std::uint8_t>(k + 1);
+      hal::CanFrame f;
+      ASSERT_EQ(proto::encode_state(proto::node_of_arm(a), st, f), proto::EncodeStatus::kOk);
+      (void)n->on_frame(f, now);
+    }
+    peer->step(*peer_in, out);
+    const int count = proto::encode_broadcast(1, spheres.data(), peer->planned_spheres(spheres.data(), kMaxBroadcastSpheres),
+                                              static_cast<std::uint64_t>(k), frames);
+    for (int i = 0; i < count; ++i) (void)n->on_frame(frames[static_cast<unsigned>(i)], now);
+    for (int a = 0; a < 2; ++a) {
+      ArmData data;
+      forward_kinematics(n->controller().arm_model(a), data, neutral);
+      in->arms[static_cast<unsigned>(a)].has_target = true;
+      in->arms[static_cast<unsigned>(a)].target = {data.tool.p, Eigen::Quaterniond(data.tool.R)};
+    }
+    n->cycle(static_cast<std::uint64_t>(k), now, *in, out, bus);
+    (void)n->send_sync(static_cast<std::uint64_t>(k), bus);
+  }
+  EXPECT_EQ(test::allocations_counted(), 0u);
+  EXPECT_GT(n->counters().commands_sent, 300u);
+  EXPECT_EQ(n->peer_status(0), proto::PeerStatus::kFresh);
 }
 
 }  // namespace

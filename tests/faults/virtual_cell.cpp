@@ -1,6 +1,7 @@
 #include "faults/virtual_cell.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <deque>
 
@@ -46,6 +47,7 @@ VirtualCell::VirtualCell(const sim::Scenario& scenario, bool per_robot)
     ports_.push_back(std::make_unique<Port>(*this, Sender{true, i}));
     inputs_.push_back(std::make_unique<control::Inputs>());
     controller_alive.push_back(true);
+    cycle_ns_.emplace_back();
   }
   outputs_ = std::make_unique<control::Outputs>();
   drives_.resize(static_cast<std::size_t>(arms));
@@ -180,7 +182,9 @@ void VirtualCell::run_cycle() {
     }
     in.num_obstacles = static_cast<int>(sc_.obstacles.size());
     for (std::size_t o = 0; o < sc_.obstacles.size(); ++o) in.obstacles[o] = sim::measured_obstacle(sc_.obstacles[o], t, dt_);
+    const auto t0 = std::chrono::steady_clock::now();
     n.cycle(static_cast<std::uint64_t>(k), now_ns, in, *outputs_, *ports_[i]);
+    cycle_ns_[i].push_back(static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count()));
   }
   deliver_due();
   std::vector<std::uint32_t> syncs(drives_.size());

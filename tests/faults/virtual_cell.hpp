@@ -91,6 +91,8 @@ class VirtualCell {
   [[nodiscard]] bool goal_reached(int arm) const;
   [[nodiscard]] const sim::Scenario& scenario() const { return sc_; }
   [[nodiscard]] std::uint64_t frames_on_bus() const { return frames_on_bus_; }
+  /// Wall time (steady clock, ns) of each of controller i's cycles (node::ControllerNode::cycle).
+  [[nodiscard]] const std::vector<double>& cycle_ns(int i) const { return cycle_ns_[static_cast<std::size_t>(i)]; }
 
  private:
   class Port;
@@ -123,6 +125,7 @@ class VirtualCell {
   double step_ratio_max_ = 0.0;
   double min_robot_gap_ = 1e9;
   std::uint64_t frames_on_bus_ = 0;
+  std::vector<std::vector<double>> cycle_ns_;
 };
 
 }  // namespace cfk::test

@@ -5,7 +5,8 @@ kernel has no CAN). Each case checks what the simulator (ODE) and the controller
 table of the figures and exits non-zero on the first failed expectation.
 
     hil.py CASE --build DIR --scenarios DIR --out DIR
-    CASE: one_arm | two_arms | kill | flood | baseline_collides | busload | cell | cell_peer_killed
+    CASE: one_arm | two_arms | kill | flood | flood_full_speed | baseline_collides | busload | cell |
+          cell_peer_killed
 """
 import argparse
 import json
@@ -252,6 +253,49 @@ def case_flood(args):
     print(f"        {len(frames)} frames on the bus, {total_bad} rejected and counted")
 
 
+def case_flood_full_speed(args):
+    """cangen at full speed (no gap) beside the lockstep run: random FD frames on every id, and
+    every format on the right arm's command and state ids. The kernel's filters keep the random ids
+    out of both programs; what reaches them is rejected and counted. The run must come out as
+    without the flood, and no lockstep cycle may time out."""
+    scenario = f"{args.scenarios}/pick_and_place_right.json"
+    floods = []
+
+    def during(ctl):
+        time.sleep(1.0)
+        floods.extend([
+            subprocess.Popen(["cangen", "vcan0", "-f", "-b", "-I", "r", "-L", "r", "-D", "r", "-g", "0", "-i"],
+                             stderr=subprocess.DEVNULL),
+            subprocess.Popen(["cangen", "vcan0", "-m", "-I", "202", "-L", "r", "-D", "r", "-g", "0", "-i"],
+                             stderr=subprocess.DEVNULL),
+            subprocess.Popen(["cangen", "vcan0", "-m", "-I", "182", "-L", "r", "-D", "r", "-g", "0", "-i"],
+                             stderr=subprocess.DEVNULL),
+        ])
+        while ctl.poll() is None:
+            time.sleep(0.2)
+        for p in floods:
+            p.terminate()
+            p.wait()
+
+    sim_rc, ctl_rc, sim_s, ctl_s, _ = run_pair(args, scenario, "flood_full_speed", during=during)
+    expect(sim_rc == 0 and ctl_rc == 0, f"both programs exit 0 (sim {sim_rc}, controller {ctl_rc})")
+    if not (sim_s and ctl_s):
+        return
+    c = sim_s["contacts"]
+    expect(c["contact_steps"] == 0, f"ODE reports no contact ({c['contact_steps']} steps)")
+    expect(sim_s["goal_reached"], "the goal was reached")
+    a = next(x for x in sim_s["arms"] if x["node"] == 2)
+    expect(a["step_ratio_max"] <= STEP_RATIO_BOUND and a["faults"] == 0 and a["timeouts"] == 0,
+           f"node 2: no per-period jump ({a['step_ratio_max']:.4f}), no fault, no timeout")
+    expect(ctl_s["lockstep_timeouts"] == 0, f"no lockstep cycle timed out ({ctl_s['lockstep_timeouts']})")
+    expect(a["commands_applied"] == ctl_s["commands_sent"] // 2 or a["commands_applied"] >= 0.99 * (ctl_s["commands_sent"] / 2),
+           f"node 2 applied {a['commands_applied']} of the {ctl_s['commands_sent'] // 2} commands sent to it")
+    cu = ctl_s["cycle_us"]
+    print(f"        drive 2 rejected {a['rejected_total']} frames {a['command_rejected']}; controller rejected "
+          f"{ctl_s['frames_rejected']}; receive-queue overflows: sim {sim_s['rx_overflow']}, controller {ctl_s['rx_overflow']}")
+    print(f"        controller cycle under the flood: mean {cu['mean']:.0f} us, p99 {cu['p99']:.0f} us (UML, shared CPU)")
+
+
 def case_baseline_collides(args):
     """The same loop with avoidance off must collide: proves ODE's contacts reach the summary."""
     scenario = f"{args.scenarios}/pick_and_place_two_arms.json"
@@ -280,6 +324,9 @@ def run_cell(args, tag, ctl_extra=None, sim_extra=()):
     for p in (sim_json, *ctl_json):
         if os.path.exists(p):
             os.remove(p)
+    log = f"{out}/{tag}_bus.log"
+    dump = subprocess.Popen(["candump", "-L", "-r", "8000000", "vcan0"], stdout=open(log, "w"))
+    time.sleep(0.3)
     sim = subprocess.Popen([f"{args.build}/host_sim/cfk-sim", scenario, "--summary", sim_json,
                             "--csv", f"{out}/{tag}_sim.csv", "--sync-grace", "10", *sim_extra])
     ctls = [subprocess.Popen([f"{args.build}/hal/cfk-controller", scenario, "--robot", str(k), "--summary", ctl_json[k],
@@ -287,6 +334,9 @@ def run_cell(args, tag, ctl_extra=None, sim_extra=()):
                               *((ctl_extra or {}).get(k, ()))]) for k in range(robots)]
     ctl_rc = [c.wait(timeout=900) for c in ctls]
     sim_rc = sim.wait(timeout=900)
+    time.sleep(0.3)
+    dump.terminate()
+    dump.wait()
     sim_s = json.load(open(sim_json)) if os.path.exists(sim_json) else None
     ctl_s = [json.load(open(p)) if os.path.exists(p) else None for p in ctl_json]
     return sim_rc, ctl_rc, sim_s, ctl_s
@@ -334,6 +384,13 @@ def case_cell(args):
         expect(x["peer_stop_cycles"] <= 1, f"controller {k}: stopped for a silent peer only at start-up "
                f"({x['peer_stop_cycles']} cycles)")
     print_cell_cycles(ctl_s, period_us)
+    load = json.loads(subprocess.run([f"{args.build}/hal/cfk-busload", f"{args.out}/cell_bus.log", "--rates", "100"],
+                                     check=True, capture_output=True, text=True).stdout)
+    for mode in ("no_stuffing", "worst_case"):
+        m = load[mode]
+        print(f"        bus load, {mode.replace('_', ' ')}: {m['cycle_us']:.0f} us per cycle, {100 * m['load']['100_hz']:.1f} % at 100 Hz "
+              f"(1 Mbit/s, 5 Mbit/s data; 6 commands, 6 states, {sum(x['broadcast_frames'] for x in ctl_s) // ctl_s[0]['cycles']} broadcast frames, 1 SYNC)")
+    expect(load["no_stuffing"]["load"]["100_hz"] < 1.0, "the cell's traffic fits the bus at 100 Hz")
 
 
 def case_cell_peer_killed(args):
@@ -409,8 +466,8 @@ def case_busload(args):
 
 def main():
     p = argparse.ArgumentParser()
-    p.add_argument("case", choices=["one_arm", "two_arms", "kill", "flood", "baseline_collides", "busload", "cell",
-                                    "cell_peer_killed"])
+    p.add_argument("case", choices=["one_arm", "two_arms", "kill", "flood", "flood_full_speed", "baseline_collides",
+                                    "busload", "cell", "cell_peer_killed"])
     p.add_argument("--build", required=True)
     p.add_argument("--scenarios", required=True)
     p.add_argument("--out", required=True)
@@ -425,6 +482,8 @@ def main():
         case_kill(args)
     elif args.case == "flood":
         case_flood(args)
+    elif args.case == "flood_full_speed":
+        case_flood_full_speed(args)
     elif args.case == "baseline_collides":
         case_baseline_collides(args)
     elif args.case == "busload":

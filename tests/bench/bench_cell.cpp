@@ -1,0 +1,87 @@
+// cfk-bench-cell SCENARIO [--json FILE]: the cell's control cycles timed on this machine. The
+// scenario's robots run in one process on the in-memory bus (tests/faults/virtual_cell), each
+// controller's cycle (node::ControllerNode::cycle: inputs from the bus, the planner, commands and
+// broadcast) timed alone on the steady clock — what one controller per robot on its own core
+// would spend. Peers measured in the same run: the paper's planner, and one controller for the
+// whole cell (the paper's central set-up) with either planner.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "faults/virtual_cell.hpp"
+
+namespace {
+
+using nlohmann::json;
+
+struct Stats {
+  double mean = 0, p99 = 0, max = 0;
+};
+
+Stats stats_us(std::vector<double> v) {
+  Stats s;
+  if (v.empty()) return s;
+  std::sort(v.begin(), v.end());
+  for (double x : v) s.mean += x;
+  s.mean /= static_cast<double>(v.size()) * 1e3;
+  s.p99 = v[static_cast<std::size_t>(0.99 * static_cast<double>(v.size() - 1))] / 1e3;
+  s.max = v.back() / 1e3;
+  return s;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: cfk-bench-cell SCENARIO [--json FILE]\n");
+    return 2;
+  }
+  std::string json_path;
+  for (int i = 2; i + 1 < argc; i += 2) {
+    if (std::string(argv[i]) == "--json") json_path = argv[i + 1];
+  }
+  cfk::sim::Scenario base;
+  try {
+    base = cfk::sim::load_scenario(argv[1]);
+  } catch (const cfk::sim::ScenarioError& e) {
+    std::fprintf(stderr, "cfk-bench-cell: error: %s\n", e.what());
+    return 1;
+  }
+  const double period_us = 1e6 * base.parameters.period_s;
+  std::printf("%-10s %-22s %-12s %10s %10s %10s %8s %6s %9s\n", "planner", "set-up", "controller", "mean us", "p99 us",
+              "max us", "p99<T", "goals", "gap mm");
+  json out = json::array();
+  for (const char* planner : {"cfk", "paper"}) {
+    for (bool per_robot : {true, false}) {
+      cfk::sim::Scenario sc = base;
+      sc.planner_name = planner;
+      if (!cfk::sim::apply_planner(planner, sc.parameters)) return 1;
+      cfk::test::VirtualCell cell(sc, per_robot);
+      if (!cell.start()) {
+        std::fprintf(stderr, "cfk-bench-cell: the drives never became ready\n");
+        return 1;
+      }
+      cell.run(static_cast<int>(std::lround(sc.duration_s / sc.parameters.period_s)));
+      int goals = 0;
+      for (int a = 0; a < cell.num_arms(); ++a) goals += cell.goal_reached(a) ? 1 : 0;
+      for (int i = 0; i < cell.num_controllers(); ++i) {
+        const Stats s = stats_us(cell.cycle_ns(i));
+        const std::string who = per_robot ? "robot " + std::to_string(i) : "all robots";
+        std::printf("%-10s %-22s %-12s %10.0f %10.0f %10.0f %8s %3d/%-2d %9.1f\n", planner,
+                    per_robot ? "one per robot (cell)" : "one for the cell", who.c_str(), s.mean, s.p99, s.max,
+                    s.p99 < period_us ? "yes" : "NO", goals, cell.num_arms(), 1000 * cell.min_robot_gap());
+        out.push_back({{"planner", planner}, {"per_robot", per_robot}, {"controller", who}, {"mean_us", s.mean},
+                       {"p99_us", s.p99}, {"max_us", s.max}, {"period_us", period_us}, {"goals", goals},
+                       {"arms", cell.num_arms()}, {"min_gap_m", cell.min_robot_gap()}});
+      }
+    }
+  }
+  if (!json_path.empty()) std::ofstream(json_path) << out.dump(2) << "\n";
+  return 0;
+}
