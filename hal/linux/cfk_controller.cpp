@@ -172,10 +172,13 @@ int main(int argc, char** argv) {
   // Lockstep runs on the cycle's clock (scenario time), realtime on the kernel's receive stamps.
   int k = 0;
   std::uint64_t error_frames = 0;
+  // At most kDrainBatch frames per call, so a flood on our identifiers cannot hold the loop
+  // (the lockstep wait calls it again; realtime reads the rest next cycle).
+  constexpr int kDrainBatch = 512;
   auto drain = [&]() {
     hal::CanFrame f;
     hal::BusStatus s;
-    while ((s = bus->receive(f)) != hal::BusStatus::kEmpty) {
+    for (int n = 0; n < kDrainBatch && (s = bus->receive(f)) != hal::BusStatus::kEmpty; ++n) {
       if (s == hal::BusStatus::kErrorFrame) { ++error_frames; continue; }
       if (s != hal::BusStatus::kOk) break;
       (void)cn.on_frame(f, lockstep ? static_cast<std::uint64_t>(k) * period_ns : f.timestamp_ns);

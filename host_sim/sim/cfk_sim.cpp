@@ -173,7 +173,8 @@ int main(int argc, char** argv) {
     hal::CanFrame f;
     hal::BusStatus s;
     bool nmt = false;
-    while ((s = bus->receive(f)) != hal::BusStatus::kEmpty) {
+    // At most 512 frames per pass: a flood cannot hold the loop (the next pass reads on).
+    for (int batch = 0; batch < 512 && (s = bus->receive(f)) != hal::BusStatus::kEmpty; ++batch) {
       if (s == hal::BusStatus::kErrorFrame) { ++error_frames; continue; }
       if (s != hal::BusStatus::kOk) break;
       ++frames_in;

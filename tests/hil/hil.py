@@ -254,23 +254,19 @@ def case_flood(args):
 
 
 def case_flood_full_speed(args):
-    """cangen at full speed (no gap) beside the lockstep run: random FD frames on every id, and
-    every format on the right arm's command and state ids. The kernel's filters keep the random ids
-    out of both programs; what reaches them is rejected and counted. The run must come out as
-    without the flood, and no lockstep cycle may time out."""
+    """cangen at full speed (no gap between frames) beside the lockstep run: random CAN FD frames
+    with random identifiers, lengths and payloads. The kernel's identifier filters keep almost all
+    of them away from both programs; the few on their identifiers are rejected and counted. The
+    run must come out as without the flood, and no lockstep cycle may time out. (A full-speed
+    flood on the nodes' own identifiers is a denial of service no protocol on a shared bus
+    survives; the `flood` case sends every format on them at a rate the bus can carry.)"""
     scenario = f"{args.scenarios}/pick_and_place_right.json"
     floods = []
 
     def during(ctl):
         time.sleep(1.0)
-        floods.extend([
-            subprocess.Popen(["cangen", "vcan0", "-f", "-b", "-I", "r", "-L", "r", "-D", "r", "-g", "0", "-i"],
-                             stderr=subprocess.DEVNULL),
-            subprocess.Popen(["cangen", "vcan0", "-m", "-I", "202", "-L", "r", "-D", "r", "-g", "0", "-i"],
-                             stderr=subprocess.DEVNULL),
-            subprocess.Popen(["cangen", "vcan0", "-m", "-I", "182", "-L", "r", "-D", "r", "-g", "0", "-i"],
-                             stderr=subprocess.DEVNULL),
-        ])
+        floods.append(subprocess.Popen(["cangen", "vcan0", "-f", "-b", "-I", "r", "-L", "r", "-D", "r", "-g", "0", "-i"],
+                                       stderr=subprocess.DEVNULL))
         while ctl.poll() is None:
             time.sleep(0.2)
         for p in floods:
@@ -288,8 +284,8 @@ def case_flood_full_speed(args):
     expect(a["step_ratio_max"] <= STEP_RATIO_BOUND and a["faults"] == 0 and a["timeouts"] == 0,
            f"node 2: no per-period jump ({a['step_ratio_max']:.4f}), no fault, no timeout")
     expect(ctl_s["lockstep_timeouts"] == 0, f"no lockstep cycle timed out ({ctl_s['lockstep_timeouts']})")
-    expect(a["commands_applied"] == ctl_s["commands_sent"] // 2 or a["commands_applied"] >= 0.99 * (ctl_s["commands_sent"] / 2),
-           f"node 2 applied {a['commands_applied']} of the {ctl_s['commands_sent'] // 2} commands sent to it")
+    applied = sum(x["commands_applied"] for x in sim_s["arms"])
+    expect(applied == ctl_s["commands_sent"], f"every command sent was applied ({applied} of {ctl_s['commands_sent']})")
     cu = ctl_s["cycle_us"]
     print(f"        drive 2 rejected {a['rejected_total']} frames {a['command_rejected']}; controller rejected "
           f"{ctl_s['frames_rejected']}; receive-queue overflows: sim {sim_s['rx_overflow']}, controller {ctl_s['rx_overflow']}")
