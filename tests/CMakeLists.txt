@@ -269,7 +269,8 @@ target_link_libraries(cfk-bench-ik PRIVATE cfk_test_support)
 
 # --- Fault injection (issue 7): the controller and drive nodes on an in-memory bus with a fault hook
 cfk_gtest(test_faults LABEL faults SOURCES faults/test_faults.cpp LIBS cfk_virtual_cell)
-set_tests_properties(${CFK_LAST_TEST} PROPERTIES TIMEOUT 1500)  # about 17 s plain, 4.5 min under ASan
+# About 18 s plain, 6 min under ASan, 8 min under qemu-aarch64: start it early.
+set_tests_properties(${CFK_LAST_TEST} PROPERTIES TIMEOUT 1500 COST 1000)
 target_compile_definitions(test_faults PRIVATE CFK_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/host_sim/scenarios")
 add_library(cfk_virtual_cell STATIC faults/virtual_cell.cpp)
 target_link_libraries(cfk_virtual_cell PUBLIC cfk_scenario)

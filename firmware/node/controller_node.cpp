@@ -115,7 +115,8 @@ void ControllerNode::cycle(std::uint64_t cycle, std::uint64_t now_ns, control::I
   bool peer_silent = false;
   for (int i = 0; i < num_peers_; ++i) {
     const auto ui = static_cast<unsigned>(i);
-    peer_status_[ui] = peers_[ui].add_spheres(now_ns, inputs);
+    const std::uint8_t previous = proto::sequence_of(cycle - 1);
+    peer_status_[ui] = peers_[ui].add_spheres(now_ns, inputs, config_.lockstep && cycle > 0 ? &previous : nullptr);
     counters_.stale_peer_cycles += peer_status_[ui] == proto::PeerStatus::kStale ? 1U : 0U;
     peer_silent = peer_silent || peer_status_[ui] == proto::PeerStatus::kSilent ||
                   peer_status_[ui] == proto::PeerStatus::kNeverHeard;

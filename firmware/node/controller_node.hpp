@@ -30,6 +30,9 @@ struct NodeConfig {
   std::uint64_t state_fresh_ns = 50'000'000;  ///< an arm state older than this is stale
   std::uint8_t max_sequence_delta = 3;
   proto::PeerTiming peers{};
+  /// Lockstep: cycle k plans with each peer's broadcast of cycle k - 1 (when it has it), whatever
+  /// else has already arrived, so a cell run is deterministic.
+  bool lockstep = false;
 };
 
 enum class LinkUse : std::uint8_t { kUsable, kStale, kNotEnabled, kNotOurs };

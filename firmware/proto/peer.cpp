@@ -28,7 +28,8 @@ void PeerLink::configure(int robot, std::uint8_t max_sequence_delta, const PeerT
   timing_ = timing;
   sequence_ = SequenceRule{false, 0, max_sequence_delta};
   assembling_ = false;
-  has_set_ = false;
+  sets_[0].valid = sets_[1].valid = false;
+  latest_ = 0;
   counters_ = PeerCounters{};
 }
 
@@ -52,7 +53,7 @@ DecodeStatus PeerLink::on_frame(const CanFrame& frame, std::uint64_t now_ns) noe
       assembling_ = false;
     }
     const auto bit = static_cast<std::uint16_t>(1U << s.fragment);
-    if (!assembling_ && has_set_ && s.sequence == set_sequence_) {
+    if (!assembling_ && has_set() && s.sequence == set_sequence()) {
       ++counters_.rejected[static_cast<unsigned>(DecodeStatus::kDuplicate)];  // a fragment of the set already complete
       return DecodeStatus::kDuplicate;
     }
@@ -84,30 +85,40 @@ DecodeStatus PeerLink::on_frame(const CanFrame& frame, std::uint64_t now_ns) noe
   assembly_mask_ = static_cast<std::uint16_t>(assembly_mask_ | (1U << s.fragment));
   if (s.fragment + 1 == s.fragment_count) assembly_last_size_ = s.num_spheres;
   if (assembly_mask_ == static_cast<std::uint16_t>((1U << assembly_count_) - 1U)) {
-    set_ = assembly_;
-    set_size_ = kSpheresPerFrame * (assembly_count_ - 1) + assembly_last_size_;
-    set_sequence_ = assembly_sequence_;
-    set_ns_ = now_ns;
-    has_set_ = true;
+    latest_ ^= 1U;  // the older of the two is overwritten
+    Set& set = sets_[latest_];
+    set.spheres = assembly_;
+    set.size = kSpheresPerFrame * (assembly_count_ - 1) + assembly_last_size_;
+    set.sequence = assembly_sequence_;
+    set.ns = now_ns;
+    set.valid = true;
     assembling_ = false;
     ++counters_.sets;
   }
   return DecodeStatus::kOk;
 }
 
-PeerStatus PeerLink::status(std::uint64_t now_ns) const noexcept {
-  if (!has_set_) return PeerStatus::kNeverHeard;
-  const std::uint64_t age = now_ns > set_ns_ ? now_ns - set_ns_ : 0;
-  if (age > timing_.silent_after_ns) return PeerStatus::kSilent;
-  return age > timing_.stale_after_ns ? PeerStatus::kStale : PeerStatus::kFresh;
+PeerStatus PeerLink::status_of(const Set& set, std::uint64_t now_ns, const PeerTiming& timing) noexcept {
+  if (!set.valid) return PeerStatus::kNeverHeard;
+  const std::uint64_t age = now_ns > set.ns ? now_ns - set.ns : 0;
+  if (age > timing.silent_after_ns) return PeerStatus::kSilent;
+  return age > timing.stale_after_ns ? PeerStatus::kStale : PeerStatus::kFresh;
 }
 
-PeerStatus PeerLink::add_spheres(std::uint64_t now_ns, control::Inputs& in) const noexcept {
-  const PeerStatus st = status(now_ns);
+PeerStatus PeerLink::status(std::uint64_t now_ns) const noexcept { return status_of(sets_[latest_], now_ns, timing_); }
+
+PeerStatus PeerLink::add_spheres(std::uint64_t now_ns, control::Inputs& in, const std::uint8_t* wanted) const noexcept {
+  const Set& latest = sets_[latest_];
+  const Set& previous = sets_[latest_ ^ 1U];
+  const Set& set = wanted != nullptr && latest.valid && latest.sequence != *wanted && previous.valid &&
+                           previous.sequence == *wanted
+                       ? previous
+                       : latest;
+  const PeerStatus st = status_of(set, now_ns, timing_);
   if (st != PeerStatus::kFresh && st != PeerStatus::kStale) return st;
-  const double age_s = 1e-9 * static_cast<double>(now_ns > set_ns_ ? now_ns - set_ns_ : 0);
-  for (int i = 0; i < set_size_ && in.num_peer_spheres < kMaxPeerSpheres; ++i) {
-    const BroadcastSphere& b = set_[static_cast<unsigned>(i)];
+  const double age_s = 1e-9 * static_cast<double>(now_ns > set.ns ? now_ns - set.ns : 0);
+  for (int i = 0; i < set.size && in.num_peer_spheres < kMaxPeerSpheres; ++i) {
+    const BroadcastSphere& b = set.spheres[static_cast<unsigned>(i)];
     control::PeerSphere& p = in.peer_spheres[static_cast<unsigned>(in.num_peer_spheres++)];
     p.center_m = Eigen::Vector3d(b.center_m[0], b.center_m[1], b.center_m[2]);
     if (st == PeerStatus::kFresh) {

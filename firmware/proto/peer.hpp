@@ -48,11 +48,14 @@ class PeerLink {
 
   [[nodiscard]] PeerStatus status(std::uint64_t now_ns) const noexcept;
   /// Appends this peer's spheres to `in` as the status says (see the file comment); returns it.
-  PeerStatus add_spheres(std::uint64_t now_ns, control::Inputs& in) const noexcept;
+  /// `wanted`: the broadcast of that sequence when it is one of the last two complete ones (a
+  /// lockstep cell uses each peer's broadcast of the previous cycle, even when the next one has
+  /// already come in, so that a run does not depend on when frames are read); else the latest.
+  PeerStatus add_spheres(std::uint64_t now_ns, control::Inputs& in, const std::uint8_t* wanted = nullptr) const noexcept;
 
-  [[nodiscard]] bool has_set() const noexcept { return has_set_; }
-  [[nodiscard]] std::uint8_t set_sequence() const noexcept { return set_sequence_; }
-  [[nodiscard]] int set_size() const noexcept { return set_size_; }
+  [[nodiscard]] bool has_set() const noexcept { return sets_[latest_].valid; }
+  [[nodiscard]] std::uint8_t set_sequence() const noexcept { return sets_[latest_].sequence; }
+  [[nodiscard]] int set_size() const noexcept { return sets_[latest_].size; }
   [[nodiscard]] const PeerCounters& counters() const noexcept { return counters_; }
   [[nodiscard]] int robot() const noexcept { return robot_; }
 
@@ -68,12 +71,17 @@ class PeerLink {
   std::uint8_t assembly_count_ = 0;
   int assembly_last_size_ = 0;
   std::array<BroadcastSphere, kMaxBroadcastSpheres> assembly_{};
-  // The last complete one.
-  bool has_set_ = false;
-  std::uint8_t set_sequence_ = 0;
-  std::uint64_t set_ns_ = 0;
-  int set_size_ = 0;
-  std::array<BroadcastSphere, kMaxBroadcastSpheres> set_{};
+  // The last two complete ones.
+  struct Set {
+    bool valid = false;
+    std::uint8_t sequence = 0;
+    std::uint64_t ns = 0;  ///< when it was completed
+    int size = 0;
+    std::array<BroadcastSphere, kMaxBroadcastSpheres> spheres{};
+  };
+  std::array<Set, 2> sets_{};
+  unsigned latest_ = 0;
+  [[nodiscard]] static PeerStatus status_of(const Set& set, std::uint64_t now_ns, const PeerTiming& timing) noexcept;
   PeerCounters counters_{};
 };
 

@@ -131,6 +131,7 @@ int main(int argc, char** argv) {
   const bool lockstep = mode == "lockstep";
   node::NodeConfig config;
   config.robot = robot;
+  config.lockstep = lockstep;
   config.state_fresh_ns = lockstep ? std::numeric_limits<std::uint64_t>::max() / 2
                                    : std::max<std::uint64_t>(2 * period_ns, 50000000ULL);
   auto controller_node = std::make_unique<node::ControllerNode>();

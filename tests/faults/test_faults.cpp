@@ -140,6 +140,15 @@ FaultHook during(int from, int to, std::function<void(const Sender&, const hal::
   };
 }
 
+/// Drops the frames `which` selects during cycles [from, from + cycles).
+FaultHook drop(int from, int cycles, std::function<bool(const hal::CanFrame&)> which) {
+  return during(from, from + cycles, [which](const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
+    if (!which(f)) out.push_back(Delivery{f, 0});
+  });
+}
+bool right_command(const hal::CanFrame& f) { return is_command(f, kRightArm); }
+bool right_state(const hal::CanFrame& f) { return is_state(f, kRightArm); }
+
 // ---------------------------------------------------------------------------------------------
 
 TEST(Faults, TheChecksSeeAForgedCommand) {
@@ -170,9 +179,7 @@ TEST(Faults, NoFaultRunIsCleanAndReachesTheGoal) {
 
 TEST(Faults, CommandSilenceHoldsAfterTheTimeoutAndResumesWithoutAJump) {
   // 40 periods (0.4 s) without a command to the right arm, from mid-motion.
-  OneArm r(during(kFaultAt, kFaultAt + 40, [](const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
-    if (!is_command(f, kRightArm)) out.push_back(Delivery{f, 0});
-  }));
+  OneArm r(drop(kFaultAt, 40, right_command));
   r.cell.run(kFaultAt + 20);
   EXPECT_EQ(r.cell.drive(kRightArm).state(), proto::DriveState::kHold) << "held 0.2 s after the last command";
   EXPECT_EQ(r.drive().timeouts, 1U);
@@ -189,9 +196,7 @@ TEST(Faults, CommandSilenceHoldsAfterTheTimeoutAndResumesWithoutAJump) {
 }
 
 TEST(Faults, StateSilenceStopsTheControllerCommandingThatArmThenRecovers) {
-  OneArm r(during(kFaultAt, kFaultAt + 40, [](const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
-    if (!is_state(f, kRightArm)) out.push_back(Delivery{f, 0});
-  }));
+  OneArm r(drop(kFaultAt, 40, right_state));
   r.cell.run(kFaultAt + 40);
   const node::NodeCounters& n = r.cell.node(0).counters();
   // Stale after 5 periods without a state: no target, no command for that arm (the controller's
@@ -224,19 +229,12 @@ TEST(Faults, CommandsDelayedOnePeriod) { delayed_commands(2, 1.0); }
 // the last accepted by more than max_delta (rejected, counted) until the late ones have come.
 TEST(Faults, CommandsDelayedTwoAndAHalfPeriods) { delayed_commands(5, 1.0); }
 
-/// Drops `n` consecutive commands to the right arm, from kFaultAt.
-FaultHook drop_commands(int n) {
-  return during(kFaultAt, kFaultAt + n, [](const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
-    if (!is_command(f, kRightArm)) out.push_back(Delivery{f, 0});
-  });
-}
-
 // The drive takes a command whose sequence is up to max_delta (3) ahead of the last: up to two
 // lost in a row are bridged; from three on the stream counts as lost (each later command is a
 // sequence jump, rejected) until the watchdog holds the arm and the sequence restarts.
 TEST(Faults, DropBurstsAroundTheThreshold) {
   for (int n : {1, 2, 3}) {
-    OneArm r(drop_commands(n));
+    OneArm r(drop(kFaultAt, n, right_command));
     r.run_to_end();
     const proto::DriveCounters& c = r.drive();
     EXPECT_TRUE(r.cell.goal_reached(kRightArm)) << n;

@@ -39,6 +39,7 @@ VirtualCell::VirtualCell(const sim::Scenario& scenario, bool per_robot)
   for (int i = 0; i < controllers; ++i) {
     node::NodeConfig config;
     config.robot = per_robot ? i : -1;
+    config.lockstep = true;
     config.state_fresh_ns = 5 * period_ns_;  // the cycle clock: a state missing for 5 periods is stale
     nodes_.push_back(std::make_unique<node::ControllerNode>());
     if (nodes_.back()->configure(sim::controller_setup(sc_), config) != control::SetupStatus::kOk) {

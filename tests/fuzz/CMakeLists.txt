@@ -21,6 +21,7 @@ endfunction()
 
 cfk_fuzz_target(frames SOURCES fuzz_frames.cpp LIBS cfk_firmware SEEDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/frames)
 cfk_fuzz_target(drive SOURCES fuzz_drive.cpp LIBS cfk_firmware SEEDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/drive)
+cfk_fuzz_target(peer SOURCES fuzz_peer.cpp LIBS cfk_firmware SEEDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/peer)
 cfk_fuzz_target(scenario SOURCES fuzz_scenario.cpp LIBS cfk_scenario
   SEEDS ${PROJECT_SOURCE_DIR}/host_sim/scenarios ${CMAKE_CURRENT_SOURCE_DIR}/corpus/scenario)
 # urdfdom 3.0 (Debian 12) leaks the model it built when a joint makes a loop (a link its own

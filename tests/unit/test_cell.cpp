@@ -121,6 +121,27 @@ TEST(Broadcast, ALostFragmentLosesThatBroadcastOnly) {
   EXPECT_EQ(p.set_sequence(), 31);
 }
 
+TEST(Broadcast, LockstepTakesThePreviousCyclesBroadcastEvenWhenTheNextHasCome) {
+  PeerLink p = link_to(1);
+  auto feed = [&p](std::uint64_t cycle, double dx) {
+    auto s = some_spheres(3);
+    for (auto& w : s) w.center_m.x() += dx;
+    std::array<hal::CanFrame, proto::kMaxSphereFragments> frames{};
+    const int count = proto::encode_broadcast(1, s.data(), 3, cycle, frames);
+    for (int i = 0; i < count; ++i) ASSERT_EQ(p.on_frame(frames[static_cast<unsigned>(i)], 0), DecodeStatus::kOk);
+  };
+  feed(5, 0.0);
+  feed(6, 0.1);
+  const std::uint8_t five = 5, seven = 7;
+  control::Inputs a, b, c;
+  (void)p.add_spheres(0, a, &five);
+  (void)p.add_spheres(0, b);
+  (void)p.add_spheres(0, c, &seven);  // not among the last two: the latest
+  EXPECT_NEAR(a.peer_spheres[0].center_m.x(), some_spheres(1)[0].center_m.x(), 1e-3);
+  EXPECT_NEAR(b.peer_spheres[0].center_m.x(), some_spheres(1)[0].center_m.x() + 0.1, 1e-3);
+  EXPECT_EQ(c.peer_spheres[0].center_m, b.peer_spheres[0].center_m);
+}
+
 TEST(Broadcast, FreshThenStaleAndInflatedThenSilent) {
   const PeerTiming t;
   PeerLink p = link_to(1);
