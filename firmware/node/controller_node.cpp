@@ -178,7 +178,12 @@ hal::BusStatus ControllerNode::send_sync(std::uint64_t cycle, hal::CanBus& bus) 
 }
 
 bool ControllerNode::states_arrived(std::uint64_t cycle) const noexcept {
-  if (!sync_seen_ || sync_counter_ != proto::sync_counter_of(cycle)) return false;
+  // The SYNC of this cycle or a later one: a controller that fell behind (the producer stopped
+  // waiting for it) catches up instead of waiting for a SYNC that has gone by.
+  if (!sync_seen_) return false;
+  const int ahead = (static_cast<int>(sync_counter_) - static_cast<int>(proto::sync_counter_of(cycle)) + proto::kSyncCounterMax) %
+                    proto::kSyncCounterMax;
+  if (ahead >= proto::kSyncCounterMax / 2) return false;
   for (int a = 0; a < controller_.num_arms(); ++a) {
     const auto ua = static_cast<unsigned>(a);
     if (commands_arm(a) && links_[ua].state().counter == counter_at_sync_[ua]) return false;

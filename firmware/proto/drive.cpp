@@ -207,7 +207,11 @@ void DriveNode::report(const JointVector& q, const JointVector& qd, const JointV
   s.applied = applied_;
   s.counter = ++tx_counter_;
   CanFrame f;
-  if (encode_state(config_.node, s, f) == EncodeStatus::kOk) push(f);
+  if (encode_state(config_.node, s, f) == EncodeStatus::kOk) {
+    push(f);
+  } else {
+    ++counters_.states_unsent;  // the controller sees the state go stale, and the count says why
+  }
   heartbeat_if_due(now_s);
 }
 

@@ -59,6 +59,7 @@ struct DriveCounters {
   std::uint32_t faults = 0;
   std::uint32_t emcy_sent = 0;
   std::uint32_t frames_dropped = 0;  ///< outbox full
+  std::uint32_t states_unsent = 0;   ///< a measured value the state frame cannot carry (NaN, beyond its range)
   [[nodiscard]] std::uint32_t rejected() const noexcept;  ///< every refused or undecodable frame
 };
 

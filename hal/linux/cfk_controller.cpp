@@ -16,7 +16,8 @@
 //   scenario only, broadcast its spheres every cycle (0x280+K) and take the other robots' from
 //   their broadcasts (node::ControllerNode). The controller of robot 0 produces SYNC; in lockstep
 //   it sends it only once every live peer's broadcast of the cycle is on the bus (a peer that has
-//   not broadcast for 1 s of wall time is no longer waited for, until it is heard again), so every
+//   not broadcast for kPeerWaitS = 3 s of wall time is no longer waited for, until it is heard
+//   again; 3 s rides out a stalled guest under User-Mode Linux), so every
 //   controller's commands precede the SYNC and a cell run is as deterministic as a single one.
 // --die-at-cycle N (fault injection for the HIL tests): SIGKILL itself right after commanding
 //   cycle N, mid-motion, with no NMT stop and no summary; the drives must hold on their own.
@@ -66,6 +67,9 @@ std::uint64_t clock_ns(clockid_t clock) {
   return static_cast<std::uint64_t>(ts.tv_sec) * 1000000000ULL + static_cast<std::uint64_t>(ts.tv_nsec);
 }
 std::uint64_t now_ns() { return clock_ns(CLOCK_MONOTONIC); }
+
+/// Lockstep cell: how long a peer's broadcast is waited for before the cycle goes on without it.
+constexpr double kPeerWaitS = 3.0;
 
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
@@ -220,6 +224,8 @@ int main(int argc, char** argv) {
   auto outputs = std::make_unique<control::Outputs>();
   std::vector<double> cycle_us, cycle_cpu_us, period_error_us, wake_latency_us;
   std::uint64_t overruns = 0, lockstep_timeouts = 0, peer_waits_given_up = 0, skipped_periods = 0;
+  std::vector<int> give_up_cycles;  // the first few cycles that went on without a peer's broadcast
+  give_up_cycles.reserve(16);
   const int cycles = static_cast<int>(std::lround(duration / dt));
   std::uint64_t deadline = now_ns() + period_ns, last_wake = 0;
   cycle_us.reserve(static_cast<std::size_t>(cycles));
@@ -264,7 +270,7 @@ int main(int argc, char** argv) {
       // peers' commands on the bus); everyone waits for its arms' states of the period the SYNC
       // started and for the peers' broadcasts it plans the next cycle with.
       bool sync_sent = !sync_producer;
-      const std::uint64_t peers_give_up = now_ns() + (k == 0 ? static_cast<std::uint64_t>(start_timeout * 1e9) : 1000000000ULL);
+      const std::uint64_t peers_give_up = now_ns() + static_cast<std::uint64_t>((k == 0 ? start_timeout : kPeerWaitS) * 1e9);
       std::uint64_t states_give_up = now_ns() + 5000000000ULL;  // a failure detector, not a deadline
       for (;;) {
         drain();
@@ -279,6 +285,7 @@ int main(int argc, char** argv) {
         const std::uint64_t n = now_ns();
         if (peers_pending && n >= peers_give_up) {
           ++peer_waits_given_up;
+          if (give_up_cycles.size() < 16) give_up_cycles.push_back(k);
           cn.give_up_on_peers(static_cast<std::uint64_t>(k));
           continue;
         }
@@ -371,6 +378,7 @@ int main(int argc, char** argv) {
     out["peer_stop_cycles"] = nc.peer_stop_cycles;
     out["stale_peer_cycles"] = nc.stale_peer_cycles;
     out["peer_waits_given_up"] = peer_waits_given_up;
+    out["peer_waits_given_up_at_cycles"] = give_up_cycles;
   }
   out["frames_rejected"] = rejected;
   sim::write_summary(out, summary_path);

@@ -219,7 +219,15 @@ int main(int argc, char** argv) {
     world->advance(t, period);
     t += period;
     ++periods;
-    report_all(t);
+    // A 100 Hz state carries the period's mean velocity (what a drive's filtered estimate gives;
+    // ODE's instantaneous hinge rate spikes when a joint meets its stop) and the motor's torque,
+    // which cannot exceed its effort limit (the stop's reaction is not the motor's).
+    for (int a = 0; a < arms; ++a) {
+      const auto ua = static_cast<std::size_t>(a);
+      const JointVector effort =
+          world->effort(a).cwiseMax(-models[ua].effort_limit_nm).cwiseMin(models[ua].effort_limit_nm);
+      drives[ua].report(world->q(a), (world->q(a) - before[ua]) / period, effort, t);
+    }
     for (int a = 0; a < arms; ++a) {
       const auto ua = static_cast<std::size_t>(a);
       const proto::DriveNode& d = drives[ua];
@@ -329,6 +337,7 @@ int main(int argc, char** argv) {
                          {"timeouts", c.timeouts},
                          {"faults", c.faults},
                          {"emcy_sent", c.emcy_sent},
+                         {"states_unsent", c.states_unsent},
                          {"rejected_total", c.rejected()},
                          {"command_rejected", sim::status_counts(c.command_rejected)},
                          {"command_refused", refused},

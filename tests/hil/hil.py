@@ -65,7 +65,8 @@ def check_motion(sim_s, ctl_s, expect_rejections=False):
                f"node {a['node']}: tool tracking error {1000 * a['tool_error_max_m']:.2f} mm <= {1000 * TOOL_TRACKING_BOUND_M:.0f} mm")
         expect(a["step_ratio_max"] <= STEP_RATIO_BOUND,
                f"node {a['node']}: largest per-period motion {a['step_ratio_max']:.4f} x one period's travel")
-        expect(a["faults"] == 0 and a["timeouts"] == 0, f"node {a['node']}: no drive fault, no timeout")
+        expect(a["faults"] == 0 and a["timeouts"] == 0 and a["states_unsent"] == 0,
+               f"node {a['node']}: no drive fault, no timeout, every state sent")
         print(f"        node {a['node']}: goal error {1000 * a['goal_position_error_m']:.2f} mm / "
               f"{a['goal_orientation_error_rad']:.4f} rad, servo error max {a['servo_error_max_rad']:.5f} rad")
     expect(ctl_s["lockstep_timeouts"] == 0, f"controller never waited in vain for a state ({ctl_s['lockstep_timeouts']})")
@@ -221,7 +222,8 @@ def case_flood(args):
 
     sim_rc, ctl_rc, sim_s, ctl_s, _ = run_pair(args, scenario, "flood", during=during)
     time.sleep(0.3)
-    dump.terminate()
+    if dump.poll() is None:
+        dump.terminate()
     dump.wait()
     expect(sim_rc == 0 and ctl_rc == 0, f"both programs exit 0 (sim {sim_rc}, controller {ctl_rc})")
     if not (sim_s and ctl_s):
@@ -321,7 +323,9 @@ def run_cell(args, tag, ctl_extra=None, sim_extra=()):
         if os.path.exists(p):
             os.remove(p)
     log = f"{out}/{tag}_bus.log"
-    dump = subprocess.Popen(["candump", "-L", "-r", "8000000", "vcan0"], stdout=open(log, "w"))
+    # The first 20,000 frames only (about 4 s of the cell's traffic): enough for the bus load, and
+    # writing the whole run through hostfs would take CPU from the four programs.
+    dump = subprocess.Popen(["candump", "-L", "-n", "20000", "-r", "8000000", "vcan0"], stdout=open(log, "w"))
     time.sleep(0.3)
     sim = subprocess.Popen([f"{args.build}/host_sim/cfk-sim", scenario, "--summary", sim_json,
                             "--csv", f"{out}/{tag}_sim.csv", "--sync-grace", "10", *sim_extra])
@@ -331,7 +335,8 @@ def run_cell(args, tag, ctl_extra=None, sim_extra=()):
     ctl_rc = [c.wait(timeout=900) for c in ctls]
     sim_rc = sim.wait(timeout=900)
     time.sleep(0.3)
-    dump.terminate()
+    if dump.poll() is None:
+        dump.terminate()
     dump.wait()
     sim_s = json.load(open(sim_json)) if os.path.exists(sim_json) else None
     ctl_s = [json.load(open(p)) if os.path.exists(p) else None for p in ctl_json]
@@ -364,7 +369,7 @@ def case_cell(args):
         expect(a["step_ratio_max"] <= STEP_RATIO_BOUND and a["faults"] == 0 and a["timeouts"] == 0,
                f"node {a['node']}: no per-period jump ({a['step_ratio_max']:.4f}), no fault, no timeout; "
                f"goal error {1000 * a['goal_position_error_m']:.2f} mm, tracking {1000 * a['tool_error_max_m']:.2f} mm")
-        expect(a["rejected_total"] == 0, f"node {a['node']}: the drive rejected no frame")
+        expect(a["rejected_total"] == 0 and a["states_unsent"] == 0, f"node {a['node']}: the drive rejected no frame and sent every state")
     applied = sum(a["commands_applied"] for a in sim_s["arms"])
     sent = sum(x["commands_sent"] for x in ctl_s)
     expect(applied == sent, f"every command sent was applied ({applied} of {sent})")
@@ -392,7 +397,7 @@ def case_cell(args):
 def case_cell_peer_killed(args):
     """Robot 1's controller dies mid-motion: its drives hold on their own; the other two see its
     broadcast go stale (static, inflated spheres), then silent, and slow to a stop."""
-    kill_cycle = 300  # 3 s: every arm is crossing
+    kill_cycle = 300  # 3 s: every arm is crossing (the others then wait 3 s of wall time for it, once)
     sim_rc, ctl_rc, sim_s, ctl_s = run_cell(args, "cell_killed", ctl_extra={1: ("--die-at-cycle", str(kill_cycle))})
     expect(ctl_rc[1] == -signal.SIGKILL, f"robot 1's controller was killed (exit {ctl_rc[1]})")
     expect(sim_rc == 0 and ctl_rc[0] == 0 and ctl_rc[2] == 0, f"the others and the simulator run on (sim {sim_rc}, controllers {ctl_rc})")
