@@ -115,8 +115,10 @@ void ControllerNode::cycle(std::uint64_t cycle, std::uint64_t now_ns, control::I
   bool peer_silent = false;
   for (int i = 0; i < num_peers_; ++i) {
     const auto ui = static_cast<unsigned>(i);
+    // Lockstep: the broadcasts of the previous cycle (none before the first: the arms wait a cycle).
     const std::uint8_t previous = proto::sequence_of(cycle - 1);
-    peer_status_[ui] = peers_[ui].add_spheres(now_ns, inputs, config_.lockstep && cycle > 0 ? &previous : nullptr);
+    peer_status_[ui] = config_.lockstep && cycle == 0 ? proto::PeerStatus::kNeverHeard
+                                                      : peers_[ui].add_spheres(now_ns, inputs, config_.lockstep ? &previous : nullptr);
     counters_.stale_peer_cycles += peer_status_[ui] == proto::PeerStatus::kStale ? 1U : 0U;
     peer_silent = peer_silent || peer_status_[ui] == proto::PeerStatus::kSilent ||
                   peer_status_[ui] == proto::PeerStatus::kNeverHeard;

@@ -108,12 +108,17 @@ PeerStatus PeerLink::status_of(const Set& set, std::uint64_t now_ns, const PeerT
 PeerStatus PeerLink::status(std::uint64_t now_ns) const noexcept { return status_of(sets_[latest_], now_ns, timing_); }
 
 PeerStatus PeerLink::add_spheres(std::uint64_t now_ns, control::Inputs& in, const std::uint8_t* wanted) const noexcept {
-  const Set& latest = sets_[latest_];
-  const Set& previous = sets_[latest_ ^ 1U];
-  const Set& set = wanted != nullptr && latest.valid && latest.sequence != *wanted && previous.valid &&
-                           previous.sequence == *wanted
-                       ? previous
-                       : latest;
+  const Set* chosen = &sets_[latest_];
+  if (wanted != nullptr) {
+    // The most recent complete broadcast at or before `wanted` (modulo 256, within half the range).
+    auto at_or_before = [wanted](const Set& x) {
+      return x.valid && static_cast<std::uint8_t>(*wanted - x.sequence) < 128U;
+    };
+    const Set& previous = sets_[latest_ ^ 1U];
+    chosen = at_or_before(*chosen) ? chosen : (at_or_before(previous) ? &previous : nullptr);
+    if (chosen == nullptr) return PeerStatus::kNeverHeard;  // nothing from before that cycle
+  }
+  const Set& set = *chosen;
   const PeerStatus st = status_of(set, now_ns, timing_);
   if (st != PeerStatus::kFresh && st != PeerStatus::kStale) return st;
   const double age_s = 1e-9 * static_cast<double>(now_ns > set.ns ? now_ns - set.ns : 0);

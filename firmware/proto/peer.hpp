@@ -48,9 +48,9 @@ class PeerLink {
 
   [[nodiscard]] PeerStatus status(std::uint64_t now_ns) const noexcept;
   /// Appends this peer's spheres to `in` as the status says (see the file comment); returns it.
-  /// `wanted`: the broadcast of that sequence when it is one of the last two complete ones (a
-  /// lockstep cell uses each peer's broadcast of the previous cycle, even when the next one has
-  /// already come in, so that a run does not depend on when frames are read); else the latest.
+  /// `wanted` (a lockstep cell: the previous cycle's sequence): the most recent of the last two
+  /// complete broadcasts that is not newer than it, so that a run does not depend on when frames
+  /// are read; kNeverHeard when neither is. Without it: the latest.
   PeerStatus add_spheres(std::uint64_t now_ns, control::Inputs& in, const std::uint8_t* wanted = nullptr) const noexcept;
 
   [[nodiscard]] bool has_set() const noexcept { return sets_[latest_].valid; }

@@ -132,14 +132,16 @@ TEST(Broadcast, LockstepTakesThePreviousCyclesBroadcastEvenWhenTheNextHasCome) {
   };
   feed(5, 0.0);
   feed(6, 0.1);
-  const std::uint8_t five = 5, seven = 7;
-  control::Inputs a, b, c;
+  const std::uint8_t four = 4, five = 5, seven = 7;
+  control::Inputs a, b, c, d;
   (void)p.add_spheres(0, a, &five);
   (void)p.add_spheres(0, b);
-  (void)p.add_spheres(0, c, &seven);  // not among the last two: the latest
+  (void)p.add_spheres(0, c, &seven);  // 6 is the most recent not newer than 7
   EXPECT_NEAR(a.peer_spheres[0].center_m.x(), some_spheres(1)[0].center_m.x(), 1e-3);
   EXPECT_NEAR(b.peer_spheres[0].center_m.x(), some_spheres(1)[0].center_m.x() + 0.1, 1e-3);
   EXPECT_EQ(c.peer_spheres[0].center_m, b.peer_spheres[0].center_m);
+  EXPECT_EQ(p.add_spheres(0, d, &four), PeerStatus::kNeverHeard) << "nothing from before cycle 5";
+  EXPECT_EQ(d.num_peer_spheres, 0);
 }
 
 TEST(Broadcast, FreshThenStaleAndInflatedThenSilent) {
