@@ -9,17 +9,10 @@
 
 #include "generated/baxter_model.hpp"
 #include "proto/drive.hpp"
+#include "require.hpp"
 
 using namespace cfk;
 using namespace cfk::proto;
-
-namespace {
-
-void require(bool ok) {
-  if (!ok) std::abort();
-}
-
-}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static ArmModel model = [] {

@@ -8,6 +8,7 @@
 
 #include "generated/baxter_model.hpp"
 #include "proto/frames.hpp"
+#include "require.hpp"
 
 using namespace cfk;
 using namespace cfk::proto;
@@ -21,10 +22,6 @@ const ArmModel& model() {
     return x;
   }();
   return m;
-}
-
-void require(bool ok) {
-  if (!ok) std::abort();
 }
 
 }  // namespace

@@ -10,17 +10,10 @@
 #include <cstring>
 
 #include "proto/peer.hpp"
+#include "require.hpp"
 
 using namespace cfk;
 using namespace cfk::proto;
-
-namespace {
-
-void require(bool ok) {
-  if (!ok) std::abort();
-}
-
-}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   PeerLink link;
