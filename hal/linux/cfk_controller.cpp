@@ -232,13 +232,6 @@ int main(int argc, char** argv) {
   cycle_cpu_us.reserve(static_cast<std::size_t>(cycles));
   period_error_us.reserve(static_cast<std::size_t>(cycles));
   wake_latency_us.reserve(static_cast<std::size_t>(cycles));
-  auto fk_of = [&](int a) {
-    return [&, a](const JointVector& q) {
-      ArmData d;
-      forward_kinematics(controller.arm_model(a), d, q);
-      return d.tool;
-    };
-  };
   for (; k < cycles && !g_stop; ++k) {
     const double t = k * dt;
     if (!lockstep) {
@@ -251,15 +244,7 @@ int main(int argc, char** argv) {
       last_wake = wake;
       drain();
     }
-    for (int a = 0; a < arms; ++a) {
-      auto& in = inputs->arms[static_cast<std::size_t>(a)];
-      const sim::ArmTask& task = sim::arm_task(sc, a);
-      in.has_target = cn.commands_arm(a) && !task.waypoints.empty();
-      const Pose target = sim::task_target(task, t + dt, fk_of(a));
-      in.target = ik::Target{target.p, Eigen::Quaterniond(target.R).normalized()};
-    }
-    inputs->num_obstacles = static_cast<int>(sc.obstacles.size());
-    for (std::size_t o = 0; o < sc.obstacles.size(); ++o) inputs->obstacles[o] = sim::measured_obstacle(sc.obstacles[o], t, dt);
+    sim::set_task_inputs(sc, controller, t, dt, *inputs);
     const std::uint64_t c0 = now_ns(), cpu0 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
     cn.cycle(static_cast<std::uint64_t>(k), lockstep ? static_cast<std::uint64_t>(k) * period_ns : c0, *inputs, *outputs, *bus);
     cycle_us.push_back(1e-3 * static_cast<double>(now_ns() - c0));

@@ -44,13 +44,6 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
     models.push_back(controller->arm_model(a));
     tasks.push_back(&sc.robots[static_cast<std::size_t>(a / kArmsPerRobot)].arms[static_cast<std::size_t>(a % kArmsPerRobot)]);
   }
-  auto fk_of = [&](int a) {
-    return [&, a](const JointVector& q) {
-      ArmData d;
-      forward_kinematics(models[static_cast<std::size_t>(a)], d, q);
-      return d.tool;
-    };
-  };
   std::array<Pose, kMaxRobots> bases{};
   for (std::size_t r = 0; r < sc.robots.size(); ++r) bases[r] = sc.robots[r].base;
   const ExactClearance exact(static_cast<int>(sc.robots.size()), bases);
@@ -72,16 +65,11 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
   std::vector<int> tracking_run(static_cast<std::size_t>(arms), 0);
   for (int k = 0; k < steps; ++k) {
     const double t = k * dt;
-    inputs->num_obstacles = static_cast<int>(sc.obstacles.size());
-    std::vector<control::Obstacle> truth;
-    for (std::size_t o = 0; o < sc.obstacles.size(); ++o) inputs->obstacles[o] = measured_obstacle(sc.obstacles[o], t, dt);
+    set_task_inputs(sc, *controller, t, dt, *inputs);
     for (int a = 0; a < arms; ++a) {
       auto& in = inputs->arms[static_cast<std::size_t>(a)];
       in.q_rad = q[static_cast<std::size_t>(a)];
       in.qd_radps = qd[static_cast<std::size_t>(a)];
-      const Pose target = task_target(*tasks[static_cast<std::size_t>(a)], t + dt, fk_of(a));
-      in.has_target = !tasks[static_cast<std::size_t>(a)]->waypoints.empty();
-      in.target = ik::Target{target.p, Eigen::Quaterniond(target.R).normalized()};
     }
     if (files.on_inputs) files.on_inputs(k, *inputs);
     const auto t0 = Clock::now();
@@ -103,6 +91,7 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
       }
     }
     // The world after the step: obstacles at t + dt.
+    std::vector<control::Obstacle> truth;
     for (std::size_t o = 0; o < sc.obstacles.size(); ++o) {
       truth.push_back(control::Obstacle{sc.obstacles[o].trajectory.position(t + dt), sc.obstacles[o].radius_m, Eigen::Vector3d::Zero()});
     }

@@ -310,6 +310,24 @@ control::Obstacle measured_obstacle(const ObstacleSpec& spec, double t_s, double
   return control::Obstacle{now, spec.radius_m, Eigen::Vector3d((now - before) / dt_s)};
 }
 
+void set_task_inputs(const Scenario& sc, const control::Controller& controller, double t_s, double dt_s,
+                     control::Inputs& inputs) {
+  for (int a = 0; a < controller.num_arms(); ++a) {
+    control::ArmInput& in = inputs.arms[static_cast<std::size_t>(a)];
+    const ArmTask& task = arm_task(sc, a);
+    const ArmModel& model = controller.arm_model(a);
+    const Pose target = task_target(task, t_s + dt_s, [&model](const JointVector& q) {
+      ArmData d;
+      forward_kinematics(model, d, q);
+      return d.tool;
+    });
+    in.has_target = controller.plans_arm(a) && !task.waypoints.empty();
+    in.target = ik::Target{target.p, Eigen::Quaterniond(target.R).normalized()};
+  }
+  inputs.num_obstacles = static_cast<int>(sc.obstacles.size());
+  for (std::size_t o = 0; o < sc.obstacles.size(); ++o) inputs.obstacles[o] = measured_obstacle(sc.obstacles[o], t_s, dt_s);
+}
+
 ArmModel world_arm_model(const Scenario& scenario, int arm) {
   ArmModel m;
   if (make_arm_model(generated::kBaxter.arms[static_cast<std::size_t>(arm % kArmsPerRobot)], m) != ModelStatus::kOk) {

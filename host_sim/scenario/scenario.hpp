@@ -105,6 +105,13 @@ struct GoalError {
 };
 GoalError goal_error(const ArmTask& task, const ArmModel& world_model, const JointVector& q);
 
+/// The task side of one control cycle's inputs at time t: every arm `controller` plans gets its
+/// task's target for t + dt (has_target when the task has waypoints; the others none), and the
+/// obstacles are as measured at t. Joints and peer spheres are the caller's. One place for
+/// cfk-run, cfk-controller and the fault suite's in-memory cell.
+void set_task_inputs(const Scenario& scenario, const control::Controller& controller, double t_s, double dt_s,
+                     control::Inputs& inputs);
+
 /// The target pose of an arm's task at time t (smoothstep between waypoints, slerp for the
 /// orientation); `fk_tool` gives the tool pose of a joint configuration (world frame).
 template <typename Fk>

@@ -170,19 +170,7 @@ void VirtualCell::run_cycle() {
     hal::CanFrame f;
     while (ports_[i]->receive(f) == hal::BusStatus::kOk) (void)n.on_frame(f, f.timestamp_ns);
     control::Inputs& in = *inputs_[i];
-    for (int a = 0; a < num_arms(); ++a) {
-      const sim::ArmTask& task = sim::arm_task(sc_, a);
-      in.arms[static_cast<std::size_t>(a)].has_target = n.commands_arm(a) && !task.waypoints.empty();
-      const ArmModel& model = models_[static_cast<std::size_t>(a)];
-      const Pose target = sim::task_target(task, t + dt_, [&model](const JointVector& q) {
-        ArmData d;
-        forward_kinematics(model, d, q);
-        return d.tool;
-      });
-      in.arms[static_cast<std::size_t>(a)].target = ik::Target{target.p, Eigen::Quaterniond(target.R).normalized()};
-    }
-    in.num_obstacles = static_cast<int>(sc_.obstacles.size());
-    for (std::size_t o = 0; o < sc_.obstacles.size(); ++o) in.obstacles[o] = sim::measured_obstacle(sc_.obstacles[o], t, dt_);
+    sim::set_task_inputs(sc_, n.controller(), t, dt_, in);
     const auto t0 = std::chrono::steady_clock::now();
     n.cycle(static_cast<std::uint64_t>(k), now_ns, in, *outputs_, *ports_[i]);
     cycle_ns_[i].push_back(static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count()));
