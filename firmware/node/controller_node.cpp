@@ -53,6 +53,8 @@ bool ControllerNode::on_frame(const hal::CanFrame& frame, std::uint64_t now_ns) 
     if (proto::decode_sync(frame, counter) == proto::DecodeStatus::kOk) {
       note_sync(counter);
       ++counters_.syncs_seen;
+    } else {
+      ++counters_.sync_rejected;
     }
     return true;
   }

@@ -40,6 +40,7 @@ enum class LinkUse : std::uint8_t { kUsable, kStale, kNotEnabled, kNotOurs };
 struct NodeCounters {
   std::uint64_t frames_in = 0;         ///< data frames handed to on_frame
   std::uint64_t syncs_seen = 0;        ///< valid SYNC frames from the cell's producer
+  std::uint64_t sync_rejected = 0;     ///< frames on the SYNC id that are no valid SYNC
   std::uint64_t other_frames = 0;      ///< frames no link of this node reads
   std::uint64_t commands_sent = 0;
   std::uint64_t no_buffer = 0;         ///< sends refused with ENOBUFS (dropped, never retried in a loop)

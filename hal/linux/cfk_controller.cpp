@@ -365,6 +365,11 @@ int main(int argc, char** argv) {
     out["peer_waits_given_up"] = peer_waits_given_up;
     out["peer_waits_given_up_at_cycles"] = give_up_cycles;
   }
+  if (!sync_producer) {
+    out["syncs_seen"] = nc.syncs_seen;
+    out["sync_rejected"] = nc.sync_rejected;
+    rejected += nc.sync_rejected;
+  }
   out["frames_rejected"] = rejected;
   sim::write_summary(out, summary_path);
   return 0;

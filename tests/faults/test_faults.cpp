@@ -105,6 +105,9 @@ void expect_sound(VirtualCell& cell, const Tally& t, double step_bound = 1.0) {
       EXPECT_EQ(l.states + l.emcy + l.heartbeats + l.total_rejected(), t.link_frames[static_cast<std::size_t>(a)])
           << "controller " << i << ", arm " << a << ": every state, EMCY and heartbeat frame used or rejected";
     }
+    if (i > 0) {  // controller 0 sends the SYNC; the others hear every SYNC frame the drives hear
+      EXPECT_EQ(n.counters().syncs_seen + n.counters().sync_rejected, t.syncs[0]) << "controller " << i << ": SYNC frames";
+    }
     for (int p = 0; p < n.num_peers(); ++p) {
       const proto::PeerLink& pl = n.peer(p);
       EXPECT_EQ(pl.counters().fragments + pl.counters().total_rejected(), t.sphere_frames[static_cast<std::size_t>(pl.robot())])
