@@ -74,16 +74,6 @@ constexpr double kPeerWaitS = 3.0;
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
-/// min / mean / p99 / max of a sample (us).
-json stats(std::vector<double> v) {
-  if (v.empty()) return json{{"n", 0}};
-  std::sort(v.begin(), v.end());
-  double mean = 0.0;
-  for (double x : v) mean += x;
-  mean /= static_cast<double>(v.size());
-  return json{{"n", v.size()}, {"min", v.front()}, {"mean", mean},
-              {"p99", v[static_cast<std::size_t>(0.99 * static_cast<double>(v.size() - 1))]}, {"max", v.back()}};
-}
 
 
 }  // namespace
@@ -318,11 +308,11 @@ int main(int argc, char** argv) {
   out["rate_hz"] = 1.0 / dt;
   out["cycles"] = k;
   out["interrupted"] = g_stop != 0;
-  out["cycle_us"] = stats(cycle_us);          // wall time of a cycle (includes being preempted)
-  out["cycle_cpu_us"] = stats(cycle_cpu_us);  // the thread's CPU time in a cycle
+  out["cycle_us"] = sim::sample_stats(cycle_us);          // wall time of a cycle (includes being preempted)
+  out["cycle_cpu_us"] = sim::sample_stats(cycle_cpu_us);  // the thread's CPU time in a cycle
   if (!lockstep) {
-    out["period_error_us"] = stats(period_error_us);
-    out["wake_latency_us"] = stats(wake_latency_us);
+    out["period_error_us"] = sim::sample_stats(period_error_us);
+    out["wake_latency_us"] = sim::sample_stats(wake_latency_us);
     out["overruns"] = overruns;
     out["skipped_periods"] = skipped_periods;
   }

@@ -1,17 +1,19 @@
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "proto/frames.hpp"
 
-/// The JSON summaries of cfk-sim and cfk-controller: rejection counts by decode status, and where
-/// the summary goes. Host code (header-only; the user links cfk_json).
+/// The JSON summaries of cfk-sim, cfk-controller and cfk-bench-cell: rejection counts by decode
+/// status, sample statistics, and where the summary goes. Host code (header-only; the user links cfk_json).
 
 namespace cfk::sim {
 
@@ -22,6 +24,17 @@ inline nlohmann::json status_counts(const std::array<std::uint32_t, proto::kNumD
     if (c[static_cast<std::size_t>(i)] != 0) j[proto::to_string(static_cast<proto::DecodeStatus>(i))] = c[static_cast<std::size_t>(i)];
   }
   return j;
+}
+
+/// {"n", "min", "mean", "p99", "max"} of a sample (whatever unit it is in); {"n": 0} when empty.
+inline nlohmann::json sample_stats(std::vector<double> v) {
+  if (v.empty()) return nlohmann::json{{"n", 0}};
+  std::sort(v.begin(), v.end());
+  double mean = 0.0;
+  for (double x : v) mean += x;
+  mean /= static_cast<double>(v.size());
+  return nlohmann::json{{"n", v.size()}, {"min", v.front()}, {"mean", mean},
+                        {"p99", v[static_cast<std::size_t>(0.99 * static_cast<double>(v.size() - 1))]}, {"max", v.back()}};
 }
 
 /// Writes the summary to `path`, or to stdout when `path` is empty.

@@ -15,25 +15,11 @@
 #include <nlohmann/json.hpp>
 
 #include "faults/virtual_cell.hpp"
+#include "run/json_summary.hpp"
 
 namespace {
 
 using nlohmann::json;
-
-struct Stats {
-  double mean = 0, p99 = 0, max = 0;
-};
-
-Stats stats_us(std::vector<double> v) {
-  Stats s;
-  if (v.empty()) return s;
-  std::sort(v.begin(), v.end());
-  for (double x : v) s.mean += x;
-  s.mean /= static_cast<double>(v.size()) * 1e3;
-  s.p99 = v[static_cast<std::size_t>(0.99 * static_cast<double>(v.size() - 1))] / 1e3;
-  s.max = v.back() / 1e3;
-  return s;
-}
 
 }  // namespace
 
@@ -71,13 +57,16 @@ int main(int argc, char** argv) {
       int goals = 0;
       for (int a = 0; a < cell.num_arms(); ++a) goals += cell.goal_reached(a) ? 1 : 0;
       for (int i = 0; i < cell.num_controllers(); ++i) {
-        const Stats s = stats_us(cell.cycle_ns(i));
+        std::vector<double> us = cell.cycle_ns(i);
+        for (double& x : us) x *= 1e-3;
+        const json st = cfk::sim::sample_stats(us);
+        const double mean = st["mean"], p99 = st["p99"], max = st["max"];
         const std::string who = per_robot ? "robot " + std::to_string(i) : "all robots";
         std::printf("%-10s %-22s %-12s %10.0f %10.0f %10.0f %8s %3d/%-2d %9.1f\n", planner,
-                    per_robot ? "one per robot (cell)" : "one for the cell", who.c_str(), s.mean, s.p99, s.max,
-                    s.p99 < period_us ? "yes" : "NO", goals, cell.num_arms(), 1000 * cell.min_robot_gap());
-        out.push_back({{"planner", planner}, {"per_robot", per_robot}, {"controller", who}, {"mean_us", s.mean},
-                       {"p99_us", s.p99}, {"max_us", s.max}, {"period_us", period_us}, {"goals", goals},
+                    per_robot ? "one per robot (cell)" : "one for the cell", who.c_str(), mean, p99, max,
+                    p99 < period_us ? "yes" : "NO", goals, cell.num_arms(), 1000 * cell.min_robot_gap());
+        out.push_back({{"planner", planner}, {"per_robot", per_robot}, {"controller", who}, {"mean_us", mean},
+                       {"p99_us", p99}, {"max_us", max}, {"period_us", period_us}, {"goals", goals},
                        {"arms", cell.num_arms()}, {"min_gap_m", cell.min_robot_gap()}});
       }
     }
