@@ -25,6 +25,12 @@ target_include_directories(cfk_cycle_log PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cfk_cycle_log PUBLIC cfk_firmware)
 target_compile_options(cfk_cycle_log PRIVATE ${CFK_STRICT_WARNINGS})
 
+# Motion quality (reversals, acceleration, jerk, travel, time to goal) for every runner's summary.
+add_library(cfk_motion STATIC run/motion.cpp)
+target_include_directories(cfk_motion PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cfk_motion PUBLIC cfk_firmware cfk_json)
+target_compile_options(cfk_motion PRIVATE ${CFK_STRICT_WARNINGS})
+
 if(CMAKE_CROSSCOMPILING OR CFK_FUZZ)
   return()  # cross builds: the scenario reader and the CSV writers, for cfk-controller; fuzzing: the reader
 endif()
@@ -32,13 +38,13 @@ endif()
 find_package(fcl REQUIRED)
 add_library(cfk_episode STATIC run/episode.cpp run/exact_clearance.cpp)
 target_include_directories(cfk_episode PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(cfk_episode PUBLIC cfk_scenario PRIVATE fcl cfk_cycle_log)
+target_link_libraries(cfk_episode PUBLIC cfk_scenario cfk_motion PRIVATE fcl cfk_cycle_log)
 
 add_executable(cfk-run run/cfk_run.cpp)
 target_link_libraries(cfk-run PRIVATE cfk_episode)
 
 add_executable(cfk-suite run/cfk_suite.cpp)
-target_link_libraries(cfk-suite PRIVATE cfk_episode)
+target_link_libraries(cfk-suite PRIVATE cfk_episode cfk_json)
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)

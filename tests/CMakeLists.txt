@@ -164,6 +164,11 @@ if(CMAKE_CROSSCOMPILING)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES SKIP_RETURN_CODE 77 SKIP_REGULAR_EXPRESSION "SKIPPED:")
 endif()
 
+# --- Motion-quality metrics of every runner's summary ---------------------------------------------
+if(TARGET cfk_motion)
+  cfk_gtest(test_motion LABEL unit SOURCES unit/test_motion.cpp LIBS cfk_motion)
+endif()
+
 # --- Scenarios and the kinematic runner (host only) -------------------------------------------
 if(TARGET cfk-run)
   cfk_gtest(test_scenario LABEL scenario SOURCES scenario/test_scenario.cpp LIBS cfk_scenario)

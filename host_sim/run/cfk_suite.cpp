@@ -8,6 +8,11 @@
 //
 // Exit status 0; the numbers are the result (the ctest of the same name asserts on them).
 
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -18,6 +23,8 @@
 
 #include "generated/baxter_model.hpp"
 #include "kinematics/kinematics.hpp"
+#include <nlohmann/json.hpp>
+
 #include "run/episode.hpp"
 
 namespace {
@@ -110,6 +117,67 @@ struct Tally {
   std::string planner;
   int episodes = 0, sphere_collision_episodes = 0, contact_episodes = 0, goals = 0;
   double tracking_sum = 0.0, cycle_sum = 0.0, worst_clearance = 1e9;
+  double reversals_sum = 0.0, jerk_sum = 0.0, acceleration_sum = 0.0, travel_sum = 0.0;
+  std::vector<double> time_to_goal_s;     ///< episodes that reached the goal
+  std::vector<double> time_to_goal_ratio; ///< against the reference planner, episodes where both reached it
+  std::vector<double> travel_ratio, jerk_ratio;
+
+  void add(const sim::EpisodeSummary& r) {
+    ++episodes;
+    sphere_collision_episodes += r.collisions > 0;
+    contact_episodes += r.exact_contact_cycles > 0;
+    goals += r.goal_reached;
+    tracking_sum += r.max_tracking_error_m;
+    cycle_sum += r.cycle_mean_us;
+    worst_clearance = std::min(worst_clearance, r.min_clearance_m);
+    reversals_sum += r.motion.reversals_per_joint_s;
+    jerk_sum += r.motion.jerk_rms_radps3;
+    acceleration_sum += r.motion.acceleration_rms_radps2;
+    travel_sum += r.motion.travel_rad;
+    if (r.motion.goal_reached) time_to_goal_s.push_back(r.motion.time_to_goal_s);
+  }
+  /// Per-episode ratios against the reference run of the same episode.
+  void compare(const sim::EpisodeSummary& r, const sim::EpisodeSummary& reference) {
+    if (r.motion.goal_reached && reference.motion.goal_reached && reference.motion.time_to_goal_s > 0.0) {
+      time_to_goal_ratio.push_back(r.motion.time_to_goal_s / reference.motion.time_to_goal_s);
+    }
+    if (reference.motion.travel_rad > 0.0) travel_ratio.push_back(r.motion.travel_rad / reference.motion.travel_rad);
+    if (reference.motion.jerk_rms_radps3 > 0.0) jerk_ratio.push_back(r.motion.jerk_rms_radps3 / reference.motion.jerk_rms_radps3);
+  }
+};
+
+double median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+/// Progress on stderr: a line rewritten in place on a terminal, one line every 10 s otherwise.
+class Progress {
+ public:
+  Progress(int total, bool enabled) : total_(total), enabled_(enabled), tty_(isatty(2) != 0) {}
+  void update(int done) {
+    if (!enabled_) return;
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
+    const bool last = done == total_;
+    if (!last && elapsed - shown_ < (tty_ ? 0.5 : 10.0)) return;
+    shown_ = elapsed;
+    const double rate = elapsed > 0.0 ? done / elapsed : 0.0;
+    const double left = rate > 0.0 ? (total_ - done) / rate : 0.0;
+    std::fprintf(stderr, "%scfk-suite: %d / %d episodes, %.1f a second, %.0f s left%s", tty_ ? "\r" : "", done, total_, rate, left,
+                 tty_ && !last ? "" : "\n");
+    std::fflush(stderr);
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  int total_;
+  bool enabled_, tty_;
+  Clock::time_point start_ = Clock::now();
+  double shown_ = -1e9;
 };
 
 }  // namespace
@@ -162,8 +230,15 @@ int main(int argc, char** argv) {
     if (geometry) std::fclose(geometry);
     return 0;
   }
+  // The reference of the motion ratios: the baseline without avoidance when it runs.
+  int reference = -1;
+  for (std::size_t i = 0; i < tallies.size(); ++i) {
+    if (tallies[i].planner == "none") reference = static_cast<int>(i);
+  }
+  Progress progress(episodes, !quiet);
   for (int e = 0; e < episodes; ++e) {
     const sim::Scenario base = episode(rng, e);
+    std::vector<sim::EpisodeSummary> results;
     for (Tally& t : tallies) {
       sim::Scenario s = base;
       s.planner_name = t.planner;
@@ -171,19 +246,18 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "cfk-suite: unknown planner '%s'\n", t.planner.c_str());
         return 2;
       }
-      const sim::EpisodeSummary r = sim::run_episode(s);
-      ++t.episodes;
-      t.sphere_collision_episodes += r.collisions > 0;
-      t.contact_episodes += r.exact_contact_cycles > 0;
-      t.goals += r.goal_reached;
-      t.tracking_sum += r.max_tracking_error_m;
-      t.cycle_sum += r.cycle_mean_us;
-      t.worst_clearance = std::min(t.worst_clearance, r.min_clearance_m);
-      if (!quiet && r.exact_contact_cycles > 0 && t.planner == "cfk") {
-        std::fprintf(stderr, "episode %d (%s): %d contact cycles, min clearance %.4f m\n", e, t.planner.c_str(),
-                     r.exact_contact_cycles, r.min_clearance_m);
+      results.push_back(sim::run_episode(s));
+      const sim::EpisodeSummary& r = results.back();
+      t.add(r);
+      if (!quiet && (r.exact_contact_cycles > 0 || !r.goal_reached) && t.planner == "cfk") {
+        std::fprintf(stderr, "episode %d (%s): %d contact cycles, min clearance %.4f m, goal %s\n", e, t.planner.c_str(),
+                     r.exact_contact_cycles, r.min_clearance_m, r.goal_reached ? "reached" : "not reached");
       }
     }
+    if (reference >= 0) {
+      for (std::size_t i = 0; i < tallies.size(); ++i) tallies[i].compare(results[i], results[static_cast<std::size_t>(reference)]);
+    }
+    progress.update(e + 1);
   }
   std::printf("Randomised suite: %d episodes (seed %llu), one Baxter, both arms reaching, 1-3 crossing spheres\n\n", episodes,
               static_cast<unsigned long long>(seed));
@@ -195,17 +269,36 @@ int main(int argc, char** argv) {
                 100.0 * t.contact_episodes / t.episodes, t.goals, 100.0 * t.goals / t.episodes, t.worst_clearance,
                 t.tracking_sum / t.episodes, t.cycle_sum / t.episodes);
   }
+  std::printf("\nMotion (means over the episodes; ratios per episode against 'none', the median of them)\n\n");
+  std::printf("| planner | reversals / joint / s | RMS acceleration rad/s^2 | RMS jerk rad/s^3 | travel rad | median time to goal s | "
+              "median time to goal / none | median travel / none | median RMS jerk / none |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  for (const Tally& t : tallies) {
+    std::printf("| %s | %.3f | %.2f | %.1f | %.2f | %.2f | %.3f | %.3f | %.2f |\n", t.planner.c_str(), t.reversals_sum / t.episodes,
+                t.acceleration_sum / t.episodes, t.jerk_sum / t.episodes, t.travel_sum / t.episodes, median(t.time_to_goal_s),
+                median(t.time_to_goal_ratio), median(t.travel_ratio), median(t.jerk_ratio));
+  }
   if (!json_path.empty()) {
-    std::ofstream j(json_path);
-    j << "{\"episodes\": " << episodes << ", \"seed\": " << seed << ", \"planners\": [";
-    for (std::size_t i = 0; i < tallies.size(); ++i) {
-      const Tally& t = tallies[i];
-      j << (i ? ", " : "") << "{\"planner\": \"" << t.planner << "\", \"sphere_collision_episodes\": " << t.sphere_collision_episodes
-        << ", \"contact_episodes\": " << t.contact_episodes << ", \"goals_reached\": " << t.goals
-        << ", \"worst_clearance_m\": " << t.worst_clearance << ", \"mean_max_tracking_error_m\": " << t.tracking_sum / t.episodes
-        << ", \"mean_cycle_us\": " << t.cycle_sum / t.episodes << "}";
+    nlohmann::json j{{"episodes", episodes}, {"seed", seed}, {"planners", nlohmann::json::array()}};
+    for (const Tally& t : tallies) {
+      j["planners"].push_back({{"planner", t.planner},
+                               {"sphere_collision_episodes", t.sphere_collision_episodes},
+                               {"contact_episodes", t.contact_episodes},
+                               {"goals_reached", t.goals},
+                               {"worst_clearance_m", t.worst_clearance},
+                               {"mean_max_tracking_error_m", t.tracking_sum / t.episodes},
+                               {"mean_cycle_us", t.cycle_sum / t.episodes},
+                               {"motion",
+                                {{"mean_reversals_per_joint_s", t.reversals_sum / t.episodes},
+                                 {"mean_acceleration_rms_radps2", t.acceleration_sum / t.episodes},
+                                 {"mean_jerk_rms_radps3", t.jerk_sum / t.episodes},
+                                 {"mean_travel_rad", t.travel_sum / t.episodes},
+                                 {"median_time_to_goal_s", number_or_null(median(t.time_to_goal_s))},
+                                 {"median_time_to_goal_ratio", number_or_null(median(t.time_to_goal_ratio))},
+                                 {"median_travel_ratio", number_or_null(median(t.travel_ratio))},
+                                 {"median_jerk_ratio", number_or_null(median(t.jerk_ratio))}}}});
     }
-    j << "]}\n";
+    std::ofstream(json_path) << j.dump(2) << "\n";
   }
   return 0;
 }

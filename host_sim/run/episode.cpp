@@ -21,17 +21,21 @@ constexpr double kSteadyTracking_s = 1.0;
 
 }  // namespace
 
-std::string EpisodeSummary::json() const {
-  char text[1024];
-  std::snprintf(text, sizeof text,
-                "{\"scenario\": \"%s\", \"planner\": \"%s\", \"cycles\": %d, \"collisions\": %d, \"exact_contact_cycles\": %d, "
-                "\"min_clearance_m\": %.4f, \"max_tracking_error_m\": %.5f, \"goal_reached\": %s, "
-                "\"cycle_us\": {\"mean\": %.1f, \"p99\": %.1f, \"max\": %.1f}, "
-                "\"arm_cycles\": {\"tracking\": %d, \"avoiding\": %d, \"unsafe\": %d, \"holding\": %d, \"invalid_input\": %d}}",
-                scenario.c_str(), planner.c_str(), cycles, collisions, exact_contact_cycles, min_clearance_m,
-                max_tracking_error_m, goal_reached ? "true" : "false", cycle_mean_us, cycle_p99_us, cycle_max_us,
-                arm_cycles[0], arm_cycles[1], arm_cycles[2], arm_cycles[3], arm_cycles[4]);
-  return text;
+nlohmann::json EpisodeSummary::to_json() const {
+  return nlohmann::json{
+      {"scenario", scenario},
+      {"planner", planner},
+      {"cycles", cycles},
+      {"collisions", collisions},
+      {"exact_contact_cycles", exact_contact_cycles},
+      {"min_clearance_m", min_clearance_m},
+      {"max_tracking_error_m", max_tracking_error_m},
+      {"goal_reached", goal_reached},
+      {"cycle_us", {{"mean", cycle_mean_us}, {"p99", cycle_p99_us}, {"max", cycle_max_us}}},
+      {"arm_cycles",
+       {{"tracking", arm_cycles[0]}, {"avoiding", arm_cycles[1]}, {"unsafe", arm_cycles[2]}, {"holding", arm_cycles[3]},
+        {"invalid_input", arm_cycles[4]}}},
+      {"motion", motion.json()}};
 }
 
 EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
@@ -52,6 +56,24 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
   auto outputs = std::make_unique<control::Outputs>();
   std::vector<JointVector> q(static_cast<std::size_t>(arms)), qd(static_cast<std::size_t>(arms), JointVector::Zero());
   for (int a = 0; a < arms; ++a) q[static_cast<std::size_t>(a)] = tasks[static_cast<std::size_t>(a)]->initial_rad;
+
+  // Motion quality of the arms with a task (of every arm when none has one).
+  std::vector<int> measured;
+  for (int a = 0; a < arms; ++a) {
+    if (!tasks[static_cast<std::size_t>(a)]->waypoints.empty()) measured.push_back(a);
+  }
+  if (measured.empty()) {
+    for (int a = 0; a < arms; ++a) measured.push_back(a);
+  }
+  std::vector<MotionMeter> meters(measured.size(), MotionMeter(dt));
+  auto measure_motion = [&](double t) {
+    for (std::size_t i = 0; i < measured.size(); ++i) {
+      const auto a = static_cast<std::size_t>(measured[i]);
+      const bool at_goal = !tasks[a]->waypoints.empty() && goal_error(*tasks[a], models[a], q[a]).reached();
+      meters[i].add(t, q[a], qd[a], at_goal);
+    }
+  };
+  measure_motion(0.0);
 
   CycleCsv csv(files.csv, arms, static_cast<int>(sc.obstacles.size()));
   GeometryCsv geometry(files.geometry);
@@ -120,6 +142,7 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
 
     if (files.geometry && (k + 1) % geometry_every == 0) geometry.snapshot(t + dt, *controller, q, truth);
     csv.row(t + dt, *controller, *inputs, *outputs, q, truth, report.min_distance_m, cycle_us.back());
+    measure_motion(t + dt);
   }
 
   // Goal: every arm with a task ends within 1 cm and 0.05 rad of its final target.
@@ -146,6 +169,9 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
   out.cycle_p99_us = sorted[static_cast<std::size_t>(0.99 * static_cast<double>(sorted.size() - 1))];
   out.cycle_max_us = sorted.back();
   for (int i = 0; i < 5; ++i) out.arm_cycles[static_cast<std::size_t>(i)] = status_count[static_cast<std::size_t>(i)];
+  std::vector<MotionSummary> per_arm;
+  for (const MotionMeter& m : meters) per_arm.push_back(m.summary());
+  out.motion = MotionMeter::combine(per_arm);
   return out;
 }
 

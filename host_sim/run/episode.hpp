@@ -5,6 +5,7 @@
 #include <functional>
 #include <string>
 
+#include "run/motion.hpp"
 #include "scenario/scenario.hpp"
 
 namespace cfk::sim {
@@ -28,7 +29,9 @@ struct EpisodeSummary {
   bool goal_reached = false;          ///< every tasked arm within 1 cm and 0.05 rad of its final target
   double cycle_mean_us = 0.0, cycle_p99_us = 0.0, cycle_max_us = 0.0;
   std::array<int, 5> arm_cycles{};  ///< by control::ArmStatus
-  [[nodiscard]] std::string json() const;
+  MotionSummary motion;             ///< of the arms with a task (every arm when none has one)
+  [[nodiscard]] nlohmann::json to_json() const;
+  [[nodiscard]] std::string json() const { return to_json().dump(); }
 };
 
 /// Steps the controller against an ideal kinematic plant (q <- q_cmd each period) through the
