@@ -11,6 +11,7 @@ add_library(cfk_firmware STATIC
   ik/ik.cpp
   collision/rvo.cpp
   collision/safety_filter.cpp
+  qp/dual_qp.cpp
   pso/pso.cpp
   control/controller.cpp
   proto/frames.cpp

@@ -107,6 +107,7 @@ cfk_gtest(test_kinematics LABEL unit SOURCES unit/test_kinematics.cpp)
 cfk_gtest(test_trig LABEL unit SOURCES unit/test_trig.cpp)
 cfk_gtest(test_ik LABEL unit SOURCES unit/test_ik.cpp)
 cfk_gtest(test_rvo LABEL unit SOURCES unit/test_rvo.cpp)
+cfk_gtest(test_qp LABEL unit SOURCES unit/test_qp.cpp)
 cfk_gtest(test_spheres LABEL unit SOURCES unit/test_spheres.cpp)
 cfk_gtest(test_controller LABEL unit SOURCES unit/test_controller.cpp)
 cfk_gtest(test_proto LABEL unit SOURCES unit/test_proto.cpp)
@@ -162,6 +163,17 @@ if(CMAKE_CROSSCOMPILING)
             "-DTARGET_COMMAND=${emulator}|$<TARGET_FILE:cfk-ik-digest>"
             -P ${CMAKE_CURRENT_SOURCE_DIR}/target/check_parity.cmake)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES SKIP_RETURN_CODE 77 SKIP_REGULAR_EXPRESSION "SKIPPED:")
+endif()
+
+# --- The planner's QP solver against cvxopt (host only: Debian's python3-cvxopt) -----------------
+if(TARGET cfk_json AND NOT CMAKE_CROSSCOMPILING)
+  add_executable(cfk-qp-problems oracle/qp_problems.cpp)
+  target_link_libraries(cfk-qp-problems PRIVATE cfk_firmware cfk_json)
+  cfk_add_test(oracle qp_against_cvxopt
+    COMMAND ${CMAKE_COMMAND} -DPROBLEMS=$<TARGET_FILE:cfk-qp-problems> -DCOUNT=12000 -DSEED=2026
+            -DCHECK=${CMAKE_CURRENT_SOURCE_DIR}/oracle/check_qp_cvxopt.py -DOUT=${CMAKE_CURRENT_BINARY_DIR}/qp_problems.jsonl
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/oracle/check_qp_cvxopt.cmake)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES TIMEOUT 900)
 endif()
 
 # --- Motion-quality metrics of every runner's summary ---------------------------------------------

@@ -1,0 +1,271 @@
+#include "qp/dual_qp.hpp"
+
+#include <cmath>
+
+#include <Eigen/Cholesky>
+
+namespace cfk::qp {
+namespace {
+
+constexpr double kInfinity = 1e300;
+/// A bound at or beyond this magnitude is no bound.
+constexpr double kNoBound = 1e299;
+/// The new normal counts as lying in the span of the working set's (no primal step) when the
+/// part of J^T n outside the working set is below this fraction of the whole.
+constexpr double kDependent = 1e-10;
+/// A violated constraint whose normal depends on the working set's, with no working constraint to
+/// give way, proves infeasibility, unless it misses by less than this distance: then rounding in a
+/// degenerate vertex (more constraints through one point than variables) is the likelier cause, and
+/// the constraint is set aside for this solve.
+constexpr double kDegenerate = 1e-10;
+
+struct Constraint {
+  Vector normal;
+  double offset;
+};
+
+/// The working set: normals' factorisation J^T N = [R; 0], the constraints' indices and their
+/// multipliers u (all >= 0: the iterate stays dual feasible).
+struct WorkingSet {
+  Matrix J;
+  Matrix R = Matrix::Zero();
+  std::array<int, kVariables> index{};
+  std::array<double, kVariables> u{};
+  int size = 0;
+};
+
+/// A plane rotation (c, s) with c a + s b = h >= 0 and -s a + c b = 0.
+void givens(double a, double b, double& c, double& s, double& h) noexcept {
+  h = std::sqrt(a * a + b * b);
+  if (h == 0.0) {
+    c = 1.0;
+    s = 0.0;
+    return;
+  }
+  c = a / h;
+  s = b / h;
+}
+
+/// Columns k and k + 1 of J rotated by (c, s): J <- J G.
+void rotate_columns(Matrix& J, int k, double c, double s) noexcept {
+  for (int i = 0; i < kVariables; ++i) {
+    const double x = J(i, k), y = J(i, k + 1);
+    J(i, k) = c * x + s * y;
+    J(i, k + 1) = -s * x + c * y;
+  }
+}
+
+/// Adds the constraint with d = J^T normal to the working set: rotations zero d below the
+/// working set's size, and d's head becomes R's new column.
+void add(WorkingSet& w, Vector d, int constraint_index, double u) noexcept {
+  for (int j = kVariables - 1; j > w.size; --j) {
+    double c, s, h;
+    givens(d(j - 1), d(j), c, s, h);
+    d(j - 1) = h;
+    d(j) = 0.0;
+    rotate_columns(w.J, j - 1, c, s);
+  }
+  for (int i = 0; i <= w.size; ++i) w.R(i, w.size) = d(i);
+  w.index[static_cast<unsigned>(w.size)] = constraint_index;
+  w.u[static_cast<unsigned>(w.size)] = u;
+  ++w.size;
+}
+
+/// Drops working constraint `l`: R loses its column, rotations restore the triangle.
+void drop(WorkingSet& w, int l) noexcept {
+  for (int k = l; k + 1 < w.size; ++k) {
+    for (int i = 0; i < kVariables; ++i) w.R(i, k) = w.R(i, k + 1);
+    w.index[static_cast<unsigned>(k)] = w.index[static_cast<unsigned>(k + 1)];
+    w.u[static_cast<unsigned>(k)] = w.u[static_cast<unsigned>(k + 1)];
+  }
+  --w.size;
+  for (int i = 0; i < kVariables; ++i) w.R(i, w.size) = 0.0;
+  // Columns l .. size-1 are now upper Hessenberg: one rotation per column zeroes R(k + 1, k).
+  for (int k = l; k < w.size; ++k) {
+    double c, s, h;
+    givens(w.R(k, k), w.R(k + 1, k), c, s, h);
+    for (int col = k; col < w.size; ++col) {
+      const double x = w.R(k, col), y = w.R(k + 1, col);
+      w.R(k, col) = c * x + s * y;
+      w.R(k + 1, col) = -s * x + c * y;
+    }
+    w.R(k + 1, k) = 0.0;
+    rotate_columns(w.J, k, c, s);
+  }
+}
+
+bool finite(const Problem& p) noexcept {
+  if (!p.H.allFinite() || !p.g.allFinite()) return false;
+  for (int j = 0; j < kVariables; ++j) {
+    if (std::isnan(p.lower(j)) || std::isnan(p.upper(j)) || p.lower(j) > p.upper(j)) return false;
+  }
+  for (int i = 0; i < p.rows; ++i) {
+    if (!p.a[static_cast<unsigned>(i)].allFinite() || !std::isfinite(p.b[static_cast<unsigned>(i)])) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+bool constraint(const Problem& p, int index, Vector& normal, double& offset) noexcept {
+  if (index < 0 || index >= kMaxConstraints) return false;
+  if (index < kMaxRows) {
+    if (index >= p.rows) return false;
+    normal = p.a[static_cast<unsigned>(index)];
+    offset = p.b[static_cast<unsigned>(index)];
+    return true;
+  }
+  const int j = (index - kMaxRows) % kVariables;
+  const bool is_lower = index - kMaxRows < kVariables;
+  const double bound = is_lower ? p.lower(j) : p.upper(j);
+  if (!(std::abs(bound) < kNoBound)) return false;
+  normal.setZero();
+  normal(j) = is_lower ? 1.0 : -1.0;
+  offset = is_lower ? bound : -bound;
+  return true;
+}
+
+Solution solve(const Problem& p) noexcept {
+  Solution out;
+  if (p.rows < 0 || p.rows > kMaxRows || !finite(p)) return out;
+
+  // The constraints once, with their norms (violations are compared as distances in x).
+  std::array<Constraint, kMaxConstraints> cons;
+  std::array<double, kMaxConstraints> norm{};
+  std::array<bool, kMaxConstraints> present{};
+  for (int i = 0; i < kMaxConstraints; ++i) {
+    const auto ui = static_cast<unsigned>(i);
+    present[ui] = constraint(p, i, cons[ui].normal, cons[ui].offset);
+    norm[ui] = present[ui] ? cons[ui].normal.norm() : 0.0;
+    if (present[ui] && norm[ui] == 0.0) {
+      // A zero row reads 0 >= b: always true for b <= 0, never for b > 0.
+      if (cons[ui].offset > 0.0) {
+        out.status = Status::kInfeasible;
+        return out;
+      }
+      present[ui] = false;
+    }
+  }
+
+  const Eigen::LLT<Matrix> llt(p.H);
+  if (llt.info() != Eigen::Success) {
+    out.status = Status::kNotConvex;
+    return out;
+  }
+  WorkingSet w;
+  // J = L^-T, so that J J^T = H^-1.
+  Matrix L_inv = Matrix::Identity();
+  llt.matrixL().solveInPlace(L_inv);
+  w.J = L_inv.transpose();
+  for (int i = 0; i < kVariables; ++i) {
+    if (!(std::abs(llt.matrixLLT()(i, i)) > 0.0)) {
+      out.status = Status::kNotConvex;
+      return out;
+    }
+  }
+  // The unconstrained minimum.
+  Vector x = -(w.J * (w.J.transpose() * p.g));
+
+  std::array<bool, kMaxConstraints> working{};
+  std::array<bool, kMaxConstraints> set_aside{};
+  Status status = Status::kIterationCap;
+  int iterations = 0;
+  bool warm = true;
+  while (iterations < kMaxIterations) {
+    // The constraint to add: the most violated (preferred ones first while any is violated).
+    int add_index = -1;
+    double worst = -kFeasibilityTolerance;
+    for (int pass = warm ? 0 : 1; pass < 2 && add_index < 0; ++pass) {
+      for (int i = 0; i < kMaxConstraints; ++i) {
+        const auto ui = static_cast<unsigned>(i);
+        if (!present[ui] || working[ui] || set_aside[ui] || (pass == 0 && !p.preferred[ui])) continue;
+        const double s = (cons[ui].normal.dot(x) - cons[ui].offset) / norm[ui];
+        if (s < worst) {
+          worst = s;
+          add_index = i;
+        }
+      }
+      if (pass == 0 && add_index < 0) warm = false;
+    }
+    if (add_index < 0) {
+      status = Status::kOptimal;
+      break;
+    }
+    const auto up = static_cast<unsigned>(add_index);
+    const Vector& n_p = cons[up].normal;
+    double u_p = 0.0;
+    bool added = false;
+    while (!added && !set_aside[up] && iterations < kMaxIterations) {
+      const double s_p = n_p.dot(x) - cons[up].offset;
+      const Vector d = w.J.transpose() * n_p;
+      // z = J2 J2^T n_p: the primal direction that moves along the new normal while keeping the
+      // working constraints; z . n_p = |J2^T n_p|^2.
+      Vector z = Vector::Zero();
+      double zn = 0.0;
+      for (int k = w.size; k < kVariables; ++k) {
+        z += d(k) * w.J.col(k);
+        zn += d(k) * d(k);
+      }
+      // r = R^-1 d_head: how the working multipliers change per unit of u_p.
+      std::array<double, kVariables> r{};
+      for (int k = w.size - 1; k >= 0; --k) {
+        double v = d(k);
+        for (int col = k + 1; col < w.size; ++col) v -= w.R(k, col) * r[static_cast<unsigned>(col)];
+        r[static_cast<unsigned>(k)] = v / w.R(k, k);
+      }
+      // Partial step: the first working multiplier to reach zero.
+      double t1 = kInfinity;
+      int l = -1;
+      for (int k = 0; k < w.size; ++k) {
+        const double rk = r[static_cast<unsigned>(k)];
+        if (rk > 0.0) {
+          const double ratio = w.u[static_cast<unsigned>(k)] / rk;
+          if (ratio < t1) {
+            t1 = ratio;
+            l = k;
+          }
+        }
+      }
+      // Full step: the one that satisfies the new constraint (s_p < 0 but for rounding).
+      const bool primal = zn > kDependent * kDependent * d.squaredNorm();
+      const double t2 = primal ? (s_p < 0.0 ? -s_p / zn : 0.0) : kInfinity;
+      const double t = t1 < t2 ? t1 : t2;
+      if (!(t < kInfinity)) {
+        if (-s_p <= kDegenerate * norm[up] && u_p == 0.0) {
+          set_aside[up] = true;
+          break;
+        }
+        status = Status::kInfeasible;
+        break;
+      }
+      for (int k = 0; k < w.size; ++k) w.u[static_cast<unsigned>(k)] -= t * r[static_cast<unsigned>(k)];
+      u_p += t;
+      if (primal) x += t * z;
+      ++iterations;
+      if (primal && t2 <= t1) {
+        add(w, d, add_index, u_p);
+        working[up] = true;
+        added = true;
+      } else {
+        // The working constraint l leaves (its multiplier is zero); then try again.
+        working[static_cast<unsigned>(w.index[static_cast<unsigned>(l)])] = false;
+        drop(w, l);
+      }
+    }
+    if (status == Status::kInfeasible) break;
+  }
+
+  out.x = x;
+  out.objective = 0.5 * x.dot(p.H * x) + p.g.dot(x);
+  out.status = status;
+  out.iterations = iterations;
+  out.active = w.size;
+  for (int k = 0; k < w.size; ++k) {
+    const auto i = static_cast<unsigned>(w.index[static_cast<unsigned>(k)]);
+    out.multiplier[i] = w.u[static_cast<unsigned>(k)];
+    out.in_working_set[i] = true;
+  }
+  return out;
+}
+
+}  // namespace cfk::qp
