@@ -10,9 +10,13 @@ add_library(cfk_firmware STATIC
   ik/sqp.cpp
   ik/ik.cpp
   collision/rvo.cpp
-  collision/safety_filter.cpp
   qp/dual_qp.cpp
   pso/pso.cpp
+  control/cell_model.cpp
+  control/input_checks.cpp
+  control/neighbours.cpp
+  control/paper_planner.cpp
+  control/cfk_planner.cpp
   control/controller.cpp
   proto/frames.cpp
   proto/drive.cpp

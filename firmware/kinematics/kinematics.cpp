@@ -48,6 +48,19 @@ void tool_jacobian(const ArmData& data, Jacobian6& J) noexcept {
   }
 }
 
+void body_velocities(const ArmData& data, const JointVector& qd, ArmVelocity& velocity) noexcept {
+  // Joint k's axis point is fixed to body k - 1 and does not move when joint k turns.
+  Eigen::Vector3d omega = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+  for (int k = 0; k < kNumJoints; ++k) {
+    const auto uk = static_cast<unsigned>(k);
+    if (k > 0) v += omega.cross(data.body[uk].p - data.body[uk - 1].p);
+    omega += qd(k) * data.axis[uk];
+    velocity.origin[uk] = v;
+    velocity.angular[uk] = omega;
+  }
+}
+
 KinematicsStatus point_jacobian_world(const ArmData& data, int body,
                                       const Eigen::Vector3d& point_base, Jacobian3& J) noexcept {
   if (body < 0 || body >= kNumJoints) return KinematicsStatus::kBadBodyIndex;

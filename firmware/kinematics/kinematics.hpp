@@ -31,6 +31,25 @@ void forward_kinematics(const ArmModel& model, ArmData& data, const JointVector&
 /// Geometric Jacobian of the tool-frame origin. Requires forward_kinematics() on `data`.
 void tool_jacobian(const ArmData& data, Jacobian6& J) noexcept;
 
+/// The velocity of every body of an arm moving at joint velocities qd: each body's angular velocity
+/// and the linear velocity of its frame origin (the joint's axis point), both in the base frame,
+/// propagated from the base in one pass. A point fixed to body k then moves at
+/// origin[k] + angular[k] x (p - body[k].p), which equals J_p qd at a fraction of its cost.
+struct ArmVelocity {
+  std::array<Eigen::Vector3d, kNumJoints> origin;   ///< m/s
+  std::array<Eigen::Vector3d, kNumJoints> angular;  ///< rad/s
+};
+
+/// Requires forward_kinematics() on `data`.
+void body_velocities(const ArmData& data, const JointVector& qd, ArmVelocity& velocity) noexcept;
+
+/// The velocity of the point `point_base` (base frame) fixed to body `body` (0..6).
+[[nodiscard]] inline Eigen::Vector3d point_velocity(const ArmData& data, const ArmVelocity& velocity, int body,
+                                                    const Eigen::Vector3d& point_base) noexcept {
+  const auto ub = static_cast<unsigned>(body);
+  return velocity.origin[ub] + velocity.angular[ub].cross(point_base - data.body[ub].p);
+}
+
 /// Position Jacobian of the point `point_body` (m, expressed in body `body`'s frame) that moves
 /// with body `body` (0..6); columns of joints beyond `body` are zero. Requires forward_kinematics().
 [[nodiscard]] KinematicsStatus point_jacobian(const ArmData& data, int body,

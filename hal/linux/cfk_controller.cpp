@@ -207,7 +207,7 @@ int main(int argc, char** argv) {
   sim::CycleCsv csv(csv_file, arms, static_cast<int>(sc.obstacles.size()));
   sim::GeometryCsv geometry(geometry_file);
   const int geometry_every = std::max(1, static_cast<int>(std::lround(0.5 / dt)));
-  std::vector<JointVector> measured(static_cast<std::size_t>(arms));
+  std::vector<JointVector> measured(static_cast<std::size_t>(arms)), measured_qd(static_cast<std::size_t>(arms));
   std::vector<control::Obstacle> obstacles_now(sc.obstacles.size());
 
   auto inputs = std::make_unique<control::Inputs>();
@@ -274,9 +274,12 @@ int main(int argc, char** argv) {
     }
     if (k == die_at_cycle) std::raise(SIGKILL);
 
-    for (int a = 0; a < arms; ++a) measured[static_cast<std::size_t>(a)] = inputs->arms[static_cast<std::size_t>(a)].q_rad;
+    for (int a = 0; a < arms; ++a) {
+      measured[static_cast<std::size_t>(a)] = inputs->arms[static_cast<std::size_t>(a)].q_rad;
+      measured_qd[static_cast<std::size_t>(a)] = inputs->arms[static_cast<std::size_t>(a)].qd_radps;
+    }
     for (std::size_t o = 0; o < sc.obstacles.size(); ++o) obstacles_now[o] = inputs->obstacles[o];
-    csv.row(t, controller, *inputs, *outputs, measured, obstacles_now, std::nan(""), cycle_us.back());
+    csv.row(t, controller, *inputs, *outputs, measured, measured_qd, obstacles_now, std::nan(""), cycle_us.back());
     if (geometry_file && k % geometry_every == 0) geometry.snapshot(t, controller, measured, obstacles_now);
 
     if (!lockstep) {

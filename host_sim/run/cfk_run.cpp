@@ -1,7 +1,10 @@
 // cfk-run: steps the controller against an ideal kinematic plant (q <- q_cmd each period) for a
 // scenario, writes a CSV of every cycle and prints a JSON summary.
 //
-//   cfk-run SCENARIO [--planner cfk|paper|none] [--csv FILE] [--geometry FILE] [--summary FILE] [--quiet]
+//   cfk-run SCENARIO [--planner cfk|paper|none] [--planner-settings JSON] [--csv FILE] [--geometry FILE] [--summary FILE] [--quiet]
+//
+// --planner-settings takes a planner block as in a scenario file, applied over the scenario's
+// (e.g. '{"cfk": {"tau": 0.8}}'), after --planner.
 //
 // --geometry writes, every 0.5 s of scenario time, every arm's collision cylinders (URDF) and
 // spheres and the obstacles, for the 3-D snapshots of tools/plot.
@@ -23,7 +26,7 @@ namespace {
 using namespace cfk;
 
 int usage() {
-  std::fprintf(stderr, "usage: cfk-run SCENARIO [--planner cfk|paper|none] [--csv FILE] [--geometry FILE] [--summary FILE] [--quiet]\n");
+  std::fprintf(stderr, "usage: cfk-run SCENARIO [--planner cfk|paper|none] [--planner-settings JSON] [--csv FILE] [--geometry FILE] [--summary FILE] [--quiet]\n");
   return 2;
 }
 
@@ -31,12 +34,14 @@ int usage() {
 
 int main(int argc, char** argv) {
   if (argc < 2) return usage();
-  std::string scenario_path = argv[1], planner, csv_path, summary_path, geometry_path;
+  std::string scenario_path = argv[1], planner, settings, csv_path, summary_path, geometry_path;
   bool quiet = false;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--planner" && i + 1 < argc) {
       planner = argv[++i];
+    } else if (a == "--planner-settings" && i + 1 < argc) {
+      settings = argv[++i];
     } else if (a == "--csv" && i + 1 < argc) {
       csv_path = argv[++i];
     } else if (a == "--geometry" && i + 1 < argc) {
@@ -61,6 +66,15 @@ int main(int argc, char** argv) {
     sc.planner_name = planner;
     if (!sim::apply_planner(planner, sc.parameters)) {
       std::fprintf(stderr, "cfk-run: error: --planner must be cfk, paper or none\n");
+      return 1;
+    }
+  }
+
+  if (!settings.empty()) {
+    try {
+      sim::apply_planner_settings(settings, sc);
+    } catch (const sim::ScenarioError& e) {
+      std::fprintf(stderr, "cfk-run: error: %s\n", e.what());
       return 1;
     }
   }

@@ -3,7 +3,7 @@
 // the workspace. Each episode runs through the same kinematic runner as cfk-run, once per planner
 // (cfk, paper, and the baseline without any collision term). Prints a table and writes JSON.
 //
-//   cfk-suite [--episodes N] [--seed S] [--planners cfk,paper,none] [--json FILE] [--quiet]
+//   cfk-suite [--episodes N] [--seed S] [--planners cfk,paper,none] [--planner-settings JSON] [--json FILE] [--quiet]
 //   cfk-suite --replay K --csv FILE [--geometry FILE] [--planners cfk]   one episode, for tools/plot
 //
 // Exit status 0; the numbers are the result (the ctest of the same name asserts on them).
@@ -113,17 +113,42 @@ sim::Scenario episode(std::mt19937_64& rng, int index) {
   return s;
 }
 
+/// Whether some obstacle still overlaps an arm at its final target at the end of the episode (the
+/// sphere model, no margin): then no planner can reach that goal without contact, and the episode
+/// says nothing about the planner's liveness.
+bool goal_blocked(const sim::Scenario& s) {
+  const auto controller = sim::make_controller(s);
+  for (int a = 0; a < controller->num_arms(); ++a) {
+    const sim::ArmTask& task = sim::arm_task(s, a);
+    if (task.waypoints.empty() || !task.waypoints.back().is_joints) continue;
+    control::WorldSphere spheres[kMaxSpheresPerArm];
+    const int n = controller->arm_spheres(a, task.waypoints.back().q_rad, spheres);
+    for (const sim::ObstacleSpec& o : s.obstacles) {
+      const Eigen::Vector3d c = o.trajectory.position(s.duration_s);
+      for (int m = 0; m < n; ++m) {
+        if ((spheres[m].center_m - c).norm() < spheres[m].radius_m + o.radius_m) return true;
+      }
+    }
+  }
+  return false;
+}
+
 struct Tally {
   std::string planner;
   int episodes = 0, sphere_collision_episodes = 0, contact_episodes = 0, goals = 0;
+  int open_goals = 0, open_goals_reached = 0;  ///< episodes whose goal is not blocked at the end, and of those reached
   double tracking_sum = 0.0, cycle_sum = 0.0, worst_clearance = 1e9;
   double reversals_sum = 0.0, jerk_sum = 0.0, acceleration_sum = 0.0, travel_sum = 0.0;
   std::vector<double> time_to_goal_s;     ///< episodes that reached the goal
   std::vector<double> time_to_goal_ratio; ///< against the reference planner, episodes where both reached it
   std::vector<double> travel_ratio, jerk_ratio;
 
-  void add(const sim::EpisodeSummary& r) {
+  void add(const sim::EpisodeSummary& r, bool blocked) {
     ++episodes;
+    if (!blocked) {
+      ++open_goals;
+      open_goals_reached += r.goal_reached;
+    }
     sphere_collision_episodes += r.collisions > 0;
     contact_episodes += r.exact_contact_cycles > 0;
     goals += r.goal_reached;
@@ -185,7 +210,7 @@ class Progress {
 int main(int argc, char** argv) {
   int episodes = 1000;
   std::uint64_t seed = 2026;
-  std::string planners = "cfk,paper,none", json_path;
+  std::string planners = "cfk,paper,none", json_path, settings;
   bool quiet = false;
   int replay = -1;
   std::string csv_path, geometry_path;
@@ -197,6 +222,8 @@ int main(int argc, char** argv) {
       seed = std::strtoull(argv[++i], nullptr, 10);
     } else if (a == "--planners" && i + 1 < argc) {
       planners = argv[++i];
+    } else if (a == "--planner-settings" && i + 1 < argc) {
+      settings = argv[++i];
     } else if (a == "--json" && i + 1 < argc) {
       json_path = argv[++i];
     } else if (a == "--quiet") {
@@ -208,7 +235,7 @@ int main(int argc, char** argv) {
     } else if (a == "--geometry" && i + 1 < argc) {
       geometry_path = argv[++i];
     } else {
-      std::fprintf(stderr, "usage: cfk-suite [--episodes N] [--seed S] [--planners cfk,paper,none] [--json FILE] [--quiet]\n"
+      std::fprintf(stderr, "usage: cfk-suite [--episodes N] [--seed S] [--planners cfk,paper,none] [--planner-settings JSON] [--json FILE] [--quiet]\n"
                            "       cfk-suite --replay K [--csv FILE] [--geometry FILE] [--planners PLANNER]\n");
       return 2;
     }
@@ -217,12 +244,28 @@ int main(int argc, char** argv) {
   std::stringstream list(planners);
   for (std::string p; std::getline(list, p, ',');) tallies.push_back(Tally{p});
 
+  // Every run of a planner: its name, then the --planner-settings over it.
+  auto set_planner = [&settings](sim::Scenario& s, const std::string& planner) {
+    s.planner_name = planner;
+    if (!sim::apply_planner(planner, s.parameters)) {
+      std::fprintf(stderr, "cfk-suite: unknown planner '%s'\n", planner.c_str());
+      return false;
+    }
+    if (!settings.empty()) sim::apply_planner_settings(settings, s);
+    return true;
+  };
+  try {
+    sim::Scenario check;
+    if (!settings.empty()) sim::apply_planner_settings(settings, check);
+  } catch (const sim::ScenarioError& e) {
+    std::fprintf(stderr, "cfk-suite: error: %s\n", e.what());
+    return 2;
+  }
   std::mt19937_64 rng(seed);
   if (replay >= 0) {
     sim::Scenario s;
     for (int e = 0; e <= replay; ++e) s = episode(rng, e);
-    s.planner_name = tallies.front().planner;
-    if (!sim::apply_planner(s.planner_name, s.parameters)) return 2;
+    if (!set_planner(s, tallies.front().planner)) return 2;
     std::FILE* csv = csv_path.empty() ? nullptr : std::fopen(csv_path.c_str(), "w");
     std::FILE* geometry = geometry_path.empty() ? nullptr : std::fopen(geometry_path.c_str(), "w");
     std::printf("%s\n", sim::run_episode(s, sim::EpisodeFiles{csv, geometry}).json().c_str());
@@ -238,20 +281,18 @@ int main(int argc, char** argv) {
   Progress progress(episodes, !quiet);
   for (int e = 0; e < episodes; ++e) {
     const sim::Scenario base = episode(rng, e);
+    const bool blocked = goal_blocked(base);
     std::vector<sim::EpisodeSummary> results;
     for (Tally& t : tallies) {
       sim::Scenario s = base;
-      s.planner_name = t.planner;
-      if (!sim::apply_planner(t.planner, s.parameters)) {
-        std::fprintf(stderr, "cfk-suite: unknown planner '%s'\n", t.planner.c_str());
-        return 2;
-      }
+      if (!set_planner(s, t.planner)) return 2;
       results.push_back(sim::run_episode(s));
       const sim::EpisodeSummary& r = results.back();
-      t.add(r);
+      t.add(r, blocked);
       if (!quiet && (r.exact_contact_cycles > 0 || !r.goal_reached) && t.planner == "cfk") {
         std::fprintf(stderr, "episode %d (%s): %d contact cycles, min clearance %.4f m, goal %s\n", e, t.planner.c_str(),
-                     r.exact_contact_cycles, r.min_clearance_m, r.goal_reached ? "reached" : "not reached");
+                     r.exact_contact_cycles, r.min_clearance_m,
+                     r.goal_reached ? "reached" : (blocked ? "not reached (an obstacle is on it at the end)" : "not reached"));
       }
     }
     if (reference >= 0) {
@@ -261,13 +302,14 @@ int main(int argc, char** argv) {
   }
   std::printf("Randomised suite: %d episodes (seed %llu), one Baxter, both arms reaching, 1-3 crossing spheres\n\n", episodes,
               static_cast<unsigned long long>(seed));
-  std::printf("| planner | episodes | with sphere-model collision | with exact contact | goals reached | worst clearance m | mean max tracking error m | mean cycle us |\n");
-  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|\n");
+  std::printf("| planner | episodes | with sphere-model collision | with exact contact | goals reached | of goals not blocked at the end | worst clearance m | mean max tracking error m | mean cycle us |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const Tally& t : tallies) {
-    std::printf("| %s | %d | %d (%.1f %%) | %d (%.1f %%) | %d (%.1f %%) | %.4f | %.5f | %.0f |\n", t.planner.c_str(), t.episodes,
-                t.sphere_collision_episodes, 100.0 * t.sphere_collision_episodes / t.episodes, t.contact_episodes,
-                100.0 * t.contact_episodes / t.episodes, t.goals, 100.0 * t.goals / t.episodes, t.worst_clearance,
-                t.tracking_sum / t.episodes, t.cycle_sum / t.episodes);
+    std::printf("| %s | %d | %d (%.1f %%) | %d (%.1f %%) | %d (%.1f %%) | %d / %d (%.1f %%) | %.4f | %.5f | %.0f |\n", t.planner.c_str(),
+                t.episodes, t.sphere_collision_episodes, 100.0 * t.sphere_collision_episodes / t.episodes, t.contact_episodes,
+                100.0 * t.contact_episodes / t.episodes, t.goals, 100.0 * t.goals / t.episodes, t.open_goals_reached, t.open_goals,
+                t.open_goals > 0 ? 100.0 * t.open_goals_reached / t.open_goals : 0.0, t.worst_clearance, t.tracking_sum / t.episodes,
+                t.cycle_sum / t.episodes);
   }
   std::printf("\nMotion (means over the episodes; ratios per episode against 'none', the median of them)\n\n");
   std::printf("| planner | reversals / joint / s | RMS acceleration rad/s^2 | RMS jerk rad/s^3 | travel rad | median time to goal s | "
@@ -285,6 +327,8 @@ int main(int argc, char** argv) {
                                {"sphere_collision_episodes", t.sphere_collision_episodes},
                                {"contact_episodes", t.contact_episodes},
                                {"goals_reached", t.goals},
+                               {"goals_not_blocked", t.open_goals},
+                               {"goals_not_blocked_reached", t.open_goals_reached},
                                {"worst_clearance_m", t.worst_clearance},
                                {"mean_max_tracking_error_m", t.tracking_sum / t.episodes},
                                {"mean_cycle_us", t.cycle_sum / t.episodes},

@@ -19,6 +19,17 @@ const char* status_name(control::ArmStatus s) {
   return "?";
 }
 
+/// The nearest neighbour's kind, as a prefix of its index ("obstacle0", "arm3").
+const char* source_name(control::SphereSource s) {
+  switch (s) {
+    case control::SphereSource::kObstacle: return "obstacle";
+    case control::SphereSource::kPeer: return "peer";
+    case control::SphereSource::kStatic: return "static";
+    case control::SphereSource::kArm: return "arm";
+  }
+  return "?";
+}
+
 }  // namespace
 
 CycleCsv::CycleCsv(std::FILE* file, int arms, int obstacles) : file_(file), arms_(arms) {
@@ -26,6 +37,8 @@ CycleCsv::CycleCsv(std::FILE* file, int arms, int obstacles) : file_(file), arms
   std::fprintf(file_, "t");
   for (int a = 0; a < arms; ++a) {
     for (int j = 0; j < kNumJoints; ++j) std::fprintf(file_, ",a%d_q%d", a, j);
+    for (int j = 0; j < kNumJoints; ++j) std::fprintf(file_, ",a%d_qd%d", a, j);
+    std::fprintf(file_, ",a%d_active_rows,a%d_violation,a%d_clearance,a%d_nearest,a%d_qp_iterations,a%d_escaping", a, a, a, a, a, a);
     std::fprintf(file_, ",a%d_target_x,a%d_target_y,a%d_target_z,a%d_tool_x,a%d_tool_y,a%d_tool_z,a%d_status,a%d_psi_min,a%d_pso_iterations",
                  a, a, a, a, a, a, a, a, a);
     for (int k = 0; k <= kMaxPsoIterations; ++k) std::fprintf(file_, ",a%d_psi_sum%d", a, k);
@@ -35,7 +48,7 @@ CycleCsv::CycleCsv(std::FILE* file, int arms, int obstacles) : file_(file), arms
 }
 
 void CycleCsv::row(double t_s, const control::Controller& controller, const control::Inputs& inputs,
-                   const control::Outputs& outputs, const std::vector<JointVector>& q,
+                   const control::Outputs& outputs, const std::vector<JointVector>& q, const std::vector<JointVector>& qd,
                    const std::vector<control::Obstacle>& obstacles, double min_clearance_m, double cycle_us) {
   if (!file_) return;
   std::fprintf(file_, "%.4f", t_s);
@@ -43,6 +56,14 @@ void CycleCsv::row(double t_s, const control::Controller& controller, const cont
     const auto ua = static_cast<std::size_t>(a);
     const auto& out = outputs.arms[ua];
     for (int j = 0; j < kNumJoints; ++j) std::fprintf(file_, ",%.6f", q[ua](j));
+    for (int j = 0; j < kNumJoints; ++j) std::fprintf(file_, ",%.6f", qd[ua](j));
+    const auto& diag = out.diagnostics;
+    if (diag.nearest_index >= 0) {
+      std::fprintf(file_, ",%d,%.6f,%.5f,%s%d,%d,%d", diag.active_rows, diag.violation_mps, diag.clearance_m,
+                   source_name(diag.nearest_source), diag.nearest_index, diag.qp_iterations, diag.escaping ? 1 : 0);
+    } else {
+      std::fprintf(file_, ",%d,%.6f,,,%d,%d", diag.active_rows, diag.violation_mps, diag.qp_iterations, diag.escaping ? 1 : 0);
+    }
     ArmData d;
     forward_kinematics(controller.arm_model(a), d, q[ua]);
     const auto& tgt = inputs.arms[ua].target.position_m;

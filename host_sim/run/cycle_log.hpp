@@ -10,14 +10,16 @@
 
 namespace cfk::sim {
 
-/// Every cycle: each arm's joints, target, tool, status and psi diagnostics, the obstacles, the
-/// exact clearance (NaN when the writer does not know it) and the cycle's time.
+/// Every cycle: each arm's joints and joint velocities, the cfk planner's diagnostics (rows
+/// binding, violation, sphere clearance, QP iterations), target, tool, status and the paper
+/// planner's psi diagnostics, the obstacles, the exact clearance (NaN when the writer does not
+/// know it) and the cycle's time.
 class CycleCsv {
  public:
   CycleCsv(std::FILE* file, int arms, int obstacles);
-  /// `q`: the joints the row reports (after the step for cfk-run, measured for the controller).
+  /// `q`, `qd`: the joints and velocities the row reports (after the step for cfk-run, measured for the controller).
   void row(double t_s, const control::Controller& controller, const control::Inputs& inputs,
-           const control::Outputs& outputs, const std::vector<JointVector>& q,
+           const control::Outputs& outputs, const std::vector<JointVector>& q, const std::vector<JointVector>& qd,
            const std::vector<control::Obstacle>& obstacles, double min_clearance_m, double cycle_us);
 
  private:

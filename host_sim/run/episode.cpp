@@ -141,7 +141,7 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
     exact_contact_cycles += report.contacts > 0;
 
     if (files.geometry && (k + 1) % geometry_every == 0) geometry.snapshot(t + dt, *controller, q, truth);
-    csv.row(t + dt, *controller, *inputs, *outputs, q, truth, report.min_distance_m, cycle_us.back());
+    csv.row(t + dt, *controller, *inputs, *outputs, q, qd, truth, report.min_distance_m, cycle_us.back());
     measure_motion(t + dt);
   }
 

@@ -57,6 +57,11 @@ class Field {
     if (!(v > 0.0)) fail("must be positive");
     return v;
   }
+  double non_negative() const {
+    const double v = number();
+    if (!(v >= 0.0)) fail("must not be negative");
+    return v;
+  }
   int integer(int lo, int hi) const {
     if (!j_.is_number_integer()) fail("must be an integer");
     const long long v = j_.get<long long>();
@@ -161,6 +166,62 @@ Trajectory parse_trajectory(const Field& f) {
   return t;
 }
 
+/// The planner block ("planner": {...}) onto the scenario's planner name and parameters.
+void parse_planner(const Field& pl, Scenario& s) {
+  control::Parameters& p = s.parameters;
+  pl.keys({"type", "rate", "tau", "particles", "iterations", "alpha", "beta", "lambda", "spheres", "margin",
+           "acceleration_limit", "ik_iterations", "seed", "cfk"});
+  if (pl.has("type")) s.planner_name = pl.at("type").text();
+  if (pl.has("rate")) p.period_s = 1.0 / pl.at("rate").positive();
+  if (pl.has("tau")) p.tau_s = pl.at("tau").positive();
+  if (pl.has("particles")) p.particles = pl.at("particles").integer(1, kMaxParticles);
+  if (pl.has("iterations")) p.pso_iterations = pl.at("iterations").integer(0, kMaxPsoIterations);
+  if (pl.has("alpha")) p.alpha = pl.at("alpha").number();
+  if (pl.has("beta")) p.beta = pl.at("beta").number();
+  if (pl.has("lambda")) p.lambda = pl.at("lambda").vector<kNumJoints>();
+  if (pl.has("margin")) p.margin_m = pl.at("margin").number();
+  if (pl.has("acceleration_limit")) p.acceleration_limit_radps2 = pl.at("acceleration_limit").positive();
+  if (pl.has("ik_iterations")) p.ik_iterations = pl.at("ik_iterations").integer(2, kMaxIkIterations);
+  if (pl.has("seed")) p.random_seed = static_cast<std::uint64_t>(pl.at("seed").integer(0, 1 << 30));
+  if (pl.has("spheres")) {
+    const std::string set = pl.at("spheres").text();
+    if (set != "paper" && set != "tight") pl.at("spheres").fail("must be 'paper' or 'tight'");
+    p.spheres = set == "paper" ? control::SphereModel::kPaper : control::SphereModel::kTight;
+  }
+  if (pl.has("cfk")) {
+    // The cfk planner's own parameters (control::CfkParameters); the others above are the paper planner's.
+    const Field cf = pl.at("cfk");
+    cf.keys({"tau", "margin", "orca_rate", "orientation_weight", "smoothness", "deviation", "reference_damping", "slack_weight", "slack_linear", "convergence_time", "task_speed",
+             "task_acceleration", "task_rate", "task_angular_acceleration", "hold_rate", "stall_time",
+             "escape_rate", "escape_time", "clearance_distance", "clearance_rate"});
+    control::CfkParameters& c = p.cfk;
+    if (cf.has("tau")) c.tau_s = cf.at("tau").positive();
+    if (cf.has("margin")) c.margin_m = cf.at("margin").non_negative();
+    if (cf.has("orca_rate")) {
+      c.orca_rate = cf.at("orca_rate").positive();
+      if (c.orca_rate > 1.0) cf.at("orca_rate").fail("must be in (0, 1]");
+    }
+    if (cf.has("orientation_weight")) c.orientation_weight_m = cf.at("orientation_weight").non_negative();
+    if (cf.has("smoothness")) c.smoothness_weight = cf.at("smoothness").non_negative();
+    if (cf.has("deviation")) c.deviation_weight = cf.at("deviation").positive();
+    if (cf.has("reference_damping")) c.reference_damping = cf.at("reference_damping").positive();
+    if (cf.has("slack_weight")) c.slack_weight = cf.at("slack_weight").positive();
+    if (cf.has("slack_linear")) c.slack_linear = cf.at("slack_linear").non_negative();
+    if (cf.has("convergence_time")) c.convergence_time_s = cf.at("convergence_time").positive();
+    if (cf.has("task_speed")) c.task_speed_mps = cf.at("task_speed").positive();
+    if (cf.has("task_acceleration")) c.task_acceleration_mps2 = cf.at("task_acceleration").positive();
+    if (cf.has("task_angular_acceleration")) c.task_angular_acceleration_radps2 = cf.at("task_angular_acceleration").positive();
+    if (cf.has("task_rate")) c.task_rate_radps = cf.at("task_rate").positive();
+    if (cf.has("hold_rate")) c.hold_rate_radps = cf.at("hold_rate").positive();
+    if (cf.has("stall_time")) c.stall_time_s = cf.at("stall_time").positive();
+    if (cf.has("escape_rate")) c.escape_rate_radps = cf.at("escape_rate").non_negative();
+    if (cf.has("clearance_distance")) c.clearance_distance_m = cf.at("clearance_distance").positive();
+    if (cf.has("clearance_rate")) c.clearance_rate_radps = cf.at("clearance_rate").non_negative();
+    if (cf.has("escape_time")) c.escape_time_s = cf.at("escape_time").non_negative();
+  }
+  if (!apply_planner(s.planner_name, p)) pl.at("type").fail("must be 'cfk', 'paper' or 'none'");
+}
+
 }  // namespace
 
 Eigen::Vector3d Trajectory::position(double t_s) const {
@@ -218,30 +279,7 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
   s.description = f.has("description") ? f.at("description").text() : "";
   s.duration_s = f.at("duration").positive();
 
-  control::Parameters& p = s.parameters;
-  if (f.has("planner")) {
-    const Field pl = f.at("planner");
-    pl.keys({"type", "rate", "tau", "particles", "iterations", "alpha", "beta", "lambda", "spheres", "margin",
-             "acceleration_limit", "ik_iterations", "seed"});
-    s.planner_name = pl.has("type") ? pl.at("type").text() : "cfk";
-    if (pl.has("rate")) p.period_s = 1.0 / pl.at("rate").positive();
-    if (pl.has("tau")) p.tau_s = pl.at("tau").positive();
-    if (pl.has("particles")) p.particles = pl.at("particles").integer(1, kMaxParticles);
-    if (pl.has("iterations")) p.pso_iterations = pl.at("iterations").integer(0, kMaxPsoIterations);
-    if (pl.has("alpha")) p.alpha = pl.at("alpha").number();
-    if (pl.has("beta")) p.beta = pl.at("beta").number();
-    if (pl.has("lambda")) p.lambda = pl.at("lambda").vector<kNumJoints>();
-    if (pl.has("margin")) p.margin_m = pl.at("margin").number();
-    if (pl.has("acceleration_limit")) p.acceleration_limit_radps2 = pl.at("acceleration_limit").positive();
-    if (pl.has("ik_iterations")) p.ik_iterations = pl.at("ik_iterations").integer(2, kMaxIkIterations);
-    if (pl.has("seed")) p.random_seed = static_cast<std::uint64_t>(pl.at("seed").integer(0, 1 << 30));
-    if (pl.has("spheres")) {
-      const std::string set = pl.at("spheres").text();
-      if (set != "paper" && set != "tight") pl.at("spheres").fail("must be 'paper' or 'tight'");
-      p.spheres = set == "paper" ? control::SphereModel::kPaper : control::SphereModel::kTight;
-    }
-    if (!apply_planner(s.planner_name, p)) pl.at("type").fail("must be 'cfk', 'paper' or 'none'");
-  }
+  if (f.has("planner")) parse_planner(f.at("planner"), s);
 
   const Field robots = f.at("robots");
   if (robots.size() < 1 || robots.size() > static_cast<std::size_t>(kMaxRobots)) {
@@ -277,6 +315,17 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
     }
   }
   return s;
+}
+
+void apply_planner_settings(const std::string& text, Scenario& scenario) {
+  Json root;
+  try {
+    root = Json::parse(text);
+  } catch (const Json::exception& e) {
+    throw ScenarioError("planner settings: not valid JSON: " + std::string(e.what()));
+  }
+  const std::string name = "planner settings";
+  parse_planner(Field(root, "planner", name), scenario);
 }
 
 Scenario load_scenario(const std::string& path) {

@@ -76,6 +76,10 @@ Scenario load_scenario(const std::string& path);
 /// Parses scenario text (the file's content); `name` is used in messages.
 Scenario parse_scenario(const std::string& text, const std::string& name);
 
+/// A planner block as in a scenario file ({"type": "cfk", "cfk": {"tau": 0.8}, ...}) applied on top
+/// of the scenario's planner (the programs' --planner-settings). Throws ScenarioError naming the field.
+void apply_planner_settings(const std::string& json_text, Scenario& scenario);
+
 /// Planner parameters for "cfk", "paper" or "none" on top of `p`; false for another name.
 bool apply_planner(const std::string& name, control::Parameters& p);
 

@@ -564,10 +564,27 @@ TEST(Faults, CellPeerKilledMidMotionTheOthersStop) {
   EXPECT_EQ(cell.node(0).peer_status(0), proto::PeerStatus::kSilent);
   cell.run(100);
   for (int a : {2, 3}) EXPECT_EQ(cell.drive(a).state(), proto::DriveState::kHold) << "robot 1's drives hold on their own";
-  std::vector<JointVector> before;
-  for (int a = 0; a < cell.num_arms(); ++a) before.push_back(cell.q(a));
-  cell.run(10);
-  for (int a = 0; a < cell.num_arms(); ++a) EXPECT_EQ(cell.q(a), before[static_cast<std::size_t>(a)]) << "arm " << a << " stopped";
+  // Robot 1's arms stay where its drives hold them; the others hold too (no target), and move
+  // only to yield to what comes at them (an obstacle still sweeps the cell) or on their way back
+  // to where they held.
+  for (int k = 0; k < 10; ++k) {
+    std::vector<JointVector> before;
+    for (int a = 0; a < cell.num_arms(); ++a) before.push_back(cell.q(a));
+    cell.run(1);
+    for (int a = 0; a < cell.num_arms(); ++a) {
+      const bool moved = cell.q(a) != before[static_cast<std::size_t>(a)];
+      if (a / kArmsPerRobot == 1) {
+        EXPECT_FALSE(moved) << "arm " << a << " of the killed controller";
+        continue;
+      }
+      const control::ArmOutput& o = cell.outputs().arms[static_cast<std::size_t>(a)];
+      EXPECT_EQ(o.status, control::ArmStatus::kHolding) << "arm " << a;
+      if (moved) {
+        EXPECT_TRUE(o.diagnostics.active_rows > 0 || o.diagnostics.tracking_error > 0.0)
+            << "arm " << a << " moved while neither yielding nor returning to where it held";
+      }
+    }
+  }
   EXPECT_GT(cell.min_robot_gap(), 0.0);
   EXPECT_GT(cell.node(0).counters().stale_peer_cycles, 0U);
   EXPECT_GT(cell.node(2).counters().peer_stop_cycles, 100U);

@@ -51,6 +51,7 @@ VirtualCell::VirtualCell(const sim::Scenario& scenario, bool per_robot)
     cycle_ns_.emplace_back();
   }
   outputs_ = std::make_unique<control::Outputs>();
+  last_outputs_ = std::make_unique<control::Outputs>();
   drives_.resize(static_cast<std::size_t>(arms));
   sent_commands_.resize(static_cast<std::size_t>(arms));
   for (int a = 0; a < arms; ++a) {
@@ -173,6 +174,9 @@ void VirtualCell::run_cycle() {
     sim::set_task_inputs(sc_, n.controller(), t, dt_, in);
     const auto t0 = std::chrono::steady_clock::now();
     n.cycle(static_cast<std::uint64_t>(k), now_ns, in, *outputs_, *ports_[i]);
+    for (int a = 0; a < n.num_arms(); ++a) {
+      if (n.commands_arm(a)) last_outputs_->arms[static_cast<std::size_t>(a)] = outputs_->arms[static_cast<std::size_t>(a)];
+    }
     cycle_ns_[i].push_back(static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count()));
   }
   deliver_due();

@@ -80,6 +80,8 @@ class VirtualCell {
   [[nodiscard]] proto::DriveNode& drive(int arm) { return drives_[static_cast<std::size_t>(arm)]; }
   [[nodiscard]] const JointVector& q(int arm) const { return q_[static_cast<std::size_t>(arm)]; }
   [[nodiscard]] const std::vector<Applied>& applied() const { return applied_; }
+  /// The last cycle's controller outputs, each arm's from the controller that commands it.
+  [[nodiscard]] const control::Outputs& outputs() const { return *last_outputs_; }
   /// Every command a controller sent (as sent, before any fault), per arm.
   [[nodiscard]] const std::vector<std::vector<hal::CanFrame>>& commands_sent() const { return sent_commands_; }
   /// Setpoints applied that no controller sent (decoded from the sent frames): must stay 0.
@@ -110,6 +112,7 @@ class VirtualCell {
   std::vector<std::unique_ptr<Port>> ports_;
   std::vector<std::unique_ptr<control::Inputs>> inputs_;
   std::unique_ptr<control::Outputs> outputs_;
+  std::unique_ptr<control::Outputs> last_outputs_;
   std::vector<std::vector<hal::CanFrame>> inbox_;  ///< per controller
   std::vector<proto::DriveNode> drives_;
   std::vector<ArmModel> models_;

@@ -7,17 +7,17 @@
 //
 // Output lines:
 //   calibrate INSTRUCTIONS TICKS        (M7) a loop of known length: instructions per tick
-//   unit ik_iteration|fk|vo|projection TICKS   (M7) measured unit costs (max over repeats)
+//   unit ik_iteration|fk|vo|neighbour_test|qp_iteration TICKS   (M7) measured unit costs (max over repeats)
 //   budget TICKS                        (M7) worst_case_work() of the workload x unit costs
 //   setpoints K <16 hex digits per double: q_cmd then qd_cmd, per arm>   (not with CFK_QUIET_SETPOINTS)
 //   cost K TICKS
 //   summary cycles N max TICKS min TICKS stack BYTES
 
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 
 #include "collision/rvo.hpp"
-#include "collision/safety_filter.hpp"
 #include "control/controller.hpp"
 #include "generated/baxter_model.hpp"
 #include "workload_format.hpp"
@@ -60,13 +60,19 @@ control::Outputs g_outputs;
 #if defined(CFK_TARGET_M7)
 /// Unit costs for the budget: the most expensive of a few repeats of each unit operation.
 struct UnitCosts {
-  std::uint64_t ik_iteration = 0, fk = 0, vo = 0, projection = 0;
+  std::uint64_t ik_iteration = 0, fk = 0, vo = 0, neighbour_test = 0, qp_iteration = 0;
 };
 
-UnitCosts measure_units() {
+control::CycleSpheres g_cycle;  // static storage, as the controller's
+control::Neighbours g_neighbours;
+
+void keep_max(std::uint64_t& unit, std::uint64_t cost) {
+  if (cost > unit) unit = cost;
+}
+
+UnitCosts measure_units(const control::CellModel& model) {
   UnitCosts u;
-  ArmModel m;
-  if (make_arm_model(generated::kBaxter.arms[1], m) != ModelStatus::kOk) return u;
+  const ArmModel& m = model.arm(0);
   ArmData d;
   JointVector q = joint_midpoint(m);
   for (int r = 0; r < 8; ++r) {
@@ -74,7 +80,7 @@ UnitCosts measure_units() {
     std::uint64_t t0 = now();
     forward_kinematics(m, d, q);
     std::uint64_t t1 = now();
-    if (t1 - t0 > u.fk) u.fk = t1 - t0;
+    keep_max(u.fk, t1 - t0);
     // An unreachable target spends the whole IK budget; the cost per iteration is the average.
     ik::Options opt;
     opt.max_iterations = 40;
@@ -82,28 +88,49 @@ UnitCosts measure_units() {
     t0 = now();
     const ik::Result res = ik::solve(m, far, q, opt);
     t1 = now();
-    if (res.iterations > 0 && (t1 - t0) / static_cast<std::uint64_t>(res.iterations) > u.ik_iteration) {
-      u.ik_iteration = (t1 - t0) / static_cast<std::uint64_t>(res.iterations);
-    }
+    if (res.iterations > 0) keep_max(u.ik_iteration, (t1 - t0) / static_cast<std::uint64_t>(res.iterations));
     t0 = now();
     const VelocityObstacle vo = velocity_obstacle(Eigen::Vector3d(0.1 * r, 0, 0), 0.08, Eigen::Vector3d(0.5, 0.1, 0), 0.1,
                                                   Eigen::Vector3d(-0.2, 0.05 * r, 0), 5.0, 0.01);
     t1 = now();
     (void)vo;
-    if (t1 - t0 > u.vo) u.vo = t1 - t0;
-    StepConstraint cs[kMaxOrcaConstraints];
-    for (int c = 0; c < kMaxOrcaConstraints; ++c) {
-      cs[c].row = JointVector::Constant(0.1 + 0.01 * c);
-      cs[c].row(c % kNumJoints) = -1.0;
-      cs[c].offset = -0.001 * (c + r);
+    keep_max(u.vo, t1 - t0);
+    // The neighbour pass with every pair inside R_m (each one kept or compared with the kept ones).
+    control::set_arm_spheres(model, 0, true, q, JointVector::Constant(0.3), g_cycle);
+    g_cycle.num_others = 0;
+    for (int k = 0; k < 24; ++k) {
+      control::OtherSphere& o = g_cycle.others[static_cast<unsigned>(g_cycle.num_others++)];
+      o.sphere = control::Sphere{d.body[static_cast<unsigned>(k % kNumJoints)].p + Eigen::Vector3d(0.2, 0.01 * k, 0.1), 0.1,
+                                 Eigen::Vector3d(-0.3, 0, 0)};
+      o.speed_mps = 0.3;
+      o.source = control::SphereSource::kObstacle;
+      o.index = static_cast<std::int16_t>(k);
     }
     t0 = now();
-    const JointVector step = project_step(JointVector::Constant(0.02), JointVector::Constant(-0.03), JointVector::Constant(0.03), cs,
-                                          kMaxOrcaConstraints);
+    control::gather_neighbours(model, g_cycle, 0, 1.0, 0.03, g_neighbours);
     t1 = now();
-    (void)step;
-    const std::uint64_t per = (t1 - t0) / static_cast<std::uint64_t>(kSafetyFilterSweeps * (1 + kMaxOrcaConstraints));
-    if (per > u.projection) u.projection = per;
+    if (g_neighbours.tested > 0) keep_max(u.neighbour_test, (t1 - t0) / static_cast<std::uint64_t>(g_neighbours.tested));
+    // A QP of the planner's shape with every row: the cost of a solve over its working-set changes.
+    qp::Problem p;
+    for (int i = 0; i < kNumJoints; ++i) {
+      for (int j = 0; j < kNumJoints; ++j) p.H(i, j) = (i == j ? 1.2 : 0.2) + 0.05 * std::cos(i + j + r);
+      p.g(i) = -0.01 * std::sin(i + r);
+      p.lower(i) = -0.02;
+      p.upper(i) = 0.02;
+    }
+    p.H(kNumJoints, kNumJoints) = 1e6;
+    p.g(kNumJoints) = 1.0;
+    p.lower(kNumJoints) = 0.0;
+    p.rows = qp::kMaxRows;
+    for (int k = 0; k < p.rows; ++k) {
+      for (int j = 0; j < kNumJoints; ++j) p.a[static_cast<unsigned>(k)](j) = 50.0 * std::cos(1.3 * k + 0.7 * j + r);
+      p.a[static_cast<unsigned>(k)](kNumJoints) = 1.0;
+      p.b[static_cast<unsigned>(k)] = 0.2 + 0.01 * k;
+    }
+    t0 = now();
+    const qp::Solution sol = qp::solve(p);
+    t1 = now();
+    keep_max(u.qp_iteration, (t1 - t0) / static_cast<std::uint64_t>(sol.iterations + 1));
   }
   return u;
 }
@@ -134,10 +161,11 @@ int run(const std::uint8_t* data, std::size_t size) {
   const int arms = g_controller.num_arms();
 #if defined(CFK_TARGET_M7)
   calibrate();
-  const UnitCosts u = measure_units();
-  std::printf("unit ik_iteration %llu\nunit fk %llu\nunit vo %llu\nunit projection %llu\n",
+  const UnitCosts u = measure_units(g_controller.model());
+  std::printf("unit ik_iteration %llu\nunit fk %llu\nunit vo %llu\nunit neighbour_test %llu\nunit qp_iteration %llu\n",
               static_cast<unsigned long long>(u.ik_iteration), static_cast<unsigned long long>(u.fk),
-              static_cast<unsigned long long>(u.vo), static_cast<unsigned long long>(u.projection));
+              static_cast<unsigned long long>(u.vo), static_cast<unsigned long long>(u.neighbour_test),
+              static_cast<unsigned long long>(u.qp_iteration));
   const control::Parameters& p = setup.parameters;
   const int spheres = p.spheres == control::SphereModel::kTight ? generated::kBaxterSpheresTight.num_arm_spheres[0]
                                                                 : generated::kBaxterSpheresPaper.num_arm_spheres[0];
@@ -147,9 +175,10 @@ int run(const std::uint8_t* data, std::size_t size) {
                                                         static_cast<int>(h.obstacles), statics, p.planner == control::Planner::kCfk);
   const std::uint64_t budget = static_cast<std::uint64_t>(w.ik_iterations) * u.ik_iteration + static_cast<std::uint64_t>(w.fk) * u.fk +
                                static_cast<std::uint64_t>(w.velocity_obstacles) * u.vo +
-                               static_cast<std::uint64_t>(w.projections) * u.projection;
-  std::printf("work ik_iterations %ld fk %ld vo %ld projections %ld\nbudget %llu\n", w.ik_iterations, w.fk,
-              w.velocity_obstacles, w.projections, static_cast<unsigned long long>(budget));
+                               static_cast<std::uint64_t>(w.neighbour_tests) * u.neighbour_test +
+                               static_cast<std::uint64_t>(w.qp_iterations) * u.qp_iteration;
+  std::printf("work ik_iterations %ld fk %ld vo %ld neighbour_tests %ld qp_iterations %ld\nbudget %llu\n", w.ik_iterations, w.fk,
+              w.velocity_obstacles, w.neighbour_tests, w.qp_iterations, static_cast<unsigned long long>(budget));
 #endif
   std::uint64_t max_cost = 0, min_cost = ~std::uint64_t{0};
   for (std::uint32_t k = 0; k < h.cycles; ++k) {

@@ -65,25 +65,9 @@ int main(int argc, char** argv) {
   w.u32(static_cast<std::uint32_t>(cycles));
   w.u32(static_cast<std::uint32_t>(sc.robots.size()));
   w.u32(static_cast<std::uint32_t>(sc.obstacles.size()));
-  w.u32(static_cast<std::uint32_t>(p.planner));
-  w.u32(static_cast<std::uint32_t>(p.spheres));
-  w.f64(p.period_s);
-  w.f64(p.tau_s);
-  w.u32(static_cast<std::uint32_t>(p.particles));
-  w.u32(static_cast<std::uint32_t>(p.pso_iterations));
-  w.f64(p.alpha);
-  w.f64(p.beta);
-  w.vec(p.lambda, kNumJoints);
-  w.f64(p.epsilon_mps);
-  w.f64(p.margin_m);
-  w.f64(p.c1);
-  w.f64(p.c2);
-  w.f64(p.seed_spread_rad);
-  w.f64(p.acceleration_limit_radps2);
-  w.u32(static_cast<std::uint32_t>(p.ik_iterations));
-  w.f64(p.tracking_weight);
-  w.u32(static_cast<std::uint32_t>(p.random_seed & 0xFFFFFFFFU));
-  w.u32(static_cast<std::uint32_t>(p.random_seed >> 32U));
+  control::Parameters fields = p;
+  auto planner_id = static_cast<std::uint32_t>(p.planner), spheres_id = static_cast<std::uint32_t>(p.spheres);
+  workload::parameter_fields(fields, planner_id, spheres_id, [&w](double& v) { w.f64(v); }, [&w](std::uint32_t& v) { w.u32(v); });
   for (const auto& robot : sc.robots) {
     for (int i = 0; i < 3; ++i) {
       for (int j = 0; j < 3; ++j) w.f64(robot.base.R(i, j));

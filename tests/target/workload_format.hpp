@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <cstring>
+#include <initializer_list>
 
 #include "control/controller.hpp"
 
@@ -11,13 +12,13 @@
 /// workload program on every target.
 ///
 ///   "CFKW" u32 version, u32 cycles, u32 robots, u32 obstacles
-///   parameters (see write_parameters), robots x (R row-major 9 f64, p 3 f64)
+///   parameters (see parameter_fields), robots x (R row-major 9 f64, p 3 f64)
 ///   cycles x (arms x (q 7, qd 7, has_target, target p 3, target q xyzw 4), obstacles x (c 3, r, v 3))
 
 namespace cfk::workload {
 
 inline constexpr std::uint32_t kMagic = 0x574B4643;  // "CFKW"
-inline constexpr std::uint32_t kVersion = 1;
+inline constexpr std::uint32_t kVersion = 2;
 
 /// Sequential reader over the byte stream; every read is bounds-checked.
 class Reader {
@@ -54,6 +55,45 @@ class Reader {
   bool ok_ = true;
 };
 
+/// Every field of the parameters in the stream's order, for the reader and the writer alike:
+/// `f64(double&)` and `u32(std::uint32_t&)` read into or write from each (the enums travel as u32).
+template <typename F64, typename U32>
+void parameter_fields(control::Parameters& p, std::uint32_t& planner, std::uint32_t& spheres, F64 f64, U32 u32) {
+  auto integer = [&u32](int& v) {
+    auto x = static_cast<std::uint32_t>(v);
+    u32(x);
+    v = static_cast<int>(x);
+  };
+  u32(planner);
+  u32(spheres);
+  f64(p.period_s);
+  f64(p.tau_s);
+  integer(p.particles);
+  integer(p.pso_iterations);
+  f64(p.alpha);
+  f64(p.beta);
+  for (int i = 0; i < kNumJoints; ++i) f64(p.lambda(i));
+  f64(p.epsilon_mps);
+  f64(p.margin_m);
+  f64(p.c1);
+  f64(p.c2);
+  f64(p.seed_spread_rad);
+  f64(p.acceleration_limit_radps2);
+  integer(p.ik_iterations);
+  auto lo = static_cast<std::uint32_t>(p.random_seed & 0xFFFFFFFFU), hi = static_cast<std::uint32_t>(p.random_seed >> 32U);
+  u32(lo);
+  u32(hi);
+  p.random_seed = (static_cast<std::uint64_t>(hi) << 32U) | lo;
+  control::CfkParameters& c = p.cfk;
+  // Every field of CfkParameters is a double and is listed here: a field added there and not here fails this.
+  static_assert(sizeof(control::CfkParameters) == 20 * sizeof(double), "workload_format: list every CfkParameters field");
+  for (double* v : {&c.tau_s, &c.margin_m, &c.orca_rate, &c.orientation_weight_m, &c.smoothness_weight, &c.deviation_weight, &c.reference_damping, &c.slack_weight,
+                    &c.slack_linear, &c.convergence_time_s, &c.task_speed_mps, &c.task_acceleration_mps2, &c.task_rate_radps,
+                    &c.task_angular_acceleration_radps2, &c.hold_rate_radps, &c.stall_time_s, &c.escape_rate_radps, &c.escape_time_s, &c.clearance_distance_m, &c.clearance_rate_radps}) {
+    f64(*v);
+  }
+}
+
 struct Header {
   std::uint32_t cycles = 0, robots = 0, obstacles = 0;
 };
@@ -65,26 +105,10 @@ inline bool read_setup(Reader& r, Header& h, control::Setup& setup) noexcept {
   h.robots = r.u32();
   h.obstacles = r.u32();
   if (!r.ok() || h.robots < 1 || h.robots > kMaxRobots || h.obstacles > kMaxObstacles) return false;
-  control::Parameters& p = setup.parameters;
-  p.planner = static_cast<control::Planner>(r.u32());
-  p.spheres = static_cast<control::SphereModel>(r.u32());
-  p.period_s = r.f64();
-  p.tau_s = r.f64();
-  p.particles = static_cast<int>(r.u32());
-  p.pso_iterations = static_cast<int>(r.u32());
-  p.alpha = r.f64();
-  p.beta = r.f64();
-  r.vec(p.lambda, kNumJoints);
-  p.epsilon_mps = r.f64();
-  p.margin_m = r.f64();
-  p.c1 = r.f64();
-  p.c2 = r.f64();
-  p.seed_spread_rad = r.f64();
-  p.acceleration_limit_radps2 = r.f64();
-  p.ik_iterations = static_cast<int>(r.u32());
-  p.tracking_weight = r.f64();
-  const std::uint32_t lo = r.u32(), hi = r.u32();
-  p.random_seed = (static_cast<std::uint64_t>(hi) << 32U) | lo;
+  std::uint32_t planner = 0, spheres = 0;
+  parameter_fields(setup.parameters, planner, spheres, [&r](double& v) { v = r.f64(); }, [&r](std::uint32_t& v) { v = r.u32(); });
+  setup.parameters.planner = static_cast<control::Planner>(planner);
+  setup.parameters.spheres = static_cast<control::SphereModel>(spheres);
   setup.num_robots = static_cast<int>(h.robots);
   for (std::uint32_t k = 0; k < h.robots; ++k) {
     Pose& base = setup.robot_base[k];

@@ -147,6 +147,28 @@ TEST(Kinematics, PointJacobianMatchesCentralDifferences) {
   }
 }
 
+TEST(Kinematics, BodyVelocitiesGiveEveryPointsJacobianTimesQd) {
+  std::mt19937_64 rng(14);
+  std::uniform_real_distribution<double> offset(-0.2, 0.2), speed(-1.5, 1.5);
+  const ArmModel model = test::baxter_arm(1);
+  for (int sample = 0; sample < 2000; ++sample) {
+    const JointVector q = test::random_within_limits(model, rng);
+    JointVector qd;
+    for (int k = 0; k < kNumJoints; ++k) qd(k) = speed(rng);
+    ArmData data;
+    forward_kinematics(model, data, q);
+    ArmVelocity velocity;
+    body_velocities(data, qd, velocity);
+    for (int body = 0; body < kNumJoints; ++body) {
+      const Eigen::Vector3d point = transform_point(data.body[static_cast<unsigned>(body)],
+                                                    Eigen::Vector3d(offset(rng), offset(rng), offset(rng)));
+      Jacobian3 J;
+      ASSERT_EQ(point_jacobian_world(data, body, point, J), KinematicsStatus::kOk);
+      EXPECT_LT((point_velocity(data, velocity, body, point) - J * qd).cwiseAbs().maxCoeff(), 1e-13) << "body " << body;
+    }
+  }
+}
+
 TEST(Kinematics, ToolJacobianEqualsPointJacobianOfTheToolOrigin) {
   const ArmModel model = test::baxter_arm(1);
   std::mt19937_64 rng(13);

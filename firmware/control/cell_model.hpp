@@ -1,0 +1,73 @@
+#pragma once
+
+#include <array>
+
+#include <Eigen/Core>
+
+#include "config.hpp"
+#include "control/types.hpp"
+#include "model/model.hpp"
+#include "model/tables.hpp"
+
+namespace cfk::control {
+
+/// The constant part of the control cycle, built once from a Setup (Pinocchio's Model): every
+/// arm's kinematic model in the world frame, the sphere set, the base-fixed spheres of every
+/// robot, each arm's reach, and which arm sphere may meet which base-fixed one. Nothing in it
+/// changes from cycle to cycle.
+class CellModel {
+ public:
+  /// Checks `setup` and builds the model; on failure the model is unusable (built() false).
+  [[nodiscard]] SetupStatus build(const Setup& setup) noexcept;
+
+  [[nodiscard]] bool built() const noexcept { return built_; }
+  [[nodiscard]] const Setup& setup() const noexcept { return setup_; }
+  [[nodiscard]] const Parameters& parameters() const noexcept { return setup_.parameters; }
+  [[nodiscard]] int num_arms() const noexcept { return num_arms_; }
+  [[nodiscard]] bool plans_arm(int arm) const noexcept {
+    return ((setup_.planned_robots >> (arm / kArmsPerRobot)) & 1U) != 0U;
+  }
+  [[nodiscard]] const ArmModel& arm(int arm) const noexcept { return models_[static_cast<unsigned>(arm)]; }
+
+  /// The arm's spheres (the table's, in body frames).
+  [[nodiscard]] int num_arm_spheres(int arm) const noexcept;
+  [[nodiscard]] const SphereTable& arm_sphere(int arm, int sphere) const noexcept;
+
+  /// Every robot's base-fixed spheres in the world frame (velocity zero) and the robot of each.
+  [[nodiscard]] int num_statics() const noexcept { return num_statics_; }
+  [[nodiscard]] const WorldSphere& static_sphere(int s) const noexcept { return statics_[static_cast<unsigned>(s)]; }
+  [[nodiscard]] const WorldSphere* statics() const noexcept { return statics_.data(); }
+  /// Whether sphere `sphere` of `arm` is never paired with base-fixed sphere `s`: it lies on the
+  /// first joint's axis (it never moves, so it cannot start a collision, and its clearance to the
+  /// torso it is mounted on is not the planner's to fix), or the pair overlaps in every
+  /// configuration (the table's static_mask).
+  [[nodiscard]] bool masked(int arm, int sphere, int s) const noexcept;
+
+  /// Joint 0's origin (world) and an upper bound of the shoulder-to-tool distance (m).
+  [[nodiscard]] const Eigen::Vector3d& shoulder(int arm) const noexcept { return shoulder_[static_cast<unsigned>(arm)]; }
+  [[nodiscard]] double reach(int arm) const noexcept { return reach_m_[static_cast<unsigned>(arm)]; }
+  /// How much any sphere of the arm can change its speed in one period at the acceleration limit
+  /// (m/s): reach x |(a_max dt, ..., a_max dt)|. Neighbour culling adds it to the sphere's speed.
+  [[nodiscard]] double speed_margin(int arm) const noexcept { return speed_margin_mps_[static_cast<unsigned>(arm)]; }
+
+ private:
+  Setup setup_{};
+  bool built_ = false;
+  int num_arms_ = 0;
+  const SphereSetTable* spheres_ = nullptr;
+  std::array<ArmModel, kMaxArms> models_{};
+  std::array<Eigen::Vector3d, kMaxArms> shoulder_{};
+  std::array<double, kMaxArms> reach_m_{};
+  std::array<double, kMaxArms> speed_margin_mps_{};
+  std::array<WorldSphere, kMaxRobots * kMaxStaticSpheres> statics_{};
+  std::array<int, kMaxRobots * kMaxStaticSpheres> static_robot_{};
+  int num_statics_ = 0;
+  /// Per side and sphere: on the first joint's axis.
+  std::array<std::array<bool, kMaxSpheresPerArm>, kArmsPerRobot> on_first_axis_{};
+};
+
+/// Sphere centres of `arm` at joints q (world frame, velocities zero), at most `capacity`;
+/// returns the count (0 when the model is not built).
+int arm_spheres(const CellModel& model, int arm, const JointVector& q, WorldSphere* out, int capacity) noexcept;
+
+}  // namespace cfk::control

@@ -1,0 +1,361 @@
+#include "control/cfk_planner.hpp"
+
+#include <cmath>
+
+#include <Eigen/Cholesky>
+#include <cstdio>
+#include <cstdlib>
+
+#include "collision/rvo.hpp"
+#include "control/paper_planner.hpp"
+#include "ik/pose_error.hpp"
+
+namespace cfk::control {
+namespace {
+
+/// A row the step misses by more than this (m/s) counts as violated.
+constexpr double kViolated_mps = 1e-6;
+/// Coming closer to the target by less than this (m) is no progress (deadlock detection).
+constexpr double kProgress_m = 0.002;
+/// Nor is anything within this of the target (m): a held pose is not a deadlock.
+constexpr double kAtTarget_m = 0.005;
+
+/// The QP's step replaces the brake only when it violates the rows no more than the brake does,
+/// up to this (m/s) of rounding.
+constexpr double kBrakeTolerance_mps = 1e-9;
+
+constexpr int kSlack = kNumJoints;
+
+/// Speed (m/s) that weighs as much as a sphere at rest when reciprocal agents split the avoidance.
+constexpr double kShareSpeed_mps = 0.05;
+
+/// This arm's share of the avoidance against `o` (ORCA's u/2, weighed by speed): all of it against
+/// what does not avoid; against a reciprocal agent, (|v| + v0) / (|v| + |v_o| + 2 v0). The faster
+/// mover of the pair takes the larger part; two agents computing it from the same speeds take
+/// parts that add up to 1, and one at rest (holding its goal) is not pushed about by one passing.
+double share(double own_speed_mps, const OtherSphere& o) {
+  if (!o.reciprocal) return 1.0;
+  return (own_speed_mps + kShareSpeed_mps) / (own_speed_mps + o.speed_mps + 2.0 * kShareSpeed_mps);
+}
+
+/// A constraint's identity from one cycle to the next: the other sphere and this arm's sphere.
+std::uint32_t row_key(const OtherSphere& o, int sphere) {
+  return (static_cast<std::uint32_t>(o.source) << 30U) | (static_cast<std::uint32_t>(o.arm + 1) << 26U) |
+         (static_cast<std::uint32_t>(o.index) << 8U) | static_cast<std::uint32_t>(sphere);
+}
+
+/// v capped at length `cap`.
+Eigen::Vector3d capped(const Eigen::Vector3d& v, double cap) {
+  const double n = v.norm();
+  return n > cap ? Eigen::Vector3d(v * (cap / n)) : v;
+}
+
+/// The speed at which an error of size e closes: e / T near the goal, sqrt(2 a e) further out (it
+/// can still brake at a), never above the cap, and never more than e in one period.
+double approach_speed(double e, double T, double a, double cap, double dt) {
+  double v = e / T;
+  const double brake = std::sqrt(2.0 * a * e);
+  if (brake < v) v = brake;
+  if (cap < v) v = cap;
+  return v * dt < e ? v : e / dt;
+}
+
+/// One period's share of closing the error e (a vector) at approach_speed.
+Eigen::Vector3d approach(const Eigen::Vector3d& e, double T, double a, double cap, double dt) {
+  const double n = e.norm();
+  return n > 0.0 ? Eigen::Vector3d(e * (approach_speed(n, T, a, cap, dt) * dt / n)) : Eigen::Vector3d::Zero();
+}
+
+}  // namespace
+
+void braking_step_bounds(const ArmModel& model, const Parameters& p, const JointVector& q, const JointVector& qd_last,
+                         JointVector& lower, JointVector& upper) noexcept {
+  step_bounds(model, p, q, qd_last, lower, upper);
+  const double a = p.acceleration_limit_radps2, dt = p.period_s;
+  for (int i = 0; i < kNumJoints; ++i) {
+    // v' with v'^2 + 2 a dt v' <= 2 a (distance to the limit): after this period's step it can still stop.
+    const double to_upper = model.upper_rad(i) - q(i), to_lower = q(i) - model.lower_rad(i);
+    const double v_up = -a * dt + std::sqrt(a * a * dt * dt + 2.0 * a * (to_upper > 0.0 ? to_upper : 0.0));
+    const double v_down = -a * dt + std::sqrt(a * a * dt * dt + 2.0 * a * (to_lower > 0.0 ? to_lower : 0.0));
+    // Never tighter than the acceleration limit allows (braking harder is not possible).
+    if (v_up * dt < upper(i)) upper(i) = v_up * dt > lower(i) ? v_up * dt : lower(i);
+    if (-v_down * dt > lower(i)) lower(i) = -v_down * dt < upper(i) ? -v_down * dt : upper(i);
+  }
+}
+
+namespace {
+
+using JointMatrix = Eigen::Matrix<double, kNumJoints, kNumJoints>;
+
+/// The task of one cycle as a quadratic in the joint step: 1/2 dq^T H dq + g^T dq (the task part
+/// of the objective), and the task's own step dq_ref (damped least squares: what plain IK would
+/// do). `null` projects a joint-space direction onto the task's null space.
+struct TaskTerms {
+  JointMatrix H = JointMatrix::Identity();
+  JointVector g = JointVector::Zero();
+  JointVector dq_ref = JointVector::Zero();
+  Jacobian6 J = Jacobian6::Zero();
+  Twist error = Twist::Zero();  ///< to where the target was (pose aims)
+  Eigen::LLT<JointMatrix> reference;  ///< of J^T W J + reference damping
+  bool has_null = false;
+};
+
+/// The pose aim: the target's own step since the last cycle (feed-forward) and an approach to
+/// where the target was (feedback): the tool follows a moving target without lag and closes an
+/// error (after avoiding) without overshoot, within the caps.
+void pose_task(const CfkParameters& c, const ArmData& data, const Aim& aim, const CfkMemory& memory, double dt, TaskTerms& t) {
+  tool_jacobian(data, t.J);
+  Twist ff = Twist::Zero();
+  Twist fb = pose_error(aim.pose, data.tool);
+  if (memory.has_last_pose) {
+    ff = pose_error(aim.pose, memory.last_pose);
+    fb = pose_error(memory.last_pose, data.tool);
+  }
+  t.error = fb;
+  const double T = c.convergence_time_s;
+  Twist xi;
+  xi.head<3>() = capped(ff.head<3>() + approach(fb.head<3>(), T, c.task_acceleration_mps2, c.task_speed_mps, dt),
+                        c.task_speed_mps * dt);
+  xi.tail<3>() = capped(ff.tail<3>() + approach(fb.tail<3>(), T, c.task_angular_acceleration_radps2, c.task_rate_radps, dt),
+                        c.task_rate_radps * dt);
+  Twist w2;
+  const double wo2 = c.orientation_weight_m * c.orientation_weight_m;
+  w2 << 1.0, 1.0, 1.0, wo2, wo2, wo2;
+  t.H = t.J.transpose() * w2.asDiagonal() * t.J;
+  t.g = -(t.J.transpose() * w2.asDiagonal() * xi);
+  JointMatrix M = t.H;
+  M.diagonal().array() += c.reference_damping;
+  t.reference.compute(M);
+  t.dq_ref = t.reference.solve(-t.g);
+  t.has_null = true;
+}
+
+/// The hold aim: back to where the arm held, joint by joint, braking at half the acceleration limit.
+void hold_task(const CfkParameters& c, const Parameters& p, const JointVector& q, const Aim& aim, double dt, TaskTerms& t) {
+  JointVector xi_q;
+  for (int i = 0; i < kNumJoints; ++i) {
+    const double d = aim.q_hold(i) - q(i);
+    const double step =
+        approach_speed(d > 0.0 ? d : -d, c.convergence_time_s, 0.5 * p.acceleration_limit_radps2, c.hold_rate_radps, dt) * dt;
+    xi_q(i) = d > 0.0 ? step : -step;
+  }
+  t.H.setIdentity();
+  t.g = -xi_q;
+  t.dq_ref = xi_q;
+}
+
+/// Deadlock detection: the tool has not come closer to where its target was for stall_time while
+/// rows bound (the last working set) -> an escape of escape_time. Returns whether it escapes now.
+bool escaping(const CfkParameters& c, double error_m, double dt, CfkMemory& memory) {
+  if (memory.escape_cycles > 0) {
+    --memory.escape_cycles;
+    memory.best_error_m = error_m;
+    return true;
+  }
+  if (error_m < memory.best_error_m - kProgress_m || error_m < kAtTarget_m || memory.num_rows == 0) {
+    memory.best_error_m = error_m;
+    memory.stalled_cycles = 0;
+  } else if (++memory.stalled_cycles * dt >= c.stall_time_s) {
+    memory.escape_cycles = static_cast<int>(c.escape_time_s / dt + 0.5);
+    memory.stalled_cycles = 0;
+  }
+  return false;
+}
+
+}  // namespace
+
+void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const JointVector& q, const JointVector& qd_last,
+              const Aim& aim, CfkMemory& memory, ArmOutput& out) noexcept {
+  const Parameters& p = model.parameters();
+  const CfkParameters& c = p.cfk;
+  const auto ua = static_cast<unsigned>(arm);
+  const double dt = p.period_s;
+  const ArmData& data = cycle.kinematics[ua];
+  ArmDiagnostics& diag = out.diagnostics;
+  diag = ArmDiagnostics{};
+
+  // The task: the tool's target, or (no usable target) where the arm held.
+  TaskTerms task;
+  if (aim.has_pose) {
+    pose_task(c, data, aim, memory, dt, task);
+  } else {
+    hold_task(c, p, q, aim, dt, task);
+  }
+  const bool escape = aim.has_pose && escaping(c, task.error.head<3>().norm(), dt, memory);
+
+  // The objective: the task, close to the task's own step (what deviating to avoid costs), close
+  // to the last step (smoothness), and the rows' common violation (slack) first of all.
+  qp::Problem qp;
+  JointMatrix H = task.H;
+  H.diagonal().array() += c.smoothness_weight + c.deviation_weight;
+  const JointVector dq_last = qd_last * dt;
+  JointVector g = task.g - c.smoothness_weight * dq_last - c.deviation_weight * task.dq_ref;
+  qp.H.setZero();
+  qp.H.topLeftCorner<kNumJoints, kNumJoints>() = H;
+  qp.H(kSlack, kSlack) = c.slack_weight;
+  qp.g(kSlack) = c.slack_linear;
+
+  JointVector lower, upper;
+  braking_step_bounds(model.arm(arm), p, q, qd_last, lower, upper);
+  qp.lower.head<kNumJoints>() = lower;
+  qp.upper.head<kNumJoints>() = upper;
+  qp.lower(kSlack) = 0.0;
+
+  // The rows: ORCA's half-space of every kept neighbour pair through its sphere's Jacobian.
+  Neighbours neighbours;
+  gather_neighbours(model, cycle, arm, c.tau_s, c.margin_m, neighbours);
+  std::array<double, kMaxOrcaConstraints> psi_base{};  // psi - n . v_m: the first-order psi of a step is this + a . dq
+  std::array<std::uint32_t, kMaxOrcaConstraints> keys{};
+  double unavoidable_mps = 0.0;  // what rows no joint of the arm can move ask for
+  JointVector away = JointVector::Zero();  // the joint directions that separate what bound the step last cycle
+  JointVector clear = JointVector::Zero();  // ... that separate the near pairs, weighed by how near
+  int rows = 0;
+  for (int n = 0; n < neighbours.count; ++n) {
+    const Neighbour& nb = neighbours.items[static_cast<unsigned>(n)];
+    const Sphere& s = cycle.arm[ua][static_cast<unsigned>(nb.sphere)];
+    const OtherSphere& o = cycle.others[static_cast<unsigned>(nb.other)];
+    const Eigen::Vector3d v_rel = s.velocity_mps - o.sphere.velocity_mps;
+    VelocityObstacle vo = velocity_obstacle(s.center_m, s.radius_m, o.sphere.center_m, o.sphere.radius_m + c.margin_m, v_rel,
+                                            c.tau_s, dt);
+    if (vo.overlapping) {
+      // Already within the margin: ORCA would leave within one period (metres per period, far
+      // beyond any joint's reach, so the step would only be a wild least violation). Instead
+      // the pair separates at penetration / tau along the line of centres, as the velocity
+      // obstacle's own scale asks outside.
+      const Eigen::Vector3d apart = s.center_m - o.sphere.center_m;
+      const double distance = apart.norm();
+      vo.normal = distance > 0.0 ? Eigen::Vector3d(apart / distance) : Eigen::Vector3d::UnitZ();
+      const double speed = (s.radius_m + o.sphere.radius_m + c.margin_m - distance) / c.tau_s;
+      vo.omega = (speed - vo.normal.dot(v_rel)) * vo.normal;
+    }
+    const HalfSpace h = orca_half_space(vo, s.velocity_mps, share(s.velocity_mps.norm(), o) * c.orca_rate);
+    // n . (J_m dq) / dt, with J_m's column i = axis_i x (o_m - origin_i): n . (a x r) = a . (r x n).
+    const int body = model.arm_sphere(arm, nb.sphere).body;
+    qp::Vector& row = qp.a[static_cast<unsigned>(rows)];
+    row.setZero();
+    for (int i = 0; i <= body; ++i) {
+      const auto ui = static_cast<unsigned>(i);
+      row(i) = data.axis[ui].dot((s.center_m - data.body[ui].p).cross(h.normal)) / dt;
+    }
+    if (!(row.squaredNorm() > 1e-18)) {
+      // A sphere no joint moves (on the first axis): nothing the step does changes this pair. It is
+      // left out of the QP, and counted as a violation when it asks for one.
+      if (h.offset > unavoidable_mps) unavoidable_mps = h.offset;
+      ++diag.unavoidable_rows;
+      continue;
+    }
+    if (nb.clearance_m < c.clearance_distance_m) {
+      clear += ((c.clearance_distance_m - nb.clearance_m) / c.clearance_distance_m) * row.head<kNumJoints>().normalized();
+    }
+    row(kSlack) = 1.0;
+    qp.b[static_cast<unsigned>(rows)] = h.offset;
+    psi_base[static_cast<unsigned>(rows)] = vo.psi - h.normal.dot(s.velocity_mps);
+    keys[static_cast<unsigned>(rows)] = row_key(o, nb.sphere);
+    for (int w = 0; w < memory.num_rows; ++w) {
+      if (memory.rows[static_cast<unsigned>(w)] == keys[static_cast<unsigned>(rows)]) {
+        qp.preferred[static_cast<unsigned>(rows)] = true;
+        away += row.head<kNumJoints>().normalized();
+      }
+    }
+    ++rows;
+  }
+  qp.rows = rows;
+  for (int j = 0; j < 2 * qp::kVariables; ++j) qp.preferred[static_cast<unsigned>(qp::kMaxRows + j)] = memory.bounds[static_cast<unsigned>(j)];
+
+  // The redundancy: the reference step also turns the arm in the task's null space (the tool
+  // stays where it is) away from what is near, at up to clearance_rate (Maciejewski and Klein's
+  // null-space obstacle avoidance), and, escaping a deadlock, away from what bound it at escape_rate.
+  if (task.has_null) {
+    // Scaled by the direction's own length, so a direction the null space barely reaches turns
+    // the arm barely (and the turn fades in and out with it, no jump).
+    auto turn = [&](const JointVector& direction, double rate_radps) {
+      const JointVector null_part = direction - task.reference.solve(task.H * direction);
+      g -= c.deviation_weight * (rate_radps * dt / direction.norm()) * null_part;
+    };
+    const double nearness = clear.norm();
+    if (nearness > 0.0) turn(clear, c.clearance_rate_radps * (nearness < 1.0 ? nearness : 1.0));
+    if (escape && away.squaredNorm() > 0.0) turn(away, c.escape_rate_radps);
+  }
+  qp.g.head<kNumJoints>() = g;
+
+  const qp::Solution sol = qp::solve(qp);
+  diag.qp_status = sol.status;
+  diag.qp_iterations = sol.iterations;
+
+  // How far a step misses the rows (m/s; the slack left out).
+  auto violation = [&](const JointVector& step) {
+    double worst = 0.0;
+    for (int r = 0; r < qp.rows; ++r) {
+      const double miss = qp.b[static_cast<unsigned>(r)] - qp.a[static_cast<unsigned>(r)].head<kNumJoints>().dot(step);
+      if (miss > worst) worst = miss;
+    }
+    return worst;
+  };
+  const JointVector brake = JointVector::Zero().cwiseMax(lower).cwiseMin(upper);
+  JointVector dq = brake;
+  if (sol.status == qp::Status::kOptimal || sol.status == qp::Status::kIterationCap) {
+    const JointVector step = sol.x.head<kNumJoints>().cwiseMax(lower).cwiseMin(upper);
+    const double v_step = violation(step), v_brake = violation(brake);
+    if (v_step <= v_brake + kBrakeTolerance_mps) {
+      dq = step;
+    } else {
+      diag.braked = true;
+    }
+  } else {
+    diag.braked = true;
+  }
+
+  // The working set, remembered by identity for the next cycle's warm start.
+  memory.num_rows = 0;
+  for (int r = 0; r < qp.rows; ++r) {
+    if (sol.in_working_set[static_cast<unsigned>(r)] && memory.num_rows < qp::kVariables) {
+      memory.rows[static_cast<unsigned>(memory.num_rows++)] = keys[static_cast<unsigned>(r)];
+    }
+  }
+  for (int j = 0; j < 2 * qp::kVariables; ++j) memory.bounds[static_cast<unsigned>(j)] = sol.in_working_set[static_cast<unsigned>(qp::kMaxRows + j)];
+
+  // Diagnostics: the rows the step binds or misses, psi to first order, the clearance now.
+  diag.pairs = qp.rows;
+  double psi_min = 1e300;
+  bool binding = false;
+  for (int r = 0; r < qp.rows; ++r) {
+    const qp::Vector& row = qp.a[static_cast<unsigned>(r)];
+    const double n_dot_v = row.head<kNumJoints>().dot(dq);
+    if (qp.b[static_cast<unsigned>(r)] - n_dot_v > kViolated_mps) ++diag.violations;
+    if (sol.multiplier[static_cast<unsigned>(r)] > 0.0) {
+      ++diag.active_rows;
+      binding = true;
+    }
+    const double psi = psi_base[static_cast<unsigned>(r)] + n_dot_v;
+    if (psi < psi_min) psi_min = psi;
+  }
+  diag.psi_min_mps = qp.rows > 0 ? psi_min : 0.0;
+  const double v_dq = violation(dq);
+  diag.violation_mps = v_dq > unavoidable_mps ? v_dq : unavoidable_mps;
+  diag.clearance_m = neighbours.clearance_min_m;
+  if (neighbours.nearest_other >= 0) {
+    const OtherSphere& o = cycle.others[static_cast<unsigned>(neighbours.nearest_other)];
+    diag.nearest_source = o.source;
+    diag.nearest_index = o.source == SphereSource::kArm ? o.arm : o.index;
+  }
+  if (aim.has_pose) {
+    diag.tracking_error = pose_error_max_component(aim.pose, pose_error(aim.pose, data.tool) - task.J * dq);
+  } else {
+    diag.tracking_error = (aim.q_hold - q - dq).cwiseAbs().maxCoeff();
+  }
+  diag.escaping = escape;
+
+  memory.has_last_pose = aim.has_pose;
+  if (aim.has_pose) memory.last_pose = aim.pose;
+  out.q_cmd_rad = q + dq;
+  out.qd_cmd_radps = dq / dt;
+  if (diag.violation_mps > kViolated_mps) {
+    out.status = ArmStatus::kUnsafe;
+  } else if (!aim.has_pose) {
+    out.status = ArmStatus::kHolding;
+  } else {
+    out.status = binding || diag.braked ? ArmStatus::kAvoiding : ArmStatus::kTracking;
+  }
+}
+
+}  // namespace cfk::control

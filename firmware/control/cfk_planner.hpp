@@ -1,0 +1,62 @@
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "control/cell_model.hpp"
+#include "control/neighbours.hpp"
+#include "control/types.hpp"
+#include "qp/dual_qp.hpp"
+
+namespace cfk::control {
+
+/// What an arm of the cfk planner aims at this cycle: its tool target, or (no usable target) the
+/// joints where it began to hold.
+struct Aim {
+  bool has_pose = false;
+  Pose pose{};                               ///< world frame
+  JointVector q_hold = JointVector::Zero();  ///< when !has_pose
+};
+
+/// What the cfk planner keeps of an arm from one cycle to the next: the QP's last working set,
+/// by the identity of each constraint (which sphere pair, which bound), for the warm start.
+struct CfkMemory {
+  std::array<std::uint32_t, qp::kVariables> rows{};
+  int num_rows = 0;
+  std::array<bool, 2 * qp::kVariables> bounds{};
+  bool has_last_pose = false;  ///< the last cycle's target (for the target's own motion, the feed-forward)
+  Pose last_pose{};
+  // Deadlock (CfkParameters::stall_time_s): the closest the tool has come to where its target was,
+  // how long since it last came closer while rows bound, and how long the escape still runs.
+  double best_error_m = 0.0;
+  int stalled_cycles = 0;
+  int escape_cycles = 0;
+};
+
+/// The cfk planner (DESIGN §2, "beyond the paper") for one arm: one convex QP over the joint step
+/// dq (and one slack s >= 0),
+///
+///   minimise   1/2 |W (J dq - xi)|^2 + 1/2 w_a |dq - dq_last|^2 + 1/2 w_d |dq|^2 + 1/2 rho s^2 + rho_1 s
+///   subject to the step box (position, velocity, acceleration limits, and braking before a limit),
+///              (n_k^T J_k / dt) dq + s >= n_k . (v_k + share_k omega_k)   for every kept neighbour k,
+///
+/// where xi is the pose error to the target capped at task_speed / task_rate per period (an arm
+/// without a usable target: W J is the identity and xi the way back to where it held, at
+/// hold_rate), W weighs orientation by orientation_weight, and each row is ORCA's half-space of
+/// one sphere pair (velocity obstacle over tau with the margin, omega to its boundary, the arm's
+/// share: 1/2 against another arm of this controller or a reciprocal peer, 1 otherwise) through
+/// the sphere's position Jacobian. The slack is the rows' common violation; rho >> the other
+/// weights and rho_1 > 0 make the QP minimise it first and keep it exactly 0 while the rows can
+/// hold. The step is sent only when it violates the rows no more than the hardest brake the box
+/// allows; otherwise the brake is sent. `q`: the measured joints (clamped), `qd_last`: the last
+/// commanded velocity. Work: one neighbour pass, at most kMaxOrcaConstraints velocity obstacles
+/// and rows, one QP of at most qp::kMaxIterations working-set changes.
+void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const JointVector& q, const JointVector& qd_last,
+              const Aim& aim, CfkMemory& memory, ArmOutput& out) noexcept;
+
+/// The cfk planner's step box: step_bounds() and, per joint, no faster toward a position limit than
+/// lets it stop there at the acceleration limit.
+void braking_step_bounds(const ArmModel& model, const Parameters& p, const JointVector& q, const JointVector& qd_last,
+                         JointVector& lower, JointVector& upper) noexcept;
+
+}  // namespace cfk::control

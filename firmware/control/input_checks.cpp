@@ -1,0 +1,45 @@
+#include "control/input_checks.hpp"
+
+#include <cmath>
+
+namespace cfk::control {
+namespace {
+
+/// A target this much beyond the arm's reach (m) is refused as out of the workspace.
+constexpr double kReachMargin_m = 0.01;
+
+}  // namespace
+
+InputFault sphere_fault(const Eigen::Vector3d& center, double radius, const Eigen::Vector3d& velocity) noexcept {
+  if (!center.allFinite() || !velocity.allFinite() || !std::isfinite(radius)) return InputFault::kObstacleNonFinite;
+  if (!(radius > 0.0 && radius <= kMaxObstacleRadius_m)) return InputFault::kObstacleRadius;
+  if (velocity.norm() > kMaxObstacleSpeed_mps) return InputFault::kObstacleSpeed;
+  return InputFault::kNone;
+}
+
+InputFault world_fault(const Inputs& inputs) noexcept {
+  if (inputs.num_obstacles < 0 || inputs.num_obstacles > kMaxObstacles) return InputFault::kBadObstacleCount;
+  for (int o = 0; o < inputs.num_obstacles; ++o) {
+    const Obstacle& ob = inputs.obstacles[static_cast<unsigned>(o)];
+    const InputFault f = sphere_fault(ob.center_m, ob.radius_m, ob.velocity_mps);
+    if (f != InputFault::kNone) return f;
+  }
+  if (inputs.num_peer_spheres < 0 || inputs.num_peer_spheres > kMaxPeerSpheres) return InputFault::kBadPeerSphere;
+  for (int k = 0; k < inputs.num_peer_spheres; ++k) {
+    const PeerSphere& ps = inputs.peer_spheres[static_cast<unsigned>(k)];
+    if (sphere_fault(ps.center_m, ps.radius_m, ps.velocity_mps) != InputFault::kNone) return InputFault::kBadPeerSphere;
+  }
+  return InputFault::kNone;
+}
+
+InputFault target_fault(const CellModel& model, int arm, const ik::Target& target) noexcept {
+  if (!ik::valid_target(target)) return InputFault::kBadTarget;
+  if ((target.position_m - model.shoulder(arm)).norm() > model.reach(arm) + kReachMargin_m) return InputFault::kTargetOutOfReach;
+  for (int s = 0; s < model.num_statics(); ++s) {
+    const WorldSphere& w = model.static_sphere(s);
+    if ((target.position_m - w.center_m).norm() < w.radius_m) return InputFault::kTargetInStaticBody;
+  }
+  return InputFault::kNone;
+}
+
+}  // namespace cfk::control
