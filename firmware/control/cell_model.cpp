@@ -20,7 +20,7 @@ bool finite(const CfkParameters& c) {
          std::isfinite(c.stall_time_s) && c.stall_time_s > 0.0 && std::isfinite(c.escape_rate_radps) && c.escape_rate_radps >= 0.0 &&
          std::isfinite(c.clearance_distance_m) && c.clearance_distance_m > 0.0 && std::isfinite(c.clearance_rate_radps) &&
          c.clearance_rate_radps >= 0.0 &&
-         std::isfinite(c.escape_time_s) && c.escape_time_s >= 0.0 && std::isfinite(c.hold_rate_radps) && c.hold_rate_radps > 0.0;
+         std::isfinite(c.escape_time_s) && c.escape_time_s >= 0.0;
 }
 
 bool finite(const Parameters& p) {

@@ -26,18 +26,6 @@ constexpr double kBrakeTolerance_mps = 1e-9;
 
 constexpr int kSlack = kNumJoints;
 
-/// Speed (m/s) that weighs as much as a sphere at rest when reciprocal agents split the avoidance.
-constexpr double kShareSpeed_mps = 0.05;
-
-/// This arm's share of the avoidance against `o` (ORCA's u/2, weighed by speed): all of it against
-/// what does not avoid; against a reciprocal agent, (|v| + v0) / (|v| + |v_o| + 2 v0). The faster
-/// mover of the pair takes the larger part; two agents computing it from the same speeds take
-/// parts that add up to 1, and one at rest (holding its goal) is not pushed about by one passing.
-double share(double own_speed_mps, const OtherSphere& o) {
-  if (!o.reciprocal) return 1.0;
-  return (own_speed_mps + kShareSpeed_mps) / (own_speed_mps + o.speed_mps + 2.0 * kShareSpeed_mps);
-}
-
 /// A constraint's identity from one cycle to the next: the other sphere and this arm's sphere.
 std::uint32_t row_key(const OtherSphere& o, int sphere) {
   return (static_cast<std::uint32_t>(o.source) << 30U) | (static_cast<std::uint32_t>(o.arm + 1) << 26U) |
@@ -68,6 +56,10 @@ Eigen::Vector3d approach(const Eigen::Vector3d& e, double T, double a, double ca
 
 }  // namespace
 
+double reciprocal_share(double own_speed_mps, double other_speed_mps) noexcept {
+  return (own_speed_mps + kShareSpeed_mps) / (own_speed_mps + other_speed_mps + 2.0 * kShareSpeed_mps);
+}
+
 void braking_step_bounds(const ArmModel& model, const Parameters& p, const JointVector& q, const JointVector& qd_last,
                          JointVector& lower, JointVector& upper) noexcept {
   step_bounds(model, p, q, qd_last, lower, upper);
@@ -88,22 +80,35 @@ namespace {
 using JointMatrix = Eigen::Matrix<double, kNumJoints, kNumJoints>;
 
 /// The task of one cycle as a quadratic in the joint step: 1/2 dq^T H dq + g^T dq (the task part
-/// of the objective), and the task's own step dq_ref (damped least squares: what plain IK would
-/// do). `null` projects a joint-space direction onto the task's null space.
+/// of the objective), the task's own step, the factor of H + reference damping (d - M^-1 H d is
+/// d's part in the task's null space), and whether there is a null space to use.
 struct TaskTerms {
   JointMatrix H = JointMatrix::Identity();
   JointVector g = JointVector::Zero();
-  JointVector dq_ref = JointVector::Zero();
+  JointVector dq_ref = JointVector::Zero();  ///< the task's own step: damped least squares, what plain IK would do
   Jacobian6 J = Jacobian6::Zero();
+  bool has_null = true;
   Twist error = Twist::Zero();  ///< to where the target was (pose aims)
   Eigen::LLT<JointMatrix> reference;  ///< of J^T W J + reference damping
-  bool has_null = false;
 };
+
+/// The step asked for may change by this many times the approach's acceleration per period: more
+/// than the braking profile needs, so the tool, a little behind what is asked, still brakes in time.
+constexpr double kRampHeadroom = 2.0;
+
+/// v capped to differ from `from` by at most `change`.
+Eigen::Vector3d within_change(const Eigen::Vector3d& v, const Eigen::Vector3d& from, double change) {
+  return from + capped(v - from, change);
+}
 
 /// The pose aim: the target's own step since the last cycle (feed-forward) and an approach to
 /// where the target was (feedback): the tool follows a moving target without lag and closes an
-/// error (after avoiding) without overshoot, within the caps.
-void pose_task(const CfkParameters& c, const ArmData& data, const Aim& aim, const CfkMemory& memory, double dt, TaskTerms& t) {
+/// error (after avoiding) without overshoot, within the caps; and the step asked for differs from
+/// the last one asked for by no more than twice the approach's acceleration, so a target that
+/// jumps is approached along the way, not asked for in one period (which the joints' acceleration
+/// limits would cut off joint by joint, sending the tool askew). (Measured from what was asked,
+/// not from what the tool did: after yielding, the task does not carry the yield on.)
+void pose_task(const CfkParameters& c, const ArmData& data, const Aim& aim, CfkMemory& memory, double dt, TaskTerms& t) {
   tool_jacobian(data, t.J);
   Twist ff = Twist::Zero();
   Twist fb = pose_error(aim.pose, data.tool);
@@ -113,11 +118,14 @@ void pose_task(const CfkParameters& c, const ArmData& data, const Aim& aim, cons
   }
   t.error = fb;
   const double T = c.convergence_time_s;
+  const Twist last = memory.last_step;
   Twist xi;
-  xi.head<3>() = capped(ff.head<3>() + approach(fb.head<3>(), T, c.task_acceleration_mps2, c.task_speed_mps, dt),
-                        c.task_speed_mps * dt);
-  xi.tail<3>() = capped(ff.tail<3>() + approach(fb.tail<3>(), T, c.task_angular_acceleration_radps2, c.task_rate_radps, dt),
-                        c.task_rate_radps * dt);
+  xi.head<3>() = within_change(capped(ff.head<3>() + approach(fb.head<3>(), T, c.task_acceleration_mps2, c.task_speed_mps, dt),
+                                      c.task_speed_mps * dt),
+                               last.head<3>(), kRampHeadroom * c.task_acceleration_mps2 * dt * dt);
+  xi.tail<3>() = within_change(capped(ff.tail<3>() + approach(fb.tail<3>(), T, c.task_angular_acceleration_radps2, c.task_rate_radps, dt),
+                                      c.task_rate_radps * dt),
+                               last.tail<3>(), kRampHeadroom * c.task_angular_acceleration_radps2 * dt * dt);
   Twist w2;
   const double wo2 = c.orientation_weight_m * c.orientation_weight_m;
   w2 << 1.0, 1.0, 1.0, wo2, wo2, wo2;
@@ -127,21 +135,15 @@ void pose_task(const CfkParameters& c, const ArmData& data, const Aim& aim, cons
   M.diagonal().array() += c.reference_damping;
   t.reference.compute(M);
   t.dq_ref = t.reference.solve(-t.g);
-  t.has_null = true;
+  memory.last_step = xi;
 }
 
-/// The hold aim: back to where the arm held, joint by joint, braking at half the acceleration limit.
-void hold_task(const CfkParameters& c, const Parameters& p, const JointVector& q, const Aim& aim, double dt, TaskTerms& t) {
-  JointVector xi_q;
-  for (int i = 0; i < kNumJoints; ++i) {
-    const double d = aim.q_hold(i) - q(i);
-    const double step =
-        approach_speed(d > 0.0 ? d : -d, c.convergence_time_s, 0.5 * p.acceleration_limit_radps2, c.hold_rate_radps, dt) * dt;
-    xi_q(i) = d > 0.0 ? step : -step;
-  }
+/// Coming to a stop: every joint's velocity to zero (H = I, g = 0), no null space to use.
+void stop_task(TaskTerms& t) {
   t.H.setIdentity();
-  t.g = -xi_q;
-  t.dq_ref = xi_q;
+  t.g.setZero();
+  t.dq_ref.setZero();
+  t.has_null = false;
 }
 
 /// Deadlock detection: the tool has not come closer to where its target was for stall_time while
@@ -176,27 +178,29 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
 
   // The task: the tool's target, or (no usable target) where the arm held.
   TaskTerms task;
-  if (aim.has_pose) {
-    pose_task(c, data, aim, memory, dt, task);
+  if (aim.stopping) {
+    stop_task(task);
+    memory.last_step.setZero();
   } else {
-    hold_task(c, p, q, aim, dt, task);
+    pose_task(c, data, aim, memory, dt, task);
   }
-  const bool escape = aim.has_pose && escaping(c, task.error.head<3>().norm(), dt, memory);
+  const bool escape = !aim.stopping && escaping(c, task.error.head<3>().norm(), dt, memory);
+
+  JointVector lower, upper;
+  braking_step_bounds(model.arm(arm), p, q, qd_last, lower, upper);
+  const JointVector dq_last = qd_last * dt;
 
   // The objective: the task, close to the task's own step (what deviating to avoid costs), close
   // to the last step (smoothness), and the rows' common violation (slack) first of all.
   qp::Problem qp;
   JointMatrix H = task.H;
   H.diagonal().array() += c.smoothness_weight + c.deviation_weight;
-  const JointVector dq_last = qd_last * dt;
   JointVector g = task.g - c.smoothness_weight * dq_last - c.deviation_weight * task.dq_ref;
   qp.H.setZero();
   qp.H.topLeftCorner<kNumJoints, kNumJoints>() = H;
   qp.H(kSlack, kSlack) = c.slack_weight;
   qp.g(kSlack) = c.slack_linear;
 
-  JointVector lower, upper;
-  braking_step_bounds(model.arm(arm), p, q, qd_last, lower, upper);
   qp.lower.head<kNumJoints>() = lower;
   qp.upper.head<kNumJoints>() = upper;
   qp.lower(kSlack) = 0.0;
@@ -228,7 +232,7 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
       const double speed = (s.radius_m + o.sphere.radius_m + c.margin_m - distance) / c.tau_s;
       vo.omega = (speed - vo.normal.dot(v_rel)) * vo.normal;
     }
-    const HalfSpace h = orca_half_space(vo, s.velocity_mps, share(s.velocity_mps.norm(), o) * c.orca_rate);
+    const HalfSpace h = orca_half_space(vo, s.velocity_mps, (o.reciprocal ? reciprocal_share(s.velocity_mps.norm(), o.speed_mps) : 1.0) * c.orca_rate);
     // n . (J_m dq) / dt, with J_m's column i = axis_i x (o_m - origin_i): n . (a x r) = a . (r x n).
     const int body = model.arm_sphere(arm, nb.sphere).body;
     qp::Vector& row = qp.a[static_cast<unsigned>(rows)];
@@ -338,20 +342,16 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
     diag.nearest_source = o.source;
     diag.nearest_index = o.source == SphereSource::kArm ? o.arm : o.index;
   }
-  if (aim.has_pose) {
-    diag.tracking_error = pose_error_max_component(aim.pose, pose_error(aim.pose, data.tool) - task.J * dq);
-  } else {
-    diag.tracking_error = (aim.q_hold - q - dq).cwiseAbs().maxCoeff();
-  }
+  diag.tracking_error = aim.stopping ? 0.0 : pose_error_max_component(aim.pose, pose_error(aim.pose, data.tool) - task.J * dq);
   diag.escaping = escape;
 
-  memory.has_last_pose = aim.has_pose;
-  if (aim.has_pose) memory.last_pose = aim.pose;
+  memory.has_last_pose = !aim.stopping;
+  memory.last_pose = aim.pose;
   out.q_cmd_rad = q + dq;
   out.qd_cmd_radps = dq / dt;
   if (diag.violation_mps > kViolated_mps) {
     out.status = ArmStatus::kUnsafe;
-  } else if (!aim.has_pose) {
+  } else if (aim.holding) {
     out.status = ArmStatus::kHolding;
   } else {
     out.status = binding || diag.braked ? ArmStatus::kAvoiding : ArmStatus::kTracking;

@@ -6,16 +6,18 @@
 #include "control/cell_model.hpp"
 #include "control/neighbours.hpp"
 #include "control/types.hpp"
+#include "ik/pose_error.hpp"
 #include "qp/dual_qp.hpp"
 
 namespace cfk::control {
 
-/// What an arm of the cfk planner aims at this cycle: its tool target, or (no usable target) the
-/// joints where it began to hold.
+/// What an arm of the cfk planner aims at this cycle: its tool target; or, with no usable target,
+/// first to stop (each joint's velocity to zero, still yielding), then the tool pose where it
+/// came to rest: it holds that pose, yields, and returns to it.
 struct Aim {
-  bool has_pose = false;
-  Pose pose{};                               ///< world frame
-  JointVector q_hold = JointVector::Zero();  ///< when !has_pose
+  Pose pose{};            ///< world frame
+  bool holding = false;   ///< no usable target (status kHolding)
+  bool stopping = false;  ///< holding, and not yet at rest: the pose is not used
 };
 
 /// What the cfk planner keeps of an arm from one cycle to the next: the QP's last working set,
@@ -26,6 +28,7 @@ struct CfkMemory {
   std::array<bool, 2 * qp::kVariables> bounds{};
   bool has_last_pose = false;  ///< the last cycle's target (for the target's own motion, the feed-forward)
   Pose last_pose{};
+  Twist last_step = Twist::Zero();  ///< the tool step the task asked for last cycle
   // Deadlock (CfkParameters::stall_time_s): the closest the tool has come to where its target was,
   // how long since it last came closer while rows bound, and how long the escape still runs.
   double best_error_m = 0.0;
@@ -41,8 +44,8 @@ struct CfkMemory {
 ///              (n_k^T J_k / dt) dq + s >= n_k . (v_k + share_k omega_k)   for every kept neighbour k,
 ///
 /// where xi is the pose error to the target capped at task_speed / task_rate per period (an arm
-/// without a usable target: W J is the identity and xi the way back to where it held, at
-/// hold_rate), W weighs orientation by orientation_weight, and each row is ORCA's half-space of
+/// without a usable target aims at the pose where it came to rest), W weighs orientation by
+/// orientation_weight, and each row is ORCA's half-space of
 /// one sphere pair (velocity obstacle over tau with the margin, omega to its boundary, the arm's
 /// share: 1/2 against another arm of this controller or a reciprocal peer, 1 otherwise) through
 /// the sphere's position Jacobian. The slack is the rows' common violation; rho >> the other
@@ -53,6 +56,16 @@ struct CfkMemory {
 /// and rows, one QP of at most qp::kMaxIterations working-set changes.
 void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const JointVector& q, const JointVector& qd_last,
               const Aim& aim, CfkMemory& memory, ArmOutput& out) noexcept;
+
+/// Speed (m/s) that weighs as much as a sphere at rest when reciprocal agents split the avoidance.
+inline constexpr double kShareSpeed_mps = 0.05;
+
+/// This arm's share of the avoidance against a reciprocal agent (another arm of this controller,
+/// a fresh peer; against anything else it takes all of it): ORCA's u/2, weighed by speed,
+/// (|v| + v0) / (|v| + |v_o| + 2 v0). The faster mover of the pair takes the larger part; two
+/// agents computing it from the same speeds take parts that add up to 1, and one at rest (holding
+/// its goal) is not pushed about by one passing.
+[[nodiscard]] double reciprocal_share(double own_speed_mps, double other_speed_mps) noexcept;
 
 /// The cfk planner's step box: step_bounds() and, per joint, no faster toward a position limit than
 /// lets it stop there at the acceleration limit.

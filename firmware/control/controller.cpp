@@ -119,15 +119,18 @@ void Controller::step(const Inputs& inputs, Outputs& outputs) noexcept {
       // still yields to what comes at it and returns there.
       Aim aim;
       if (in.has_target && target == InputFault::kNone) {
-        aim.has_pose = true;
         aim.pose = Pose{in.target.orientation.toRotationMatrix(), in.target.position_m};
         holding_[ua] = false;
       } else {
-        // Where it holds is where it comes to rest: until then the reference is wherever it is
-        // (a stop, not a way back); from then on it returns there after yielding.
-        if (!holding_[ua]) hold_q_[ua] = q;
-        holding_[ua] = last_qd_[ua].cwiseAbs().maxCoeff() < kAtRest_radps;
-        aim.q_hold = hold_q_[ua];
+        // Where it holds is where it comes to rest: until then it stops (not a way back); from
+        // then on it holds that tool pose and returns there after yielding.
+        if (!holding_[ua]) {
+          hold_pose_[ua] = spheres_.kinematics[ua].tool;
+          holding_[ua] = last_qd_[ua].cwiseAbs().maxCoeff() < kAtRest_radps;
+        }
+        aim.pose = hold_pose_[ua];
+        aim.holding = true;
+        aim.stopping = !holding_[ua];
       }
       plan_cfk(model_, spheres_, a, q, last_qd_[ua], aim, memory_[ua], out);
       if (target != InputFault::kNone) {

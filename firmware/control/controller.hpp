@@ -107,8 +107,8 @@ class Controller {
   std::array<JointVector, kMaxArms> last_qd_{};
   std::array<JointVector, kMaxArms> last_q_cmd_{};
   std::array<bool, kMaxArms> last_q_cmd_valid_{};
-  std::array<bool, kMaxArms> holding_{};           ///< the cfk planner: no usable target, at rest at hold_q_ since
-  std::array<JointVector, kMaxArms> hold_q_{};
+  std::array<bool, kMaxArms> holding_{};           ///< the cfk planner: no usable target, and hold_pose_ is where it came to rest
+  std::array<Pose, kMaxArms> hold_pose_{};
   std::array<CfkMemory, kMaxArms> memory_{};
 };
 

@@ -47,7 +47,6 @@ struct CfkParameters {
   double task_acceleration_mps2 = 2.0;  ///< a of the tool's approach
   double task_rate_radps = 2.0;      ///< cap of its orientation's approach
   double task_angular_acceleration_radps2 = 4.0;  ///< a of its orientation's approach
-  double hold_rate_radps = 0.5;      ///< cap of an arm's joint speed back to where it held (no usable target)
   /// Deadlock: when the tool has not come closer to its target for stall_time while collision rows
   /// bind, the arm turns in its null space (the tool stays) away from what binds it, at
   /// escape_rate for escape_time, and tries again from the new posture.

@@ -153,16 +153,25 @@ Solution solve(const Problem& p) noexcept {
     return out;
   }
   WorkingSet w;
-  // J = L^-T, so that J J^T = H^-1.
-  Matrix L_inv = Matrix::Identity();
-  llt.matrixL().solveInPlace(L_inv);
-  w.J = L_inv.transpose();
+  // J = L^-T, so that J J^T = H^-1 (L^-1 by forward substitution, column by column: Eigen's
+  // matrix-valued triangular solve would bring its blocking allocator along).
+  const Matrix& L = llt.matrixLLT();  // lower triangle
   for (int i = 0; i < kVariables; ++i) {
-    if (!(std::abs(llt.matrixLLT()(i, i)) > 0.0)) {
+    if (!(L(i, i) > 0.0)) {
       out.status = Status::kNotConvex;
       return out;
     }
   }
+  Matrix L_inv = Matrix::Zero();
+  for (int j = 0; j < kVariables; ++j) {
+    L_inv(j, j) = 1.0 / L(j, j);
+    for (int i = j + 1; i < kVariables; ++i) {
+      double sum = 0.0;
+      for (int k = j; k < i; ++k) sum += L(i, k) * L_inv(k, j);
+      L_inv(i, j) = -sum / L(i, i);
+    }
+  }
+  w.J = L_inv.transpose();
   // The unconstrained minimum.
   Vector x = -(w.J * (w.J.transpose() * p.g));
 

@@ -192,7 +192,7 @@ void parse_planner(const Field& pl, Scenario& s) {
     // The cfk planner's own parameters (control::CfkParameters); the others above are the paper planner's.
     const Field cf = pl.at("cfk");
     cf.keys({"tau", "margin", "orca_rate", "orientation_weight", "smoothness", "deviation", "reference_damping", "slack_weight", "slack_linear", "convergence_time", "task_speed",
-             "task_acceleration", "task_rate", "task_angular_acceleration", "hold_rate", "stall_time",
+             "task_acceleration", "task_rate", "task_angular_acceleration", "stall_time",
              "escape_rate", "escape_time", "clearance_distance", "clearance_rate"});
     control::CfkParameters& c = p.cfk;
     if (cf.has("tau")) c.tau_s = cf.at("tau").positive();
@@ -212,7 +212,6 @@ void parse_planner(const Field& pl, Scenario& s) {
     if (cf.has("task_acceleration")) c.task_acceleration_mps2 = cf.at("task_acceleration").positive();
     if (cf.has("task_angular_acceleration")) c.task_angular_acceleration_radps2 = cf.at("task_angular_acceleration").positive();
     if (cf.has("task_rate")) c.task_rate_radps = cf.at("task_rate").positive();
-    if (cf.has("hold_rate")) c.hold_rate_radps = cf.at("hold_rate").positive();
     if (cf.has("stall_time")) c.stall_time_s = cf.at("stall_time").positive();
     if (cf.has("escape_rate")) c.escape_rate_radps = cf.at("escape_rate").non_negative();
     if (cf.has("clearance_distance")) c.clearance_distance_m = cf.at("clearance_distance").positive();

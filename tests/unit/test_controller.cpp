@@ -11,34 +11,16 @@
 #include <gtest/gtest.h>
 
 #include "control/controller.hpp"
+#include "support/controller_fixtures.hpp"
 #include "support/fixtures.hpp"
 
 namespace cfk::control {
 namespace {
 
-constexpr double kDt = 0.01;
-
-JointVector neutral() {
-  JointVector q;
-  q << 0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0;
-  return q;
-}
-
-ik::Target target_of(const ArmModel& model, const JointVector& q) {
-  ArmData data;
-  forward_kinematics(model, data, q);
-  return ik::Target{data.tool.p, Eigen::Quaterniond(data.tool.R).normalized()};
-}
-
-control::Setup one_baxter(Planner planner, SphereModel spheres = SphereModel::kTight) {
-  control::Setup s;
-  s.num_robots = 1;
-  s.robot_base[0] = Pose{};
-  s.parameters.planner = planner;
-  s.parameters.spheres = spheres;
-  s.parameters.period_s = kDt;
-  return s;
-}
+constexpr double kDt = test::kPeriod_s;
+using test::neutral;
+using test::one_baxter;
+using test::target_of;
 
 struct CrossingResult {
   int overlaps = 0;          ///< cycles with an arm sphere overlapping the obstacle

@@ -1,0 +1,307 @@
+// The cfk planner's own behaviour against an ideal kinematic plant (q <- q_cmd each period): an arm
+// without a usable target holds and still yields, comes to rest where it stops, approaches a
+// target without overshoot; the neighbour pass keeps the most critical pairs; reciprocal shares
+// add up; what no joint can move is counted; a deadlock is escaped; the work stays bounded.
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "control/controller.hpp"
+#include "ik/pose_error.hpp"
+#include "math/random.hpp"
+#include "support/controller_fixtures.hpp"
+
+namespace cfk::control {
+namespace {
+
+constexpr double kDt = test::kPeriod_s;
+using test::neutral;
+using test::one_baxter;
+using test::target_of;
+
+/// Steps the controller against an ideal plant and records what the tests look at.
+struct Plant {
+  std::unique_ptr<Controller> c = std::make_unique<Controller>();
+  Inputs in{};
+  Outputs out{};
+  explicit Plant(const Setup& setup) {
+    EXPECT_EQ(c->configure(setup), SetupStatus::kOk);
+    for (int a = 0; a < c->num_arms(); ++a) in.arms[static_cast<unsigned>(a)].q_rad = neutral();
+  }
+  void step() {
+    c->step(in, out);
+    for (int a = 0; a < c->num_arms(); ++a) {
+      in.arms[static_cast<unsigned>(a)].q_rad = out.arms[static_cast<unsigned>(a)].q_cmd_rad;
+      in.arms[static_cast<unsigned>(a)].qd_radps = out.arms[static_cast<unsigned>(a)].qd_cmd_radps;
+    }
+  }
+  /// Smallest gap (m) between `arm`'s spheres and a sphere at `center` of `radius`.
+  double gap(int arm, const Eigen::Vector3d& center, double radius) const {
+    WorldSphere s[kMaxSpheresPerArm];
+    const int n = c->arm_spheres(arm, in.arms[static_cast<unsigned>(arm)].q_rad, s);
+    double g = 1e9;
+    for (int m = 0; m < n; ++m) g = std::min(g, (s[m].center_m - center).norm() - s[m].radius_m - radius);
+    return g;
+  }
+  Eigen::Vector3d tool(int arm) const {
+    ArmData d;
+    forward_kinematics(c->arm_model(arm), d, in.arms[static_cast<unsigned>(arm)].q_rad);
+    return d.tool.p;
+  }
+};
+
+/// An obstacle dropped through the right arm's elbow from above, on down and away.
+struct Thrown {
+  Eigen::Vector3d start, velocity;
+  double radius = 0.08;
+  Eigen::Vector3d at(int k) const { return start + velocity * (k * kDt); }
+};
+
+Thrown at_the_elbow(const Plant& p, double speed_mps) {
+  ArmData d;
+  forward_kinematics(p.c->arm_model(1), d, p.in.arms[1].q_rad);
+  return Thrown{d.body[3].p + Eigen::Vector3d(0.0, 0.0, 0.7), Eigen::Vector3d(0.0, 0.0, -speed_mps)};
+}
+
+/// Runs a held right arm (no usable target) while `o` passes; returns the smallest gap and the
+/// largest tool excursion, and leaves the plant 3 s after the obstacle has gone.
+void pass_by(Plant& p, const Thrown& o, double& min_gap, double& max_excursion, int cycles) {
+  const Eigen::Vector3d held = p.tool(1);
+  min_gap = 1e9;
+  max_excursion = 0.0;
+  for (int k = 0; k < cycles; ++k) {
+    p.in.num_obstacles = 1;
+    p.in.obstacles[0] = Obstacle{o.at(k), o.radius, o.velocity};
+    p.step();
+    min_gap = std::min(min_gap, p.gap(1, o.at(k + 1), o.radius));
+    max_excursion = std::max(max_excursion, (p.tool(1) - held).norm());
+  }
+}
+
+TEST(CfkPlanner, AnArmWithoutATargetHoldsYieldsAndReturns) {
+  Plant p(one_baxter(Planner::kCfk));
+  p.in.arms[1].q_rad(0) = -0.3;
+  const Eigen::Vector3d held = p.tool(1);
+  const Thrown o = at_the_elbow(p, 0.3);
+  double min_gap = 0.0, excursion = 0.0;
+  pass_by(p, o, min_gap, excursion, 800);  // 2.3 s to reach the elbow, then well past it
+  std::printf("held arm: smallest gap %.3f m, largest excursion %.3f m, back within %.4f m\n", min_gap, excursion,
+              (p.tool(1) - held).norm());
+  EXPECT_GT(min_gap, 0.0) << "the held arm yields";
+  EXPECT_GT(excursion, 0.05) << "it had to move: the obstacle goes through where it held";
+  EXPECT_LT((p.tool(1) - held).norm(), 0.01) << "and it returns once the obstacle has gone";
+  EXPECT_EQ(p.out.arms[1].status, ArmStatus::kHolding);
+}
+
+TEST(CfkPlanner, AnArmWhoseTargetIsRefusedHoldsYieldsAndSaysWhy) {
+  Plant p(one_baxter(Planner::kCfk));
+  p.in.arms[1].q_rad(0) = -0.3;
+  p.in.arms[1].has_target = true;
+  p.in.arms[1].target = ik::Target{Eigen::Vector3d(3.0, -3.0, 0.3), Eigen::Quaterniond::Identity()};  // out of reach
+  const Eigen::Vector3d held = p.tool(1);
+  double min_gap = 0.0, excursion = 0.0;
+  pass_by(p, at_the_elbow(p, 0.3), min_gap, excursion, 800);
+  EXPECT_GT(min_gap, 0.0);
+  EXPECT_GT(excursion, 0.05);
+  EXPECT_LT((p.tool(1) - held).norm(), 0.01);
+  EXPECT_EQ(p.out.arms[1].status, ArmStatus::kInvalidInput);
+  EXPECT_EQ(p.out.arms[1].diagnostics.input_fault, InputFault::kTargetOutOfReach);
+}
+
+TEST(CfkPlanner, AnArmThatLosesItsTargetComesToRestWhereItStops) {
+  Plant p(one_baxter(Planner::kCfk));
+  JointVector far = neutral();
+  far(0) = 0.8;
+  far(3) = 1.2;
+  p.in.arms[1].has_target = true;
+  p.in.arms[1].target = target_of(p.c->arm_model(1), far);
+  for (int k = 0; k < 40; ++k) p.step();  // under way
+  ASSERT_GT(p.out.arms[1].qd_cmd_radps.cwiseAbs().maxCoeff(), 0.3);
+  p.in.arms[1].has_target = false;
+  const JointVector direction = p.out.arms[1].qd_cmd_radps;
+  JointVector q_stop = p.in.arms[1].q_rad;
+  bool stopped = false;
+  for (int k = 0; k < 100; ++k) {
+    p.step();
+    const JointVector& qd = p.out.arms[1].qd_cmd_radps;
+    // No joint goes back (a reversal as the motion metric counts one: above 1e-3 rad/s).
+    for (int j = 0; j < kNumJoints; ++j) EXPECT_FALSE(qd(j) * direction(j) < 0.0 && std::abs(qd(j)) > 1e-3) << "joint " << j;
+    if (!stopped && qd.cwiseAbs().maxCoeff() < 1e-3) {
+      stopped = true;
+      q_stop = p.in.arms[1].q_rad;
+    }
+  }
+  ASSERT_TRUE(stopped);
+  EXPECT_LT(p.out.arms[1].qd_cmd_radps.cwiseAbs().maxCoeff(), 1e-3);
+  EXPECT_LT((p.in.arms[1].q_rad - q_stop).cwiseAbs().maxCoeff(), 1e-4) << "it holds where it came to rest";
+}
+
+TEST(CfkPlanner, ATargetThatJumpsIsApproachedWithoutOvershoot) {
+  Plant p(one_baxter(Planner::kCfk));
+  // A reachable pose 28 cm and 0.33 rad away, at once.
+  JointVector goal;
+  goal << 0.25, -0.35, 0.1, 0.5, 0.1, 1.5, 0.1;
+  const ik::Target t = target_of(p.c->arm_model(1), goal);
+  p.in.arms[1].has_target = true;
+  p.in.arms[1].target = t;
+  double closest = 1e9;
+  int arrived = -1;
+  for (int k = 0; k < 200; ++k) {
+    p.step();
+    const double e = (p.tool(1) - t.position_m).norm();
+    EXPECT_LE(e, closest + 1e-3) << "cycle " << k << ": the tool comes back out of where it had been";
+    closest = std::min(closest, e);
+    if (arrived < 0 && e < 1e-3) arrived = k;
+    if (arrived >= 0) EXPECT_LT(e, 1e-3) << "cycle " << k << ": overshoot after arriving";
+  }
+  ASSERT_GE(arrived, 0);
+  EXPECT_LT(arrived * kDt, 1.0) << "within a second";
+}
+
+TEST(CfkPlanner, ReciprocalSharesAddUpToOneAndTheFasterTakesMore) {
+  for (double a : {0.0, 0.01, 0.2, 1.0, 3.0}) {
+    for (double b : {0.0, 0.05, 0.5, 2.0}) {
+      EXPECT_NEAR(reciprocal_share(a, b) + reciprocal_share(b, a), 1.0, 1e-15);
+      if (a > b) EXPECT_GT(reciprocal_share(a, b), 0.5);
+    }
+  }
+  EXPECT_DOUBLE_EQ(reciprocal_share(0.3, 0.3), 0.5);
+}
+
+TEST(CfkPlanner, NeighboursAreTheMostCriticalPairsInTheRegionSortedAndCapped) {
+  Controller c;
+  ASSERT_EQ(c.configure(one_baxter(Planner::kCfk)), SetupStatus::kOk);
+  const CellModel& model = c.model();
+  auto cycle = std::make_unique<CycleSpheres>();
+  set_arm_spheres(model, 1, true, neutral(), JointVector::Constant(0.2), *cycle);
+  // A cloud of spheres around the arm, moving every way: far more pairs in the region than kept.
+  cfk::Random rng(11);
+  cycle->num_others = 0;
+  for (int i = 0; i < 120; ++i) {
+    OtherSphere& o = cycle->others[static_cast<unsigned>(cycle->num_others++)];
+    const Sphere& near = cycle->arm[1][static_cast<unsigned>(i % cycle->count[1])];
+    o.sphere = Sphere{near.center_m + Eigen::Vector3d(rng.uniform(-0.4, 0.4), rng.uniform(-0.4, 0.4), rng.uniform(-0.4, 0.4)),
+                      rng.uniform(0.02, 0.1), Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1))};
+    o.speed_mps = o.sphere.velocity_mps.norm();
+    o.index = static_cast<std::int16_t>(i);
+  }
+  const double tau = 0.3, margin = 0.01;
+  Neighbours nb;
+  gather_neighbours(model, *cycle, 1, tau, margin, nb);
+  ASSERT_GT(nb.in_region, kMaxOrcaConstraints);
+  EXPECT_EQ(nb.count, kMaxOrcaConstraints);
+  EXPECT_EQ(nb.tested, cycle->count[1] * cycle->num_others);
+  for (int k = 1; k < nb.count; ++k) EXPECT_LE(nb.items[static_cast<unsigned>(k - 1)].key_m, nb.items[static_cast<unsigned>(k)].key_m);
+  // Brute force: every pair in the region, by the same definitions.
+  std::vector<double> keys;
+  int in_region = 0;
+  for (int m = 0; m < cycle->count[1]; ++m) {
+    const Sphere& s = cycle->arm[1][static_cast<unsigned>(m)];
+    for (int i = 0; i < cycle->num_others; ++i) {
+      const OtherSphere& o = cycle->others[static_cast<unsigned>(i)];
+      const Eigen::Vector3d p = o.sphere.center_m - s.center_m;
+      const double d = p.norm();
+      const double reach = s.radius_m + margin + o.sphere.radius_m + tau * (s.velocity_mps.norm() + model.speed_margin(1) + o.speed_mps);
+      if (d > reach) continue;
+      ++in_region;
+      const double closing = (s.velocity_mps - o.sphere.velocity_mps).dot(p) / d;
+      keys.push_back(d - s.radius_m - o.sphere.radius_m - margin - tau * std::max(0.0, closing));
+    }
+  }
+  std::sort(keys.begin(), keys.end());
+  EXPECT_EQ(nb.in_region, in_region);
+  for (int k = 0; k < nb.count; ++k) EXPECT_NEAR(nb.items[static_cast<unsigned>(k)].key_m, keys[static_cast<std::size_t>(k)], 1e-12);
+}
+
+TEST(CfkPlanner, APairNoJointCanMoveIsCountedNotDropped) {
+  // An obstacle driven into the right shoulder's sphere on the first joint's axis: no step of
+  // the arm changes that pair; it is counted and the arm reports the violation.
+  Plant p(one_baxter(Planner::kCfk));
+  const WorldSphere* statics = nullptr;
+  (void)p.c->static_spheres(&statics);
+  WorldSphere s[kMaxSpheresPerArm];
+  const int n = p.c->arm_spheres(1, neutral(), s);
+  ASSERT_GT(n, 0);
+  const Eigen::Vector3d shoulder = s[0].center_m;  // sphere 0 sits on the s0 axis
+  p.in.num_obstacles = 1;
+  p.in.obstacles[0] = Obstacle{shoulder + Eigen::Vector3d(0.0, -0.16, 0.0), 0.05, Eigen::Vector3d(0.0, 0.5, 0.0)};
+  p.in.arms[1].has_target = true;
+  p.in.arms[1].target = target_of(p.c->arm_model(1), neutral());
+  p.c->step(p.in, p.out);
+  EXPECT_GT(p.out.arms[1].diagnostics.unavoidable_rows, 0);
+  EXPECT_EQ(p.out.arms[1].status, ArmStatus::kUnsafe);
+  EXPECT_GT(p.out.arms[1].diagnostics.violation_mps, 0.0);
+}
+
+TEST(CfkPlanner, ASphereInTheWayIsPassedAndAGoalItBlocksIsAStallThatIsEscaped) {
+  Plant p(one_baxter(Planner::kCfk));
+  JointVector goal = neutral();
+  goal(0) = 0.5;
+  const ik::Target t = target_of(p.c->arm_model(1), goal);
+  const Eigen::Vector3d start = p.tool(1);
+  p.in.arms[1].has_target = true;
+  p.in.arms[1].target = t;
+  // A static sphere halfway along the tool's way: it is passed (ORCA slides along it).
+  const Eigen::Vector3d middle = 0.5 * (start + t.position_m);
+  p.in.num_obstacles = 1;
+  p.in.obstacles[0] = Obstacle{middle, 0.12, Eigen::Vector3d::Zero()};
+  double min_gap = 1e9;
+  for (int k = 0; k < 600; ++k) {
+    p.step();
+    min_gap = std::min(min_gap, p.gap(1, middle, 0.12));
+  }
+  EXPECT_GT(min_gap, 0.0);
+  EXPECT_LT((p.tool(1) - t.position_m).norm(), 0.01) << "around it to the goal";
+  // Now a sphere right at the goal: the tool stops short, makes no progress, the planner turns
+  // the arm in its null space for a while (the escape), and nothing touches.
+  const Eigen::Vector3d beyond = t.position_m + 0.12 * (t.position_m - start).normalized();
+  p.in.arms[1].target = target_of(p.c->arm_model(1), neutral());
+  for (int k = 0; k < 300; ++k) p.step();
+  p.in.arms[1].target = t;
+  p.in.obstacles[0] = Obstacle{beyond, 0.1, Eigen::Vector3d::Zero()};
+  int escaping = 0;
+  min_gap = 1e9;
+  for (int k = 0; k < 600; ++k) {
+    p.step();
+    escaping += p.out.arms[1].diagnostics.escaping;
+    min_gap = std::min(min_gap, p.gap(1, beyond, 0.1));
+  }
+  std::printf("goal behind a sphere: %d cycles escaping, smallest gap %.3f m, final error %.3f m\n", escaping, min_gap,
+              (p.tool(1) - t.position_m).norm());
+  EXPECT_GT(min_gap, 0.0);
+  EXPECT_GT(escaping, 0) << "the stall was detected";
+  EXPECT_GT((p.tool(1) - t.position_m).norm(), 0.01) << "the goal is blocked: the test is what it says";
+}
+
+TEST(CfkPlanner, TheCycleStaysWithinItsWorkBound) {
+  Plant p(one_baxter(Planner::kCfk));
+  p.in.arms[0].has_target = p.in.arms[1].has_target = true;
+  p.in.arms[0].target = target_of(p.c->arm_model(0), neutral());
+  p.in.arms[1].target = target_of(p.c->arm_model(1), neutral());
+  const Thrown o = at_the_elbow(p, 1.0);
+  int most = 0;
+  for (int k = 0; k < 300; ++k) {
+    p.in.num_obstacles = 1;
+    p.in.obstacles[0] = Obstacle{o.at(k), o.radius, o.velocity};
+    p.step();
+    for (int a = 0; a < 2; ++a) {
+      const ArmDiagnostics& d = p.out.arms[static_cast<unsigned>(a)].diagnostics;
+      most = std::max(most, d.qp_iterations);
+      EXPECT_LE(d.pairs, kMaxOrcaConstraints);
+      EXPECT_NE(d.qp_status, qp::Status::kBadProblem);
+    }
+  }
+  EXPECT_LE(most, qp::kMaxIterations);
+  const CycleWork w = worst_case_work(2, 1, 0, 2, 26, 1, 18, true);
+  EXPECT_EQ(w.ik_iterations, 0);
+  EXPECT_EQ(w.neighbour_tests, 2L * 26 * (1 + 18 + 26));
+  EXPECT_EQ(w.velocity_obstacles, 2L * kMaxOrcaConstraints);
+  EXPECT_EQ(w.qp_iterations, 2L * qp::kMaxIterations);
+}
+
+}  // namespace
+}  // namespace cfk::control
