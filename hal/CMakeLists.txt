@@ -7,7 +7,7 @@ target_link_libraries(cfk_socketcan PUBLIC cfk_firmware)
 target_compile_options(cfk_socketcan PRIVATE ${CFK_STRICT_WARNINGS})
 
 add_executable(cfk-controller linux/cfk_controller.cpp)
-target_link_libraries(cfk-controller PRIVATE cfk_socketcan cfk_scenario cfk_cycle_log cfk_json)
+target_link_libraries(cfk-controller PRIVATE cfk_socketcan cfk_scenario cfk_cycle_log cfk_json cfk_motion)
 
 add_executable(cfk-busload linux/cfk_busload.cpp)
 target_link_libraries(cfk-busload PRIVATE cfk_firmware cfk_json)

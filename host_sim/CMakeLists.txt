@@ -54,4 +54,4 @@ target_compile_definitions(cfk_ode_world PUBLIC dDOUBLE)
 target_link_libraries(cfk_ode_world PUBLIC cfk_scenario PkgConfig::ODE)
 
 add_executable(cfk-sim sim/cfk_sim.cpp)
-target_link_libraries(cfk-sim PRIVATE cfk_ode_world cfk_socketcan cfk_json)
+target_link_libraries(cfk-sim PRIVATE cfk_ode_world cfk_socketcan cfk_json cfk_motion)

@@ -11,7 +11,8 @@ namespace {
 bool finite(const CfkParameters& c) {
   return std::isfinite(c.tau_s) && c.tau_s > 0.0 && std::isfinite(c.orca_rate) && c.orca_rate > 0.0 && c.orca_rate <= 1.0 && std::isfinite(c.margin_m) && c.margin_m >= 0.0 &&
          std::isfinite(c.orientation_weight_m) && c.orientation_weight_m >= 0.0 && std::isfinite(c.smoothness_weight) &&
-         c.smoothness_weight >= 0.0 && std::isfinite(c.deviation_weight) && c.deviation_weight > 0.0 &&
+         c.smoothness_weight >= 0.0 && std::isfinite(c.jerk_limit_radps3) && c.jerk_limit_radps3 > 0.0 &&
+         std::isfinite(c.acceleration_margin_radps2) && c.acceleration_margin_radps2 >= 0.0 && std::isfinite(c.deviation_weight) && c.deviation_weight > 0.0 &&
          std::isfinite(c.reference_damping) && c.reference_damping > 0.0 &&
          std::isfinite(c.slack_weight) && c.slack_weight > 0.0 && std::isfinite(c.slack_linear) && c.slack_linear >= 0.0 &&
          std::isfinite(c.convergence_time_s) && c.convergence_time_s > 0.0 && std::isfinite(c.task_speed_mps) && c.task_speed_mps > 0.0 && std::isfinite(c.task_rate_radps) &&
@@ -29,7 +30,8 @@ bool finite(const Parameters& p) {
          std::isfinite(p.alpha) && std::isfinite(p.beta) && p.lambda.allFinite() && std::isfinite(p.epsilon_mps) &&
          std::isfinite(p.margin_m) && p.margin_m >= 0.0 && std::isfinite(p.c1) && std::isfinite(p.c2) &&
          std::isfinite(p.seed_spread_rad) && p.seed_spread_rad >= 0.0 && std::isfinite(p.acceleration_limit_radps2) &&
-         p.acceleration_limit_radps2 > 0.0 && p.ik_iterations >= 2 && p.ik_iterations <= kMaxIkIterations && finite(p.cfk);
+         p.acceleration_limit_radps2 > 0.0 && p.ik_iterations >= 2 && p.ik_iterations <= kMaxIkIterations && finite(p.cfk) &&
+         p.cfk.acceleration_margin_radps2 < p.acceleration_limit_radps2;
 }
 
 }  // namespace

@@ -62,8 +62,8 @@ double reciprocal_share(double own_speed_mps, double other_speed_mps) noexcept {
 
 void braking_step_bounds(const ArmModel& model, const Parameters& p, const JointVector& q, const JointVector& qd_last,
                          JointVector& lower, JointVector& upper) noexcept {
-  step_bounds(model, p, q, qd_last, lower, upper);
-  const double a = p.acceleration_limit_radps2, dt = p.period_s;
+  const double a = p.acceleration_limit_radps2 - p.cfk.acceleration_margin_radps2, dt = p.period_s;
+  step_bounds(model, dt, a, q, qd_last, lower, upper);
   for (int i = 0; i < kNumJoints; ++i) {
     // v' with v'^2 + 2 a dt v' <= 2 a (distance to the limit): after this period's step it can still stop.
     const double to_upper = model.upper_rad(i) - q(i), to_lower = q(i) - model.lower_rad(i);
@@ -189,6 +189,21 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
   JointVector lower, upper;
   braking_step_bounds(model.arm(arm), p, q, qd_last, lower, upper);
   const JointVector dq_last = qd_last * dt;
+  // Jerk: the acceleration changes by at most jerk_limit per period, joint by joint, where the box
+  // leaves room for it (it never overrides a position, velocity or acceleration bound), and a joint
+  // coming to rest may always stop there (rather than be carried through zero by its deceleration).
+  for (int i = 0; i < kNumJoints; ++i) {
+    const double a_last = (qd_last(i) - memory.qd_before(i)) / dt;
+    double lo = (qd_last(i) + (a_last - c.jerk_limit_radps3 * dt) * dt) * dt;
+    double hi = (qd_last(i) + (a_last + c.jerk_limit_radps3 * dt) * dt) * dt;
+    if (dq_last(i) >= 0.0 && hi < 0.0) hi = 0.0;
+    if (dq_last(i) <= 0.0 && lo > 0.0) lo = 0.0;
+    const double new_lo = lo > lower(i) ? lo : lower(i), new_hi = hi < upper(i) ? hi : upper(i);
+    if (new_lo <= new_hi) {
+      lower(i) = new_lo;
+      upper(i) = new_hi;
+    }
+  }
 
   // The objective: the task, close to the task's own step (what deviating to avoid costs), close
   // to the last step (smoothness), and the rows' common violation (slack) first of all.
@@ -345,6 +360,7 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
   diag.tracking_error = aim.stopping ? 0.0 : pose_error_max_component(aim.pose, pose_error(aim.pose, data.tool) - task.J * dq);
   diag.escaping = escape;
 
+  memory.qd_before = qd_last;
   memory.has_last_pose = !aim.stopping;
   memory.last_pose = aim.pose;
   out.q_cmd_rad = q + dq;

@@ -29,6 +29,7 @@ struct CfkMemory {
   bool has_last_pose = false;  ///< the last cycle's target (for the target's own motion, the feed-forward)
   Pose last_pose{};
   Twist last_step = Twist::Zero();  ///< the tool step the task asked for last cycle
+  JointVector qd_before = JointVector::Zero();  ///< the velocity commanded the cycle before the last (for the jerk bound)
   // Deadlock (CfkParameters::stall_time_s): the closest the tool has come to where its target was,
   // how long since it last came closer while rows bound, and how long the escape still runs.
   double best_error_m = 0.0;
@@ -67,8 +68,8 @@ inline constexpr double kShareSpeed_mps = 0.05;
 /// its goal) is not pushed about by one passing.
 [[nodiscard]] double reciprocal_share(double own_speed_mps, double other_speed_mps) noexcept;
 
-/// The cfk planner's step box: step_bounds() and, per joint, no faster toward a position limit than
-/// lets it stop there at the acceleration limit.
+/// The cfk planner's step box: step_bounds() at the acceleration limit less the planner's margin
+/// and, per joint, no faster toward a position limit than lets it stop there at that acceleration.
 void braking_step_bounds(const ArmModel& model, const Parameters& p, const JointVector& q, const JointVector& qd_last,
                          JointVector& lower, JointVector& upper) noexcept;
 

@@ -87,12 +87,11 @@ void evaluate(const CellModel& model, const CycleSpheres& cycle, const PlannedSp
 
 }  // namespace
 
-void step_bounds(const ArmModel& model, const Parameters& p, const JointVector& q, const JointVector& qd, JointVector& lower,
-                 JointVector& upper) noexcept {
-  const double dt = p.period_s;
+void step_bounds(const ArmModel& model, double dt, double acceleration_radps2, const JointVector& q, const JointVector& qd,
+                 JointVector& lower, JointVector& upper) noexcept {
   for (int i = 0; i < kNumJoints; ++i) {
     const double v_max = model.velocity_limit_radps(i);
-    const double dv = p.acceleration_limit_radps2 * dt;
+    const double dv = acceleration_radps2 * dt;
     double lo = model.lower_rad(i) - q(i);
     double hi = model.upper_rad(i) - q(i);
     const double v_lo = (qd(i) - dv > -v_max ? qd(i) - dv : -v_max) * dt;
@@ -121,7 +120,7 @@ void plan_paper(const CellModel& model, const CycleSpheres& cycle, const Planned
   const Pose target_pose{target.orientation.toRotationMatrix(), target.position_m};
 
   JointVector lower, upper;
-  step_bounds(arm_model, p, q, qd_last, lower, upper);
+  step_bounds(arm_model, p.period_s, p.acceleration_limit_radps2, q, qd_last, lower, upper);
 
   Random rng(p.random_seed ^ (0x9E3779B97F4A7C15ull * (cycle_number * kMaxArms + ua + 1)));
   Swarm swarm;

@@ -17,11 +17,11 @@ struct PlannedSpheres {
   std::array<bool, kMaxArms> planned{};
 };
 
-/// The joint step's box for one period: position limits, the URDF's velocity limits, and the
-/// acceleration limit around the last commanded velocity `qd_last`; when the arm moves too fast
-/// toward a position limit to respect both, the position limit wins. (rad, per period)
-void step_bounds(const ArmModel& model, const Parameters& p, const JointVector& q, const JointVector& qd_last,
-                 JointVector& lower, JointVector& upper) noexcept;
+/// The joint step's box for one period `dt_s`: position limits, the URDF's velocity limits, and
+/// the acceleration `acceleration_radps2` around the last commanded velocity `qd_last`; when the
+/// arm moves too fast toward a position limit to respect both, the position limit wins. (rad, per period)
+void step_bounds(const ArmModel& model, double dt_s, double acceleration_radps2, const JointVector& q,
+                 const JointVector& qd_last, JointVector& lower, JointVector& upper) noexcept;
 
 /// The published method (paper §V, Algorithm 1, eq. 10-16) for one arm: PSO over IK seeds, each
 /// particle's IK solution clamped to the step box and scored by Phi = alpha * sum max(0, eps -

@@ -36,6 +36,11 @@ struct CfkParameters {
   double orca_rate = 0.2;
   double orientation_weight_m = 0.3;  ///< 1 rad of tool orientation error weighs as this many m of position error
   double smoothness_weight = 0.05;   ///< on the change of the joint step (acceleration), per rad
+  double jerk_limit_radps3 = 400.0;  ///< the commanded acceleration changes by at most this per second (where the box allows)
+  /// The step's acceleration stays this far below Parameters::acceleration_limit_radps2: the
+  /// 1e-4 rad resolution of the command frame's positions adds up to 2 rad/s^2 to what a drive
+  /// does in one 10 ms period (one count in a second difference is 1 rad/s^2).
+  double acceleration_margin_radps2 = 1.5;
   double deviation_weight = 1.0;     ///< on the step's deviation from the task's own step (redundancy, and what avoiding costs)
   double reference_damping = 1e-4;   ///< damping of that task step (damped least squares), for near-singular poses
   double slack_weight = 1e6;         ///< rho: quadratic weight of the rows' common violation (m/s)

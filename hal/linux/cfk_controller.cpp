@@ -45,6 +45,7 @@
 #include "node/controller_node.hpp"
 #include "run/cycle_log.hpp"
 #include "run/json_summary.hpp"
+#include "run/motion.hpp"
 #include "scenario/scenario.hpp"
 
 namespace {
@@ -209,6 +210,8 @@ int main(int argc, char** argv) {
   const int geometry_every = std::max(1, static_cast<int>(std::lround(0.5 / dt)));
   std::vector<JointVector> measured(static_cast<std::size_t>(arms)), measured_qd(static_cast<std::size_t>(arms));
   std::vector<control::Obstacle> obstacles_now(sc.obstacles.size());
+  // Motion quality of the measured joints (the drives' states) of the arms this node commands.
+  std::vector<sim::MotionMeter> motion(static_cast<std::size_t>(arms), sim::MotionMeter(dt));
 
   auto inputs = std::make_unique<control::Inputs>();
   auto outputs = std::make_unique<control::Outputs>();
@@ -275,8 +278,14 @@ int main(int argc, char** argv) {
     if (k == die_at_cycle) std::raise(SIGKILL);
 
     for (int a = 0; a < arms; ++a) {
-      measured[static_cast<std::size_t>(a)] = inputs->arms[static_cast<std::size_t>(a)].q_rad;
-      measured_qd[static_cast<std::size_t>(a)] = inputs->arms[static_cast<std::size_t>(a)].qd_radps;
+      const auto ua = static_cast<std::size_t>(a);
+      measured[ua] = inputs->arms[ua].q_rad;
+      measured_qd[ua] = inputs->arms[ua].qd_radps;
+      const sim::ArmTask& task = sim::arm_task(sc, a);
+      if (cn.commands_arm(a) && measured[ua].allFinite() && measured_qd[ua].allFinite()) {
+        motion[ua].add(t, measured[ua], measured_qd[ua],
+                       !task.waypoints.empty() && sim::goal_error(task, controller.arm_model(a), measured[ua]).reached());
+      }
     }
     for (std::size_t o = 0; o < sc.obstacles.size(); ++o) obstacles_now[o] = inputs->obstacles[o];
     csv.row(t, controller, *inputs, *outputs, measured, measured_qd, obstacles_now, std::nan(""), cycle_us.back());
@@ -341,6 +350,13 @@ int main(int argc, char** argv) {
                          {"heartbeats", l.counters().heartbeats}, {"rejected", sim::status_counts(l.counters().rejected)}});
   }
   out["arms"] = arms_json;
+  std::vector<sim::MotionSummary> tasked_motion, all_motion;
+  for (int a = 0; a < arms; ++a) {
+    if (!cn.commands_arm(a)) continue;
+    all_motion.push_back(motion[static_cast<std::size_t>(a)].summary());
+    if (!sim::arm_task(sc, a).waypoints.empty()) tasked_motion.push_back(all_motion.back());
+  }
+  out["motion"] = sim::MotionMeter::combine(tasked_motion.empty() ? all_motion : tasked_motion).json();
   json peers_json = json::array();
   for (int i = 0; i < cn.num_peers(); ++i) {
     const proto::PeerLink& p = cn.peer(i);

@@ -99,6 +99,12 @@ struct OdeWorld::Impl {
     for (int i = 0; i < n; ++i) depth = std::max(depth, static_cast<double>(contact[i].depth));
     ++step_contacts;
     ++report.pairs_by_kind[static_cast<std::size_t>(kind)];
+    if (report.pairs_by_arm.size() <= static_cast<std::size_t>(oa->arm)) report.pairs_by_arm.resize(static_cast<std::size_t>(oa->arm) + 1, 0);
+    ++report.pairs_by_arm[static_cast<std::size_t>(oa->arm)];
+    if (ob->kind == Owner::Kind::kArm) {
+      if (report.pairs_by_arm.size() <= static_cast<std::size_t>(ob->arm)) report.pairs_by_arm.resize(static_cast<std::size_t>(ob->arm) + 1, 0);
+      ++report.pairs_by_arm[static_cast<std::size_t>(ob->arm)];
+    }
     report.max_depth_m = std::max(report.max_depth_m, depth);
     if (report.first.size() < ContactReport::kMaxEvents) {
       ContactEvent e;

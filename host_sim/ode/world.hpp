@@ -33,6 +33,7 @@ struct ContactEvent {
 struct ContactReport {
   int contact_steps = 0;                ///< physics steps with at least one contact
   std::array<int, 3> pairs_by_kind{};   ///< contact pairs summed over steps, by ContactKind
+  std::vector<int> pairs_by_arm;        ///< contact pairs summed over steps that involve each arm
   double max_depth_m = 0.0;
   std::vector<ContactEvent> first;      ///< the first kMaxEvents contacts
   static constexpr std::size_t kMaxEvents = 20;

@@ -191,7 +191,7 @@ void parse_planner(const Field& pl, Scenario& s) {
   if (pl.has("cfk")) {
     // The cfk planner's own parameters (control::CfkParameters); the others above are the paper planner's.
     const Field cf = pl.at("cfk");
-    cf.keys({"tau", "margin", "orca_rate", "orientation_weight", "smoothness", "deviation", "reference_damping", "slack_weight", "slack_linear", "convergence_time", "task_speed",
+    cf.keys({"tau", "margin", "orca_rate", "orientation_weight", "smoothness", "jerk_limit", "acceleration_margin", "deviation", "reference_damping", "slack_weight", "slack_linear", "convergence_time", "task_speed",
              "task_acceleration", "task_rate", "task_angular_acceleration", "stall_time",
              "escape_rate", "escape_time", "clearance_distance", "clearance_rate"});
     control::CfkParameters& c = p.cfk;
@@ -203,6 +203,8 @@ void parse_planner(const Field& pl, Scenario& s) {
     }
     if (cf.has("orientation_weight")) c.orientation_weight_m = cf.at("orientation_weight").non_negative();
     if (cf.has("smoothness")) c.smoothness_weight = cf.at("smoothness").non_negative();
+    if (cf.has("jerk_limit")) c.jerk_limit_radps3 = cf.at("jerk_limit").positive();
+    if (cf.has("acceleration_margin")) c.acceleration_margin_radps2 = cf.at("acceleration_margin").non_negative();
     if (cf.has("deviation")) c.deviation_weight = cf.at("deviation").positive();
     if (cf.has("reference_damping")) c.reference_damping = cf.at("reference_damping").positive();
     if (cf.has("slack_weight")) c.slack_weight = cf.at("slack_weight").positive();

@@ -27,6 +27,7 @@
 #include "ode/world.hpp"
 #include "proto/drive.hpp"
 #include "run/json_summary.hpp"
+#include "run/motion.hpp"
 #include "scenario/scenario.hpp"
 
 namespace {
@@ -71,6 +72,7 @@ struct ArmRecord {
   JointVector last_command_q = JointVector::Zero();   ///< measured joints when the last command was applied
   double motion_after_last_command_max_rad = 0.0;     ///< how far the arm went after it, whatever happened
   double speed_at_last_command_radps = 0.0;           ///< largest joint speed then (was it moving?)
+  sim::MotionMeter motion{0.01};                      ///< the measured joints, one sample a period
 };
 
 }  // namespace
@@ -128,7 +130,13 @@ int main(int argc, char** argv) {
   }
 
   std::vector<proto::DriveNode> drives(static_cast<std::size_t>(arms));
-  std::vector<ArmRecord> records(static_cast<std::size_t>(arms));
+  std::vector<ArmRecord> records(static_cast<std::size_t>(arms), ArmRecord{});
+  for (int a = 0; a < arms; ++a) {
+    ArmRecord& r = records[static_cast<std::size_t>(a)];
+    r.motion = sim::MotionMeter(period);
+    r.motion.add(0.0, world->q(a), JointVector::Zero(),
+                 !sim::arm_task(sc, a).waypoints.empty() && sim::goal_error(sim::arm_task(sc, a), models[static_cast<std::size_t>(a)], world->q(a)).reached());
+  }
   for (int a = 0; a < arms; ++a) {
     proto::DriveConfig cfg;
     cfg.node = proto::node_of_arm(a);
@@ -256,6 +264,8 @@ int main(int argc, char** argv) {
         r.hold_q = before[ua];
       }
       if (r.hold_entered_s >= 0.0) r.motion_after_hold_max_rad = std::max(r.motion_after_hold_max_rad, (q - r.hold_q).cwiseAbs().maxCoeff());
+      const sim::ArmTask& task = sim::arm_task(sc, a);
+      r.motion.add(t, q, (q - before[ua]) / period, !task.waypoints.empty() && sim::goal_error(task, models[ua], q).reached());
     }
     flush();
     if (csv) {
@@ -300,6 +310,7 @@ int main(int argc, char** argv) {
   out["contacts"]["first"] = events;
   bool goals = true;
   json arms_json = json::array();
+  std::vector<sim::MotionSummary> tasked_motion, all_motion;
   for (int a = 0; a < arms; ++a) {
     const auto ua = static_cast<std::size_t>(a);
     const proto::DriveCounters& c = drives[ua].counters();
@@ -308,12 +319,17 @@ int main(int argc, char** argv) {
     const sim::GoalError g = sim::goal_error(task, models[ua], world->q(a));
     const bool tasked = !task.waypoints.empty();
     goals = goals && (!tasked || g.reached());
+    const sim::MotionSummary m = r.motion.summary();
+    all_motion.push_back(m);
+    if (tasked) tasked_motion.push_back(m);
     json refused = json::object();
     static const char* refusals[] = {"not_operational", "faulted", "step_too_large", "fault_persists", "reset_while_enabled"};
     for (int i = 0; i < proto::kNumCommandRefusals; ++i) {
       if (c.command_refused[static_cast<std::size_t>(i)] != 0) refused[refusals[i]] = c.command_refused[static_cast<std::size_t>(i)];
     }
+    const int contact_pairs = ua < contacts.pairs_by_arm.size() ? contacts.pairs_by_arm[ua] : 0;
     arms_json.push_back({{"node", proto::node_of_arm(a)},
+                         {"contact_pairs", contact_pairs},
                          {"drive", drive_name(drives[ua].state())},
                          {"tasked", tasked},
                          {"goal_reached", !tasked || g.reached()},
@@ -342,10 +358,13 @@ int main(int argc, char** argv) {
                          {"command_rejected", sim::status_counts(c.command_rejected)},
                          {"command_refused", refused},
                          {"nmt_rejected", sim::status_counts(c.nmt_rejected)},
-                         {"sync_rejected", sim::status_counts(c.sync_rejected)}});
+                         {"sync_rejected", sim::status_counts(c.sync_rejected)},
+                         {"motion", m.json()}});
   }
   out["arms"] = arms_json;
   out["goal_reached"] = goals;
+  // Motion quality of the measured joints, of the arms with a task (every arm when none has one).
+  out["motion"] = sim::MotionMeter::combine(tasked_motion.empty() ? all_motion : tasked_motion).json();
   sim::write_summary(out, summary_path);
   return 0;
 }

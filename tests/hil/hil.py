@@ -24,6 +24,8 @@ import time
 TOOL_TRACKING_BOUND_M = 0.005    # tool of the measured joints vs tool of the setpoint, moving periods
 STEP_RATIO_BOUND = 1.01          # per-period joint motion / (velocity limit x period)
 HOLD_DRIFT_BOUND_RAD = 1e-3      # motion once the drive holds
+REVERSALS_BOUND = 0.5            # joint-velocity reversals per joint per second, measured joints (issue 12)
+ACCELERATION_BOUND = 8.0 * 1.1   # peak measured joint acceleration: the planner's limit + 10 %
 
 failures = []
 
@@ -76,6 +78,13 @@ def check_motion(sim_s, ctl_s, expect_rejections=False):
         expect(all(a["rejected_total"] == 0 for a in sim_s["arms"]), "drives rejected no frame")
     applied = sum(a["commands_applied"] for a in sim_s["arms"])
     expect(applied == ctl_s["commands_sent"], f"every command sent was applied ({applied} of {ctl_s['commands_sent']})")
+    m = sim_s["motion"]
+    expect(m["reversals_per_joint_s"] <= REVERSALS_BOUND,
+           f"measured joints: {m['reversals_per_joint_s']:.2f} velocity reversals per joint per second <= {REVERSALS_BOUND}")
+    expect(m["acceleration_max_radps2"] <= ACCELERATION_BOUND,
+           f"measured joints: peak acceleration {m['acceleration_max_radps2']:.2f} rad/s^2 <= {ACCELERATION_BOUND:.1f}")
+    print(f"        motion (measured): RMS jerk {m['jerk_rms_radps3']:.1f} rad/s^3, travel {m['travel_rad']:.2f} rad, "
+          f"time to goal {m['time_to_goal_s']} s")
     cu = ctl_s["cycle_us"]
     print(f"        controller cycle: mean {cu['mean']:.0f} us, p99 {cu['p99']:.0f} us, max {cu['max']:.0f} us over {cu['n']} cycles")
 
@@ -403,8 +412,14 @@ def case_cell_peer_killed(args):
     expect(sim_rc == 0 and ctl_rc[0] == 0 and ctl_rc[2] == 0, f"the others and the simulator run on (sim {sim_rc}, controllers {ctl_rc})")
     if not sim_s or not ctl_s[0] or not ctl_s[2]:
         return
+    # Robot 1 has no controller any more: an obstacle can sweep into its held arms. Every arm of
+    # the live robots is free of contact (an arm-arm contact counts on both arms).
     c = sim_s["contacts"]
-    expect(c["contact_steps"] == 0, f"ODE reports no contact (contact steps {c['contact_steps']}, arm-arm {c['arm_arm']})")
+    dead = sum(a["contact_pairs"] for a in sim_s["arms"] if a["node"] in (3, 4))
+    live = sum(a["contact_pairs"] for a in sim_s["arms"] if a["node"] not in (3, 4))
+    expect(live == 0, f"ODE reports no contact of the live robots' arms ({live} contact pairs; arm-arm {c['arm_arm']})")
+    print(f"        robot 1's held arms (no controller): {dead} contact pairs"
+          + (f", first at {c['first'][0]['t']:.2f} s ({c['first'][0]['kind']})" if dead and c['first'] else ""))
     for a in sim_s["arms"]:
         if a["node"] in (3, 4):
             expect(a["timeouts"] >= 1 and a["drive"] == "hold", f"node {a['node']} (robot 1): the drive timed out and holds")

@@ -86,8 +86,8 @@ void parameter_fields(control::Parameters& p, std::uint32_t& planner, std::uint3
   p.random_seed = (static_cast<std::uint64_t>(hi) << 32U) | lo;
   control::CfkParameters& c = p.cfk;
   // Every field of CfkParameters is a double and is listed here: a field added there and not here fails this.
-  static_assert(sizeof(control::CfkParameters) == 19 * sizeof(double), "workload_format: list every CfkParameters field");
-  for (double* v : {&c.tau_s, &c.margin_m, &c.orca_rate, &c.orientation_weight_m, &c.smoothness_weight, &c.deviation_weight, &c.reference_damping, &c.slack_weight,
+  static_assert(sizeof(control::CfkParameters) == 21 * sizeof(double), "workload_format: list every CfkParameters field");
+  for (double* v : {&c.tau_s, &c.margin_m, &c.orca_rate, &c.orientation_weight_m, &c.smoothness_weight, &c.jerk_limit_radps3, &c.acceleration_margin_radps2, &c.deviation_weight, &c.reference_damping, &c.slack_weight,
                     &c.slack_linear, &c.convergence_time_s, &c.task_speed_mps, &c.task_acceleration_mps2, &c.task_rate_radps,
                     &c.task_angular_acceleration_radps2, &c.stall_time_s, &c.escape_rate_radps, &c.escape_time_s, &c.clearance_distance_m, &c.clearance_rate_radps}) {
     f64(*v);
