@@ -197,6 +197,10 @@ if(TARGET cfk-run)
   endfunction()
   cfk_add_run_check(pick_and_place_right pick_and_place_right EXPECT_CONTACTS=0 EXPECT_COLLISIONS=0 EXPECT_GOAL=true)
   cfk_add_run_check(pick_and_place_two_arms pick_and_place_two_arms EXPECT_CONTACTS=0 EXPECT_COLLISIONS=0 EXPECT_GOAL=true)
+  # Holding still avoids (issue 12): an untasked arm, and an arm whose target is refused, each struck at by a sphere.
+  cfk_add_run_check(hold_untasked_arm hold_untasked_arm EXPECT_CONTACTS=0 EXPECT_GOAL=true HELD_ARM=1)
+  cfk_add_run_check(hold_refused_target hold_refused_target EXPECT_CONTACTS=0 HELD_ARM=1 EXPECT_EXIT=1
+                    "EXPECT_STDERR=arm 1 \\(robot 0 right\\): target refused from t = 0.00 s.*target_out_of_reach")
   cfk_add_run_check(pick_and_place_right_baseline_collides pick_and_place_right PLANNER=none MIN_CONTACTS=10)
   cfk_add_run_check(pick_and_place_two_arms_baseline_collides pick_and_place_two_arms PLANNER=none MIN_CONTACTS=10)
   if(NOT CFK_SANITIZE)  # 20 s here, minutes under the sanitizers; the plain build is the one that counts
@@ -225,7 +229,7 @@ if(TARGET cfk-sim)
   # cfk-controller and cfk-sim as separate processes. Not under the sanitizers: the plain build is
   # the one that meets the bus in lockstep, and ASan's shadow memory does not fit a UML guest.
   if(NOT CFK_SANITIZE)
-    foreach(hil_case one_arm two_arms kill flood flood_full_speed baseline_collides busload cell cell_peer_killed)
+    foreach(hil_case one_arm two_arms kill flood flood_full_speed baseline_collides busload cell cell_peer_killed hold)
       cfk_add_test(hil ${hil_case}
         COMMAND ${PROJECT_SOURCE_DIR}/tools/vcan-run /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/hil/hil.py ${hil_case}
                 --build ${PROJECT_BINARY_DIR} --scenarios ${PROJECT_SOURCE_DIR}/host_sim/scenarios

@@ -10,6 +10,23 @@ constexpr double kReachMargin_m = 0.01;
 
 }  // namespace
 
+const char* to_string(InputFault fault) noexcept {
+  switch (fault) {
+    case InputFault::kNone: return "none";
+    case InputFault::kNonFiniteJoints: return "non_finite_joints";
+    case InputFault::kBadTarget: return "bad_target";
+    case InputFault::kTargetOutOfReach: return "target_out_of_reach";
+    case InputFault::kTargetInStaticBody: return "target_in_static_body";
+    case InputFault::kBadObstacleCount: return "bad_obstacle_count";
+    case InputFault::kObstacleNonFinite: return "obstacle_non_finite";
+    case InputFault::kObstacleRadius: return "obstacle_radius";
+    case InputFault::kObstacleSpeed: return "obstacle_speed";
+    case InputFault::kBadPeerSphere: return "bad_peer_sphere";
+    case InputFault::kNonFiniteOutput: return "non_finite_output";
+  }
+  return "?";
+}
+
 InputFault sphere_fault(const Eigen::Vector3d& center, double radius, const Eigen::Vector3d& velocity) noexcept {
   if (!center.allFinite() || !velocity.allFinite() || !std::isfinite(radius)) return InputFault::kObstacleNonFinite;
   if (!(radius > 0.0 && radius <= kMaxObstacleRadius_m)) return InputFault::kObstacleRadius;

@@ -9,6 +9,15 @@
 
 namespace cfk::control {
 
+/// A short name of the fault ("target_out_of_reach"), for summaries and messages.
+[[nodiscard]] const char* to_string(InputFault fault) noexcept;
+
+/// Whether the fault is about the arm's own target (the arm holds and still yields), not about
+/// the world or the joints.
+[[nodiscard]] constexpr bool is_target_fault(InputFault f) noexcept {
+  return f == InputFault::kBadTarget || f == InputFault::kTargetOutOfReach || f == InputFault::kTargetInStaticBody;
+}
+
 /// A measured sphere (obstacle or peer) that cannot be a body: non-finite, absurd radius or speed.
 [[nodiscard]] InputFault sphere_fault(const Eigen::Vector3d& center, double radius, const Eigen::Vector3d& velocity) noexcept;
 

@@ -44,6 +44,7 @@
 #include "linux/socketcan.hpp"
 #include "node/controller_node.hpp"
 #include "run/cycle_log.hpp"
+#include "control/input_checks.hpp"
 #include "run/json_summary.hpp"
 #include "run/motion.hpp"
 #include "scenario/scenario.hpp"
@@ -212,6 +213,7 @@ int main(int argc, char** argv) {
   std::vector<control::Obstacle> obstacles_now(sc.obstacles.size());
   // Motion quality of the measured joints (the drives' states) of the arms this node commands.
   std::vector<sim::MotionMeter> motion(static_cast<std::size_t>(arms), sim::MotionMeter(dt));
+  std::vector<int> refused_cycles(static_cast<std::size_t>(arms), 0);
 
   auto inputs = std::make_unique<control::Inputs>();
   auto outputs = std::make_unique<control::Outputs>();
@@ -241,6 +243,15 @@ int main(int argc, char** argv) {
     const std::uint64_t c0 = now_ns(), cpu0 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
     cn.cycle(static_cast<std::uint64_t>(k), lockstep ? static_cast<std::uint64_t>(k) * period_ns : c0, *inputs, *outputs, *bus);
     cycle_us.push_back(1e-3 * static_cast<double>(now_ns() - c0));
+    // A refused target is said at once (which arm, when, why); the run goes on, the arm holds.
+    for (int a = 0; a < arms; ++a) {
+      const auto ua = static_cast<std::size_t>(a);
+      const control::InputFault fault = outputs->arms[ua].diagnostics.input_fault;
+      if (cn.commands_arm(a) && control::is_target_fault(fault) && refused_cycles[ua]++ == 0) {
+        std::fprintf(stderr, "cfk-controller: arm %d (node %d): target refused at t = %.2f s: %s; the arm holds and still yields\n", a,
+                     proto::node_of_arm(a), t, control::to_string(fault));
+      }
+    }
     cycle_cpu_us.push_back(1e-3 * static_cast<double>(clock_ns(CLOCK_THREAD_CPUTIME_ID) - cpu0));
 
     if (lockstep) {
@@ -380,6 +391,8 @@ int main(int argc, char** argv) {
     rejected += nc.sync_rejected;
   }
   out["frames_rejected"] = rejected;
+  out["refused_target_cycles"] = refused_cycles;
   sim::write_summary(out, summary_path);
-  return 0;
+  // A refused target is a task the run could not do: exit 1 (after the summary).
+  return std::any_of(refused_cycles.begin(), refused_cycles.end(), [](int n) { return n > 0; }) ? 1 : 0;
 }

@@ -97,5 +97,8 @@ int main(int argc, char** argv) {
   const std::string summary = result.json();
   if (!quiet) std::printf("%s\n", summary.c_str());
   if (!summary_path.empty()) std::ofstream(summary_path) << summary << "\n";
-  return 0;
+  // A target the controller refused is a task the run could not do: say so, exit 1.
+  const std::vector<std::string> refused = sim::refusal_messages(result);
+  for (const std::string& line : refused) std::fprintf(stderr, "cfk-run: %s\n", line.c_str());
+  return refused.empty() ? 0 : 1;
 }

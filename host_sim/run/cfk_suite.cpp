@@ -268,10 +268,13 @@ int main(int argc, char** argv) {
     if (!set_planner(s, tallies.front().planner)) return 2;
     std::FILE* csv = csv_path.empty() ? nullptr : std::fopen(csv_path.c_str(), "w");
     std::FILE* geometry = geometry_path.empty() ? nullptr : std::fopen(geometry_path.c_str(), "w");
-    std::printf("%s\n", sim::run_episode(s, sim::EpisodeFiles{csv, geometry}).json().c_str());
+    const sim::EpisodeSummary r = sim::run_episode(s, sim::EpisodeFiles{csv, geometry});
+    std::printf("%s\n", r.json().c_str());
     if (csv) std::fclose(csv);
     if (geometry) std::fclose(geometry);
-    return 0;
+    const std::vector<std::string> refused = sim::refusal_messages(r);
+    for (const std::string& line : refused) std::fprintf(stderr, "cfk-suite: episode %d: %s\n", replay, line.c_str());
+    return refused.empty() ? 0 : 1;
   }
   // The reference of the motion ratios: the baseline without avoidance when it runs.
   int reference = -1;

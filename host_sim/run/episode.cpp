@@ -8,6 +8,7 @@
 #include "generated/baxter_model.hpp"
 #include "ik/pose_error.hpp"
 #include "run/cycle_log.hpp"
+#include "control/input_checks.hpp"
 #include "run/exact_clearance.hpp"
 
 namespace cfk::sim {
@@ -22,6 +23,20 @@ constexpr double kSteadyTracking_s = 1.0;
 }  // namespace
 
 nlohmann::json EpisodeSummary::to_json() const {
+  nlohmann::json arms_json = nlohmann::json::array();
+  for (const ArmReport& r : arms) {
+    nlohmann::json a{{"tasked", r.tasked},
+                     {"goal_reached", r.goal_reached},
+                     {"goal_error_m", r.goal_error_m},
+                     {"tool_excursion_m", r.tool_excursion_m},
+                     {"tool_offset_end_m", r.tool_offset_end_m},
+                     {"refused_cycles", r.refused_cycles}};
+    if (r.refused_cycles > 0) {
+      a["first_refusal_s"] = r.first_refusal_s;
+      a["first_refusal"] = control::to_string(r.first_refusal);
+    }
+    arms_json.push_back(a);
+  }
   return nlohmann::json{
       {"scenario", scenario},
       {"planner", planner},
@@ -35,7 +50,22 @@ nlohmann::json EpisodeSummary::to_json() const {
       {"arm_cycles",
        {{"tracking", arm_cycles[0]}, {"avoiding", arm_cycles[1]}, {"unsafe", arm_cycles[2]}, {"holding", arm_cycles[3]},
         {"invalid_input", arm_cycles[4]}}},
-      {"motion", motion.json()}};
+      {"motion", motion.json()},
+      {"arms", arms_json}};
+}
+
+std::vector<std::string> refusal_messages(const EpisodeSummary& s) {
+  std::vector<std::string> out;
+  for (std::size_t a = 0; a < s.arms.size(); ++a) {
+    const ArmReport& r = s.arms[a];
+    if (r.refused_cycles == 0) continue;
+    char line[256];
+    std::snprintf(line, sizeof line, "arm %zu (robot %zu %s): target refused from t = %.2f s, %d of %d cycles: %s; it held and yielded", a,
+                  a / kArmsPerRobot, a % kArmsPerRobot == 0 ? "left" : "right", r.first_refusal_s, r.refused_cycles, s.cycles,
+                  control::to_string(r.first_refusal));
+    out.emplace_back(line);
+  }
+  return out;
 }
 
 EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
@@ -74,6 +104,16 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
     }
   };
   measure_motion(0.0);
+
+  // Each arm's tool, from where it started; its refused targets.
+  std::vector<ArmReport> reports(static_cast<std::size_t>(arms));
+  std::vector<Eigen::Vector3d> tool_start(static_cast<std::size_t>(arms));
+  auto tool_of = [&](int a) {
+    ArmData d;
+    forward_kinematics(models[static_cast<std::size_t>(a)], d, q[static_cast<std::size_t>(a)]);
+    return d.tool.p;
+  };
+  for (int a = 0; a < arms; ++a) tool_start[static_cast<std::size_t>(a)] = tool_of(a);
 
   CycleCsv csv(files.csv, arms, static_cast<int>(sc.obstacles.size()));
   GeometryCsv geometry(files.geometry);
@@ -143,6 +183,17 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
     if (files.geometry && (k + 1) % geometry_every == 0) geometry.snapshot(t + dt, *controller, q, truth);
     csv.row(t + dt, *controller, *inputs, *outputs, q, qd, truth, report.min_distance_m, cycle_us.back());
     measure_motion(t + dt);
+    for (int a = 0; a < arms; ++a) {
+      ArmReport& r = reports[static_cast<std::size_t>(a)];
+      const control::InputFault fault = outputs->arms[static_cast<std::size_t>(a)].diagnostics.input_fault;
+      if (control::is_target_fault(fault)) {
+        if (r.refused_cycles++ == 0) {
+          r.first_refusal_s = t;
+          r.first_refusal = fault;
+        }
+      }
+      r.tool_excursion_m = std::max(r.tool_excursion_m, (tool_of(a) - tool_start[static_cast<std::size_t>(a)]).norm());
+    }
   }
 
   // Goal: every arm with a task ends within 1 cm and 0.05 rad of its final target.
@@ -169,6 +220,18 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
   out.cycle_p99_us = sorted[static_cast<std::size_t>(0.99 * static_cast<double>(sorted.size() - 1))];
   out.cycle_max_us = sorted.back();
   for (int i = 0; i < 5; ++i) out.arm_cycles[static_cast<std::size_t>(i)] = status_count[static_cast<std::size_t>(i)];
+  for (int a = 0; a < arms; ++a) {
+    ArmReport& r = reports[static_cast<std::size_t>(a)];
+    const ArmTask& task = *tasks[static_cast<std::size_t>(a)];
+    r.tasked = !task.waypoints.empty();
+    if (r.tasked) {
+      const GoalError g = goal_error(task, models[static_cast<std::size_t>(a)], q[static_cast<std::size_t>(a)]);
+      r.goal_reached = g.reached();
+      r.goal_error_m = g.position_m;
+    }
+    r.tool_offset_end_m = (tool_of(a) - tool_start[static_cast<std::size_t>(a)]).norm();
+  }
+  out.arms = reports;
   std::vector<MotionSummary> per_arm;
   for (const MotionMeter& m : meters) per_arm.push_back(m.summary());
   out.motion = MotionMeter::combine(per_arm);

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "run/motion.hpp"
 #include "scenario/scenario.hpp"
@@ -18,6 +19,18 @@ struct EpisodeFiles {
   std::function<void(int cycle, const control::Inputs& inputs)> on_inputs;
 };
 
+/// One arm over an episode.
+struct ArmReport {
+  bool tasked = false;             ///< its task has waypoints
+  bool goal_reached = false;       ///< tasked: within 1 cm and 0.05 rad of the final target at the end
+  double goal_error_m = 0.0;
+  double tool_excursion_m = 0.0;   ///< largest distance of the tool from where it started
+  double tool_offset_end_m = 0.0;  ///< distance of the tool from where it started, at the end
+  int refused_cycles = 0;          ///< cycles its target was refused (control::is_target_fault)
+  double first_refusal_s = -1.0;
+  control::InputFault first_refusal = control::InputFault::kNone;
+};
+
 /// What an episode shows (cfk-run prints it as JSON).
 struct EpisodeSummary {
   std::string scenario, planner;
@@ -30,9 +43,14 @@ struct EpisodeSummary {
   double cycle_mean_us = 0.0, cycle_p99_us = 0.0, cycle_max_us = 0.0;
   std::array<int, 5> arm_cycles{};  ///< by control::ArmStatus
   MotionSummary motion;             ///< of the arms with a task (every arm when none has one)
+  std::vector<ArmReport> arms;
   [[nodiscard]] nlohmann::json to_json() const;
   [[nodiscard]] std::string json() const { return to_json().dump(); }
 };
+
+/// One line per arm whose target was refused: which arm, from when, how often, why
+/// ("arm 1 (robot 0 right): target refused from t = 0.00 s, 1200 of 1200 cycles: target_out_of_reach; it held and yielded").
+std::vector<std::string> refusal_messages(const EpisodeSummary& summary);
 
 /// Steps the controller against an ideal kinematic plant (q <- q_cmd each period) through the
 /// scenario. Throws ScenarioError when the controller refuses the scenario.

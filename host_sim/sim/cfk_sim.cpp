@@ -73,6 +73,8 @@ struct ArmRecord {
   double motion_after_last_command_max_rad = 0.0;     ///< how far the arm went after it, whatever happened
   double speed_at_last_command_radps = 0.0;           ///< largest joint speed then (was it moving?)
   sim::MotionMeter motion{0.01};                      ///< the measured joints, one sample a period
+  Eigen::Vector3d tool_start = Eigen::Vector3d::Zero();
+  double tool_excursion_m = 0.0;                      ///< largest distance of the tool from where it started
 };
 
 }  // namespace
@@ -134,6 +136,9 @@ int main(int argc, char** argv) {
   for (int a = 0; a < arms; ++a) {
     ArmRecord& r = records[static_cast<std::size_t>(a)];
     r.motion = sim::MotionMeter(period);
+    ArmData d0;
+    forward_kinematics(models[static_cast<std::size_t>(a)], d0, world->q(a));
+    r.tool_start = d0.tool.p;
     r.motion.add(0.0, world->q(a), JointVector::Zero(),
                  !sim::arm_task(sc, a).waypoints.empty() && sim::goal_error(sim::arm_task(sc, a), models[static_cast<std::size_t>(a)], world->q(a)).reached());
   }
@@ -266,6 +271,9 @@ int main(int argc, char** argv) {
       if (r.hold_entered_s >= 0.0) r.motion_after_hold_max_rad = std::max(r.motion_after_hold_max_rad, (q - r.hold_q).cwiseAbs().maxCoeff());
       const sim::ArmTask& task = sim::arm_task(sc, a);
       r.motion.add(t, q, (q - before[ua]) / period, !task.waypoints.empty() && sim::goal_error(task, models[ua], q).reached());
+      ArmData dq;
+      forward_kinematics(models[ua], dq, q);
+      r.tool_excursion_m = std::max(r.tool_excursion_m, (dq.tool.p - r.tool_start).norm());
     }
     flush();
     if (csv) {
@@ -328,8 +336,12 @@ int main(int argc, char** argv) {
       if (c.command_refused[static_cast<std::size_t>(i)] != 0) refused[refusals[i]] = c.command_refused[static_cast<std::size_t>(i)];
     }
     const int contact_pairs = ua < contacts.pairs_by_arm.size() ? contacts.pairs_by_arm[ua] : 0;
+    ArmData d_end;
+    forward_kinematics(models[ua], d_end, world->q(a));
     arms_json.push_back({{"node", proto::node_of_arm(a)},
                          {"contact_pairs", contact_pairs},
+                         {"tool_excursion_m", r.tool_excursion_m},
+                         {"tool_offset_end_m", (d_end.tool.p - r.tool_start).norm()},
                          {"drive", drive_name(drives[ua].state())},
                          {"tasked", tasked},
                          {"goal_reached", !tasked || g.reached()},

@@ -6,7 +6,7 @@ table of the figures and exits non-zero on the first failed expectation.
 
     hil.py CASE --build DIR --scenarios DIR --out DIR
     CASE: one_arm | two_arms | kill | flood | flood_full_speed | baseline_collides | busload | cell |
-          cell_peer_killed
+          cell_peer_killed | hold
 """
 import argparse
 import json
@@ -96,6 +96,21 @@ def case_pick_and_place(args, name):
     if sim_s and ctl_s:
         expect(sim_s["stopped_by_nmt"], "the controller stopped the drives (NMT stop) at the end")
         check_motion(sim_s, ctl_s)
+
+
+def case_hold(args):
+    """The right arm has no task and holds; a sphere drops through its forearm: it yields, nothing
+    touches, and it is back within 1 cm of where it held (issue 12)."""
+    scenario = f"{args.scenarios}/hold_untasked_arm.json"
+    sim_rc, ctl_rc, sim_s, ctl_s, _ = run_pair(args, scenario, "hold")
+    expect(sim_rc == 0 and ctl_rc == 0, f"both programs exit 0 (sim {sim_rc}, controller {ctl_rc})")
+    if not (sim_s and ctl_s):
+        return
+    check_motion(sim_s, ctl_s)
+    held = next(a for a in sim_s["arms"] if not a["tasked"])
+    expect(held["tool_excursion_m"] > 0.02, f"node {held['node']} (held): yielded, its tool up to {100 * held['tool_excursion_m']:.1f} cm away")
+    expect(held["tool_offset_end_m"] < 0.01, f"node {held['node']} (held): back within {1000 * held['tool_offset_end_m']:.2f} mm of where it held")
+    expect(ctl_s["arm_cycles"]["holding"] > 0, f"the controller reported the arm holding ({ctl_s['arm_cycles']['holding']} arm-cycles)")
 
 
 def case_kill(args):
@@ -483,7 +498,7 @@ def case_busload(args):
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("case", choices=["one_arm", "two_arms", "kill", "flood", "flood_full_speed", "baseline_collides",
-                                    "busload", "cell", "cell_peer_killed"])
+                                    "busload", "cell", "cell_peer_killed", "hold"])
     p.add_argument("--build", required=True)
     p.add_argument("--scenarios", required=True)
     p.add_argument("--out", required=True)
@@ -508,6 +523,8 @@ def main():
         case_cell(args)
     elif args.case == "cell_peer_killed":
         case_cell_peer_killed(args)
+    elif args.case == "hold":
+        case_hold(args)
     print(f"HIL case {args.case}: {'FAILED (' + str(len(failures)) + ')' if failures else 'passed'}")
     return 1 if failures else 0
 
