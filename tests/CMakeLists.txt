@@ -201,6 +201,11 @@ if(TARGET cfk-run)
   cfk_add_run_check(hold_untasked_arm hold_untasked_arm EXPECT_CONTACTS=0 EXPECT_GOAL=true HELD_ARM=1)
   cfk_add_run_check(hold_refused_target hold_refused_target EXPECT_CONTACTS=0 HELD_ARM=1 EXPECT_EXIT=1
                     "EXPECT_STDERR=arm 1 \\(robot 0 right\\): target refused from t = 0.00 s.*target_out_of_reach")
+  # The project's own hard cases (README "Hard cases"): no contact, every goal, each time.
+  foreach(hard arms_crossing close_pass fast_obstacle three_at_once wall_in_the_way two_baxters_facing)
+    cfk_add_run_check(hard_${hard} hard_${hard} EXPECT_CONTACTS=0 EXPECT_GOAL=true)
+  endforeach()
+  cfk_add_run_check(hard_held_arms_struck hard_held_arms_struck EXPECT_CONTACTS=0 HELD_ARM=0)
   cfk_add_run_check(pick_and_place_right_baseline_collides pick_and_place_right PLANNER=none MIN_CONTACTS=10)
   cfk_add_run_check(pick_and_place_two_arms_baseline_collides pick_and_place_two_arms PLANNER=none MIN_CONTACTS=10)
   if(NOT CFK_SANITIZE)  # 20 s here, minutes under the sanitizers; the plain build is the one that counts
