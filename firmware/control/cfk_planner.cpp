@@ -3,8 +3,6 @@
 #include <cmath>
 
 #include <Eigen/Cholesky>
-#include <cstdio>
-#include <cstdlib>
 
 #include "collision/rvo.hpp"
 #include "control/paper_planner.hpp"
@@ -58,6 +56,24 @@ Eigen::Vector3d approach(const Eigen::Vector3d& e, double T, double a, double ca
 
 double reciprocal_share(double own_speed_mps, double other_speed_mps) noexcept {
   return (own_speed_mps + kShareSpeed_mps) / (own_speed_mps + other_speed_mps + 2.0 * kShareSpeed_mps);
+}
+
+void jerk_bounds(const Parameters& p, const JointVector& qd_last, const JointVector& qd_before, JointVector& lower,
+                 JointVector& upper) noexcept {
+  const double dt = p.period_s, j = p.cfk.jerk_limit_radps3;
+  for (int i = 0; i < kNumJoints; ++i) {
+    const double a_last = (qd_last(i) - qd_before(i)) / dt;
+    double lo = (qd_last(i) + (a_last - j * dt) * dt) * dt;
+    double hi = (qd_last(i) + (a_last + j * dt) * dt) * dt;
+    // A joint coming to rest may always stop there, rather than be carried through zero.
+    if (qd_last(i) >= 0.0 && hi < 0.0) hi = 0.0;
+    if (qd_last(i) <= 0.0 && lo > 0.0) lo = 0.0;
+    const double new_lo = lo > lower(i) ? lo : lower(i), new_hi = hi < upper(i) ? hi : upper(i);
+    if (new_lo <= new_hi) {  // where the box leaves room for it: never over a position, velocity or acceleration bound
+      lower(i) = new_lo;
+      upper(i) = new_hi;
+    }
+  }
 }
 
 void braking_step_bounds(const ArmModel& model, const Parameters& p, const JointVector& q, const JointVector& qd_last,
@@ -189,21 +205,8 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
   JointVector lower, upper;
   braking_step_bounds(model.arm(arm), p, q, qd_last, lower, upper);
   const JointVector dq_last = qd_last * dt;
-  // Jerk: the acceleration changes by at most jerk_limit per period, joint by joint, where the box
-  // leaves room for it (it never overrides a position, velocity or acceleration bound), and a joint
-  // coming to rest may always stop there (rather than be carried through zero by its deceleration).
-  for (int i = 0; i < kNumJoints; ++i) {
-    const double a_last = (qd_last(i) - memory.qd_before(i)) / dt;
-    double lo = (qd_last(i) + (a_last - c.jerk_limit_radps3 * dt) * dt) * dt;
-    double hi = (qd_last(i) + (a_last + c.jerk_limit_radps3 * dt) * dt) * dt;
-    if (dq_last(i) >= 0.0 && hi < 0.0) hi = 0.0;
-    if (dq_last(i) <= 0.0 && lo > 0.0) lo = 0.0;
-    const double new_lo = lo > lower(i) ? lo : lower(i), new_hi = hi < upper(i) ? hi : upper(i);
-    if (new_lo <= new_hi) {
-      lower(i) = new_lo;
-      upper(i) = new_hi;
-    }
-  }
+  JointVector lower_smooth = lower, upper_smooth = upper;
+  jerk_bounds(p, qd_last, memory.qd_before, lower_smooth, upper_smooth);
 
   // The objective: the task, close to the task's own step (what deviating to avoid costs), close
   // to the last step (smoothness), and the rows' common violation (slack) first of all.
@@ -216,8 +219,8 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
   qp.H(kSlack, kSlack) = c.slack_weight;
   qp.g(kSlack) = c.slack_linear;
 
-  qp.lower.head<kNumJoints>() = lower;
-  qp.upper.head<kNumJoints>() = upper;
+  qp.lower.head<kNumJoints>() = lower_smooth;
+  qp.upper.head<kNumJoints>() = upper_smooth;
   qp.lower(kSlack) = 0.0;
 
   // The rows: ORCA's half-space of every kept neighbour pair through its sphere's Jacobian.
@@ -310,10 +313,11 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
     }
     return worst;
   };
+  // The hardest brake the acceleration limit allows (not bound by the jerk limit: safety first).
   const JointVector brake = JointVector::Zero().cwiseMax(lower).cwiseMin(upper);
   JointVector dq = brake;
   if (sol.status == qp::Status::kOptimal || sol.status == qp::Status::kIterationCap) {
-    const JointVector step = sol.x.head<kNumJoints>().cwiseMax(lower).cwiseMin(upper);
+    const JointVector step = sol.x.head<kNumJoints>().cwiseMax(lower_smooth).cwiseMin(upper_smooth);
     const double v_step = violation(step), v_brake = violation(brake);
     if (v_step <= v_brake + kBrakeTolerance_mps) {
       dq = step;

@@ -38,23 +38,30 @@ struct CfkMemory {
 };
 
 /// The cfk planner (DESIGN §2, "beyond the paper") for one arm: one convex QP over the joint step
-/// dq (and one slack s >= 0),
+/// dq (and one slack s >= 0), solved by qp::solve warm-started from the last working set:
 ///
-///   minimise   1/2 |W (J dq - xi)|^2 + 1/2 w_a |dq - dq_last|^2 + 1/2 w_d |dq|^2 + 1/2 rho s^2 + rho_1 s
-///   subject to the step box (position, velocity, acceleration limits, and braking before a limit),
-///              (n_k^T J_k / dt) dq + s >= n_k . (v_k + share_k omega_k)   for every kept neighbour k,
+///   minimise   1/2 |W (J dq - xi)|^2 + 1/2 w_dev |dq - dq_ref|^2 + 1/2 w_a |dq - dq_last|^2
+///              + 1/2 rho s^2 + rho_1 s
+///   subject to the step box: position, velocity and acceleration limits (less acceleration_margin),
+///              braking before a position limit, the jerk limit where the box leaves room;
+///              (n_k^T J_k / dt) dq + s >= n_k . (v_k + kappa share_k omega_k)   for each kept neighbour k.
 ///
-/// where xi is the pose error to the target capped at task_speed / task_rate per period (an arm
-/// without a usable target aims at the pose where it came to rest), W weighs orientation by
-/// orientation_weight, and each row is ORCA's half-space of
-/// one sphere pair (velocity obstacle over tau with the margin, omega to its boundary, the arm's
-/// share: 1/2 against another arm of this controller or a reciprocal peer, 1 otherwise) through
-/// the sphere's position Jacobian. The slack is the rows' common violation; rho >> the other
-/// weights and rho_1 > 0 make the QP minimise it first and keep it exactly 0 while the rows can
-/// hold. The step is sent only when it violates the rows no more than the hardest brake the box
-/// allows; otherwise the brake is sent. `q`: the measured joints (clamped), `qd_last`: the last
-/// commanded velocity. Work: one neighbour pass, at most kMaxOrcaConstraints velocity obstacles
-/// and rows, one QP of at most qp::kMaxIterations working-set changes.
+/// The task: xi is the target's own step (feed-forward) plus the approach to where it was,
+/// min(e/T, sqrt(2 a e), cap) per axis group, changing by at most twice a per period; W weighs
+/// orientation by orientation_weight. dq_ref is the task's own step (damped least squares: what
+/// plain IK would do), so w_dev prices what avoiding costs and damps the null space; the null-space
+/// terms (near pairs, a deadlock's escape) turn dq_ref without moving the tool. An arm without a
+/// usable target first stops (every joint to zero velocity), then holds the tool pose where it
+/// came to rest. The rows: ORCA's half-space of one sphere pair (velocity obstacle over tau with
+/// the margin; omega to its boundary, or separation at penetration / tau when already within the
+/// margin; this arm's share: all of it against what does not avoid, reciprocal_share() against
+/// what does; kappa = orca_rate) through the sphere's position Jacobian; a pair no joint can move
+/// is left out and counted. The slack is the rows' common violation: rho >> the other weights
+/// and rho_1 > 0 make the QP minimise it first and keep it exactly 0 while the rows can hold. The
+/// step is sent only when it violates the rows no more than the hardest brake the acceleration
+/// limit allows; otherwise that brake is sent. `q`: the measured joints (clamped), `qd_last`: the
+/// last commanded velocity. Work: one neighbour pass, at most kMaxOrcaConstraints velocity
+/// obstacles and rows, two 7x7 factorisations, one QP of at most qp::kMaxIterations changes.
 void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const JointVector& q, const JointVector& qd_last,
               const Aim& aim, CfkMemory& memory, ArmOutput& out) noexcept;
 
@@ -67,6 +74,12 @@ inline constexpr double kShareSpeed_mps = 0.05;
 /// agents computing it from the same speeds take parts that add up to 1, and one at rest (holding
 /// its goal) is not pushed about by one passing.
 [[nodiscard]] double reciprocal_share(double own_speed_mps, double other_speed_mps) noexcept;
+
+/// The jerk bound on a step box (rad per period): each joint's acceleration changes by at most
+/// CfkParameters::jerk_limit per second from the last one ((qd_last - qd_before) / dt), where the box
+/// leaves room for it; a joint coming to rest may always stop.
+void jerk_bounds(const Parameters& p, const JointVector& qd_last, const JointVector& qd_before, JointVector& lower,
+                 JointVector& upper) noexcept;
 
 /// The cfk planner's step box: step_bounds() at the acceleration limit less the planner's margin
 /// and, per joint, no faster toward a position limit than lets it stop there at that acceleration.
