@@ -48,7 +48,7 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
     set_source_files_properties(${CFK_M7_WORKLOAD_ASM} PROPERTIES OBJECT_DEPENDS "${workload}")
     cfk_add_test(target golden_workload_m7
       COMMAND ${CMAKE_COMMAND} "-DQEMU=${qemu}" -DIMAGE=$<TARGET_FILE:cfk-golden-m7>
-              -DOUT=${CMAKE_CURRENT_BINARY_DIR}/golden_m7.txt
+              -DOUT=${CMAKE_CURRENT_BINARY_DIR}/golden_m7.txt -DMAX_INSTRUCTIONS=2000000 -DMAX_RATIO_X100=200
               -P ${CMAKE_CURRENT_SOURCE_DIR}/target/check_golden_m7.cmake)
     cfk_add_test(target golden_parity_with_host
       COMMAND ${CMAKE_COMMAND} -DHOST_PROGRAM=${CFK_HOST_BUILD_DIR}/tests/cfk-golden-host -DWORKLOAD=${workload}

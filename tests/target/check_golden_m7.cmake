@@ -24,7 +24,9 @@ set(stack ${CMAKE_MATCH_4})
 string(REGEX MATCH "budget ([0-9]+)" _ "${out1}")
 set(budget ${CMAKE_MATCH_1})
 string(REGEX MATCH "calibrate ([0-9]+) ([0-9]+)" _ "${out1}")
-math(EXPR per_tick_x100 "100 * ${CMAKE_MATCH_1} / ${CMAKE_MATCH_2}")
+set(calibrate_instructions ${CMAKE_MATCH_1})
+set(calibrate_ticks ${CMAKE_MATCH_2})
+math(EXPR per_tick_x100 "100 * ${calibrate_instructions} / ${calibrate_ticks}")
 if(cycles LESS 200)
   message(FATAL_ERROR "the workload has ${cycles} cycles, fewer than 200")
 endif()
@@ -32,6 +34,16 @@ if(max GREATER budget)
   message(FATAL_ERROR "the costliest cycle, ${max} ticks, exceeds the worst-case budget ${budget} ticks")
 endif()
 math(EXPR ratio_x100 "100 * ${max} / ${min}")
-message(STATUS "${cycles} cycles, identical in two runs; cost per cycle max ${max} / min ${min} ticks "
+# The cfk planner's targets on this workload (issue 12; the counts are deterministic, so they are
+# budgets, not timings): the costliest cycle at most MAX_INSTRUCTIONS, at most MAX_RATIO_X100 / 100
+# times the cheapest.
+math(EXPR max_instructions "${max} * ${calibrate_instructions} / ${calibrate_ticks}")
+if(DEFINED MAX_INSTRUCTIONS AND max_instructions GREATER MAX_INSTRUCTIONS)
+  message(FATAL_ERROR "the costliest cycle is ${max_instructions} instructions, over the budget of ${MAX_INSTRUCTIONS}")
+endif()
+if(DEFINED MAX_RATIO_X100 AND ratio_x100 GREATER MAX_RATIO_X100)
+  message(FATAL_ERROR "the costliest cycle is ${ratio_x100}/100 times the cheapest, over ${MAX_RATIO_X100}/100")
+endif()
+message(STATUS "${cycles} cycles, identical in two runs; cost per cycle max ${max} / min ${min} ticks (max ${max_instructions} instructions) "
                "(max/min ${ratio_x100}/100), budget ${budget} ticks; ${per_tick_x100}/100 instructions a tick; "
                "stack ${stack} bytes")
