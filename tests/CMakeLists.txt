@@ -195,17 +195,17 @@ if(TARGET cfk-run)
       COMMAND ${CMAKE_COMMAND} -DRUN=$<TARGET_FILE:cfk-run> -DSCENARIO=${PROJECT_SOURCE_DIR}/host_sim/scenarios/${scenario}.json
               -DSUMMARY=${CMAKE_CURRENT_BINARY_DIR}/${name}.summary.json ${defs} -P ${CMAKE_CURRENT_SOURCE_DIR}/scenario/check_run.cmake)
   endfunction()
-  cfk_add_run_check(pick_and_place_right pick_and_place_right EXPECT_CONTACTS=0 EXPECT_COLLISIONS=0 EXPECT_GOAL=true)
-  cfk_add_run_check(pick_and_place_two_arms pick_and_place_two_arms EXPECT_CONTACTS=0 EXPECT_COLLISIONS=0 EXPECT_GOAL=true)
+  cfk_add_run_check(pick_and_place_right pick_and_place_right EXPECT_CONTACTS=0 EXPECT_COLLISIONS=0 EXPECT_GOAL=true MAX_REVERSALS=0.5)
+  cfk_add_run_check(pick_and_place_two_arms pick_and_place_two_arms EXPECT_CONTACTS=0 EXPECT_COLLISIONS=0 EXPECT_GOAL=true MAX_REVERSALS=0.5)
   # Holding still avoids (issue 12): an untasked arm, and an arm whose target is refused, each struck at by a sphere.
   cfk_add_run_check(hold_untasked_arm hold_untasked_arm EXPECT_CONTACTS=0 EXPECT_GOAL=true HELD_ARM=1)
   cfk_add_run_check(hold_refused_target hold_refused_target EXPECT_CONTACTS=0 HELD_ARM=1 EXPECT_EXIT=1
                     "EXPECT_STDERR=arm 1 \\(robot 0 right\\): target refused from t = 0.00 s.*target_out_of_reach")
-  # The project's own hard cases (README "Hard cases"): no contact, every goal, each time.
+  # The project's own hard cases (README "Hard cases"): no contact, every goal, smooth, each time.
   foreach(hard arms_crossing close_pass fast_obstacle three_at_once wall_in_the_way two_baxters_facing)
-    cfk_add_run_check(hard_${hard} hard_${hard} EXPECT_CONTACTS=0 EXPECT_GOAL=true)
+    cfk_add_run_check(hard_${hard} hard_${hard} EXPECT_CONTACTS=0 EXPECT_GOAL=true MAX_REVERSALS=0.5)
   endforeach()
-  cfk_add_run_check(hard_held_arms_struck hard_held_arms_struck EXPECT_CONTACTS=0 HELD_ARM=0)
+  cfk_add_run_check(hard_held_arms_struck hard_held_arms_struck EXPECT_CONTACTS=0 HELD_ARM=0 MAX_REVERSALS=0.5)
   cfk_add_run_check(pick_and_place_right_baseline_collides pick_and_place_right PLANNER=none MIN_CONTACTS=10)
   cfk_add_run_check(pick_and_place_two_arms_baseline_collides pick_and_place_two_arms PLANNER=none MIN_CONTACTS=10)
   if(NOT CFK_SANITIZE)  # 20 s here, minutes under the sanitizers; the plain build is the one that counts

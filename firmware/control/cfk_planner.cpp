@@ -24,6 +24,13 @@ constexpr double kBrakeTolerance_mps = 1e-9;
 
 constexpr int kSlack = kNumJoints;
 
+/// The braking curve before a position limit plans with this share of the step box's
+/// acceleration: the rest lets a joint that runs ahead of the curve get back onto it. A measured
+/// joint is a little ahead of its setpoint whenever a servo overshoots; with the whole
+/// acceleration in the curve it could only fall further behind and met the limit at speed (HIL
+/// cell: 41 rad/s^2 measured as a joint hit its stop).
+constexpr double kLimitBrakingShare = 0.75;
+
 /// A constraint's identity from one cycle to the next: the other sphere and this arm's sphere.
 std::uint32_t row_key(const OtherSphere& o, int sphere) {
   return (static_cast<std::uint32_t>(o.source) << 30U) | (static_cast<std::uint32_t>(o.arm + 1) << 26U) |
@@ -80,11 +87,12 @@ void braking_step_bounds(const ArmModel& model, const Parameters& p, const Joint
                          JointVector& lower, JointVector& upper) noexcept {
   const double a = p.acceleration_limit_radps2 - p.cfk.acceleration_margin_radps2, dt = p.period_s;
   step_bounds(model, dt, a, q, qd_last, lower, upper);
+  const double b = kLimitBrakingShare * a;
   for (int i = 0; i < kNumJoints; ++i) {
-    // v' with v'^2 + 2 a dt v' <= 2 a (distance to the limit): after this period's step it can still stop.
+    // v' with v'^2 + 2 b dt v' <= 2 b (distance to the limit): after this period's step it can still stop at b.
     const double to_upper = model.upper_rad(i) - q(i), to_lower = q(i) - model.lower_rad(i);
-    const double v_up = -a * dt + std::sqrt(a * a * dt * dt + 2.0 * a * (to_upper > 0.0 ? to_upper : 0.0));
-    const double v_down = -a * dt + std::sqrt(a * a * dt * dt + 2.0 * a * (to_lower > 0.0 ? to_lower : 0.0));
+    const double v_up = -b * dt + std::sqrt(b * b * dt * dt + 2.0 * b * (to_upper > 0.0 ? to_upper : 0.0));
+    const double v_down = -b * dt + std::sqrt(b * b * dt * dt + 2.0 * b * (to_lower > 0.0 ? to_lower : 0.0));
     // Never tighter than the acceleration limit allows (braking harder is not possible).
     if (v_up * dt < upper(i)) upper(i) = v_up * dt > lower(i) ? v_up * dt : lower(i);
     if (-v_down * dt > lower(i)) lower(i) = -v_down * dt < upper(i) ? -v_down * dt : upper(i);

@@ -82,7 +82,8 @@ void jerk_bounds(const Parameters& p, const JointVector& qd_last, const JointVec
                  JointVector& upper) noexcept;
 
 /// The cfk planner's step box: step_bounds() at the acceleration limit less the planner's margin
-/// and, per joint, no faster toward a position limit than lets it stop there at that acceleration.
+/// and, per joint, no faster toward a position limit than lets it stop there at 3/4 of that
+/// acceleration (the rest brings a joint that ran ahead of the curve back onto it).
 void braking_step_bounds(const ArmModel& model, const Parameters& p, const JointVector& q, const JointVector& qd_last,
                          JointVector& lower, JointVector& upper) noexcept;
 

@@ -397,6 +397,13 @@ def case_cell(args):
     applied = sum(a["commands_applied"] for a in sim_s["arms"])
     sent = sum(x["commands_sent"] for x in ctl_s)
     expect(applied == sent, f"every command sent was applied ({applied} of {sent})")
+    m = sim_s["motion"]
+    expect(m["reversals_per_joint_s"] <= REVERSALS_BOUND,
+           f"measured joints, six arms: {m['reversals_per_joint_s']:.2f} velocity reversals per joint per second <= {REVERSALS_BOUND}")
+    expect(m["acceleration_max_radps2"] <= ACCELERATION_BOUND,
+           f"measured joints, six arms: peak acceleration {m['acceleration_max_radps2']:.2f} rad/s^2 <= {ACCELERATION_BOUND:.1f}")
+    print(f"        motion (measured): RMS jerk {m['jerk_rms_radps3']:.1f} rad/s^3, travel {m['travel_rad']:.2f} rad, "
+          f"time to goal {m['time_to_goal_s']} s")
     period_us = 1e6 / ctl_s[0]["rate_hz"]
     for k, x in enumerate(ctl_s):
         cycles = x["cycles"]

@@ -1,5 +1,5 @@
 # Runs cfk-run on a scenario and checks its summary.
-#   cmake -DRUN=<cfk-run> -DSCENARIO=<file> [-DPLANNER=cfk] -DEXPECT_CONTACTS=0 -DEXPECT_GOAL=true -P check_run.cmake
+#   cmake -DRUN=<cfk-run> -DSCENARIO=<file> [-DPLANNER=cfk] -DEXPECT_CONTACTS=0 -DEXPECT_GOAL=true [-DMAX_REVERSALS=0.5] -P check_run.cmake
 set(args "${SCENARIO}" --quiet --summary "${SUMMARY}")
 if(PLANNER)
   list(APPEND args --planner ${PLANNER})
@@ -35,6 +35,14 @@ if(DEFINED MIN_CONTACTS AND contacts LESS MIN_CONTACTS)
 endif()
 if(DEFINED EXPECT_GOAL AND NOT goal STREQUAL EXPECT_GOAL)
   message(FATAL_ERROR "goal_reached ${goal}, expected ${EXPECT_GOAL}")
+endif()
+# Smoothness: velocity sign reversals per joint and second over the tasked arms (the summary's motion block).
+if(DEFINED MAX_REVERSALS)
+  string(JSON reversals GET "${summary}" motion reversals_per_joint_s)
+  if(reversals GREATER MAX_REVERSALS)
+    message(FATAL_ERROR "${reversals} velocity reversals per joint and second, expected at most ${MAX_REVERSALS}")
+  endif()
+  message(STATUS "reversals per joint and second: ${reversals}")
 endif()
 # An arm that held (no task, or its target refused): it had to yield, and is back where it held.
 if(DEFINED HELD_ARM)
