@@ -172,8 +172,10 @@ Solution solve(const Problem& p) noexcept {
     }
   }
   w.J = L_inv.transpose();
-  // The unconstrained minimum.
-  Vector x = -(w.J * (w.J.transpose() * p.g));
+  // The unconstrained minimum. Every product here is a lazyProduct (coefficient by coefficient):
+  // Eigen's general matrix-vector kernel keeps a heap fallback for its scratch buffer, which an
+  // unoptimised or sanitised build does not prove dead (embedded.firmware_links_no_allocator).
+  Vector x = -w.J.lazyProduct(w.J.transpose().lazyProduct(p.g));
 
   std::array<bool, kMaxConstraints> working{};
   std::array<bool, kMaxConstraints> set_aside{};
@@ -206,7 +208,7 @@ Solution solve(const Problem& p) noexcept {
     bool added = false;
     while (!added && !set_aside[up] && iterations < kMaxIterations) {
       const double s_p = n_p.dot(x) - cons[up].offset;
-      const Vector d = w.J.transpose() * n_p;
+      const Vector d = w.J.transpose().lazyProduct(n_p);
       // z = J2 J2^T n_p: the primal direction that moves along the new normal while keeping the
       // working constraints; z . n_p = |J2^T n_p|^2.
       Vector z = Vector::Zero();
@@ -265,7 +267,7 @@ Solution solve(const Problem& p) noexcept {
   }
 
   out.x = x;
-  out.objective = 0.5 * x.dot(p.H * x) + p.g.dot(x);
+  out.objective = 0.5 * x.dot(p.H.lazyProduct(x)) + p.g.dot(x);
   out.status = status;
   out.iterations = iterations;
   out.active = w.size;

@@ -28,12 +28,17 @@ using Matrix = Eigen::Matrix<double, kVariables, kVariables>;
 /// minimise 0.5 x^T H x + g^T x  subject to  a_i . x >= b_i (i < rows),  lower <= x <= upper,
 /// H symmetric positive definite. An infinite bound is no constraint.
 struct Problem {
+  /// Every row starts at zero (an Eigen vector's default constructor leaves its entries as the
+  /// memory held them: a caller that filled only the joints' part of a row solved garbage).
+  Problem() noexcept {
+    for (Vector& row : a) row.setZero();
+  }
   Matrix H = Matrix::Identity();
   Vector g = Vector::Zero();
   Vector lower = Vector::Constant(-1e300);
   Vector upper = Vector::Constant(1e300);
   int rows = 0;  ///< 0..kMaxRows
-  std::array<Vector, kMaxRows> a{};
+  std::array<Vector, kMaxRows> a;
   std::array<double, kMaxRows> b{};
   /// Warm start: constraints (row i, lower bound of variable j = kMaxRows + j, upper bound =
   /// kMaxRows + kVariables + j) that were active in the last solve. While any of them is

@@ -2,6 +2,8 @@
 // (oracle.qp_against_cvxopt) checks it against cvxopt on 12,000 random problems.
 
 #include <cmath>
+#include <cstring>
+#include <new>
 
 #include <gtest/gtest.h>
 
@@ -177,6 +179,16 @@ TEST(DualQp, WarmStartGivesTheSameOptimumInFewerChanges) {
   }
   std::printf("working-set changes over 200 slowly moving problems: cold %ld, warm %ld\n", cold_total, warm_total);
   EXPECT_LT(warm_total, cold_total);
+}
+
+TEST(DualQp, AProblemsRowsStartAtZero) {
+  // Built over memory full of NaN bit patterns, as a stack slot may hold: a row filled only in
+  // the joints' part must still read 0 in the slack's column.
+  alignas(Problem) unsigned char storage[sizeof(Problem)];
+  std::memset(storage, 0xff, sizeof storage);
+  const Problem* p = new (storage) Problem;
+  for (const Vector& row : p->a) EXPECT_TRUE(row.isZero()) << row.transpose();
+  p->~Problem();
 }
 
 TEST(DualQp, IdenticalProblemsGiveIdenticalBits) {
