@@ -234,7 +234,8 @@ if(TARGET cfk-sim)
   # cfk-controller and cfk-sim as separate processes. Not under the sanitizers: the plain build is
   # the one that meets the bus in lockstep, and ASan's shadow memory does not fit a UML guest.
   if(NOT CFK_SANITIZE)
-    foreach(hil_case one_arm two_arms kill flood flood_full_speed baseline_collides busload cell cell_peer_killed hold)
+    foreach(hil_case one_arm two_arms kill flood flood_full_speed baseline_collides busload cell cell_peer_killed hold
+                     realtime_late_start)
       cfk_add_test(hil ${hil_case}
         COMMAND ${PROJECT_SOURCE_DIR}/tools/vcan-run /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/hil/hil.py ${hil_case}
                 --build ${PROJECT_BINARY_DIR} --scenarios ${PROJECT_SOURCE_DIR}/host_sim/scenarios

@@ -8,8 +8,12 @@
 //   seconds of wall time (default 2; the controller is gone), the drives' clocks run on by themselves, one
 //   period per period of wall time, so their watchdogs can act.
 // realtime: one period of physics per period of wall time; commands apply at the next SYNC.
-// The run ends when every node has been stopped by NMT, or at --duration of simulated time; in
-// lockstep it gives up when no SYNC comes within --start-timeout seconds (default 60) of starting.
+// In both modes the world's clock (the scenario's time, which moves the obstacles) starts with the
+// first SYNC, as the controller's does: a world that ran on while the controller started up would
+// put every obstacle ahead of where the controller reads it from the scenario (measured: 68 contact
+// steps at 100 Hz in realtime with the clock started at launch).
+// The run ends when every node has been stopped by NMT, or at --duration of simulated time; it
+// gives up when no SYNC comes within --start-timeout seconds (default 60) of starting.
 
 #include <algorithm>
 #include <cmath>
@@ -180,7 +184,9 @@ int main(int argc, char** argv) {
   bool stopped = false;
   while (t < duration - 1e-9 && !stopped) {
     bool sync = false;
-    const double deadline = mode == "lockstep" ? last_progress_wall + grace : next_tick_wall;
+    // Before the first SYNC nothing runs: wait for frames (at most 0.1 s, to check the time-out).
+    const double deadline =
+        sync_periods == 0 ? wall_s() + 0.1 : mode == "lockstep" ? last_progress_wall + grace : next_tick_wall;
     const double wait = deadline - wall_s();
     if (wait > 0.0) bus->wait(static_cast<std::int64_t>(wait * 1e9));
     hal::CanFrame f;
@@ -201,13 +207,14 @@ int main(int argc, char** argv) {
     }
     if (nmt) report_all(t);  // a state frame on every NMT change, so the controller sees the drives at once
     const double now = wall_s();
-    if (mode == "lockstep" && sync_periods == 0 && now - started_wall > start_timeout) {
+    if (sync_periods == 0 && !sync && now - started_wall > start_timeout) {
       std::fprintf(stderr, "cfk-sim: error: no SYNC within %.0f s of starting (is cfk-controller running on %s?)\n", start_timeout,
                    iface.c_str());
       return 1;
     }
     // Lockstep time starts with the first SYNC; only then do the drives' clocks run on alone.
-    const bool free_run = mode == "lockstep" ? (!sync && sync_periods > 0 && now >= last_progress_wall + grace) : now >= next_tick_wall;
+    const bool free_run = sync_periods > 0 && !sync &&
+                          (mode == "lockstep" ? now >= last_progress_wall + grace : now >= next_tick_wall);
     if (!sync && !free_run) {
       flush();
       continue;
@@ -220,6 +227,7 @@ int main(int argc, char** argv) {
       last_progress_wall = now;
     }
     if (mode == "realtime") {
+      if (sync_periods == 0) next_tick_wall = now;  // the first SYNC starts the world's clock
       if (!sync) for (auto& d : drives) d.idle(t);
       next_tick_wall += period;
     }

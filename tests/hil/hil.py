@@ -30,14 +30,21 @@ ACCELERATION_BOUND = 8.0 * 1.1   # peak measured joint acceleration: the planner
 failures = []
 
 
+def time_to_goal(motion):
+    """The motion block's time to goal, as a person reads it."""
+    t = motion.get("time_to_goal_s")
+    return "never (goal not reached)" if t is None else f"{t:.2f} s"
+
+
 def expect(ok, what):
     print(("  ok    " if ok else "  FAIL  ") + what)
     if not ok:
         failures.append(what)
 
 
-def run_pair(args, scenario, tag, sim_extra=(), ctl_extra=(), during=None):
-    """Starts cfk-sim, then cfk-controller; `during(ctl)` runs while they work. Returns summaries."""
+def run_pair(args, scenario, tag, sim_extra=(), ctl_extra=(), during=None, controller_delay_s=0.0):
+    """Starts cfk-sim, then (after controller_delay_s) cfk-controller; `during(ctl)` runs while they
+    work. Returns summaries."""
     out = args.out
     sim_json, ctl_json = f"{out}/{tag}_sim.json", f"{out}/{tag}_controller.json"
     for p in (sim_json, ctl_json):
@@ -45,6 +52,7 @@ def run_pair(args, scenario, tag, sim_extra=(), ctl_extra=(), during=None):
             os.remove(p)
     sim = subprocess.Popen([f"{args.build}/host_sim/cfk-sim", scenario, "--summary", sim_json,
                             "--csv", f"{out}/{tag}_sim.csv", *sim_extra])
+    time.sleep(controller_delay_s)
     ctl = subprocess.Popen([f"{args.build}/hal/cfk-controller", scenario, "--summary", ctl_json,
                             "--csv", f"{out}/{tag}_controller.csv", *ctl_extra])
     extra = during(ctl) if during else None
@@ -84,7 +92,7 @@ def check_motion(sim_s, ctl_s, expect_rejections=False):
     expect(m["acceleration_max_radps2"] <= ACCELERATION_BOUND,
            f"measured joints: peak acceleration {m['acceleration_max_radps2']:.2f} rad/s^2 <= {ACCELERATION_BOUND:.1f}")
     print(f"        motion (measured): RMS jerk {m['jerk_rms_radps3']:.1f} rad/s^3, travel {m['travel_rad']:.2f} rad, "
-          f"time to goal {m['time_to_goal_s']} s")
+          f"time to goal {time_to_goal(m)}")
     cu = ctl_s["cycle_us"]
     print(f"        controller cycle: mean {cu['mean']:.0f} us, p99 {cu['p99']:.0f} us, max {cu['max']:.0f} us over {cu['n']} cycles")
 
@@ -111,6 +119,24 @@ def case_hold(args):
     expect(held["tool_excursion_m"] > 0.02, f"node {held['node']} (held): yielded, its tool up to {100 * held['tool_excursion_m']:.1f} cm away")
     expect(held["tool_offset_end_m"] < 0.01, f"node {held['node']} (held): back within {1000 * held['tool_offset_end_m']:.2f} mm of where it held")
     expect(ctl_s["arm_cycles"]["holding"] > 0, f"the controller reported the arm holding ({ctl_s['arm_cycles']['holding']} arm-cycles)")
+
+
+def case_realtime_late_start(args):
+    """Real time at 100 Hz, the controller started 1 s after the simulator: the world's clock (which
+    moves the obstacles) must start with the first SYNC, as the controller's does, or the sphere is
+    1 s ahead of where the controller reads it from the scenario."""
+    scenario = f"{args.scenarios}/pick_and_place_right.json"
+    rt = ("--mode", "realtime", "--rate", "100")
+    sim_rc, ctl_rc, sim_s, ctl_s, _ = run_pair(args, scenario, "realtime_late_start", sim_extra=rt, ctl_extra=rt,
+                                                controller_delay_s=1.0)
+    expect(sim_rc == 0 and ctl_rc == 0, f"both programs exit 0 (sim {sim_rc}, controller {ctl_rc})")
+    if not (sim_s and ctl_s):
+        return
+    c = sim_s["contacts"]
+    expect(c["contact_steps"] == 0, f"ODE reports no contact (contact steps {c['contact_steps']}, arm-obstacle {c['arm_obstacle']})")
+    expect(sim_s["goal_reached"], "the goal was reached")
+    print(f"        realtime: {ctl_s['overruns']} overruns, {ctl_s['skipped_periods']} skipped periods, "
+          f"period error p99 {ctl_s['period_error_us']['p99']:.0f} us")
 
 
 def case_kill(args):
@@ -403,7 +429,7 @@ def case_cell(args):
     expect(m["acceleration_max_radps2"] <= ACCELERATION_BOUND,
            f"measured joints, six arms: peak acceleration {m['acceleration_max_radps2']:.2f} rad/s^2 <= {ACCELERATION_BOUND:.1f}")
     print(f"        motion (measured): RMS jerk {m['jerk_rms_radps3']:.1f} rad/s^3, travel {m['travel_rad']:.2f} rad, "
-          f"time to goal {m['time_to_goal_s']} s")
+          f"time to goal {time_to_goal(m)}")
     period_us = 1e6 / ctl_s[0]["rate_hz"]
     for k, x in enumerate(ctl_s):
         cycles = x["cycles"]
@@ -505,7 +531,7 @@ def case_busload(args):
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("case", choices=["one_arm", "two_arms", "kill", "flood", "flood_full_speed", "baseline_collides",
-                                    "busload", "cell", "cell_peer_killed", "hold"])
+                                    "busload", "cell", "cell_peer_killed", "hold", "realtime_late_start"])
     p.add_argument("--build", required=True)
     p.add_argument("--scenarios", required=True)
     p.add_argument("--out", required=True)
@@ -532,6 +558,8 @@ def main():
         case_cell_peer_killed(args)
     elif args.case == "hold":
         case_hold(args)
+    elif args.case == "realtime_late_start":
+        case_realtime_late_start(args)
     print(f"HIL case {args.case}: {'FAILED (' + str(len(failures)) + ')' if failures else 'passed'}")
     return 1 if failures else 0
 
