@@ -43,7 +43,8 @@ def main():
                             "planner": planner, "mean_ms": c["mean"] / 1e3, "p99_ms": c["p99"] / 1e3, "max_ms": c["max"] / 1e3,
                             "paper_ms": paper_ms, "speedup": paper_ms / (c["mean"] / 1e3),
                             "collisions": summary["collisions"], "exact_contact_cycles": summary["exact_contact_cycles"],
-                            "goal_reached": summary["goal_reached"], "cycles": summary["cycles"], "motion": summary["motion"]})
+                            "goal_reached": summary["goal_reached"], "cycles": summary["cycles"], "motion": summary["motion"],
+                            "max_tracking_error_m": summary["max_tracking_error_m"]})
     reference = {r["scenario"]: r["motion"] for r in results if r["planner"] == "none"}
     for r in results:
         ref = reference[r["scenario"]]
@@ -65,14 +66,14 @@ def main():
     print("Motion, against the run without avoidance ('none') of the same environment")
     print()
     print("| DOF | environment | planner | reversals / joint / s | RMS jerk rad/s^3 | jerk / none | travel rad | travel / none | "
-          "time to goal s | time / none | contact cycles | goal |")
-    print("|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|")
-    fmt = lambda v, f: "—" if v is None else format(v, f)
+          "time to goal s | time / none | tracking mm | contact cycles | goal |")
+    print("|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|")
+    fmt = lambda v, f, unit="": "—" if v is None else format(v, f) + unit
     for r in results:
         m = r["motion"]
         print(f"| {r['dof']} | {r['environment']} | {r['planner']} | {m['reversals_per_joint_s']:.2f} | {m['jerk_rms_radps3']:.1f} | "
-              f"{fmt(r['jerk_ratio'], '.1f')}x | {m['travel_rad']:.2f} | {fmt(r['travel_ratio'], '.2f')}x | {fmt(m['time_to_goal_s'], '.2f')} | "
-              f"{fmt(r['time_to_goal_ratio'], '.2f')}x | {r['exact_contact_cycles']} / {r['cycles']} | {'yes' if r['goal_reached'] else 'no'} |")
+              f"{fmt(r['jerk_ratio'], '.1f', 'x')} | {m['travel_rad']:.2f} | {fmt(r['travel_ratio'], '.2f', 'x')} | {fmt(m['time_to_goal_s'], '.2f')} | "
+              f"{fmt(r['time_to_goal_ratio'], '.2f', 'x')} | {1000 * r['max_tracking_error_m']:.2f} | {r['exact_contact_cycles']} / {r['cycles']} | {'yes' if r['goal_reached'] else 'no'} |")
     with open(out, "w") as f:
         json.dump({"cpu": cpu(), "rows": results}, f, indent=2)
     print(f"\nJSON written to {out}")
