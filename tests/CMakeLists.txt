@@ -217,6 +217,12 @@ if(TARGET cfk-run)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "cfk-run: error: .*cannot open file")
 endif()
 
+# --- The benchmark scripts: a run that failed is no figure -----------------------------------------
+if(NOT CMAKE_CROSSCOMPILING)
+  cfk_add_test(unit bench_realtime_checks_exit_status
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench/test_bench_realtime_status.sh ${PROJECT_SOURCE_DIR})
+endif()
+
 # --- cfk-controller's start-up errors (host and aarch64, the latter through qemu-aarch64) --------
 if(TARGET cfk-controller)
   cfk_add_test(hal controller_rejects_a_missing_scenario COMMAND cfk-controller ${CMAKE_CURRENT_SOURCE_DIR}/scenario/does-not-exist.json)

@@ -90,7 +90,12 @@ TEST(Ik, DistanceAndManipulabilityModesReturnValidSolutions) {
     const ik::Result m = ik::solve(model, t, seed, options);
     ASSERT_EQ(m.status, ik::Status::kSolved);
     EXPECT_LT(achieved_error(model, t, m.q), kTolerance);
-    EXPECT_GE(ik::manipulability(model, m.q), 0.0);
+    // Manipulability mode starts as Speed mode does and keeps the first solution unless it finds
+    // a better one: from the same seed it is never less manipulable than Speed mode's answer.
+    const ik::Result s = ik::solve(model, t, seed, ik::Options{});
+    if (s.status == ik::Status::kSolved) {
+      EXPECT_GE(ik::manipulability(model, m.q), ik::manipulability(model, s.q)) << "sample " << i;
+    }
   }
 }
 
