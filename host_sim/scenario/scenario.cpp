@@ -4,6 +4,7 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -266,13 +267,79 @@ bool apply_planner(const std::string& name, control::Parameters& p) {
   return true;
 }
 
-Scenario parse_scenario(const std::string& text, const std::string& file) {
-  Json root;
+/// Follows the path (in Field's notation: `robots[0].base.xyz[2]`) of the value a SAX parse is
+/// reading, so that a parse error can name the field it happened in.
+class PathTracker : public nlohmann::json_sax<Json> {
+ public:
+  bool null() override { return value(); }
+  bool boolean(bool) override { return value(); }
+  bool number_integer(number_integer_t) override { return value(); }
+  bool number_unsigned(number_unsigned_t) override { return value(); }
+  bool number_float(number_float_t, const string_t&) override { return value(); }
+  bool string(string_t&) override { return value(); }
+  bool binary(binary_t&) override { return value(); }
+  bool start_object(std::size_t) override { return open(false); }
+  bool key(string_t& k) override {
+    frames_.back().key = k;
+    return true;
+  }
+  bool end_object() override { return close(); }
+  bool start_array(std::size_t) override { return open(true); }
+  bool end_array() override { return close(); }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) override { return false; }
+
+  /// The path of the value being read when the parse stopped.
+  std::string path() const {
+    std::string p;
+    for (const Frame& f : frames_) {
+      if (f.array) p += "[" + std::to_string(f.index) + "]";
+      else if (!f.key.empty()) p += (p.empty() ? "" : ".") + f.key;
+    }
+    return p;
+  }
+
+ private:
+  struct Frame {
+    bool array;
+    std::size_t index;
+    std::string key;
+  };
+  bool value() {
+    if (!frames_.empty() && frames_.back().array) ++frames_.back().index;
+    return true;
+  }
+  bool open(bool array) {
+    frames_.push_back({array, 0, {}});
+    return true;
+  }
+  bool close() {
+    frames_.pop_back();
+    return value();
+  }
+  std::vector<Frame> frames_;
+};
+
+Json parse_json(const std::string& text, const std::string& file) {
   try {
-    root = Json::parse(text);
-  } catch (const Json::exception& e) {  // parse errors, and numbers beyond double (found by fuzzing)
+    return Json::parse(text);
+  } catch (const Json::out_of_range& e) {  // a number beyond double (found by fuzzing): name its field
+    PathTracker tracker;
+    std::string path;
+    try {
+      (void)Json::sax_parse(text, &tracker);
+      path = tracker.path();
+    } catch (const Json::exception&) {  // the second pass only names the field; the error is the first's
+    }
+    const std::string what = "a number beyond the range of a double (" + std::string(e.what()) + ")";
+    if (path.empty()) throw ScenarioError(file + ": not valid JSON: " + what);
+    throw ScenarioError(file + ": field '" + path + "': " + what);
+  } catch (const Json::exception& e) {
     throw ScenarioError(file + ": not valid JSON: " + e.what());
   }
+}
+
+Scenario parse_scenario(const std::string& text, const std::string& file) {
+  const Json root = parse_json(text, file);
   const Field f(root, "", file);
   f.keys({"name", "description", "duration", "planner", "robots", "obstacles"});
   Scenario s;
@@ -319,13 +386,8 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
 }
 
 void apply_planner_settings(const std::string& text, Scenario& scenario) {
-  Json root;
-  try {
-    root = Json::parse(text);
-  } catch (const Json::exception& e) {
-    throw ScenarioError("planner settings: not valid JSON: " + std::string(e.what()));
-  }
   const std::string name = "planner settings";
+  const Json root = parse_json(text, name);
   parse_planner(Field(root, "planner", name), scenario);
 }
 

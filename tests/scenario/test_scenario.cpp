@@ -78,7 +78,11 @@ TEST(Scenario, BadFieldsAreNamed) {
 TEST(Scenario, FuzzFindingsAreClearErrors) {
   // A number beyond double: nlohmann throws out_of_range (406), which used to escape the parser.
   expect_error("1111111e111111111111111111111111111111111111111111111111111111111{\n  \"na", "", "not valid JSON");
-  expect_error(with(R"("duration": 2.0)", R"("duration": 1e999)"), "", "not valid JSON");
+  // Named by its field, as every other scenario error is (issue 13, defect 9).
+  expect_error(with(R"("duration": 2.0)", R"("duration": 1e999)"), "field 'duration'", "beyond the range of a double");
+  expect_error(with(R"("radius": 0.1,)", R"("radius": 1e999,)"), "field 'obstacles[0].radius'", "beyond the range of a double");
+  expect_error(with(R"("xyz": [1, 0, 0])", R"("xyz": [1, 0, -1e999])"), "field 'robots[0].base.xyz[2]'",
+               "beyond the range of a double");
 }
 
 TEST(Scenario, MissingFileIsAClearError) {
