@@ -99,17 +99,17 @@ bool CellModel::masked(int arm, int sphere, int s) const noexcept {
   return ((arm_sphere(arm, sphere).static_mask >> local) & 1U) != 0U;
 }
 
-int arm_spheres(const CellModel& model, int arm, const JointVector& q, WorldSphere* out, int capacity) noexcept {
+int arm_spheres(const CellModel& model, int arm, const JointVector& q, ArmSpheres& out) noexcept {
   if (!model.built() || arm < 0 || arm >= model.num_arms()) return 0;
   ArmData data;
   forward_kinematics(model.arm(arm), data, q);
   int n = model.num_arm_spheres(arm);
-  if (n > capacity) n = capacity;
+  if (n > kMaxSpheresPerArm) n = kMaxSpheresPerArm;
   for (int m = 0; m < n; ++m) {
     const SphereTable& t = model.arm_sphere(arm, m);
-    out[m].center_m = transform_point(data.body[static_cast<unsigned>(t.body)], vector_from_table(t.center_m));
-    out[m].radius_m = t.radius_m;
-    out[m].velocity_mps.setZero();
+    out[static_cast<unsigned>(m)].center_m = transform_point(data.body[static_cast<unsigned>(t.body)], vector_from_table(t.center_m));
+    out[static_cast<unsigned>(m)].radius_m = t.radius_m;
+    out[static_cast<unsigned>(m)].velocity_mps.setZero();
   }
   return n;
 }

@@ -66,8 +66,11 @@ class CellModel {
   std::array<std::array<bool, kMaxSpheresPerArm>, kArmsPerRobot> on_first_axis_{};
 };
 
-/// Sphere centres of `arm` at joints q (world frame, velocities zero), at most `capacity`;
-/// returns the count (0 when the model is not built).
-int arm_spheres(const CellModel& model, int arm, const JointVector& q, WorldSphere* out, int capacity) noexcept;
+/// One arm's spheres: the list's capacity is the model's largest sphere set.
+using ArmSpheres = std::array<WorldSphere, kMaxSpheresPerArm>;
+
+/// Sphere centres of `arm` at joints q (world frame, velocities zero); returns the count (0 when
+/// the model is not built or the arm does not exist).
+int arm_spheres(const CellModel& model, int arm, const JointVector& q, ArmSpheres& out) noexcept;
 
 }  // namespace cfk::control

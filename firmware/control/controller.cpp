@@ -147,7 +147,7 @@ void Controller::step(const Inputs& inputs, Outputs& outputs) noexcept {
     last_q_cmd_valid_[ua] = true;
 
     // This arm's plan is now known to the arms after it (the paper planner) and to the broadcast.
-    WorldSphere at_setpoint[kMaxSpheresPerArm];
+    ArmSpheres at_setpoint;
     const int n = arm_spheres(a, out.q_cmd_rad, at_setpoint);
     for (int m = 0; m < n; ++m) {
       Sphere& w = planned_.arm[ua][static_cast<unsigned>(m)];

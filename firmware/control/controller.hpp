@@ -78,8 +78,8 @@ class Controller {
   [[nodiscard]] const ArmModel& arm_model(int arm) const noexcept { return model_.arm(arm); }
   /// Sphere centres of `arm` at joints q (world frame), for tests and tools; at most
   /// kMaxSpheresPerArm are written; returns the count (0 before configure).
-  int arm_spheres(int arm, const JointVector& q, WorldSphere* out) const noexcept {
-    return control::arm_spheres(model_, arm, q, out, kMaxSpheresPerArm);
+  int arm_spheres(int arm, const JointVector& q, ArmSpheres& out) const noexcept {
+    return control::arm_spheres(model_, arm, q, out);
   }
   [[nodiscard]] int static_spheres(const WorldSphere** out) const noexcept {
     *out = model_.statics();

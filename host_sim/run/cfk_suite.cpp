@@ -121,7 +121,7 @@ bool goal_blocked(const sim::Scenario& s) {
   for (int a = 0; a < controller->num_arms(); ++a) {
     const sim::ArmTask& task = sim::arm_task(s, a);
     if (task.waypoints.empty() || !task.waypoints.back().is_joints) continue;
-    control::WorldSphere spheres[kMaxSpheresPerArm];
+    control::ArmSpheres spheres;
     const int n = controller->arm_spheres(a, task.waypoints.back().q_rad, spheres);
     for (const sim::ObstacleSpec& o : s.obstacles) {
       const Eigen::Vector3d c = o.trajectory.position(s.duration_s);

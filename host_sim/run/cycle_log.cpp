@@ -108,7 +108,7 @@ void GeometryCsv::snapshot(double t_s, const control::Controller& controller, co
                      e2.z(), prim.size_m[0]);
       }
     }
-    control::WorldSphere spheres[kMaxSpheresPerArm];
+    control::ArmSpheres spheres;
     const int n = controller.arm_spheres(a, q[ua], spheres);
     for (int i = 0; i < n; ++i) {
       const auto& sp = spheres[i];

@@ -161,9 +161,9 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
     bool overlap = false;
     std::vector<std::vector<control::WorldSphere>> spheres(static_cast<std::size_t>(arms));
     for (int a = 0; a < arms; ++a) {
-      spheres[static_cast<std::size_t>(a)].resize(kMaxSpheresPerArm);
-      spheres[static_cast<std::size_t>(a)].resize(static_cast<std::size_t>(
-          controller->arm_spheres(a, q[static_cast<std::size_t>(a)], spheres[static_cast<std::size_t>(a)].data())));
+      control::ArmSpheres at_q;
+      const int n = controller->arm_spheres(a, q[static_cast<std::size_t>(a)], at_q);
+      spheres[static_cast<std::size_t>(a)].assign(at_q.begin(), at_q.begin() + n);
     }
     for (int a = 0; a < arms && !overlap; ++a) {
       for (const auto& s : spheres[static_cast<std::size_t>(a)]) {

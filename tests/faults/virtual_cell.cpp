@@ -211,9 +211,9 @@ void VirtualCell::run_cycle() {
 
 void VirtualCell::measure() {
   const control::Controller& c = nodes_[0]->controller();
-  std::vector<std::array<control::WorldSphere, kMaxSpheresPerArm>> s(drives_.size());
+  std::vector<control::ArmSpheres> s(drives_.size());
   std::vector<int> n(drives_.size());
-  for (std::size_t a = 0; a < drives_.size(); ++a) n[a] = c.arm_spheres(static_cast<int>(a), q_[a], s[a].data());
+  for (std::size_t a = 0; a < drives_.size(); ++a) n[a] = c.arm_spheres(static_cast<int>(a), q_[a], s[a]);
   for (std::size_t a = 0; a < drives_.size(); ++a) {
     for (std::size_t b = a + 1; b < drives_.size(); ++b) {
       if (a / kArmsPerRobot == b / kArmsPerRobot) continue;

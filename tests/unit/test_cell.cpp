@@ -241,9 +241,9 @@ double swap_tools(bool talk, int cycles = 500) {
                   DecodeStatus::kOk);
       }
     }
-    std::array<WorldSphere, kMaxSpheresPerArm> s0{}, s1{};
-    const int n0 = c[0]->arm_spheres(1, in[0]->arms[1].q_rad, s0.data());
-    const int n1 = c[1]->arm_spheres(2, in[1]->arms[2].q_rad, s1.data());
+    control::ArmSpheres s0{}, s1{};
+    const int n0 = c[0]->arm_spheres(1, in[0]->arms[1].q_rad, s0);
+    const int n1 = c[1]->arm_spheres(2, in[1]->arms[2].q_rad, s1);
     for (int i = 0; i < n0; ++i) {
       for (int j = 0; j < n1; ++j) {
         const double gap = (s0[static_cast<unsigned>(i)].center_m - s1[static_cast<unsigned>(j)].center_m).norm() -
@@ -274,7 +274,8 @@ TEST(Cell, ARobotPlannedElsewhereIsNeitherPlannedNorBroadcast) {
   EXPECT_EQ(out.arms[0].status, control::ArmStatus::kHolding);
   std::array<WorldSphere, kMaxBroadcastSpheres> s{};
   const int n = c->planned_spheres(s.data(), kMaxBroadcastSpheres);
-  EXPECT_EQ(n, 2 * c->arm_spheres(2, spread(0), s.data()));  // robot 1's two arms only
+  control::ArmSpheres one_arm;
+  EXPECT_EQ(n, 2 * c->arm_spheres(2, spread(0), one_arm));  // robot 1's two arms only
   (void)c->planned_spheres(s.data(), kMaxBroadcastSpheres);
   for (int i = 0; i < n; ++i) EXPECT_GT(s[static_cast<unsigned>(i)].center_m.x(), 1.0);  // all at robot 1
 }

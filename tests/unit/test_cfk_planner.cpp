@@ -41,7 +41,7 @@ struct Plant {
   }
   /// Smallest gap (m) between `arm`'s spheres and a sphere at `center` of `radius`.
   double gap(int arm, const Eigen::Vector3d& center, double radius) const {
-    WorldSphere s[kMaxSpheresPerArm];
+    control::ArmSpheres s;
     const int n = c->arm_spheres(arm, in.arms[static_cast<unsigned>(arm)].q_rad, s);
     double g = 1e9;
     for (int m = 0; m < n; ++m) g = std::min(g, (s[m].center_m - center).norm() - s[m].radius_m - radius);
@@ -223,7 +223,7 @@ TEST(CfkPlanner, APairNoJointCanMoveIsCountedNotDropped) {
   Plant p(one_baxter(Planner::kCfk));
   const WorldSphere* statics = nullptr;
   (void)p.c->static_spheres(&statics);
-  WorldSphere s[kMaxSpheresPerArm];
+  control::ArmSpheres s;
   const int n = p.c->arm_spheres(1, neutral(), s);
   ASSERT_GT(n, 0);
   const Eigen::Vector3d shoulder = s[0].center_m;  // sphere 0 sits on the s0 axis

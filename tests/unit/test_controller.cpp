@@ -74,7 +74,7 @@ CrossingResult crossing(const control::Setup& setup, double obstacle_speed_mps, 
       in.arms[static_cast<unsigned>(a)].qd_radps = qd;
     }
     obstacle += velocity * kDt;
-    WorldSphere spheres[kMaxSpheresPerArm];
+    control::ArmSpheres spheres;
     const int n = c->arm_spheres(1, in.arms[1].q_rad, spheres);
     bool overlap = false;
     for (int m = 0; m < n; ++m) {
@@ -86,6 +86,14 @@ CrossingResult crossing(const control::Setup& setup, double obstacle_speed_mps, 
     if (k > 50) run.max_tracking = std::max(run.max_tracking, out.arms[0].diagnostics.tracking_error);
   }
   return run;
+}
+
+TEST(Controller, AnUnconfiguredControllerHasNoSpheres) {
+  // Issue 13, defect 4: before configure there is no sphere table to read.
+  const auto c = std::make_unique<Controller>();
+  control::ArmSpheres s;
+  EXPECT_EQ(c->arm_spheres(0, JointVector::Zero(), s), 0);
+  EXPECT_EQ(c->arm_spheres(-1, JointVector::Zero(), s), 0);
 }
 
 TEST(Controller, NoAvoidanceBaselineHitsTheCrossingObstacle) {
