@@ -347,7 +347,7 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
 
   // Diagnostics: the rows the step binds or misses, psi to first order, the clearance now.
   diag.pairs = qp.rows;
-  double psi_min = 1e300;
+  double psi_min = kNoPairPsi_mps;
   bool binding = false;
   for (int r = 0; r < qp.rows; ++r) {
     const qp::Vector& row = qp.a[static_cast<unsigned>(r)];
@@ -360,7 +360,7 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
     const double psi = psi_base[static_cast<unsigned>(r)] + n_dot_v;
     if (psi < psi_min) psi_min = psi;
   }
-  diag.psi_min_mps = qp.rows > 0 ? psi_min : 0.0;
+  diag.psi_min_mps = psi_min;
   const double v_dq = violation(dq);
   diag.violation_mps = v_dq > unavoidable_mps ? v_dq : unavoidable_mps;
   diag.clearance_m = neighbours.clearance_min_m;

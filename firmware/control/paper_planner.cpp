@@ -34,7 +34,7 @@ void evaluate(const CellModel& model, const CycleSpheres& cycle, const PlannedSp
   c.q_step = q_step;
   c.violation = 0.0;
   c.psi_sum = 0.0;
-  c.psi_min = 1e300;
+  c.psi_min = kNoPairPsi_mps;
   c.violations = 0;
   c.pairs = 0;
 
@@ -78,7 +78,6 @@ void evaluate(const CellModel& model, const CycleSpheres& cycle, const PlannedSp
       }
     }
   }
-  if (c.pairs == 0) c.psi_min = 0.0;
   c.tracking_error = pose_error_max_component(target, pose_error(target, data.tool));
   // Eq. 12 and 14 on the IK solution.
   const double E = (p.lambda.array() * (q_ik - q_current).array().abs()).sum();

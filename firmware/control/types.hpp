@@ -161,9 +161,13 @@ inline constexpr double kMaxObstacleSpeed_mps = 10.0;
 /// Where a sphere that an arm may meet comes from.
 enum class SphereSource : std::uint8_t { kObstacle, kPeer, kStatic, kArm };
 
+/// psi_min of an arm that examined no pair: the minimum over nothing, larger than any pair's psi
+/// (a speed no body has), so that it never reads as "on the boundary".
+inline constexpr double kNoPairPsi_mps = 1e9;
+
 struct ArmDiagnostics {
   InputFault input_fault = InputFault::kNone;
-  double psi_min_mps = 0.0;     ///< smallest psi of the chosen step over all pairs examined (cfk: first order)
+  double psi_min_mps = kNoPairPsi_mps;  ///< smallest psi of the chosen step over the pairs examined (cfk: first order); kNoPairPsi_mps when pairs == 0
   int violations = 0;           ///< pairs with psi < epsilon for the chosen step (cfk: rows the step violates)
   int pairs = 0;                ///< pairs examined (after the neighbour region R_m; cfk: the rows kept)
   // The paper planner.

@@ -67,8 +67,12 @@ void CycleCsv::row(double t_s, const control::Controller& controller, const cont
     ArmData d;
     forward_kinematics(controller.arm_model(a), d, q[ua]);
     const auto& tgt = inputs.arms[ua].target.position_m;
-    std::fprintf(file_, ",%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%s,%.5g,%d", tgt.x(), tgt.y(), tgt.z(), d.tool.p.x(), d.tool.p.y(),
-                 d.tool.p.z(), status_name(out.status), out.diagnostics.psi_min_mps, out.diagnostics.pso_iterations);
+    std::fprintf(file_, ",%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%s", tgt.x(), tgt.y(), tgt.z(), d.tool.p.x(), d.tool.p.y(), d.tool.p.z(),
+                 status_name(out.status));
+    // psi_min over no pair is empty: there is nothing to be near.
+    if (out.diagnostics.pairs > 0) std::fprintf(file_, ",%.5g", out.diagnostics.psi_min_mps);
+    else std::fprintf(file_, ",");
+    std::fprintf(file_, ",%d", out.diagnostics.pso_iterations);
     for (int i = 0; i <= kMaxPsoIterations; ++i) {
       if (i <= out.diagnostics.pso_iterations) {
         std::fprintf(file_, ",%.5g", out.diagnostics.psi_sum[static_cast<std::size_t>(i)]);

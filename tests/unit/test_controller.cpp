@@ -96,6 +96,35 @@ TEST(Controller, AnUnconfiguredControllerHasNoSpheres) {
   EXPECT_EQ(c->arm_spheres(-1, JointVector::Zero(), s), 0);
 }
 
+TEST(Controller, NoPairExaminedIsNotReportedAsOnTheBoundary) {
+  // Issue 13, defect 3: with nothing near an arm, psi_min is the minimum over no pair: kNoPairPsi,
+  // not 0 (which reads "on the boundary of a velocity obstacle").
+  for (const Planner planner : {Planner::kCfk, Planner::kPaper}) {
+    const control::Setup setup = one_baxter(planner, SphereModel::kTight);
+    auto c = std::make_unique<Controller>();
+    ASSERT_EQ(c->configure(setup), SetupStatus::kOk);
+    Inputs in;
+    for (int a = 0; a < 2; ++a) {
+      in.arms[static_cast<unsigned>(a)].q_rad = neutral();
+      in.arms[static_cast<unsigned>(a)].has_target = true;
+      in.arms[static_cast<unsigned>(a)].target = target_of(c->arm_model(a), neutral());
+    }
+    Outputs out;
+    c->step(in, out);
+    int without_pairs = 0;
+    for (int a = 0; a < 2; ++a) {
+      const ArmDiagnostics& d = out.arms[static_cast<unsigned>(a)].diagnostics;
+      if (d.pairs == 0) {
+        ++without_pairs;
+        EXPECT_EQ(d.psi_min_mps, kNoPairPsi_mps) << "arm " << a;
+      } else {
+        EXPECT_LT(d.psi_min_mps, kNoPairPsi_mps) << "arm " << a;
+      }
+    }
+    EXPECT_GT(without_pairs, 0) << "at rest at neutral with nothing near, some arm examines no pair";
+  }
+}
+
 TEST(Controller, NoAvoidanceBaselineHitsTheCrossingObstacle) {
   control::Setup s = one_baxter(Planner::kPaper);
   s.parameters.alpha = 0.0;  // no collision term: plain IK tracking
