@@ -8,6 +8,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(CFK_FIRMWARE_ONLY "Build only the firmware core and its target checks (bare-metal)" OFF)
 option(CFK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CFK_REQUIRE_HOST_BUILD "Cross presets: a missing host build fails the parity tests instead of skipping them (tools/test sets it)" OFF)
 option(CFK_FUZZ "Build only the libFuzzer targets (clang), everything instrumented with ASan and UBSan" OFF)
 set(CFK_PRESET "host" CACHE STRING "Name of the configure preset; prefixes test names and labels them")
 

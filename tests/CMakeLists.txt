@@ -43,6 +43,10 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
   string(REPLACE ";" "|" qemu "${qemu}")
 
   set(workload "${CFK_HOST_BUILD_DIR}/tests/golden_workload.bin")
+  if(NOT EXISTS "${workload}" AND CFK_REQUIRE_HOST_BUILD)
+    message(FATAL_ERROR "${workload} is missing: build the host preset first (CFK_REQUIRE_HOST_BUILD is ON, "
+                        "so the golden workload's tests may not be left out)")
+  endif()
   if(EXISTS "${workload}")
     cfk_m7_workload_image(cfk-golden-m7 "${workload}")
     set_source_files_properties(${CFK_M7_WORKLOAD_ASM} PROPERTIES OBJECT_DEPENDS "${workload}")
@@ -52,6 +56,7 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
               -P ${CMAKE_CURRENT_SOURCE_DIR}/target/check_golden_m7.cmake)
     cfk_add_test(target golden_parity_with_host
       COMMAND ${CMAKE_COMMAND} -DHOST_PROGRAM=${CFK_HOST_BUILD_DIR}/tests/cfk-golden-host -DWORKLOAD=${workload}
+              -DREQUIRE_HOST=${CFK_REQUIRE_HOST_BUILD}
               -DTARGET_OUTPUT=${CMAKE_CURRENT_BINARY_DIR}/golden_m7.txt
               -P ${CMAKE_CURRENT_SOURCE_DIR}/target/check_golden_parity.cmake)
     set_tests_properties(${CFK_LAST_TEST} PROPERTIES DEPENDS cortex-m7/target.golden_workload_m7 SKIP_REGULAR_EXPRESSION "SKIPPED:")
@@ -160,7 +165,7 @@ endif()
 if(CMAKE_CROSSCOMPILING)
   string(REPLACE ";" "|" emulator "${CMAKE_CROSSCOMPILING_EMULATOR}")
   cfk_add_test(target ik_parity_with_host
-    COMMAND ${CMAKE_COMMAND} -DHOST_PROGRAM=${CFK_HOST_BUILD_DIR}/tests/cfk-ik-digest
+    COMMAND ${CMAKE_COMMAND} -DHOST_PROGRAM=${CFK_HOST_BUILD_DIR}/tests/cfk-ik-digest -DREQUIRE_HOST=${CFK_REQUIRE_HOST_BUILD}
             "-DTARGET_COMMAND=${emulator}|$<TARGET_FILE:cfk-ik-digest>"
             -P ${CMAKE_CURRENT_SOURCE_DIR}/target/check_parity.cmake)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES SKIP_RETURN_CODE 77 SKIP_REGULAR_EXPRESSION "SKIPPED:")
@@ -219,6 +224,15 @@ endif()
 
 # --- The benchmark scripts: a run that failed is no figure -----------------------------------------
 if(NOT CMAKE_CROSSCOMPILING)
+  # The parity check skips without a host build, and fails instead when tools/test requires one.
+  cfk_add_test(target parity_check_skips_without_a_host_build
+    COMMAND ${CMAKE_COMMAND} -DHOST_PROGRAM=/nonexistent/cfk-ik-digest -DTARGET_COMMAND=true
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/target/check_parity.cmake)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "SKIPPED:")
+  cfk_add_test(target parity_check_fails_without_a_required_host_build
+    COMMAND ${CMAKE_COMMAND} -DHOST_PROGRAM=/nonexistent/cfk-ik-digest -DTARGET_COMMAND=true -DREQUIRE_HOST=ON
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/target/check_parity.cmake)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "\\(CFK_REQUIRE_HOST_BUILD\\)")
   cfk_add_test(unit bench_realtime_checks_exit_status
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench/test_bench_realtime_status.sh ${PROJECT_SOURCE_DIR})
 endif()

@@ -1,5 +1,8 @@
 # The host runs the same golden workload: its setpoints must equal the Cortex-M7 image's bit for bit.
 #   cmake -DHOST_PROGRAM=<cfk-golden-host> -DWORKLOAD=<bin> -DTARGET_OUTPUT=<file> -P check_golden_parity.cmake
+if((NOT EXISTS "${HOST_PROGRAM}" OR NOT EXISTS "${TARGET_OUTPUT}") AND REQUIRE_HOST)
+  message(FATAL_ERROR "${HOST_PROGRAM} or ${TARGET_OUTPUT} is missing: parity cannot be checked (CFK_REQUIRE_HOST_BUILD)")
+endif()
 if(NOT EXISTS "${HOST_PROGRAM}" OR NOT EXISTS "${TARGET_OUTPUT}")
   message(FATAL_ERROR "SKIPPED: ${HOST_PROGRAM} or ${TARGET_OUTPUT} missing (build the host preset first, then run golden_workload_m7)")
 endif()

@@ -1,7 +1,11 @@
 # Runs the same program natively (the host preset's build) and on a cross target (through its
 # emulator) and requires byte-identical output.
 #   cmake -DHOST_PROGRAM=<path> -DTARGET_COMMAND=<|-separated command> -P check_parity.cmake
-# Exits with 77 (reported as skipped) when the host preset has not been built.
+# Exits with 77 (reported as skipped) when the host preset has not been built, or fails when
+# -DREQUIRE_HOST=ON (tools/test: it always builds the host first, so a missing one is a fault).
+if(NOT EXISTS "${HOST_PROGRAM}" AND REQUIRE_HOST)
+  message(FATAL_ERROR "the host build's ${HOST_PROGRAM} is missing: parity cannot be checked (CFK_REQUIRE_HOST_BUILD)")
+endif()
 if(NOT EXISTS "${HOST_PROGRAM}")
   message("SKIPPED: ${HOST_PROGRAM} is not built (build the host preset first; tools/test does)")
   cmake_language(EXIT 77)
