@@ -1,6 +1,7 @@
 #include "scenario/scenario.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -98,10 +99,26 @@ Pose parse_pose(const Field& f) {
   return Pose{R, xyz};
 }
 
-ArmTask parse_arm(const Field& f) {
+/// Joints within the URDF limits of arm side `side` (a joint configuration the arm cannot take is
+/// known to be unreachable before the run: refused, naming the joint).
+JointVector joints_within_limits(const Field& f, int side) {
+  const JointVector q = f.vector<kNumJoints>();
+  const ArmTable& arm = generated::kBaxter.arms[static_cast<std::size_t>(side)];
+  for (int j = 0; j < kNumJoints; ++j) {
+    const JointTable& joint = arm.joints[static_cast<std::size_t>(j)];
+    if (q(j) < joint.lower_rad || q(j) > joint.upper_rad) {
+      char range[96];
+      std::snprintf(range, sizeof range, " [%.4f, %.4f] rad", joint.lower_rad, joint.upper_rad);
+      f.at(static_cast<std::size_t>(j)).fail(std::to_string(q(j)) + " rad is beyond " + joint.name + "'s limits" + range);
+    }
+  }
+  return q;
+}
+
+ArmTask parse_arm(const Field& f, int side) {
   f.keys({"initial_joints", "waypoints"});
   ArmTask task;
-  task.initial_rad = f.at("initial_joints").vector<kNumJoints>();
+  task.initial_rad = joints_within_limits(f.at("initial_joints"), side);
   if (f.has("waypoints")) {
     const Field list = f.at("waypoints");
     double last_t = 0.0;
@@ -115,7 +132,7 @@ ArmTask parse_arm(const Field& f) {
       if (w.has("joints") == w.has("xyz")) w.fail("needs exactly one of 'joints' or 'xyz' (with 'rpy')");
       if (w.has("joints")) {
         wp.is_joints = true;
-        wp.q_rad = w.at("joints").vector<kNumJoints>();
+        wp.q_rad = joints_within_limits(w.at("joints"), side);
       } else {
         wp.xyz_m = w.at("xyz").vector<3>();
         wp.rpy_rad = w.at("rpy").vector<3>();
@@ -364,7 +381,7 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
     const char* sides[kArmsPerRobot] = {"left", "right"};
     for (int a = 0; a < kArmsPerRobot; ++a) {
       if (!arms.has(sides[a])) arms.at(sides[a]).fail("is missing (give at least its initial_joints)");
-      spec.arms[static_cast<unsigned>(a)] = parse_arm(arms.at(sides[a]));
+      spec.arms[static_cast<unsigned>(a)] = parse_arm(arms.at(sides[a]), a);
     }
     s.robots.push_back(spec);
   }

@@ -72,6 +72,12 @@ TEST(Scenario, BadFieldsAreNamed) {
   expect_error(with(R"("type": "circle")", R"("type": "spiral")"), "obstacles[0].trajectory.type", "must be one of");
   expect_error(with(R"("robots": [)", R"("robots": [], "x": [)"), "", "unknown field");
   expect_error(with(R"("xyz": [1, 0, 0])", R"("xyz": [1, 0, "a"])"), "robots[0].base.xyz[2]", "must be a number");
+  // Joints the arm cannot take are known to be unreachable before the run (issue 13, defect 10).
+  expect_error(with(R"("joints": [0, 0, 0, 0, 0, 0, 0])", R"("joints": [0, 0, 0, 2.9, 0, 0, 0])"),
+               "field 'robots[0].arms.right.waypoints[1].joints[3]'", "beyond right_e1's limits [-0.0500, 2.6180] rad");
+  expect_error(with(R"("left": {"initial_joints": [0, -0.55, 0, 0.75, 0, 1.26, 0]})",
+                    R"("left": {"initial_joints": [-1.8, -0.55, 0, 0.75, 0, 1.26, 0]})"),
+               "field 'robots[0].arms.left.initial_joints[0]'", "beyond left_s0's limits");
 }
 
 // Regressions found by fuzzing (tests/fuzz): each input is refused with a ScenarioError.
