@@ -36,9 +36,13 @@ if(CMAKE_CROSSCOMPILING OR CFK_FUZZ)
 endif()
 
 find_package(fcl REQUIRED)
-add_library(cfk_episode STATIC run/episode.cpp run/exact_clearance.cpp)
+# Exact (FCL) clearance of the URDF geometry: the kinematic runner's and the simulator's ground truth.
+add_library(cfk_exact_clearance STATIC run/exact_clearance.cpp)
+target_include_directories(cfk_exact_clearance PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cfk_exact_clearance PUBLIC cfk_scenario PRIVATE fcl)
+add_library(cfk_episode STATIC run/episode.cpp)
 target_include_directories(cfk_episode PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(cfk_episode PUBLIC cfk_scenario cfk_motion PRIVATE fcl cfk_cycle_log)
+target_link_libraries(cfk_episode PUBLIC cfk_scenario cfk_motion cfk_exact_clearance PRIVATE cfk_cycle_log)
 
 add_executable(cfk-run run/cfk_run.cpp)
 target_link_libraries(cfk-run PRIVATE cfk_episode)
@@ -54,4 +58,4 @@ target_compile_definitions(cfk_ode_world PUBLIC dDOUBLE)
 target_link_libraries(cfk_ode_world PUBLIC cfk_scenario PkgConfig::ODE)
 
 add_executable(cfk-sim sim/cfk_sim.cpp)
-target_link_libraries(cfk-sim PRIVATE cfk_ode_world cfk_socketcan cfk_json cfk_motion)
+target_link_libraries(cfk-sim PRIVATE cfk_ode_world cfk_socketcan cfk_json cfk_motion cfk_exact_clearance)

@@ -16,6 +16,7 @@
 // gives up when no SYNC comes within --start-timeout seconds (default 60) of starting.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -30,6 +31,7 @@
 #include "linux/socketcan.hpp"
 #include "ode/world.hpp"
 #include "proto/drive.hpp"
+#include "run/exact_clearance.hpp"
 #include "run/json_summary.hpp"
 #include "run/motion.hpp"
 #include "scenario/scenario.hpp"
@@ -154,6 +156,11 @@ int main(int argc, char** argv) {
     drives[static_cast<std::size_t>(a)].configure(cfg, models[static_cast<std::size_t>(a)]);
     drives[static_cast<std::size_t>(a)].boot(world->q(a), 0.0);
   }
+  std::array<Pose, kMaxRobots> bases{};
+  for (std::size_t r = 0; r < sc.robots.size() && r < bases.size(); ++r) bases[r] = sc.robots[r].base;
+  const sim::ExactClearance exact(static_cast<int>(sc.robots.size()), bases);
+  double exact_min_m = 1e9;
+  int exact_contact_periods = 0;
   std::FILE* csv = csv_path.empty() ? nullptr : std::fopen(csv_path.c_str(), "w");
   if (csv) {
     std::fprintf(csv, "t");
@@ -162,7 +169,7 @@ int main(int argc, char** argv) {
       for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",a%d_sp%d", a, j);
       std::fprintf(csv, ",a%d_drive", a);
     }
-    std::fprintf(csv, ",contact_steps\n");
+    std::fprintf(csv, ",contact_steps,min_clearance\n");
   }
 
   std::uint64_t send_failures = 0, frames_in = 0, error_frames = 0;
@@ -284,6 +291,17 @@ int main(int argc, char** argv) {
       r.tool_excursion_m = std::max(r.tool_excursion_m, (dq.tool.p - r.tool_start).norm());
     }
     flush();
+    // The exact clearance (FCL, URDF geometry) at the measured joints and the obstacles' true
+    // positions: what ODE's contacts cannot say (how near the run came), per period.
+    std::vector<JointVector> q_now(static_cast<std::size_t>(arms));
+    for (int a = 0; a < arms; ++a) q_now[static_cast<std::size_t>(a)] = world->q(a);
+    std::vector<control::Obstacle> obstacles_now;
+    for (const sim::ObstacleSpec& o : sc.obstacles) {
+      obstacles_now.push_back(control::Obstacle{o.trajectory.position(t), o.radius_m, Eigen::Vector3d::Zero()});
+    }
+    const sim::ClearanceReport clearance = exact.measure(models, q_now, obstacles_now);
+    exact_min_m = std::min(exact_min_m, clearance.min_distance_m);
+    exact_contact_periods += clearance.contacts > 0;
     if (csv) {
       std::fprintf(csv, "%.4f", t);
       for (int a = 0; a < arms; ++a) {
@@ -292,7 +310,7 @@ int main(int argc, char** argv) {
         for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",%.6f", drives[static_cast<std::size_t>(a)].setpoint().q_to(j));
         std::fprintf(csv, ",%s", drive_name(drives[static_cast<std::size_t>(a)].state()));
       }
-      std::fprintf(csv, ",%d\n", world->contacts().contact_steps);
+      std::fprintf(csv, ",%d,%.5f\n", world->contacts().contact_steps, clearance.min_distance_m);
     }
     stopped = std::all_of(drives.begin(), drives.end(), [](const proto::DriveNode& d) { return d.nmt() == proto::NmtState::kStopped; });
   }
@@ -324,6 +342,7 @@ int main(int argc, char** argv) {
                       {"other", e.other}, {"other_body", e.other_body}, {"depth_m", e.depth_m}});
   }
   out["contacts"]["first"] = events;
+  out["exact_clearance"] = {{"min_m", exact_min_m}, {"contact_periods", exact_contact_periods}};
   bool goals = true;
   json arms_json = json::array();
   std::vector<sim::MotionSummary> tasked_motion, all_motion;

@@ -97,6 +97,13 @@ def check_motion(sim_s, ctl_s, expect_rejections=False):
     print(f"        controller cycle: mean {cu['mean']:.0f} us, p99 {cu['p99']:.0f} us, max {cu['max']:.0f} us over {cu['n']} cycles")
 
 
+def check_exact_clearance(sim_s):
+    """The simulator's FCL clearance of the URDF geometry at its measured joints (issue 13, defect 12)."""
+    x = sim_s["exact_clearance"]
+    expect(x["contact_periods"] == 0 and x["min_m"] > 0.0,
+           f"exact clearance at the measured joints: min {1000 * x['min_m']:.1f} mm, {x['contact_periods']} periods in contact")
+
+
 def case_pick_and_place(args, name):
     scenario = f"{args.scenarios}/{name}.json"
     sim_rc, ctl_rc, sim_s, ctl_s, _ = run_pair(args, scenario, name)
@@ -104,6 +111,7 @@ def case_pick_and_place(args, name):
     if sim_s and ctl_s:
         expect(sim_s["stopped_by_nmt"], "the controller stopped the drives (NMT stop) at the end")
         check_motion(sim_s, ctl_s)
+        check_exact_clearance(sim_s)
 
 
 def case_hold(args):
@@ -115,6 +123,7 @@ def case_hold(args):
     if not (sim_s and ctl_s):
         return
     check_motion(sim_s, ctl_s)
+    check_exact_clearance(sim_s)
     held = next(a for a in sim_s["arms"] if not a["tasked"])
     expect(held["tool_excursion_m"] > 0.02, f"node {held['node']} (held): yielded, its tool up to {100 * held['tool_excursion_m']:.1f} cm away")
     expect(held["tool_offset_end_m"] < 0.01, f"node {held['node']} (held): back within {1000 * held['tool_offset_end_m']:.2f} mm of where it held")
@@ -354,6 +363,9 @@ def case_baseline_collides(args):
         expect(c["contact_steps"] > 0, f"without avoidance ODE reports contacts ({c['contact_steps']} steps, "
                f"arm-arm {c['arm_arm']}, arm-obstacle {c['arm_obstacle']}, arm-body {c['arm_body']}, "
                f"deepest {1000 * c['max_depth_m']:.0f} mm)")
+        x = sim_s["exact_clearance"]
+        expect(x["contact_periods"] > 0 and x["min_m"] < 0.0, f"and so does the exact clearance ({x['contact_periods']} periods, "
+               f"min {1000 * x['min_m']:.1f} mm)")
 
 
 # ----- a cell of three controllers (issue 7): one cfk-sim, one cfk-controller per robot -----
