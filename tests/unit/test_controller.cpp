@@ -88,6 +88,28 @@ CrossingResult crossing(const control::Setup& setup, double obstacle_speed_mps, 
   return run;
 }
 
+TEST(Controller, AReconfiguredControllerForgetsItsLastCommand) {
+  // Issue 13, defect 1: after configure, a NaN joint reading must not repeat a command of the
+  // old setup (it may belong to another robot or mounting): the arm's joint midpoint, at rest.
+  auto c = std::make_unique<Controller>();
+  ASSERT_EQ(c->configure(one_baxter(Planner::kCfk)), SetupStatus::kOk);
+  Inputs in;
+  for (int a = 0; a < 2; ++a) {
+    in.arms[static_cast<unsigned>(a)].q_rad = neutral();
+    in.arms[static_cast<unsigned>(a)].has_target = true;
+    in.arms[static_cast<unsigned>(a)].target = target_of(c->arm_model(a), neutral());
+  }
+  Outputs out;
+  c->step(in, out);
+  ASSERT_TRUE(out.arms[1].q_cmd_rad.isApprox(neutral(), 1e-3));
+  ASSERT_EQ(c->configure(one_baxter(Planner::kCfk)), SetupStatus::kOk);
+  in.arms[1].q_rad(2) = std::nan("");
+  c->step(in, out);
+  EXPECT_EQ(out.arms[1].status, ArmStatus::kInvalidInput);
+  EXPECT_EQ(out.arms[1].q_cmd_rad, joint_midpoint(c->arm_model(1)));
+  EXPECT_TRUE(out.arms[1].qd_cmd_radps.isZero());
+}
+
 TEST(Controller, AnUnconfiguredControllerHasNoSpheres) {
   // Issue 13, defect 4: before configure there is no sphere table to read.
   const auto c = std::make_unique<Controller>();
