@@ -17,6 +17,7 @@ import re
 import subprocess
 import sys
 import tempfile
+import time
 
 PAPER_MS = {"1arm_1obstacle": 2.01, "2arms": 5.66, "2arms_1obstacle": 9.12, "2arms_2obstacles": 12.4,
             "2arms_3obstacles": 19.2, "2baxters": 20.4, "3baxters": 45.0}
@@ -58,11 +59,19 @@ def main():
     if not workloads:
         sys.exit("bench_cycles: no recorded workloads (build the host target bench_workloads)")
     jobs = {}
+    started = time.monotonic()
     with concurrent.futures.ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
         for w in workloads:
             name = os.path.basename(w)[len("table1_"):-len(".bin")]
             jobs[name] = (pool.submit(callgrind, f"{host}/tests/cfk-cycle-count", w),
                           pool.submit(qemu, f"{m7}/tests/cfk-cycles-table1_{name}-m7.elf"))
+        # Progress on stderr (stdout carries only the table): runs done, rate, time left.
+        runs = [f for pair in jobs.values() for f in pair]
+        for done, _ in enumerate(concurrent.futures.as_completed(runs), 1):
+            elapsed = time.monotonic() - started
+            left = elapsed / done * (len(runs) - done)
+            print(f"bench cycles: {done} / {len(runs)} runs (callgrind and QEMU), {elapsed:.0f} s, about {left:.0f} s left",
+                  file=sys.stderr, flush=True)
         rows = []
         for name, (cg, qm) in jobs.items():
             env, planner = name.rsplit("-", 1)
