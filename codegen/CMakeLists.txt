@@ -8,7 +8,7 @@ target_link_libraries(cfk_codegen_lib PUBLIC Eigen3::Eigen urdfdom::urdfdom_mode
 target_compile_options(cfk_codegen_lib PRIVATE ${CFK_STRICT_WARNINGS})
 
 add_executable(cfk-codegen src/main.cpp)
-target_link_libraries(cfk-codegen PRIVATE cfk_codegen_lib)
+target_link_libraries(cfk-codegen PRIVATE cfk_codegen_lib cfk_cli)
 target_compile_options(cfk-codegen PRIVATE ${CFK_STRICT_WARNINGS})
 
 # One definition of each generated file's command line, used by `regenerate` and by the test.
@@ -20,6 +20,7 @@ set(CFK_CODEGEN_BAXTER_ARGS
 # The DBC of the CAN protocol, from the codec's layout (firmware/proto/layout.hpp).
 add_executable(cfk-dbc src/dbc.cpp)
 target_include_directories(cfk-dbc PRIVATE ${PROJECT_SOURCE_DIR}/firmware)
+target_link_libraries(cfk-dbc PRIVATE cfk_cli)
 target_compile_options(cfk-dbc PRIVATE ${CFK_STRICT_WARNINGS})
 
 add_custom_target(regenerate

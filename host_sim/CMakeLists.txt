@@ -45,10 +45,10 @@ target_include_directories(cfk_episode PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cfk_episode PUBLIC cfk_scenario cfk_motion cfk_exact_clearance PRIVATE cfk_cycle_log)
 
 add_executable(cfk-run run/cfk_run.cpp)
-target_link_libraries(cfk-run PRIVATE cfk_episode)
+target_link_libraries(cfk-run PRIVATE cfk_episode cfk_cli)
 
 add_executable(cfk-suite run/cfk_suite.cpp)
-target_link_libraries(cfk-suite PRIVATE cfk_episode cfk_json)
+target_link_libraries(cfk-suite PRIVATE cfk_episode cfk_json cfk_cli)
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
@@ -58,4 +58,4 @@ target_compile_definitions(cfk_ode_world PUBLIC dDOUBLE)
 target_link_libraries(cfk_ode_world PUBLIC cfk_scenario PkgConfig::ODE)
 
 add_executable(cfk-sim sim/cfk_sim.cpp)
-target_link_libraries(cfk-sim PRIVATE cfk_ode_world cfk_socketcan cfk_json cfk_motion cfk_exact_clearance)
+target_link_libraries(cfk-sim PRIVATE cfk_ode_world cfk_socketcan cfk_json cfk_motion cfk_exact_clearance cfk_cli)

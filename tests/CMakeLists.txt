@@ -313,7 +313,7 @@ target_link_libraries(cfk-model-report PRIVATE cfk_test_support)
 
 # --- Benchmarks (programs; tools/bench runs them) ----------------------------------------------
 add_executable(cfk-bench-ik bench/bench_ik.cpp)
-target_link_libraries(cfk-bench-ik PRIVATE cfk_test_support)
+target_link_libraries(cfk-bench-ik PRIVATE cfk_test_support cfk_cli)
 
 # --- Fault injection (issue 7): the controller and drive nodes on an in-memory bus with a fault hook
 cfk_gtest(test_faults LABEL faults SOURCES faults/test_faults.cpp LIBS cfk_virtual_cell)
@@ -325,5 +325,27 @@ target_link_libraries(cfk_virtual_cell PUBLIC cfk_scenario)
 target_include_directories(cfk_virtual_cell PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 if(NOT CMAKE_CROSSCOMPILING)
   add_executable(cfk-bench-cell bench/bench_cell.cpp)
-  target_link_libraries(cfk-bench-cell PRIVATE cfk_virtual_cell cfk_json)
+  target_link_libraries(cfk-bench-cell PRIVATE cfk_virtual_cell cfk_json cfk_cli)
+endif()
+
+# --- Every program's command line: --help, --version, an unknown option (hal/linux/cli.hpp) --------
+if(NOT CMAKE_CROSSCOMPILING)
+  set(scenario ${PROJECT_SOURCE_DIR}/host_sim/scenarios/pick_and_place_right.json)
+  foreach(entry cfk-controller:scenario cfk-busload:log cfk-run:scenario cfk-suite: cfk-sim:scenario
+                cfk-codegen: cfk-dbc: cfk-bench-ik: cfk-bench-cell:scenario)
+    string(REPLACE ":" ";" parts "${entry}")
+    list(GET parts 0 program)
+    list(LENGTH parts n)
+    set(positional "")
+    if(entry MATCHES ":scenario$")
+      set(positional ${scenario})
+    elseif(entry MATCHES ":log$")
+      set(positional ${PROJECT_SOURCE_DIR}/README.md)
+    endif()
+    if(TARGET ${program})
+      cfk_add_test(unit cli_${program}
+        COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:${program}> -DNAME=${program} -DPOSITIONAL=${positional}
+                -P ${CMAKE_CURRENT_SOURCE_DIR}/support/check_cli.cmake)
+    endif()
+  endforeach()
 endif()

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "linux/cli.hpp"
 #include "generated/baxter_model.hpp"
 #include "proto/layout.hpp"
 
@@ -53,17 +54,20 @@ void message(std::FILE* f, std::uint32_t id, const std::string& name, int len, c
 }  // namespace
 
 int main(int argc, char** argv) {
+  const std::string usage = "usage: cfk-dbc --out FILE [--nodes 1.." + std::to_string(kMaxNodes) + "] [--help] [--version]\n";
+  if (const int rc = cfk::cli::standard_options(argc, argv, "cfk-dbc", usage.c_str()); rc >= 0) return rc;
   std::string out;
   int nodes = kMaxNodes;
-  for (int i = 1; i + 1 < argc; i += 2) {
+  for (int i = 1; i < argc; i += 2) {
     const std::string a = argv[i];
+    if (a != "--out" && a != "--nodes") return cfk::cli::unknown_option("cfk-dbc", usage.c_str(), a);
+    if (i + 1 >= argc) return cfk::cli::usage_error("cfk-dbc", usage.c_str(), "'" + a + "' needs a value");
     if (a == "--out") out = argv[i + 1];
-    else if (a == "--nodes") nodes = std::stoi(argv[i + 1]);
+    else if (a == "--nodes") nodes = std::atoi(argv[i + 1]);
+    else return cfk::cli::unknown_option("cfk-dbc", usage.c_str(), a);
   }
-  if (out.empty() || nodes < 1 || nodes > kMaxNodes) {
-    std::fprintf(stderr, "usage: cfk-dbc --out FILE [--nodes 1..%d]\n", kMaxNodes);
-    return 2;
-  }
+  if (out.empty()) return cfk::cli::usage_error("cfk-dbc", usage.c_str(), "--out is missing");
+  if (nodes < 1 || nodes > kMaxNodes) return cfk::cli::usage_error("cfk-dbc", usage.c_str(), "--nodes must be 1.." + std::to_string(kMaxNodes));
   std::FILE* f = std::fopen(out.c_str(), "w");
   if (!f) {
     std::fprintf(stderr, "cfk-dbc: error: cannot write %s\n", out.c_str());

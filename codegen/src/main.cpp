@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "emit.hpp"
+#include "linux/cli.hpp"
 #include "extract.hpp"
 #include "sha256.hpp"
 
@@ -20,7 +21,7 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: cfk-codegen --urdf FILE --robot NAME --arm NAME=BASE_LINK:TIP_LINK [--arm ...] "
-    "[--spheres FILE] --out HEADER\n";
+    "[--spheres FILE] --out HEADER [--help] [--version]\n";
 
 std::string read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -37,15 +38,15 @@ int fail(const std::string& message) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (const int rc = cfk::cli::standard_options(argc, argv, "cfk-codegen", kUsage); rc >= 0) return rc;
   std::string urdf_path, robot_name, out_path, spheres_path;
   std::vector<cfk::codegen::ArmSpec> arms;
   for (int i = 1; i < argc; ++i) {
     const std::string flag = argv[i];
-    if (flag == "--help" || flag == "-h") {
-      std::cout << kUsage;
-      return 0;
+    if (flag != "--urdf" && flag != "--robot" && flag != "--spheres" && flag != "--out" && flag != "--arm") {
+      return cfk::cli::unknown_option("cfk-codegen", kUsage, flag);
     }
-    if (i + 1 >= argc) return fail("'" + flag + "' needs a value\n" + kUsage);
+    if (i + 1 >= argc) return cfk::cli::usage_error("cfk-codegen", kUsage, "'" + flag + "' needs a value");
     const std::string value = argv[++i];
     if (flag == "--urdf") {
       urdf_path = value;
@@ -60,15 +61,15 @@ int main(int argc, char** argv) {
       const auto colon = value.find(':', eq == std::string::npos ? 0 : eq);
       if (eq == std::string::npos || colon == std::string::npos || eq == 0 || colon == eq + 1 ||
           colon + 1 == value.size()) {
-        return fail("--arm '" + value + "' is not NAME=BASE_LINK:TIP_LINK");
+        return cfk::cli::usage_error("cfk-codegen", kUsage, "--arm '" + value + "' is not NAME=BASE_LINK:TIP_LINK");
       }
       arms.push_back({value.substr(0, eq), value.substr(eq + 1, colon - eq - 1), value.substr(colon + 1)});
     } else {
-      return fail("unknown option '" + flag + "'\n" + kUsage);
+      return cfk::cli::unknown_option("cfk-codegen", kUsage, flag);
     }
   }
   if (urdf_path.empty() || robot_name.empty() || out_path.empty() || arms.empty()) {
-    return fail(std::string("missing --urdf, --robot, --arm or --out\n") + kUsage);
+    return cfk::cli::usage_error("cfk-codegen", kUsage, "missing --urdf, --robot, --arm or --out");
   }
 
   try {

@@ -17,6 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "linux/cli.hpp"
 #include "proto/frames.hpp"
 
 namespace {
@@ -51,25 +52,31 @@ bool parse_line(const std::string& line, hal::CanFrame& f) {
 
 }  // namespace
 
+constexpr const char* kProgram = "cfk-busload";
+constexpr const char* kUsage = "usage: cfk-busload LOG [--nominal BPS] [--data BPS] [--rates HZ,HZ,...] [--help] [--version]\n";
+
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: cfk-busload LOG [--nominal BPS] [--data BPS] [--rates HZ,HZ,...]\n");
-    return 2;
-  }
+  if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
   double nominal = 1e6, data = 5e6;
   std::vector<double> rates{100.0, 1000.0};
-  for (int i = 2; i + 1 < argc; i += 2) {
-    const std::string a = argv[i], v = argv[i + 1];
-    if (a == "--nominal") nominal = std::stod(v);
-    else if (a == "--data") data = std::stod(v);
-    else if (a == "--rates") {
-      rates.clear();
-      std::stringstream ss(v);
-      std::string r;
-      while (std::getline(ss, r, ',')) rates.push_back(std::stod(r));
-    } else {
-      std::fprintf(stderr, "cfk-busload: unknown option %s\n", a.c_str());
-      return 2;
+  for (int i = 2; i < argc; i += 2) {
+    const std::string a = argv[i];
+    if (a != "--nominal" && a != "--data" && a != "--rates") return cli::unknown_option(kProgram, kUsage, a);
+    if (i + 1 >= argc) return cli::usage_error(kProgram, kUsage, "option '" + a + "' needs a value");
+    const std::string v = argv[i + 1];
+    try {
+      if (a == "--nominal") nominal = std::stod(v);
+      else if (a == "--data") data = std::stod(v);
+      else if (a == "--rates") {
+        rates.clear();
+        std::stringstream ss(v);
+        std::string r;
+        while (std::getline(ss, r, ',')) rates.push_back(std::stod(r));
+      } else {
+        return cli::unknown_option(kProgram, kUsage, a);
+      }
+    } catch (const std::exception&) {  // std::stod: not a number, or out of range
+      return cli::usage_error(kProgram, kUsage, "option '" + a + "': '" + v + "' is not a number");
     }
   }
   std::ifstream in(argv[1]);

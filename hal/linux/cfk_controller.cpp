@@ -47,6 +47,7 @@
 #include "control/input_checks.hpp"
 #include "run/json_summary.hpp"
 #include "run/motion.hpp"
+#include "linux/cli.hpp"
 #include "scenario/scenario.hpp"
 
 namespace {
@@ -54,14 +55,11 @@ namespace {
 using namespace cfk;
 using nlohmann::json;
 
-int usage() {
-  std::fprintf(stderr,
-               "usage: cfk-controller SCENARIO [--iface vcan0] [--mode lockstep|realtime] [--rate HZ] [--duration S]\n"
-               "                      [--planner cfk|paper|none] [--summary FILE] [--csv FILE] [--geometry FILE]\n"
-               "                      [--start-timeout S]\n"
-               "                      [--die-at-cycle N] [--robot K]\n");
-  return 2;
-}
+constexpr const char* kProgram = "cfk-controller";
+constexpr const char* kUsage =
+    "usage: cfk-controller SCENARIO [--iface vcan0] [--mode lockstep|realtime] [--rate HZ] [--duration S]\n"
+    "                      [--planner cfk|paper|none] [--summary FILE] [--csv FILE] [--geometry FILE]\n"
+    "                      [--start-timeout S] [--die-at-cycle N] [--robot K] [--help] [--version]\n";
 
 std::uint64_t clock_ns(clockid_t clock) {
   timespec ts{};
@@ -81,7 +79,7 @@ void on_signal(int) { g_stop = 1; }
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) return usage();
+  if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
   std::string scenario_path = argv[1], iface = "vcan0", mode = "lockstep", planner, summary_path, csv_path, geometry_path;
   double rate = 0.0, duration = -1.0, start_timeout = 10.0;
   long die_at_cycle = -1;
@@ -100,9 +98,9 @@ int main(int argc, char** argv) {
     else if (a == "--start-timeout") start_timeout = std::atof(value().c_str());
     else if (a == "--die-at-cycle") die_at_cycle = std::atol(value().c_str());
     else if (a == "--robot") robot = std::atoi(value().c_str());
-    else return usage();
+    else return cli::unknown_option(kProgram, kUsage, a);
   }
-  if (mode != "lockstep" && mode != "realtime") return usage();
+  if (mode != "lockstep" && mode != "realtime") return cli::usage_error(kProgram, kUsage, "--mode must be lockstep or realtime");
 
   sim::Scenario sc;
   try {

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "linux/cli.hpp"
 #include "run/episode.hpp"
 #include "scenario/scenario.hpp"
 
@@ -25,15 +26,15 @@ namespace {
 
 using namespace cfk;
 
-int usage() {
-  std::fprintf(stderr, "usage: cfk-run SCENARIO [--planner cfk|paper|none] [--planner-settings JSON] [--csv FILE] [--geometry FILE] [--summary FILE] [--quiet]\n");
-  return 2;
-}
+constexpr const char* kProgram = "cfk-run";
+constexpr const char* kUsage =
+    "usage: cfk-run SCENARIO [--planner cfk|paper|none] [--planner-settings JSON] [--csv FILE] [--geometry FILE]\n"
+    "               [--summary FILE] [--quiet] [--help] [--version]\n";
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) return usage();
+  if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
   std::string scenario_path = argv[1], planner, settings, csv_path, summary_path, geometry_path;
   bool quiet = false;
   for (int i = 2; i < argc; ++i) {
@@ -51,7 +52,7 @@ int main(int argc, char** argv) {
     } else if (a == "--quiet") {
       quiet = true;
     } else {
-      return usage();
+      return cli::unknown_option(kProgram, kUsage, a);
     }
   }
 

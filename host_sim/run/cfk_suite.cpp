@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "linux/cli.hpp"
 #include "generated/baxter_model.hpp"
 #include "kinematics/kinematics.hpp"
 #include <nlohmann/json.hpp>
@@ -207,7 +208,14 @@ class Progress {
 
 }  // namespace
 
+constexpr const char* kProgram = "cfk-suite";
+constexpr const char* kUsage =
+    "usage: cfk-suite [--episodes N] [--seed S] [--planners cfk,paper,none] [--planner-settings JSON] [--json FILE] [--quiet]\n"
+    "       cfk-suite --replay K [--csv FILE] [--geometry FILE] [--planners PLANNER]\n"
+    "       cfk-suite --help | --version\n";
+
 int main(int argc, char** argv) {
+  if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage); rc >= 0) return rc;
   int episodes = 1000;
   std::uint64_t seed = 2026;
   std::string planners = "cfk,paper,none", json_path, settings;
@@ -235,9 +243,7 @@ int main(int argc, char** argv) {
     } else if (a == "--geometry" && i + 1 < argc) {
       geometry_path = argv[++i];
     } else {
-      std::fprintf(stderr, "usage: cfk-suite [--episodes N] [--seed S] [--planners cfk,paper,none] [--planner-settings JSON] [--json FILE] [--quiet]\n"
-                           "       cfk-suite --replay K [--csv FILE] [--geometry FILE] [--planners PLANNER]\n");
-      return 2;
+      return cli::unknown_option(kProgram, kUsage, a);
     }
   }
   std::vector<Tally> tallies;

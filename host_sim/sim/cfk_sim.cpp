@@ -31,6 +31,7 @@
 #include "linux/socketcan.hpp"
 #include "ode/world.hpp"
 #include "proto/drive.hpp"
+#include "linux/cli.hpp"
 #include "run/exact_clearance.hpp"
 #include "run/json_summary.hpp"
 #include "run/motion.hpp"
@@ -41,12 +42,11 @@ namespace {
 using namespace cfk;
 using nlohmann::json;
 
-int usage() {
-  std::fprintf(stderr,
-               "usage: cfk-sim SCENARIO [--iface vcan0] [--mode lockstep|realtime] [--duration S] [--timeout S]\n"
-               "               [--sync-grace S] [--summary FILE] [--csv FILE] [--physics-dt S] [--start-timeout S] [--rate HZ]\n");
-  return 2;
-}
+constexpr const char* kProgram = "cfk-sim";
+constexpr const char* kUsage =
+    "usage: cfk-sim SCENARIO [--iface vcan0] [--mode lockstep|realtime] [--duration S] [--timeout S]\n"
+    "               [--sync-grace S] [--summary FILE] [--csv FILE] [--physics-dt S] [--start-timeout S] [--rate HZ]\n"
+    "               [--help] [--version]\n";
 
 double wall_s() {
   timespec ts{};
@@ -86,7 +86,7 @@ struct ArmRecord {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) return usage();
+  if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
   std::string scenario_path = argv[1], iface = "vcan0", mode = "lockstep", summary_path, csv_path;
   double duration = -1.0, timeout = 0.2, grace = 2.0, physics_dt = 0.001, start_timeout = 60.0, rate = 0.0;
   for (int i = 2; i < argc; ++i) {
@@ -102,9 +102,11 @@ int main(int argc, char** argv) {
     else if (a == "--rate") rate = std::atof(value().c_str());
     else if (a == "--summary") summary_path = value();
     else if (a == "--csv") csv_path = value();
-    else return usage();
+    else return cli::unknown_option(kProgram, kUsage, a);
   }
-  if ((mode != "lockstep" && mode != "realtime") || !(timeout > 0.0) || !(grace > 0.0) || !(physics_dt > 0.0)) return usage();
+  if ((mode != "lockstep" && mode != "realtime") || !(timeout > 0.0) || !(grace > 0.0) || !(physics_dt > 0.0)) {
+    return cli::usage_error(kProgram, kUsage, "--mode must be lockstep or realtime, --timeout, --sync-grace and --physics-dt positive");
+  }
 
   sim::Scenario sc;
   try {

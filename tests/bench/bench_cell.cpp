@@ -15,22 +15,24 @@
 #include <nlohmann/json.hpp>
 
 #include "faults/virtual_cell.hpp"
+#include "linux/cli.hpp"
 #include "run/json_summary.hpp"
 
 namespace {
 
 using nlohmann::json;
 
+constexpr const char* kProgram = "cfk-bench-cell";
+constexpr const char* kUsage = "usage: cfk-bench-cell SCENARIO [--json FILE] [--help] [--version]\n";
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: cfk-bench-cell SCENARIO [--json FILE]\n");
-    return 2;
-  }
+  if (const int rc = cfk::cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
   std::string json_path;
-  for (int i = 2; i + 1 < argc; i += 2) {
-    if (std::string(argv[i]) == "--json") json_path = argv[i + 1];
+  for (int i = 2; i < argc; ++i) {
+    if (std::string(argv[i]) == "--json" && i + 1 < argc) json_path = argv[++i];
+    else return cfk::cli::unknown_option(kProgram, kUsage, argv[i]);
   }
   cfk::sim::Scenario base;
   try {

@@ -22,6 +22,7 @@
 #include <kdl/chainiksolverpos_nr_jl.hpp>
 #include <kdl/chainiksolvervel_pinv.hpp>
 
+#include "linux/cli.hpp"
 #include "ik/ik.hpp"
 #include "ik/pose_error.hpp"
 #include "math/random.hpp"
@@ -190,7 +191,11 @@ std::string cpu_model() {
 
 }  // namespace
 
+constexpr const char* kBenchIkUsage =
+    "usage: cfk-bench-ik [--samples N] [--paths N] [--budget ITERATIONS] [--speed-only] [--json FILE] [--help] [--version]\n";
+
 int main(int argc, char** argv) {
+  if (const int rc = cfk::cli::standard_options(argc, argv, "cfk-bench-ik", kBenchIkUsage); rc >= 0) return rc;
   int samples = 10000;
   int paths = 20;
   std::string json_path;
@@ -207,9 +212,7 @@ int main(int argc, char** argv) {
     } else if (!std::strcmp(argv[i], "--json") && i + 1 < argc) {
       json_path = argv[++i];
     } else {
-      std::fprintf(stderr, "usage: cfk-bench-ik [--samples N] [--paths N] [--budget ITERATIONS] "
-                           "[--speed-only] [--json FILE]\n");
-      return 2;
+      return cfk::cli::unknown_option("cfk-bench-ik", kBenchIkUsage, argv[i]);
     }
   }
   const char* arm_names[2] = {"left", "right"};
