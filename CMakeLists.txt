@@ -42,10 +42,33 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
   enable_language(ASM)
   add_subdirectory(hal/cortex_m7)
 endif()
+if(NOT CFK_FIRMWARE_ONLY)
+  # Every program's command-line conventions (hal/linux/cli.hpp, header-only): defined here, as the
+  # codegen is built where hal/ is not (the fuzz preset).
+  add_library(cfk_cli INTERFACE)
+  target_include_directories(cfk_cli INTERFACE ${PROJECT_SOURCE_DIR}/hal)
+  target_compile_definitions(cfk_cli INTERFACE CFK_VERSION="${PROJECT_VERSION}")
+endif()
 if(NOT CFK_FIRMWARE_ONLY AND NOT CMAKE_CROSSCOMPILING)
   add_subdirectory(codegen)
 endif()
 if(NOT CFK_FIRMWARE_ONLY)
+  # nlohmann-json is one architecture-independent header; a cross build must not put the host's
+  # /usr/include on its include path, so it sees the header through a folder of its own.
+  if(CMAKE_CROSSCOMPILING)
+    if(NOT EXISTS /usr/include/nlohmann/json.hpp)
+      message(FATAL_ERROR "nlohmann-json3-dev is missing (tools/setup installs it)")
+    endif()
+    file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/json-include)
+    file(CREATE_LINK /usr/include/nlohmann ${CMAKE_BINARY_DIR}/json-include/nlohmann SYMBOLIC)
+    add_library(cfk_json INTERFACE)
+    target_include_directories(cfk_json SYSTEM INTERFACE ${CMAKE_BINARY_DIR}/json-include)
+  else()
+    find_package(nlohmann_json 3 REQUIRED)
+    add_library(cfk_json INTERFACE)
+    target_link_libraries(cfk_json INTERFACE nlohmann_json::nlohmann_json)
+  endif()
+
   # Linux targets (host and aarch64): the scenario reader and cfk-controller; the simulator,
   # FCL and ODE only on the host (host_sim/CMakeLists.txt decides).
   add_subdirectory(host_sim)

@@ -1,10 +1,16 @@
 # Implementations of the firmware's HAL: SocketCAN and the Linux controller program. (The
 # Cortex-M7 port lives in hal/cortex_m7.)
 
-# The programs' shared command-line conventions (linux/cli.hpp): host_sim's and the tests' programs use it too.
-add_library(cfk_cli INTERFACE)
-target_include_directories(cfk_cli INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(cfk_cli INTERFACE CFK_VERSION="${PROJECT_VERSION}")
+# Host-side records of a run, for every Linux program (the controller, the simulator, the runners):
+# the cycle CSV, the motion metrics, the JSON summaries' parts.
+add_library(cfk_cycle_log STATIC linux/record/cycle_log.cpp)
+target_include_directories(cfk_cycle_log PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cfk_cycle_log PUBLIC cfk_firmware)
+target_compile_options(cfk_cycle_log PRIVATE ${CFK_STRICT_WARNINGS})
+add_library(cfk_motion STATIC linux/record/motion.cpp)
+target_include_directories(cfk_motion PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cfk_motion PUBLIC cfk_firmware cfk_json)
+target_compile_options(cfk_motion PRIVATE ${CFK_STRICT_WARNINGS})
 
 add_library(cfk_socketcan STATIC linux/socketcan.cpp)
 target_include_directories(cfk_socketcan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

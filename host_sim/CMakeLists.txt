@@ -1,38 +1,11 @@
 # Host-side simulation: scenario files, the kinematic runner, and cfk-sim (ODE arms as CAN nodes). Host code: STL, exceptions and nlohmann-json are fine here.
-# nlohmann-json is one architecture-independent header; a cross build must not put the host's
-# /usr/include on its include path, so it sees the header through a folder of its own.
-if(CMAKE_CROSSCOMPILING)
-  if(NOT EXISTS /usr/include/nlohmann/json.hpp)
-    message(FATAL_ERROR "nlohmann-json3-dev is missing (tools/setup installs it)")
-  endif()
-  file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/json-include)
-  file(CREATE_LINK /usr/include/nlohmann ${CMAKE_BINARY_DIR}/json-include/nlohmann SYMBOLIC)
-  add_library(cfk_json INTERFACE)
-  target_include_directories(cfk_json SYSTEM INTERFACE ${CMAKE_BINARY_DIR}/json-include)
-else()
-  find_package(nlohmann_json 3 REQUIRED)
-  add_library(cfk_json INTERFACE)
-  target_link_libraries(cfk_json INTERFACE nlohmann_json::nlohmann_json)
-endif()
-
 add_library(cfk_scenario STATIC scenario/scenario.cpp)
 target_include_directories(cfk_scenario PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cfk_scenario PUBLIC cfk_firmware PRIVATE cfk_json)
 target_compile_options(cfk_scenario PRIVATE ${CFK_STRICT_WARNINGS})
 
-add_library(cfk_cycle_log STATIC run/cycle_log.cpp)
-target_include_directories(cfk_cycle_log PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(cfk_cycle_log PUBLIC cfk_firmware)
-target_compile_options(cfk_cycle_log PRIVATE ${CFK_STRICT_WARNINGS})
-
-# Motion quality (reversals, acceleration, jerk, travel, time to goal) for every runner's summary.
-add_library(cfk_motion STATIC run/motion.cpp)
-target_include_directories(cfk_motion PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(cfk_motion PUBLIC cfk_firmware cfk_json)
-target_compile_options(cfk_motion PRIVATE ${CFK_STRICT_WARNINGS})
-
 if(CMAKE_CROSSCOMPILING OR CFK_FUZZ)
-  return()  # cross builds: the scenario reader and the CSV writers, for cfk-controller; fuzzing: the reader
+  return()  # cross builds: the scenario reader, for cfk-controller; fuzzing: the reader
 endif()
 
 find_package(fcl REQUIRED)

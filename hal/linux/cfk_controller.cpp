@@ -43,10 +43,10 @@
 #include "kinematics/kinematics.hpp"
 #include "linux/socketcan.hpp"
 #include "node/controller_node.hpp"
-#include "run/cycle_log.hpp"
+#include "linux/record/cycle_log.hpp"
 #include "control/input_checks.hpp"
-#include "run/json_summary.hpp"
-#include "run/motion.hpp"
+#include "linux/record/json_summary.hpp"
+#include "linux/record/motion.hpp"
 #include "linux/cli.hpp"
 #include "scenario/scenario.hpp"
 

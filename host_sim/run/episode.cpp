@@ -7,7 +7,7 @@
 
 #include "generated/baxter_model.hpp"
 #include "ik/pose_error.hpp"
-#include "run/cycle_log.hpp"
+#include "linux/record/cycle_log.hpp"
 #include "control/input_checks.hpp"
 #include "run/exact_clearance.hpp"
 

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "run/motion.hpp"
+#include "linux/record/motion.hpp"
 #include "scenario/scenario.hpp"
 
 namespace cfk::sim {

@@ -33,8 +33,8 @@
 #include "proto/drive.hpp"
 #include "linux/cli.hpp"
 #include "run/exact_clearance.hpp"
-#include "run/json_summary.hpp"
-#include "run/motion.hpp"
+#include "linux/record/json_summary.hpp"
+#include "linux/record/motion.hpp"
 #include "scenario/scenario.hpp"
 
 namespace {

@@ -16,7 +16,7 @@
 
 #include "faults/virtual_cell.hpp"
 #include "linux/cli.hpp"
-#include "run/json_summary.hpp"
+#include "linux/record/json_summary.hpp"
 
 namespace {
 

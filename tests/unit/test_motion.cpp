@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "run/motion.hpp"
+#include "linux/record/motion.hpp"
 
 namespace cfk::sim {
 namespace {

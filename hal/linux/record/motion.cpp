@@ -1,4 +1,4 @@
-#include "run/motion.hpp"
+#include "linux/record/motion.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "run/cycle_log.hpp"
+#include "linux/record/cycle_log.hpp"
 
 #include <cmath>
 
