@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "linux/cli.hpp"
 #include "generated/baxter_model.hpp"
+#include "linux/cli.hpp"
 #include "proto/layout.hpp"
 
 namespace {
@@ -54,7 +54,8 @@ void message(std::FILE* f, std::uint32_t id, const std::string& name, int len, c
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::string usage = "usage: cfk-dbc --out FILE [--nodes 1.." + std::to_string(kMaxNodes) + "] [--help] [--version]\n";
+  const std::string usage =
+      "usage: cfk-dbc --out FILE [--nodes 1.." + std::to_string(kMaxNodes) + "] [--help] [--version]\n";
   if (const int rc = cfk::cli::standard_options(argc, argv, "cfk-dbc", usage.c_str()); rc >= 0) return rc;
   std::string out;
   int nodes = kMaxNodes;
@@ -62,12 +63,16 @@ int main(int argc, char** argv) {
     const std::string a = argv[i];
     if (a != "--out" && a != "--nodes") return cfk::cli::unknown_option("cfk-dbc", usage.c_str(), a);
     if (i + 1 >= argc) return cfk::cli::usage_error("cfk-dbc", usage.c_str(), "'" + a + "' needs a value");
-    if (a == "--out") out = argv[i + 1];
-    else if (a == "--nodes") nodes = std::atoi(argv[i + 1]);
-    else return cfk::cli::unknown_option("cfk-dbc", usage.c_str(), a);
+    if (a == "--out")
+      out = argv[i + 1];
+    else if (a == "--nodes")
+      nodes = std::atoi(argv[i + 1]);
+    else
+      return cfk::cli::unknown_option("cfk-dbc", usage.c_str(), a);
   }
   if (out.empty()) return cfk::cli::usage_error("cfk-dbc", usage.c_str(), "--out is missing");
-  if (nodes < 1 || nodes > kMaxNodes) return cfk::cli::usage_error("cfk-dbc", usage.c_str(), "--nodes must be 1.." + std::to_string(kMaxNodes));
+  if (nodes < 1 || nodes > kMaxNodes)
+    return cfk::cli::usage_error("cfk-dbc", usage.c_str(), "--nodes must be 1.." + std::to_string(kMaxNodes));
   std::FILE* f = std::fopen(out.c_str(), "w");
   if (!f) {
     std::fprintf(stderr, "cfk-dbc: error: cannot write %s\n", out.c_str());
@@ -83,7 +88,8 @@ int main(int argc, char** argv) {
 
   std::vector<std::pair<std::uint32_t, bool>> fd_ids;  // (id, FD) for VFrameFormat
   message(f, kNmtId, "NMT", kNmtLen, "Controller",
-          {{"command", 0, 8, false, 1, 0, 255, ""}, {"node", 1, 8, false, 1, 0, static_cast<double>(kMaxNodes), ""}}, all_nodes);
+          {{"command", 0, 8, false, 1, 0, 255, ""}, {"node", 1, 8, false, 1, 0, static_cast<double>(kMaxNodes), ""}},
+          all_nodes);
   message(f, kSyncId, "SYNC", kSyncLen, "Controller", {{"counter", 0, 8, false, 1, 1, kSyncCounterMax, ""}}, all_nodes);
   fd_ids.push_back({kNmtId, false});
   fd_ids.push_back({kSyncId, false});
@@ -95,7 +101,8 @@ int main(int argc, char** argv) {
     cmd.push_back({"control", kCmdControl, 8, false, 1, 0, 255, ""});
     cmd.push_back({"sequence", kCmdSequence, 8, false, 1, 0, 255, ""});
     cmd.push_back({"crc", kCmdCrc, 16, false, 1, 0, 65535, ""});
-    message(f, kCommandBase + static_cast<std::uint32_t>(n), "ARM_COMMAND" + sfx, kCommandLen, "Controller", cmd, drive);
+    message(f, kCommandBase + static_cast<std::uint32_t>(n), "ARM_COMMAND" + sfx, kCommandLen, "Controller", cmd,
+            drive);
     std::vector<Signal> st;
     joint_signals(st, "position", kStatePosition, kPositionLsb_rad, "rad");
     joint_signals(st, "velocity", kStateVelocity, kVelocityLsb_radps, "rad/s");
@@ -128,25 +135,32 @@ int main(int argc, char** argv) {
       const std::string p = "s" + std::to_string(i) + "_";
       const char* axes[3] = {"x", "y", "z"};
       for (int a = 0; a < 3; ++a) {
-        sp.push_back({p + axes[a], at + 2 * a, 16, true, kSphereCenterLsb_m, -0x7FFE * kSphereCenterLsb_m, 0x7FFE * kSphereCenterLsb_m, "m"});
+        sp.push_back({p + axes[a], at + 2 * a, 16, true, kSphereCenterLsb_m, -0x7FFE * kSphereCenterLsb_m,
+                      0x7FFE * kSphereCenterLsb_m, "m"});
       }
       for (int a = 0; a < 3; ++a) {
-        sp.push_back({p + "v" + axes[a], at + 6 + 2 * a, 16, true, kSphereVelocityLsb_mps, -0x7FFE * kSphereVelocityLsb_mps,
-                      0x7FFE * kSphereVelocityLsb_mps, "m/s"});
+        sp.push_back({p + "v" + axes[a], at + 6 + 2 * a, 16, true, kSphereVelocityLsb_mps,
+                      -0x7FFE * kSphereVelocityLsb_mps, 0x7FFE * kSphereVelocityLsb_mps, "m/s"});
       }
-      sp.push_back({p + "radius", at + 12, 16, false, kSphereRadiusLsb_m, kSphereRadiusLsb_m, 0xFFFE * kSphereRadiusLsb_m, "m"});
+      sp.push_back(
+          {p + "radius", at + 12, 16, false, kSphereRadiusLsb_m, kSphereRadiusLsb_m, 0xFFFE * kSphereRadiusLsb_m, "m"});
     }
     sp.push_back({"crc", kSphereCrc, 16, false, 1, 0, 65535, ""});
-    message(f, kSphereBase + static_cast<std::uint32_t>(k), "SPHERES_ROBOT" + std::to_string(k), kSphereLen, "Controller", sp, "Controller");
+    message(f, kSphereBase + static_cast<std::uint32_t>(k), "SPHERES_ROBOT" + std::to_string(k), kSphereLen,
+            "Controller", sp, "Controller");
     fd_ids.push_back({kSphereBase + static_cast<std::uint32_t>(k), true});
   }
 
-  std::fprintf(f, "CM_ \"cfk: one node per arm (robot k: left 2k+1, right 2k+2). 16-bit signals reserve 0x7FFF and -0x8000 as "
-                  "invalid. CRC-16/CCITT-FALSE over the 11-bit id (2 bytes, little-endian) and the bytes before the crc. "
-                  "Commands apply at SYNC; sequence = control cycle mod 256.\";\n");
-  std::fprintf(f, "BA_DEF_ BO_ \"VFrameFormat\" ENUM \"StandardCAN\",\"ExtendedCAN\",\"reserved\",\"reserved\",\"reserved\","
-                  "\"reserved\",\"reserved\",\"reserved\",\"reserved\",\"reserved\",\"reserved\",\"reserved\",\"reserved\","
-                  "\"reserved\",\"StandardCAN_FD\",\"ExtendedCAN_FD\";\n");
+  std::fprintf(
+      f,
+      "CM_ \"cfk: one node per arm (robot k: left 2k+1, right 2k+2). 16-bit signals reserve 0x7FFF and -0x8000 as "
+      "invalid. CRC-16/CCITT-FALSE over the 11-bit id (2 bytes, little-endian) and the bytes before the crc. "
+      "Commands apply at SYNC; sequence = control cycle mod 256.\";\n");
+  std::fprintf(
+      f,
+      "BA_DEF_ BO_ \"VFrameFormat\" ENUM \"StandardCAN\",\"ExtendedCAN\",\"reserved\",\"reserved\",\"reserved\","
+      "\"reserved\",\"reserved\",\"reserved\",\"reserved\",\"reserved\",\"reserved\",\"reserved\",\"reserved\","
+      "\"reserved\",\"StandardCAN_FD\",\"ExtendedCAN_FD\";\n");
   std::fprintf(f, "BA_DEF_DEF_ \"VFrameFormat\" \"StandardCAN\";\n");
   for (const auto& [id, fd] : fd_ids) {
     if (fd) std::fprintf(f, "BA_ \"VFrameFormat\" BO_ %u 14;\n", id);
@@ -156,10 +170,14 @@ int main(int argc, char** argv) {
                  kStateBase + static_cast<std::uint32_t>(n));
     std::fprintf(f, "VAL_ %u nmt_state 0 \"boot-up\" 4 \"stopped\" 5 \"operational\" 127 \"pre-operational\" ;\n",
                  kHeartbeatBase + static_cast<std::uint32_t>(n));
-    std::fprintf(f, "VAL_ %u error_code 0 \"no error\" 33360 \"command timeout\" 34321 \"following error\" 34322 \"step too large\" 34323 \"position limit\" ;\n",
+    std::fprintf(f,
+                 "VAL_ %u error_code 0 \"no error\" 33360 \"command timeout\" 34321 \"following error\" 34322 \"step "
+                 "too large\" 34323 \"position limit\" ;\n",
                  kEmcyBase + static_cast<std::uint32_t>(n));
   }
-  std::fprintf(f, "VAL_ 0 command 1 \"start\" 2 \"stop\" 128 \"pre-operational\" 129 \"reset node\" 130 \"reset communication\" ;\n");
+  std::fprintf(f,
+               "VAL_ 0 command 1 \"start\" 2 \"stop\" 128 \"pre-operational\" 129 \"reset node\" 130 \"reset "
+               "communication\" ;\n");
   std::fclose(f);
   return 0;
 }

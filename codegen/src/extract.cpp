@@ -21,13 +21,20 @@ Eigen::Isometry3d to_isometry(const urdf::Pose& pose) {
 
 const char* type_name(int type) {
   switch (type) {
-    case urdf::Joint::REVOLUTE: return "revolute";
-    case urdf::Joint::CONTINUOUS: return "continuous";
-    case urdf::Joint::PRISMATIC: return "prismatic";
-    case urdf::Joint::FLOATING: return "floating";
-    case urdf::Joint::PLANAR: return "planar";
-    case urdf::Joint::FIXED: return "fixed";
-    default: return "unknown";
+    case urdf::Joint::REVOLUTE:
+      return "revolute";
+    case urdf::Joint::CONTINUOUS:
+      return "continuous";
+    case urdf::Joint::PRISMATIC:
+      return "prismatic";
+    case urdf::Joint::FLOATING:
+      return "floating";
+    case urdf::Joint::PLANAR:
+      return "planar";
+    case urdf::Joint::FIXED:
+      return "fixed";
+    default:
+      return "unknown";
   }
 }
 
@@ -75,8 +82,7 @@ void add_primitives(const urdf::LinkConstSharedPtr& link, const Eigen::Isometry3
         break;
       }
       default:
-        warnings.push_back("link '" + link->name +
-                           "': mesh collision skipped (cfk needs box, cylinder or sphere)");
+        warnings.push_back("link '" + link->name + "': mesh collision skipped (cfk needs box, cylinder or sphere)");
         continue;
     }
     for (double s : p.size_m) {
@@ -129,8 +135,8 @@ Arm extract_arm(const urdf::ModelInterface& model, const ArmSpec& spec, const st
   const std::size_t max_depth = model.links_.size();
   for (auto link = tip; link != base; link = link->getParent()) {
     if (!link->parent_joint) {
-      throw InputError(path + ": arm '" + spec.name + "': link '" + spec.tip_link +
-                       "' is not below link '" + spec.base_link + "'");
+      throw InputError(path + ": arm '" + spec.name + "': link '" + spec.tip_link + "' is not below link '" +
+                       spec.base_link + "'");
     }
     if (chain.size() >= max_depth) {
       throw InputError(path + ": arm '" + spec.name + "': the joints above link '" + spec.tip_link +
@@ -149,9 +155,8 @@ Arm extract_arm(const urdf::ModelInterface& model, const ArmSpec& spec, const st
     all_revolute = all_revolute && joint->type == urdf::Joint::REVOLUTE;
   }
   if (num_movable != kNumJoints || !all_revolute) {
-    throw InputError(path + ": arm '" + spec.name + "': chain " + spec.base_link + " -> " +
-                     spec.tip_link + " has " + std::to_string(num_movable) +
-                     " movable joints [" + movable.str() + "]; cfk needs exactly " +
+    throw InputError(path + ": arm '" + spec.name + "': chain " + spec.base_link + " -> " + spec.tip_link + " has " +
+                     std::to_string(num_movable) + " movable joints [" + movable.str() + "]; cfk needs exactly " +
                      std::to_string(kNumJoints) + " revolute joints");
   }
 
@@ -168,8 +173,8 @@ Arm extract_arm(const urdf::ModelInterface& model, const ArmSpec& spec, const st
     }
     if (!joint->limits) throw InputError(path + ": joint '" + joint->name + "' has no <limit>");
     const auto& lim = *joint->limits;
-    if (!(lim.lower < lim.upper) || !(lim.velocity > 0.0) || !(lim.effort > 0.0) ||
-        !std::isfinite(lim.lower) || !std::isfinite(lim.upper)) {
+    if (!(lim.lower < lim.upper) || !(lim.velocity > 0.0) || !(lim.effort > 0.0) || !std::isfinite(lim.lower) ||
+        !std::isfinite(lim.upper)) {
       throw InputError(path + ": joint '" + joint->name +
                        "': <limit> needs finite lower < upper and velocity, effort > 0");
     }
@@ -200,10 +205,8 @@ Arm extract_arm(const urdf::ModelInterface& model, const ArmSpec& spec, const st
     body.inertial = lump(links);
     for (const auto& [link, pose] : links) add_primitives(link, pose, body.primitives, warnings);
     if (body.primitives.size() > static_cast<std::size_t>(kMaxPrimitivesPerBody)) {
-      throw InputError(path + ": body '" + child->name + "' has " +
-                       std::to_string(body.primitives.size()) +
-                       " collision primitives; kMaxPrimitivesPerBody is " +
-                       std::to_string(kMaxPrimitivesPerBody));
+      throw InputError(path + ": body '" + child->name + "' has " + std::to_string(body.primitives.size()) +
+                       " collision primitives; kMaxPrimitivesPerBody is " + std::to_string(kMaxPrimitivesPerBody));
     }
     ++k;
   }
@@ -213,8 +216,7 @@ Arm extract_arm(const urdf::ModelInterface& model, const ArmSpec& spec, const st
 
 }  // namespace
 
-Robot extract_robot(const std::string& urdf_path, const std::string& robot_name,
-                    const std::vector<ArmSpec>& arms) {
+Robot extract_robot(const std::string& urdf_path, const std::string& robot_name, const std::vector<ArmSpec>& arms) {
   std::ifstream file(urdf_path, std::ios::binary);
   if (!file) throw InputError(urdf_path + ": cannot open file");
   std::ostringstream text;
@@ -226,7 +228,8 @@ Robot extract_robot_text(const std::string& text, const std::string& urdf_path, 
                          const std::vector<ArmSpec>& arms) {
   const auto model = urdf::parseURDF(text);
   if (!model) {
-    throw InputError(urdf_path + ": not a valid URDF (malformed XML or missing elements; "
+    throw InputError(urdf_path +
+                     ": not a valid URDF (malformed XML or missing elements; "
                      "urdfdom's message is above)");
   }
   if (arms.size() != static_cast<std::size_t>(kArmsPerRobot)) {
@@ -239,8 +242,8 @@ Robot extract_robot_text(const std::string& text, const std::string& urdf_path, 
   for (const auto& spec : arms) robot.arms.push_back(extract_arm(*model, spec, urdf_path, robot.warnings));
   for (const auto& arm : robot.arms) {
     if (arm.spec.base_link != arms.front().base_link) {
-      throw InputError("all arms must share one base link ('" + arms.front().base_link + "' vs '" +
-                       arm.spec.base_link + "')");
+      throw InputError("all arms must share one base link ('" + arms.front().base_link + "' vs '" + arm.spec.base_link +
+                       "')");
     }
   }
 
@@ -249,8 +252,7 @@ Robot extract_robot_text(const std::string& text, const std::string& urdf_path, 
   for (const auto& [link, pose] : statics) add_primitives(link, pose, robot.static_primitives, robot.warnings);
   if (robot.static_primitives.size() > static_cast<std::size_t>(kMaxStaticPrimitives)) {
     throw InputError(urdf_path + ": " + std::to_string(robot.static_primitives.size()) +
-                     " static collision primitives; kMaxStaticPrimitives is " +
-                     std::to_string(kMaxStaticPrimitives));
+                     " static collision primitives; kMaxStaticPrimitives is " + std::to_string(kMaxStaticPrimitives));
   }
   return robot;
 }

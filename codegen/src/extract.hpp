@@ -58,7 +58,7 @@ struct Arm {
   Eigen::Isometry3d mount;  ///< base -> first revolute joint's parent link
   std::array<Joint, kNumJoints> joints;
   std::array<Body, kNumJoints> bodies;
-  Eigen::Isometry3d tool;   ///< body 6 -> tip link
+  Eigen::Isometry3d tool;  ///< body 6 -> tip link
 };
 
 struct Robot {
@@ -70,8 +70,7 @@ struct Robot {
 
 /// Parses `urdf_path` and extracts `arms` (exactly kArmsPerRobot). Throws InputError with a
 /// message that names the file, link or joint at fault.
-Robot extract_robot(const std::string& urdf_path, const std::string& robot_name,
-                    const std::vector<ArmSpec>& arms);
+Robot extract_robot(const std::string& urdf_path, const std::string& robot_name, const std::vector<ArmSpec>& arms);
 /// The same on URDF text; `urdf_path` only names it in messages.
 Robot extract_robot_text(const std::string& text, const std::string& urdf_path, const std::string& robot_name,
                          const std::vector<ArmSpec>& arms);

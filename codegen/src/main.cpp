@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "emit.hpp"
-#include "linux/cli.hpp"
 #include "extract.hpp"
+#include "linux/cli.hpp"
 #include "sha256.hpp"
 
 namespace {
@@ -77,9 +77,9 @@ int main(int argc, char** argv) {
     for (const auto& w : robot.warnings) std::cerr << "cfk-codegen: warning: " << w << "\n";
     std::vector<cfk::codegen::SphereSet> sets;
     if (!spheres_path.empty()) sets = cfk::codegen::build_sphere_sets(spheres_path, robot);
-    const std::string header = cfk::codegen::emit_header(
-        robot, urdf_path, cfk::codegen::sha256_hex(read_file(urdf_path)), sets, spheres_path,
-        spheres_path.empty() ? "" : cfk::codegen::sha256_hex(read_file(spheres_path)));
+    const std::string header =
+        cfk::codegen::emit_header(robot, urdf_path, cfk::codegen::sha256_hex(read_file(urdf_path)), sets, spheres_path,
+                                  spheres_path.empty() ? "" : cfk::codegen::sha256_hex(read_file(spheres_path)));
     std::ofstream out(out_path, std::ios::binary | std::ios::trunc);
     if (!out || !(out << header) || !out.flush()) return fail(out_path + ": cannot write");
   } catch (const cfk::codegen::InputError& e) {

@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <array>
-#include <cstdint>
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <sstream>
 
@@ -33,7 +33,8 @@ void cylinder_axis(const Primitive& p, Eigen::Vector3d& a, Eigen::Vector3d& b) {
 /// The farthest point of any primitive from c (boxes: corners; spheres: centre + radius).
 double farthest(const Eigen::Vector3d& c, const Primitive& p) {
   switch (p.kind) {
-    case PrimitiveKind::kSphere: return (p.pose.translation() - c).norm() + p.size_m[0];
+    case PrimitiveKind::kSphere:
+      return (p.pose.translation() - c).norm() + p.size_m[0];
     case PrimitiveKind::kCylinder: {
       Eigen::Vector3d a, b;
       cylinder_axis(p, a, b);
@@ -42,7 +43,8 @@ double farthest(const Eigen::Vector3d& c, const Primitive& p) {
     case PrimitiveKind::kBox: {
       double worst = 0.0;
       for (int corner = 0; corner < 8; ++corner) {
-        const Eigen::Vector3d local(((corner & 1) ? 0.5 : -0.5) * p.size_m[0], ((corner & 2) ? 0.5 : -0.5) * p.size_m[1],
+        const Eigen::Vector3d local(((corner & 1) ? 0.5 : -0.5) * p.size_m[0],
+                                    ((corner & 2) ? 0.5 : -0.5) * p.size_m[1],
                                     ((corner & 4) ? 0.5 : -0.5) * p.size_m[2]);
         worst = std::max(worst, (p.pose * local - c).norm());
       }
@@ -176,13 +178,15 @@ std::vector<SphereSet> build_sphere_sets(const std::string& path, const Robot& r
     if (!(words >> keyword)) continue;
     const std::string where = path + ":" + std::to_string(number) + ": ";
     if (keyword == "static") {
-      if (!(words >> static_half) || !(static_half > 0.0)) throw InputError(where + "'static' needs a positive half-length (m)");
+      if (!(words >> static_half) || !(static_half > 0.0))
+        throw InputError(where + "'static' needs a positive half-length (m)");
       continue;
     }
     if (keyword != "set") throw InputError(where + "unknown keyword '" + keyword + "' (expected 'set' or 'static')");
     SphereSet set;
     std::string rule;
-    if (!(words >> set.name >> rule)) throw InputError(where + "'set' needs NAME and a rule (per_body or per_cylinder)");
+    if (!(words >> set.name >> rule))
+      throw InputError(where + "'set' needs NAME and a rule (per_body or per_cylinder)");
     double half = 0.0;
     if (rule == "per_cylinder" && !(words >> half && half > 0.0)) {
       throw InputError(where + "per_cylinder needs a positive slice half-length (m)");
@@ -207,7 +211,8 @@ std::vector<SphereSet> build_sphere_sets(const std::string& path, const Robot& r
       }
       if (spheres.size() > static_cast<std::size_t>(kMaxSpheresPerArm)) {
         throw InputError(where + "set '" + set.name + "' needs " + std::to_string(spheres.size()) +
-                         " spheres for arm '" + arm.spec.name + "'; kMaxSpheresPerArm is " + std::to_string(kMaxSpheresPerArm));
+                         " spheres for arm '" + arm.spec.name + "'; kMaxSpheresPerArm is " +
+                         std::to_string(kMaxSpheresPerArm));
       }
       set.arms.push_back(spheres);
     }

@@ -6,9 +6,8 @@
 
 namespace cfk {
 
-VelocityObstacle velocity_obstacle(const Eigen::Vector3d& o_m, double r_m, const Eigen::Vector3d& o_A,
-                                   double r_A, const Eigen::Vector3d& v_rel, double tau_s,
-                                   double dt_s) noexcept {
+VelocityObstacle velocity_obstacle(const Eigen::Vector3d& o_m, double r_m, const Eigen::Vector3d& o_A, double r_A,
+                                   const Eigen::Vector3d& v_rel, double tau_s, double dt_s) noexcept {
   // The construction follows RVO2-3D's Agent::computeNewVelocity, written for signed distances.
   const Eigen::Vector3d p = o_A - o_m;
   const double dist_sq = p.squaredNorm();
@@ -50,8 +49,8 @@ VelocityObstacle velocity_obstacle(const Eigen::Vector3d& o_m, double r_m, const
       vo.normal = side / side_length;
     } else {
       // v on the cone's axis: any direction perpendicular to p leaves equally fast.
-      const Eigen::Vector3d any = std::abs(p.x()) < 0.9 * std::sqrt(dist_sq) ? Eigen::Vector3d::UnitX()
-                                                                            : Eigen::Vector3d::UnitY();
+      const Eigen::Vector3d any =
+          std::abs(p.x()) < 0.9 * std::sqrt(dist_sq) ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
       vo.normal = p.cross(any).normalized();
     }
     signed_distance = side_length - radius * t;
@@ -70,8 +69,8 @@ HalfSpace orca_relative_half_space(const VelocityObstacle& vo, const Eigen::Vect
   return HalfSpace{vo.normal, vo.normal.dot(v_rel + vo.omega)};
 }
 
-bool in_neighbour_region(const Eigen::Vector3d& o_m, double r_m, double speed_m, const Eigen::Vector3d& o_A,
-                         double r_A, double speed_A, double tau_s) noexcept {
+bool in_neighbour_region(const Eigen::Vector3d& o_m, double r_m, double speed_m, const Eigen::Vector3d& o_A, double r_A,
+                         double speed_A, double tau_s) noexcept {
   const double reach = r_m + r_A + tau_s * (speed_m + speed_A);
   return (o_A - o_m).squaredNorm() <= reach * reach;
 }

@@ -28,9 +28,8 @@ struct VelocityObstacle {
 /// The velocity obstacle of S_m induced by A for relative velocity `v_rel` = v_m - v_A (m/s),
 /// window `tau_s` and control period `dt_s` (used only when the spheres already overlap, as
 /// ORCA does: leave within one period). Requires tau_s > 0, dt_s > 0.
-[[nodiscard]] VelocityObstacle velocity_obstacle(const Eigen::Vector3d& o_m, double r_m,
-                                                 const Eigen::Vector3d& o_A, double r_A,
-                                                 const Eigen::Vector3d& v_rel, double tau_s,
+[[nodiscard]] VelocityObstacle velocity_obstacle(const Eigen::Vector3d& o_m, double r_m, const Eigen::Vector3d& o_A,
+                                                 double r_A, const Eigen::Vector3d& v_rel, double tau_s,
                                                  double dt_s) noexcept;
 
 /// An ORCA half-space on a velocity: normal . v >= offset (m/s).
@@ -43,20 +42,17 @@ struct HalfSpace {
 /// share of the avoidance S_m takes: 0.5 for a sphere of another controller's robot (that robot
 /// takes the other half), 1 for an obstacle that does not avoid. normal . v_m' >= normal .
 /// (v_m + share * omega).
-[[nodiscard]] HalfSpace orca_half_space(const VelocityObstacle& vo, const Eigen::Vector3d& v_m,
-                                        double share) noexcept;
+[[nodiscard]] HalfSpace orca_half_space(const VelocityObstacle& vo, const Eigen::Vector3d& v_m, double share) noexcept;
 
 /// The same constraint written on the relative velocity v_m' - v_A' (both spheres planned by
 /// one controller, which takes the whole avoidance jointly): normal . (v_m' - v_A') >= normal .
 /// (v_rel + omega).
-[[nodiscard]] HalfSpace orca_relative_half_space(const VelocityObstacle& vo,
-                                                 const Eigen::Vector3d& v_rel) noexcept;
+[[nodiscard]] HalfSpace orca_relative_half_space(const VelocityObstacle& vo, const Eigen::Vector3d& v_rel) noexcept;
 
 /// Paper §VI's neighbour region R_m: whether A can reach S_m within tau when each moves at no
 /// more than its speed bound (m/s). Pairs outside it cannot collide within the window and are
 /// culled before any velocity obstacle is computed.
 [[nodiscard]] bool in_neighbour_region(const Eigen::Vector3d& o_m, double r_m, double speed_m,
-                                       const Eigen::Vector3d& o_A, double r_A, double speed_A,
-                                       double tau_s) noexcept;
+                                       const Eigen::Vector3d& o_A, double r_A, double speed_A, double tau_s) noexcept;
 
 }  // namespace cfk

@@ -9,18 +9,20 @@ namespace cfk::control {
 namespace {
 
 bool finite(const CfkParameters& c) {
-  return std::isfinite(c.tau_s) && c.tau_s > 0.0 && std::isfinite(c.orca_rate) && c.orca_rate > 0.0 && c.orca_rate <= 1.0 && std::isfinite(c.margin_m) && c.margin_m >= 0.0 &&
+  return std::isfinite(c.tau_s) && c.tau_s > 0.0 && std::isfinite(c.orca_rate) && c.orca_rate > 0.0 &&
+         c.orca_rate <= 1.0 && std::isfinite(c.margin_m) && c.margin_m >= 0.0 &&
          std::isfinite(c.orientation_weight_m) && c.orientation_weight_m >= 0.0 && std::isfinite(c.smoothness_weight) &&
          c.smoothness_weight >= 0.0 && std::isfinite(c.jerk_limit_radps3) && c.jerk_limit_radps3 > 0.0 &&
-         std::isfinite(c.acceleration_margin_radps2) && c.acceleration_margin_radps2 >= 0.0 && std::isfinite(c.deviation_weight) && c.deviation_weight > 0.0 &&
-         std::isfinite(c.reference_damping) && c.reference_damping > 0.0 &&
-         std::isfinite(c.slack_weight) && c.slack_weight > 0.0 && std::isfinite(c.slack_linear) && c.slack_linear >= 0.0 &&
-         std::isfinite(c.convergence_time_s) && c.convergence_time_s > 0.0 && std::isfinite(c.task_speed_mps) && c.task_speed_mps > 0.0 && std::isfinite(c.task_rate_radps) &&
-         c.task_rate_radps > 0.0 && std::isfinite(c.task_acceleration_mps2) && c.task_acceleration_mps2 > 0.0 &&
-         std::isfinite(c.task_angular_acceleration_radps2) && c.task_angular_acceleration_radps2 > 0.0 &&
-         std::isfinite(c.stall_time_s) && c.stall_time_s > 0.0 && std::isfinite(c.escape_rate_radps) && c.escape_rate_radps >= 0.0 &&
-         std::isfinite(c.clearance_distance_m) && c.clearance_distance_m > 0.0 && std::isfinite(c.clearance_rate_radps) &&
-         c.clearance_rate_radps >= 0.0 &&
+         std::isfinite(c.acceleration_margin_radps2) && c.acceleration_margin_radps2 >= 0.0 &&
+         std::isfinite(c.deviation_weight) && c.deviation_weight > 0.0 && std::isfinite(c.reference_damping) &&
+         c.reference_damping > 0.0 && std::isfinite(c.slack_weight) && c.slack_weight > 0.0 &&
+         std::isfinite(c.slack_linear) && c.slack_linear >= 0.0 && std::isfinite(c.convergence_time_s) &&
+         c.convergence_time_s > 0.0 && std::isfinite(c.task_speed_mps) && c.task_speed_mps > 0.0 &&
+         std::isfinite(c.task_rate_radps) && c.task_rate_radps > 0.0 && std::isfinite(c.task_acceleration_mps2) &&
+         c.task_acceleration_mps2 > 0.0 && std::isfinite(c.task_angular_acceleration_radps2) &&
+         c.task_angular_acceleration_radps2 > 0.0 && std::isfinite(c.stall_time_s) && c.stall_time_s > 0.0 &&
+         std::isfinite(c.escape_rate_radps) && c.escape_rate_radps >= 0.0 && std::isfinite(c.clearance_distance_m) &&
+         c.clearance_distance_m > 0.0 && std::isfinite(c.clearance_rate_radps) && c.clearance_rate_radps >= 0.0 &&
          std::isfinite(c.escape_time_s) && c.escape_time_s >= 0.0;
 }
 
@@ -30,8 +32,8 @@ bool finite(const Parameters& p) {
          std::isfinite(p.alpha) && std::isfinite(p.beta) && p.lambda.allFinite() && std::isfinite(p.epsilon_mps) &&
          std::isfinite(p.margin_m) && p.margin_m >= 0.0 && std::isfinite(p.c1) && std::isfinite(p.c2) &&
          std::isfinite(p.seed_spread_rad) && p.seed_spread_rad >= 0.0 && std::isfinite(p.acceleration_limit_radps2) &&
-         p.acceleration_limit_radps2 > 0.0 && p.ik_iterations >= 2 && p.ik_iterations <= kMaxIkIterations && finite(p.cfk) &&
-         p.cfk.acceleration_margin_radps2 < p.acceleration_limit_radps2;
+         p.acceleration_limit_radps2 > 0.0 && p.ik_iterations >= 2 && p.ik_iterations <= kMaxIkIterations &&
+         finite(p.cfk) && p.cfk.acceleration_margin_radps2 < p.acceleration_limit_radps2;
 }
 
 }  // namespace
@@ -42,7 +44,8 @@ SetupStatus CellModel::build(const Setup& setup) noexcept {
   if (!finite(setup.parameters)) return SetupStatus::kBadParameters;
   setup_ = setup;
   num_arms_ = kArmsPerRobot * setup.num_robots;
-  spheres_ = setup.parameters.spheres == SphereModel::kPaper ? &generated::kBaxterSpheresPaper : &generated::kBaxterSpheresTight;
+  spheres_ = setup.parameters.spheres == SphereModel::kPaper ? &generated::kBaxterSpheresPaper
+                                                             : &generated::kBaxterSpheresTight;
   const double dv = setup.parameters.acceleration_limit_radps2 * setup.parameters.period_s;
   num_statics_ = 0;
   for (int r = 0; r < setup.num_robots; ++r) {
@@ -76,7 +79,8 @@ SetupStatus CellModel::build(const Setup& setup) noexcept {
     for (int m = 0; m < spheres_->num_arm_spheres[static_cast<unsigned>(side)]; ++m) {
       const SphereTable& t = spheres_->arm_spheres[static_cast<unsigned>(side)][static_cast<unsigned>(m)];
       on_first_axis_[static_cast<unsigned>(side)][static_cast<unsigned>(m)] =
-          t.body == 0 && models_[static_cast<unsigned>(side)].axis[0].cross(vector_from_table(t.center_m)).norm() < 1e-12;
+          t.body == 0 &&
+          models_[static_cast<unsigned>(side)].axis[0].cross(vector_from_table(t.center_m)).norm() < 1e-12;
     }
   }
   built_ = true;
@@ -107,7 +111,8 @@ int arm_spheres(const CellModel& model, int arm, const JointVector& q, ArmSphere
   if (n > kMaxSpheresPerArm) n = kMaxSpheresPerArm;
   for (int m = 0; m < n; ++m) {
     const SphereTable& t = model.arm_sphere(arm, m);
-    out[static_cast<unsigned>(m)].center_m = transform_point(data.body[static_cast<unsigned>(t.body)], vector_from_table(t.center_m));
+    out[static_cast<unsigned>(m)].center_m =
+        transform_point(data.body[static_cast<unsigned>(t.body)], vector_from_table(t.center_m));
     out[static_cast<unsigned>(m)].radius_m = t.radius_m;
     out[static_cast<unsigned>(m)].velocity_mps.setZero();
   }

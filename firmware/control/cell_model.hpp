@@ -44,7 +44,9 @@ class CellModel {
   [[nodiscard]] bool masked(int arm, int sphere, int s) const noexcept;
 
   /// Joint 0's origin (world) and an upper bound of the shoulder-to-tool distance (m).
-  [[nodiscard]] const Eigen::Vector3d& shoulder(int arm) const noexcept { return shoulder_[static_cast<unsigned>(arm)]; }
+  [[nodiscard]] const Eigen::Vector3d& shoulder(int arm) const noexcept {
+    return shoulder_[static_cast<unsigned>(arm)];
+  }
   [[nodiscard]] double reach(int arm) const noexcept { return reach_m_[static_cast<unsigned>(arm)]; }
   /// How much any sphere of the arm can change its speed in one period at the acceleration limit
   /// (m/s): reach x |(a_max dt, ..., a_max dt)|. Neighbour culling adds it to the sphere's speed.

@@ -112,7 +112,7 @@ struct TaskTerms {
   JointVector dq_ref = JointVector::Zero();  ///< the task's own step: damped least squares, what plain IK would do
   Jacobian6 J = Jacobian6::Zero();
   bool has_null = true;
-  Twist error = Twist::Zero();  ///< to where the target was (pose aims)
+  Twist error = Twist::Zero();        ///< to where the target was (pose aims)
   Eigen::LLT<JointMatrix> reference;  ///< of J^T W J + reference damping
 };
 
@@ -132,7 +132,8 @@ Eigen::Vector3d within_change(const Eigen::Vector3d& v, const Eigen::Vector3d& f
 /// jumps is approached along the way, not asked for in one period (which the joints' acceleration
 /// limits would cut off joint by joint, sending the tool askew). (Measured from what was asked,
 /// not from what the tool did: after yielding, the task does not carry the yield on.)
-void pose_task(const CfkParameters& c, const ArmData& data, const Aim& aim, CfkMemory& memory, double dt, TaskTerms& t) {
+void pose_task(const CfkParameters& c, const ArmData& data, const Aim& aim, CfkMemory& memory, double dt,
+               TaskTerms& t) {
   tool_jacobian(data, t.J);
   Twist ff = Twist::Zero();
   Twist fb = pose_error(aim.pose, data.tool);
@@ -144,12 +145,14 @@ void pose_task(const CfkParameters& c, const ArmData& data, const Aim& aim, CfkM
   const double T = c.convergence_time_s;
   const Twist last = memory.last_step;
   Twist xi;
-  xi.head<3>() = within_change(capped(ff.head<3>() + approach(fb.head<3>(), T, c.task_acceleration_mps2, c.task_speed_mps, dt),
-                                      c.task_speed_mps * dt),
-                               last.head<3>(), kRampHeadroom * c.task_acceleration_mps2 * dt * dt);
-  xi.tail<3>() = within_change(capped(ff.tail<3>() + approach(fb.tail<3>(), T, c.task_angular_acceleration_radps2, c.task_rate_radps, dt),
-                                      c.task_rate_radps * dt),
-                               last.tail<3>(), kRampHeadroom * c.task_angular_acceleration_radps2 * dt * dt);
+  xi.head<3>() =
+      within_change(capped(ff.head<3>() + approach(fb.head<3>(), T, c.task_acceleration_mps2, c.task_speed_mps, dt),
+                           c.task_speed_mps * dt),
+                    last.head<3>(), kRampHeadroom * c.task_acceleration_mps2 * dt * dt);
+  xi.tail<3>() = within_change(
+      capped(ff.tail<3>() + approach(fb.tail<3>(), T, c.task_angular_acceleration_radps2, c.task_rate_radps, dt),
+             c.task_rate_radps * dt),
+      last.tail<3>(), kRampHeadroom * c.task_angular_acceleration_radps2 * dt * dt);
   Twist w2;
   const double wo2 = c.orientation_weight_m * c.orientation_weight_m;
   w2 << 1.0, 1.0, 1.0, wo2, wo2, wo2;
@@ -190,8 +193,8 @@ bool escaping(const CfkParameters& c, double error_m, double dt, CfkMemory& memo
 
 }  // namespace
 
-void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const JointVector& q, const JointVector& qd_last,
-              const Aim& aim, CfkMemory& memory, ArmOutput& out) noexcept {
+void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const JointVector& q,
+              const JointVector& qd_last, const Aim& aim, CfkMemory& memory, ArmOutput& out) noexcept {
   const Parameters& p = model.parameters();
   const CfkParameters& c = p.cfk;
   const auto ua = static_cast<unsigned>(arm);
@@ -236,8 +239,8 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
   gather_neighbours(model, cycle, arm, c.tau_s, c.margin_m, neighbours);
   std::array<double, kMaxOrcaConstraints> psi_base{};  // psi - n . v_m: the first-order psi of a step is this + a . dq
   std::array<std::uint32_t, kMaxOrcaConstraints> keys{};
-  double unavoidable_mps = 0.0;  // what rows no joint of the arm can move ask for
-  JointVector away = JointVector::Zero();  // the joint directions that separate what bound the step last cycle
+  double unavoidable_mps = 0.0;             // what rows no joint of the arm can move ask for
+  JointVector away = JointVector::Zero();   // the joint directions that separate what bound the step last cycle
   JointVector clear = JointVector::Zero();  // ... that separate the near pairs, weighed by how near
   int rows = 0;
   for (int n = 0; n < neighbours.count; ++n) {
@@ -245,8 +248,8 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
     const Sphere& s = cycle.arm[ua][static_cast<unsigned>(nb.sphere)];
     const OtherSphere& o = cycle.others[static_cast<unsigned>(nb.other)];
     const Eigen::Vector3d v_rel = s.velocity_mps - o.sphere.velocity_mps;
-    VelocityObstacle vo = velocity_obstacle(s.center_m, s.radius_m, o.sphere.center_m, o.sphere.radius_m + c.margin_m, v_rel,
-                                            c.tau_s, dt);
+    VelocityObstacle vo = velocity_obstacle(s.center_m, s.radius_m, o.sphere.center_m, o.sphere.radius_m + c.margin_m,
+                                            v_rel, c.tau_s, dt);
     if (vo.overlapping) {
       // Already within the margin: ORCA would leave within one period (metres per period, far
       // beyond any joint's reach, so the step would only be a wild least violation). Instead
@@ -258,7 +261,8 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
       const double speed = (s.radius_m + o.sphere.radius_m + c.margin_m - distance) / c.tau_s;
       vo.omega = (speed - vo.normal.dot(v_rel)) * vo.normal;
     }
-    const HalfSpace h = orca_half_space(vo, s.velocity_mps, (o.reciprocal ? reciprocal_share(s.velocity_mps.norm(), o.speed_mps) : 1.0) * c.orca_rate);
+    const HalfSpace h = orca_half_space(
+        vo, s.velocity_mps, (o.reciprocal ? reciprocal_share(s.velocity_mps.norm(), o.speed_mps) : 1.0) * c.orca_rate);
     // n . (J_m dq) / dt, with J_m's column i = axis_i x (o_m - origin_i): n . (a x r) = a . (r x n).
     const int body = model.arm_sphere(arm, nb.sphere).body;
     qp::Vector& row = qp.a[static_cast<unsigned>(rows)];
@@ -275,7 +279,8 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
       continue;
     }
     if (nb.clearance_m < c.clearance_distance_m) {
-      clear += ((c.clearance_distance_m - nb.clearance_m) / c.clearance_distance_m) * row.head<kNumJoints>().normalized();
+      clear +=
+          ((c.clearance_distance_m - nb.clearance_m) / c.clearance_distance_m) * row.head<kNumJoints>().normalized();
     }
     row(kSlack) = 1.0;
     qp.b[static_cast<unsigned>(rows)] = h.offset;
@@ -290,7 +295,8 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
     ++rows;
   }
   qp.rows = rows;
-  for (int j = 0; j < 2 * qp::kVariables; ++j) qp.preferred[static_cast<unsigned>(qp::kMaxRows + j)] = memory.bounds[static_cast<unsigned>(j)];
+  for (int j = 0; j < 2 * qp::kVariables; ++j)
+    qp.preferred[static_cast<unsigned>(qp::kMaxRows + j)] = memory.bounds[static_cast<unsigned>(j)];
 
   // The redundancy: the reference step also turns the arm in the task's null space (the tool
   // stays where it is) away from what is near, at up to clearance_rate (Maciejewski and Klein's
@@ -343,7 +349,8 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
       memory.rows[static_cast<unsigned>(memory.num_rows++)] = keys[static_cast<unsigned>(r)];
     }
   }
-  for (int j = 0; j < 2 * qp::kVariables; ++j) memory.bounds[static_cast<unsigned>(j)] = sol.in_working_set[static_cast<unsigned>(qp::kMaxRows + j)];
+  for (int j = 0; j < 2 * qp::kVariables; ++j)
+    memory.bounds[static_cast<unsigned>(j)] = sol.in_working_set[static_cast<unsigned>(qp::kMaxRows + j)];
 
   // Diagnostics: the rows the step binds or misses, psi to first order, the clearance now.
   diag.pairs = qp.rows;
@@ -369,7 +376,8 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
     diag.nearest_source = o.source;
     diag.nearest_index = o.source == SphereSource::kArm ? o.arm : o.index;
   }
-  diag.tracking_error = aim.stopping ? 0.0 : pose_error_max_component(aim.pose, pose_error(aim.pose, data.tool) - task.J * dq);
+  diag.tracking_error =
+      aim.stopping ? 0.0 : pose_error_max_component(aim.pose, pose_error(aim.pose, data.tool) - task.J * dq);
   diag.escaping = escape;
 
   memory.qd_before = qd_last;

@@ -29,7 +29,8 @@ struct CfkMemory {
   bool has_last_pose = false;  ///< the last cycle's target (for the target's own motion, the feed-forward)
   Pose last_pose{};
   Twist last_step = Twist::Zero();  ///< the tool step the task asked for last cycle
-  JointVector qd_before = JointVector::Zero();  ///< the velocity commanded the cycle before the last (for the jerk bound)
+  JointVector qd_before =
+      JointVector::Zero();  ///< the velocity commanded the cycle before the last (for the jerk bound)
   // Deadlock (CfkParameters::stall_time_s): the closest the tool has come to where its target was,
   // how long since it last came closer while rows bound, and how long the escape still runs.
   double best_error_m = 0.0;
@@ -62,8 +63,8 @@ struct CfkMemory {
 /// limit allows; otherwise that brake is sent. `q`: the measured joints (clamped), `qd_last`: the
 /// last commanded velocity. Work: one neighbour pass, at most kMaxOrcaConstraints velocity
 /// obstacles and rows, two 7x7 factorisations, one QP of at most qp::kMaxIterations changes.
-void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const JointVector& q, const JointVector& qd_last,
-              const Aim& aim, CfkMemory& memory, ArmOutput& out) noexcept;
+void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const JointVector& q,
+              const JointVector& qd_last, const Aim& aim, CfkMemory& memory, ArmOutput& out) noexcept;
 
 /// Speed (m/s) that weighs as much as a sphere at rest when reciprocal agents split the avoidance.
 inline constexpr double kShareSpeed_mps = 0.05;

@@ -34,8 +34,7 @@ struct CycleWork {
 [[nodiscard]] constexpr CycleWork worst_case_work(int arms, int particles, int pso_iterations, int ik_iterations,
                                                   int spheres_per_arm, int obstacles, int static_spheres,
                                                   bool cfk_planner, int peer_spheres = 0) noexcept {
-  const long neighbours =
-      obstacles + peer_spheres + static_spheres + static_cast<long>(arms - 1) * spheres_per_arm;
+  const long neighbours = obstacles + peer_spheres + static_spheres + static_cast<long>(arms - 1) * spheres_per_arm;
   const long pairs = static_cast<long>(spheres_per_arm) * neighbours;
   CycleWork w;
   if (cfk_planner) {
@@ -55,10 +54,10 @@ struct CycleWork {
 /// The bound over every configuration the capacities allow, for each planner.
 inline constexpr CycleWork kMaxCycleWorkPaper =
     worst_case_work(kMaxArms, kMaxParticles, kMaxPsoIterations, kMaxIkIterations, kMaxSpheresPerArm, kMaxObstacles,
-                    kMaxRobots * kMaxStaticSpheres, false, kMaxPeerSpheres);
+                    kMaxRobots* kMaxStaticSpheres, false, kMaxPeerSpheres);
 inline constexpr CycleWork kMaxCycleWorkCfk =
     worst_case_work(kMaxArms, kMaxParticles, kMaxPsoIterations, kMaxIkIterations, kMaxSpheresPerArm, kMaxObstacles,
-                    kMaxRobots * kMaxStaticSpheres, true, kMaxPeerSpheres);
+                    kMaxRobots* kMaxStaticSpheres, true, kMaxPeerSpheres);
 
 /// The multi-arm collision-free control cycle (paper §V-VI and DESIGN §2). Each cycle: every
 /// arm's spheres from its measured joints, the flat list of what they may meet, the input checks,
@@ -107,7 +106,8 @@ class Controller {
   std::array<JointVector, kMaxArms> last_qd_{};
   std::array<JointVector, kMaxArms> last_q_cmd_{};
   std::array<bool, kMaxArms> last_q_cmd_valid_{};
-  std::array<bool, kMaxArms> holding_{};           ///< the cfk planner: no usable target, and hold_pose_ is where it came to rest
+  std::array<bool, kMaxArms>
+      holding_{};  ///< the cfk planner: no usable target, and hold_pose_ is where it came to rest
   std::array<Pose, kMaxArms> hold_pose_{};
   std::array<CfkMemory, kMaxArms> memory_{};
 };

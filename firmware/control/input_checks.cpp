@@ -12,17 +12,28 @@ constexpr double kReachMargin_m = 0.01;
 
 const char* to_string(InputFault fault) noexcept {
   switch (fault) {
-    case InputFault::kNone: return "none";
-    case InputFault::kNonFiniteJoints: return "non_finite_joints";
-    case InputFault::kBadTarget: return "bad_target";
-    case InputFault::kTargetOutOfReach: return "target_out_of_reach";
-    case InputFault::kTargetInStaticBody: return "target_in_static_body";
-    case InputFault::kBadObstacleCount: return "bad_obstacle_count";
-    case InputFault::kObstacleNonFinite: return "obstacle_non_finite";
-    case InputFault::kObstacleRadius: return "obstacle_radius";
-    case InputFault::kObstacleSpeed: return "obstacle_speed";
-    case InputFault::kBadPeerSphere: return "bad_peer_sphere";
-    case InputFault::kNonFiniteOutput: return "non_finite_output";
+    case InputFault::kNone:
+      return "none";
+    case InputFault::kNonFiniteJoints:
+      return "non_finite_joints";
+    case InputFault::kBadTarget:
+      return "bad_target";
+    case InputFault::kTargetOutOfReach:
+      return "target_out_of_reach";
+    case InputFault::kTargetInStaticBody:
+      return "target_in_static_body";
+    case InputFault::kBadObstacleCount:
+      return "bad_obstacle_count";
+    case InputFault::kObstacleNonFinite:
+      return "obstacle_non_finite";
+    case InputFault::kObstacleRadius:
+      return "obstacle_radius";
+    case InputFault::kObstacleSpeed:
+      return "obstacle_speed";
+    case InputFault::kBadPeerSphere:
+      return "bad_peer_sphere";
+    case InputFault::kNonFiniteOutput:
+      return "non_finite_output";
   }
   return "?";
 }
@@ -51,7 +62,8 @@ InputFault world_fault(const Inputs& inputs) noexcept {
 
 InputFault target_fault(const CellModel& model, int arm, const ik::Target& target) noexcept {
   if (!ik::valid_target(target)) return InputFault::kBadTarget;
-  if ((target.position_m - model.shoulder(arm)).norm() > model.reach(arm) + kReachMargin_m) return InputFault::kTargetOutOfReach;
+  if ((target.position_m - model.shoulder(arm)).norm() > model.reach(arm) + kReachMargin_m)
+    return InputFault::kTargetOutOfReach;
   for (int s = 0; s < model.num_statics(); ++s) {
     const WorldSphere& w = model.static_sphere(s);
     if ((target.position_m - w.center_m).norm() < w.radius_m) return InputFault::kTargetInStaticBody;

@@ -19,7 +19,8 @@ namespace cfk::control {
 }
 
 /// A measured sphere (obstacle or peer) that cannot be a body: non-finite, absurd radius or speed.
-[[nodiscard]] InputFault sphere_fault(const Eigen::Vector3d& center, double radius, const Eigen::Vector3d& velocity) noexcept;
+[[nodiscard]] InputFault sphere_fault(const Eigen::Vector3d& center, double radius,
+                                      const Eigen::Vector3d& velocity) noexcept;
 
 /// The first fault of the cycle's obstacles and peer spheres (counts, then each sphere); kNone
 /// when all of them can be bodies. Such a fault concerns every arm: none can trust the world.

@@ -90,7 +90,8 @@ void gather_neighbours(const CellModel& model, const CycleSpheres& cycle, int ar
       for (; k > 0 && out.items[static_cast<unsigned>(k - 1)].key_m > key; --k) {
         out.items[static_cast<unsigned>(k)] = out.items[static_cast<unsigned>(k - 1)];
       }
-      out.items[static_cast<unsigned>(k)] = Neighbour{key, clearance, static_cast<std::int16_t>(m), static_cast<std::int16_t>(i)};
+      out.items[static_cast<unsigned>(k)] =
+          Neighbour{key, clearance, static_cast<std::int16_t>(m), static_cast<std::int16_t>(i)};
     }
   }
 }

@@ -12,12 +12,12 @@ namespace cfk::control {
 
 /// A sphere an arm sphere may meet this cycle, as the planners see it.
 struct OtherSphere {
-  Sphere sphere;             ///< centre, radius (no margin), velocity
-  double speed_mps = 0.0;    ///< |velocity|
-  bool reciprocal = false;   ///< it avoids too (another arm of this controller, a fresh peer): the avoidance is shared
+  Sphere sphere;            ///< centre, radius (no margin), velocity
+  double speed_mps = 0.0;   ///< |velocity|
+  bool reciprocal = false;  ///< it avoids too (another arm of this controller, a fresh peer): the avoidance is shared
   SphereSource source = SphereSource::kObstacle;
-  std::int8_t arm = -1;      ///< kArm: the arm it belongs to
-  std::int16_t index = 0;    ///< kArm: its index in the arm; kStatic: the base-fixed sphere; else the input's index
+  std::int8_t arm = -1;    ///< kArm: the arm it belongs to
+  std::int16_t index = 0;  ///< kArm: its index in the arm; kStatic: the base-fixed sphere; else the input's index
 };
 
 inline constexpr int kMaxOtherSpheres =
@@ -60,10 +60,10 @@ struct Neighbour {
 struct Neighbours {
   std::array<Neighbour, kMaxOrcaConstraints> items{};
   int count = 0;
-  int in_region = 0;              ///< pairs inside R_m, kept or not
-  int tested = 0;                 ///< pairs tested against R_m
-  double clearance_min_m = 1e9;   ///< over every pair in R_m
-  int nearest_other = -1;         ///< the other sphere of that pair (in CycleSpheres::others)
+  int in_region = 0;             ///< pairs inside R_m, kept or not
+  int tested = 0;                ///< pairs tested against R_m
+  double clearance_min_m = 1e9;  ///< over every pair in R_m
+  int nearest_other = -1;        ///< the other sphere of that pair (in CycleSpheres::others)
 };
 
 void gather_neighbours(const CellModel& model, const CycleSpheres& cycle, int arm, double tau_s, double margin_m,

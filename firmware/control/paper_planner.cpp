@@ -59,7 +59,8 @@ void evaluate(const CellModel& model, const CycleSpheres& cycle, const PlannedSp
     const Sphere& now = cycle.arm[ua][static_cast<unsigned>(m)];
     // DESIGN §2: a candidate's sphere velocity is its displacement over one period.
     const Eigen::Vector3d v_m =
-        (transform_point(data.body[static_cast<unsigned>(t.body)], vector_from_table(t.center_m)) - now.center_m) / p.period_s;
+        (transform_point(data.body[static_cast<unsigned>(t.body)], vector_from_table(t.center_m)) - now.center_m) /
+        p.period_s;
     for (int i = 0; i < cycle.num_others; ++i) {
       const OtherSphere& o = cycle.others[static_cast<unsigned>(i)];
       switch (o.source) {
@@ -69,7 +70,8 @@ void evaluate(const CellModel& model, const CycleSpheres& cycle, const PlannedSp
         case SphereSource::kArm: {
           if (o.arm == arm) break;
           const auto ub = static_cast<unsigned>(o.arm);
-          pair(now.center_m, now.radius_m, v_m, planned.planned[ub] ? planned.arm[ub][static_cast<unsigned>(o.index)] : o.sphere);
+          pair(now.center_m, now.radius_m, v_m,
+               planned.planned[ub] ? planned.arm[ub][static_cast<unsigned>(o.index)] : o.sphere);
           break;
         }
         default:
@@ -86,8 +88,8 @@ void evaluate(const CellModel& model, const CycleSpheres& cycle, const PlannedSp
 
 }  // namespace
 
-void step_bounds(const ArmModel& model, double dt, double acceleration_radps2, const JointVector& q, const JointVector& qd,
-                 JointVector& lower, JointVector& upper) noexcept {
+void step_bounds(const ArmModel& model, double dt, double acceleration_radps2, const JointVector& q,
+                 const JointVector& qd, JointVector& lower, JointVector& upper) noexcept {
   for (int i = 0; i < kNumJoints; ++i) {
     const double v_max = model.velocity_limit_radps(i);
     const double dv = acceleration_radps2 * dt;
@@ -165,7 +167,8 @@ void plan_paper(const CellModel& model, const CycleSpheres& cycle, const Planned
 
   out.q_cmd_rad = best.q_step;
   out.qd_cmd_radps = (best.q_step - q) / p.period_s;
-  out.status = best.violations > 0 ? ArmStatus::kUnsafe : (first_was_safe ? ArmStatus::kTracking : ArmStatus::kAvoiding);
+  out.status =
+      best.violations > 0 ? ArmStatus::kUnsafe : (first_was_safe ? ArmStatus::kTracking : ArmStatus::kAvoiding);
   diag.psi_min_mps = best.psi_min;
   diag.violations = best.violations;
   diag.pairs = best.pairs;

@@ -35,22 +35,24 @@ struct CfkParameters {
   /// psi' >= (1 - kappa) psi, as a control barrier function does, so avoidance starts smoothly).
   double orca_rate = 0.2;
   double orientation_weight_m = 0.3;  ///< 1 rad of tool orientation error weighs as this many m of position error
-  double smoothness_weight = 0.05;   ///< on the change of the joint step (acceleration), per rad
-  double jerk_limit_radps3 = 400.0;  ///< the commanded acceleration changes by at most this per second (where the box allows)
+  double smoothness_weight = 0.05;    ///< on the change of the joint step (acceleration), per rad
+  double jerk_limit_radps3 =
+      400.0;  ///< the commanded acceleration changes by at most this per second (where the box allows)
   /// The step's acceleration stays this far below Parameters::acceleration_limit_radps2: the
   /// 1e-4 rad resolution of the command frame's positions adds up to 2 rad/s^2 to what a drive
   /// does in one 10 ms period (one count in a second difference is 1 rad/s^2).
   double acceleration_margin_radps2 = 1.5;
-  double deviation_weight = 1.0;     ///< on the step's deviation from the task's own step (redundancy, and what avoiding costs)
-  double reference_damping = 1e-4;   ///< damping of that task step (damped least squares), for near-singular poses
-  double slack_weight = 1e6;         ///< rho: quadratic weight of the rows' common violation (m/s)
-  double slack_linear = 1.0;         ///< its linear weight: no violation at all while the rows can hold
+  double deviation_weight =
+      1.0;  ///< on the step's deviation from the task's own step (redundancy, and what avoiding costs)
+  double reference_damping = 1e-4;  ///< damping of that task step (damped least squares), for near-singular poses
+  double slack_weight = 1e6;        ///< rho: quadratic weight of the rows' common violation (m/s)
+  double slack_linear = 1.0;        ///< its linear weight: no violation at all while the rows can hold
   /// An error (off the target, away from where the arm held) closes at min(e / T, sqrt(2 a e), cap):
   /// exponentially with time constant T near the goal, braking at a from further away, capped.
-  double convergence_time_s = 0.03;  ///< T
-  double task_speed_mps = 1.0;       ///< cap of the tool's approach speed
-  double task_acceleration_mps2 = 2.0;  ///< a of the tool's approach
-  double task_rate_radps = 2.0;      ///< cap of its orientation's approach
+  double convergence_time_s = 0.03;               ///< T
+  double task_speed_mps = 1.0;                    ///< cap of the tool's approach speed
+  double task_acceleration_mps2 = 2.0;            ///< a of the tool's approach
+  double task_rate_radps = 2.0;                   ///< cap of its orientation's approach
   double task_angular_acceleration_radps2 = 4.0;  ///< a of its orientation's approach
   /// Deadlock: when the tool has not come closer to its target for stall_time while collision rows
   /// bind, the arm turns in its null space (the tool stays) away from what binds it, at
@@ -68,26 +70,26 @@ struct CfkParameters {
 struct Parameters {
   Planner planner = Planner::kCfk;
   SphereModel spheres = SphereModel::kTight;
-  double period_s = 0.01;            ///< control period (Delta t of DESIGN §2)
-  double tau_s = 5.0;                ///< the paper planner's time window tau (Table I: 5 s)
-  int particles = 3;                 ///< N, at most kMaxParticles
-  int pso_iterations = 3;            ///< T, at most kMaxPsoIterations
-  double alpha = 1.0;                ///< weight of the RVO violation in Phi (eq. 12)
-  double beta = 0.1;                 ///< weight of the angular distance E (eq. 12, 14)
+  double period_s = 0.01;                    ///< control period (Delta t of DESIGN §2)
+  double tau_s = 5.0;                        ///< the paper planner's time window tau (Table I: 5 s)
+  int particles = 3;                         ///< N, at most kMaxParticles
+  int pso_iterations = 3;                    ///< T, at most kMaxPsoIterations
+  double alpha = 1.0;                        ///< weight of the RVO violation in Phi (eq. 12)
+  double beta = 0.1;                         ///< weight of the angular distance E (eq. 12, 14)
   JointVector lambda = JointVector::Ones();  ///< per-joint weights of E (eq. 14)
-  double epsilon_mps = 0.0;          ///< psi below this counts as a violation (DESIGN §2)
-  double margin_m = 0.02;            ///< the paper planner's margin on every pair's combined radius
-  double c1 = 1.5;                   ///< PSO learning factors (eq. 15)
+  double epsilon_mps = 0.0;                  ///< psi below this counts as a violation (DESIGN §2)
+  double margin_m = 0.02;                    ///< the paper planner's margin on every pair's combined radius
+  double c1 = 1.5;                           ///< PSO learning factors (eq. 15)
   double c2 = 1.5;
-  double seed_spread_rad = 0.5;      ///< initial spread of particles 1..N-1 around the current joints
+  double seed_spread_rad = 0.5;            ///< initial spread of particles 1..N-1 around the current joints
   double acceleration_limit_radps2 = 8.0;  ///< both planners
-  int ik_iterations = 40;            ///< IK budget per particle evaluation (<= kMaxIkIterations)
+  int ik_iterations = 40;                  ///< IK budget per particle evaluation (<= kMaxIkIterations)
   std::uint64_t random_seed = 1;
   CfkParameters cfk{};
 };
 
 struct Setup {
-  int num_robots = 1;                        ///< 1..kMaxRobots, arms 2k (left) and 2k+1 (right)
+  int num_robots = 1;                         ///< 1..kMaxRobots, arms 2k (left) and 2k+1 (right)
   std::array<Pose, kMaxRobots> robot_base{};  ///< each robot's base in the world frame
   /// Robots this controller plans (bit k: robot k). In a cell of several controllers each plans its
   /// own robot; the others' arms reach it as broadcast spheres (Inputs::peer_spheres), their
@@ -99,8 +101,8 @@ struct Setup {
 enum class SetupStatus : std::uint8_t { kOk, kBadRobotCount, kBadParameters, kBadModel };
 
 struct ArmInput {
-  JointVector q_rad = JointVector::Zero();      ///< measured joints
-  JointVector qd_radps = JointVector::Zero();   ///< measured joint velocities
+  JointVector q_rad = JointVector::Zero();     ///< measured joints
+  JointVector qd_radps = JointVector::Zero();  ///< measured joint velocities
   bool has_target = false;
   ik::Target target{Eigen::Vector3d::Zero(), Eigen::Quaterniond::Identity()};  ///< world frame
 };
@@ -131,10 +133,11 @@ struct Inputs {
 };
 
 enum class ArmStatus : std::uint8_t {
-  kTracking,      ///< following the target; no collision constraint shapes the step
-  kAvoiding,      ///< a collision constraint shapes the step (the paper planner: a violation made it choose another); none is violated
-  kUnsafe,        ///< some collision constraint is still violated: the least violating step is sent
-  kHolding,       ///< no target: holds where it is (the cfk planner still yields to what comes at it)
+  kTracking,  ///< following the target; no collision constraint shapes the step
+  kAvoiding,  ///< a collision constraint shapes the step (the paper planner: a violation made it choose another); none
+              ///< is violated
+  kUnsafe,    ///< some collision constraint is still violated: the least violating step is sent
+  kHolding,   ///< no target: holds where it is (the cfk planner still yields to what comes at it)
   kInvalidInput,  ///< non-finite joints, a bad target, or an obstacle with a bad radius
 };
 inline constexpr int kNumArmStatus = 5;
@@ -167,26 +170,27 @@ inline constexpr double kNoPairPsi_mps = 1e9;
 
 struct ArmDiagnostics {
   InputFault input_fault = InputFault::kNone;
-  double psi_min_mps = kNoPairPsi_mps;  ///< smallest psi of the chosen step over the pairs examined (cfk: first order); kNoPairPsi_mps when pairs == 0
-  int violations = 0;           ///< pairs with psi < epsilon for the chosen step (cfk: rows the step violates)
-  int pairs = 0;                ///< pairs examined (after the neighbour region R_m; cfk: the rows kept)
+  double psi_min_mps = kNoPairPsi_mps;  ///< smallest psi of the chosen step over the pairs examined (cfk: first order);
+                                        ///< kNoPairPsi_mps when pairs == 0
+  int violations = 0;                   ///< pairs with psi < epsilon for the chosen step (cfk: rows the step violates)
+  int pairs = 0;                        ///< pairs examined (after the neighbour region R_m; cfk: the rows kept)
   // The paper planner.
-  int ik_iterations = 0;        ///< IK iterations spent on this arm this cycle
-  int evaluations = 0;          ///< particle evaluations
-  int pso_iterations = 0;       ///< PSO iterations run (0: the first particle was already safe)
+  int ik_iterations = 0;                                ///< IK iterations spent on this arm this cycle
+  int evaluations = 0;                                  ///< particle evaluations
+  int pso_iterations = 0;                               ///< PSO iterations run (0: the first particle was already safe)
   std::array<double, kMaxPsoIterations + 1> psi_sum{};  ///< eq. 13 of the swarm's best, per iteration
   double tracking_error = 0.0;  ///< largest pose-error component after the step (m or rad; cfk: first order)
   // The cfk planner.
   qp::Status qp_status = qp::Status::kOptimal;
-  int qp_iterations = 0;        ///< working-set changes of the QP
-  int active_rows = 0;          ///< collision rows binding the step
-  int unavoidable_rows = 0;     ///< pairs of a sphere no joint moves (left out of the QP; a violation if they ask for one)
-  double violation_mps = 0.0;   ///< how far the step misses the rows that cannot all hold (0: none)
-  double clearance_m = 0.0;     ///< smallest gap between this arm's spheres and a neighbour's (with the margin), now
+  int qp_iterations = 0;     ///< working-set changes of the QP
+  int active_rows = 0;       ///< collision rows binding the step
+  int unavoidable_rows = 0;  ///< pairs of a sphere no joint moves (left out of the QP; a violation if they ask for one)
+  double violation_mps = 0.0;  ///< how far the step misses the rows that cannot all hold (0: none)
+  double clearance_m = 0.0;    ///< smallest gap between this arm's spheres and a neighbour's (with the margin), now
   SphereSource nearest_source = SphereSource::kObstacle;  ///< what that neighbour is (valid when pairs > 0)
-  int nearest_index = -1;       ///< which one: the obstacle, peer sphere, base-fixed sphere, or arm
-  bool braked = false;          ///< the QP's step would have added violation; the hardest brake was sent
-  bool escaping = false;        ///< no progress while rows bound (a deadlock): what binds asks for separation
+  int nearest_index = -1;  ///< which one: the obstacle, peer sphere, base-fixed sphere, or arm
+  bool braked = false;     ///< the QP's step would have added violation; the hardest brake was sent
+  bool escaping = false;   ///< no progress while rows bound (a deadlock): what binds asks for separation
 };
 
 struct ArmOutput {

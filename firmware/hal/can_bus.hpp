@@ -32,11 +32,11 @@ struct CanFrame {
 
 enum class BusStatus : std::uint8_t {
   kOk,
-  kEmpty,        ///< receive: nothing waiting (non-blocking)
-  kNoBuffer,     ///< send: the transmit queue is full (ENOBUFS); the frame was not sent
-  kErrorFrame,   ///< receive: an error frame arrived (the frame holds it; not a data frame)
-  kBadFrame,     ///< send: the frame cannot be put on this bus (length, format)
-  kIoError,      ///< any other failure of the transport
+  kEmpty,       ///< receive: nothing waiting (non-blocking)
+  kNoBuffer,    ///< send: the transmit queue is full (ENOBUFS); the frame was not sent
+  kErrorFrame,  ///< receive: an error frame arrived (the frame holds it; not a data frame)
+  kBadFrame,    ///< send: the frame cannot be put on this bus (length, format)
+  kIoError,     ///< any other failure of the transport
 };
 
 /// A non-blocking CAN bus. Implementations never block and never spin: send() returns kNoBuffer

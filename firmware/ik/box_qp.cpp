@@ -9,8 +9,8 @@ enum class Bound : std::uint8_t { kFree, kLower, kUpper };
 
 }  // namespace
 
-BoxQpStatus solve_box_qp(const QpMatrix& H, const QpVector& g, const QpVector& lower,
-                         const QpVector& upper, QpVector& x, int& iterations) noexcept {
+BoxQpStatus solve_box_qp(const QpMatrix& H, const QpVector& g, const QpVector& lower, const QpVector& upper,
+                         QpVector& x, int& iterations) noexcept {
   Bound bound[kNumJoints];
   for (auto& b : bound) b = Bound::kFree;
   x.setZero();

@@ -16,9 +16,9 @@ using QpVector = Eigen::Matrix<double, kNumJoints, 1>;
 inline constexpr int kMaxBoxQpIterations = 4 * kNumJoints;
 
 enum class BoxQpStatus : std::uint8_t {
-  kOptimal,        ///< KKT conditions hold
-  kIterationCap,   ///< kMaxBoxQpIterations used; x is feasible and no worse than x = 0
-  kNotPositive,    ///< the reduced Hessian was not positive definite; x = 0
+  kOptimal,       ///< KKT conditions hold
+  kIterationCap,  ///< kMaxBoxQpIterations used; x is feasible and no worse than x = 0
+  kNotPositive,   ///< the reduced Hessian was not positive definite; x = 0
 };
 
 /// Primal active-set solver of

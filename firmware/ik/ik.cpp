@@ -44,11 +44,9 @@ double manipulability(const ArmModel& model, const JointVector& q) noexcept {
   return (factor > 0.0 ? factor : 0.0) * root_det;
 }
 
-Result solve(const ArmModel& model, const Target& target, const JointVector& seed,
-             const Options& options) noexcept {
+Result solve(const ArmModel& model, const Target& target, const JointVector& seed, const Options& options) noexcept {
   Result result;
-  if (!valid_target(target) || !seed.allFinite() || !std::isfinite(options.tolerance) ||
-      !(options.tolerance > 0.0)) {
+  if (!valid_target(target) || !seed.allFinite() || !std::isfinite(options.tolerance) || !(options.tolerance > 0.0)) {
     result.q = seed.allFinite() ? clamp_to_limits(model, seed) : joint_midpoint(model);
     result.status = Status::kInvalidInput;
     return result;
@@ -56,8 +54,7 @@ Result solve(const ArmModel& model, const Target& target, const JointVector& see
   const int budget = options.max_iterations < 2                  ? 2
                      : options.max_iterations > kMaxIkIterations ? kMaxIkIterations
                                                                  : options.max_iterations;
-  const IkProblem problem{model, Pose{target.orientation.toRotationMatrix(), target.position_m},
-                          options.tolerance};
+  const IkProblem problem{model, Pose{target.orientation.toRotationMatrix(), target.position_m}, options.tolerance};
   const JointVector start = clamp_to_limits(model, seed);
 
   Random dls_rng(options.random_seed);

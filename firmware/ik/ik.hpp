@@ -34,18 +34,18 @@ inline constexpr double kQuaternionTolerance = 1e-9;
 
 struct Options {
   Mode mode = Mode::kSpeed;
-  double tolerance = 1e-5;              ///< m and rad, per component (TRAC-IK's default)
+  double tolerance = 1e-5;                ///< m and rad, per component (TRAC-IK's default)
   int max_iterations = kMaxIkIterations;  ///< clamped to [2, kMaxIkIterations]
-  std::uint64_t random_seed = 1;        ///< restarts are drawn from this; same seed, same result
+  std::uint64_t random_seed = 1;          ///< restarts are drawn from this; same seed, same result
 };
 
 struct Result {
-  JointVector q;            ///< the solution, or the best iterate (within limits)
+  JointVector q;  ///< the solution, or the best iterate (within limits)
   Status status = Status::kInvalidInput;
   Solver solved_by = Solver::kNone;
-  int iterations = 0;       ///< iterations of both solvers together
-  int solutions = 0;        ///< solutions found (Distance and Manipulability modes keep looking)
-  double error = 0.0;       ///< largest pose-error component of q (m or rad)
+  int iterations = 0;  ///< iterations of both solvers together
+  int solutions = 0;   ///< solutions found (Distance and Manipulability modes keep looking)
+  double error = 0.0;  ///< largest pose-error component of q (m or rad)
 };
 
 /// True for a finite target with a unit quaternion (within kQuaternionTolerance); solve() returns

@@ -37,8 +37,7 @@ Twist pose_error(const Pose& target, const Pose& current) noexcept {
 double pose_error_max_component(const Pose& target, const Twist& error) noexcept {
   const Eigen::Vector3d dp = target.R.transpose() * error.head<3>();
   const Eigen::Vector3d dr = target.R.transpose() * error.tail<3>();
-  return dp.cwiseAbs().maxCoeff() > dr.cwiseAbs().maxCoeff() ? dp.cwiseAbs().maxCoeff()
-                                                             : dr.cwiseAbs().maxCoeff();
+  return dp.cwiseAbs().maxCoeff() > dr.cwiseAbs().maxCoeff() ? dp.cwiseAbs().maxCoeff() : dr.cwiseAbs().maxCoeff();
 }
 
 }  // namespace cfk

@@ -61,13 +61,12 @@ void body_velocities(const ArmData& data, const JointVector& qd, ArmVelocity& ve
   }
 }
 
-KinematicsStatus point_jacobian_world(const ArmData& data, int body,
-                                      const Eigen::Vector3d& point_base, Jacobian3& J) noexcept {
+KinematicsStatus point_jacobian_world(const ArmData& data, int body, const Eigen::Vector3d& point_base,
+                                      Jacobian3& J) noexcept {
   if (body < 0 || body >= kNumJoints) return KinematicsStatus::kBadBodyIndex;
   for (int k = 0; k < kNumJoints; ++k) {
     const auto uk = static_cast<unsigned>(k);
-    J.col(k) = k <= body ? Eigen::Vector3d(data.axis[uk].cross(point_base - data.body[uk].p))
-                         : Eigen::Vector3d::Zero();
+    J.col(k) = k <= body ? Eigen::Vector3d(data.axis[uk].cross(point_base - data.body[uk].p)) : Eigen::Vector3d::Zero();
   }
   return KinematicsStatus::kOk;
 }

@@ -52,13 +52,11 @@ void body_velocities(const ArmData& data, const JointVector& qd, ArmVelocity& ve
 
 /// Position Jacobian of the point `point_body` (m, expressed in body `body`'s frame) that moves
 /// with body `body` (0..6); columns of joints beyond `body` are zero. Requires forward_kinematics().
-[[nodiscard]] KinematicsStatus point_jacobian(const ArmData& data, int body,
-                                              const Eigen::Vector3d& point_body,
+[[nodiscard]] KinematicsStatus point_jacobian(const ArmData& data, int body, const Eigen::Vector3d& point_body,
                                               Jacobian3& J) noexcept;
 
 /// Position Jacobian of a point already given in the base frame that moves with body `body`.
-[[nodiscard]] KinematicsStatus point_jacobian_world(const ArmData& data, int body,
-                                                    const Eigen::Vector3d& point_base,
+[[nodiscard]] KinematicsStatus point_jacobian_world(const ArmData& data, int body, const Eigen::Vector3d& point_base,
                                                     Jacobian3& J) noexcept;
 
 }  // namespace cfk

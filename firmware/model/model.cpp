@@ -19,7 +19,8 @@ bool finite(const RigidTable& t) {
 
 bool is_rotation(const Eigen::Matrix3d& R) {
   const double orthonormal_error = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
-  return orthonormal_error < kTableTolerance && std::abs(R.col(0).cross(R.col(1)).dot(R.col(2)) - 1.0) < kTableTolerance;
+  return orthonormal_error < kTableTolerance &&
+         std::abs(R.col(0).cross(R.col(1)).dot(R.col(2)) - 1.0) < kTableTolerance;
 }
 
 ModelStatus check_transform(const RigidTable& t, Pose& out) {
@@ -47,8 +48,7 @@ ModelStatus make_arm_model(const ArmTable& table, ArmModel& out) noexcept {
       return ModelStatus::kNonFinite;
     }
     if (std::abs(axis.norm() - 1.0) > kTableTolerance) return ModelStatus::kAxisNotUnit;
-    if (!(joint.lower_rad < joint.upper_rad) || !(joint.velocity_radps > 0.0) ||
-        !(joint.effort_nm > 0.0)) {
+    if (!(joint.lower_rad < joint.upper_rad) || !(joint.velocity_radps > 0.0) || !(joint.effort_nm > 0.0)) {
       return ModelStatus::kBadLimits;
     }
     out.axis[static_cast<unsigned>(k)] = axis;
@@ -61,9 +61,7 @@ ModelStatus make_arm_model(const ArmTable& table, ArmModel& out) noexcept {
   return ModelStatus::kOk;
 }
 
-JointVector joint_midpoint(const ArmModel& model) noexcept {
-  return 0.5 * (model.lower_rad + model.upper_rad);
-}
+JointVector joint_midpoint(const ArmModel& model) noexcept { return 0.5 * (model.lower_rad + model.upper_rad); }
 
 bool within_limits(const ArmModel& model, const JointVector& q) noexcept {
   return (q.array() >= model.lower_rad.array()).all() && (q.array() <= model.upper_rad.array()).all();

@@ -16,10 +16,10 @@ using JointVector = Eigen::Matrix<double, kNumJoints, 1>;
 
 enum class ModelStatus : std::uint8_t {
   kOk,
-  kNonFinite,       ///< a table entry is NaN or infinite
-  kAxisNotUnit,     ///< a joint axis is not of unit length (tolerance 1e-9)
-  kBadLimits,       ///< lower >= upper, or a velocity or effort limit <= 0
-  kNotARotation,    ///< a fixed transform's rotation is not orthonormal with det +1 (1e-9)
+  kNonFinite,     ///< a table entry is NaN or infinite
+  kAxisNotUnit,   ///< a joint axis is not of unit length (tolerance 1e-9)
+  kBadLimits,     ///< lower >= upper, or a velocity or effort limit <= 0
+  kNotARotation,  ///< a fixed transform's rotation is not orthonormal with det +1 (1e-9)
 };
 
 /// The constant kinematic model of one arm, built once from its generated table.

@@ -19,14 +19,10 @@ struct Pose {
 inline Pose operator*(const Pose& a, const Pose& b) { return Pose{a.R * b.R, a.R * b.p + a.p}; }
 
 /// The point x (child frame) in the parent frame.
-inline Eigen::Vector3d transform_point(const Pose& pose, const Eigen::Vector3d& x) {
-  return pose.R * x + pose.p;
-}
+inline Eigen::Vector3d transform_point(const Pose& pose, const Eigen::Vector3d& x) { return pose.R * x + pose.p; }
 
 /// A generated table's 3-vector as Eigen.
-inline Eigen::Vector3d vector_from_table(const std::array<double, 3>& a) {
-  return Eigen::Vector3d(a[0], a[1], a[2]);
-}
+inline Eigen::Vector3d vector_from_table(const std::array<double, 3>& a) { return Eigen::Vector3d(a[0], a[1], a[2]); }
 
 /// Converts a generated table entry.
 inline Pose pose_from_table(const RigidTable& t) {

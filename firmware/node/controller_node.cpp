@@ -19,7 +19,8 @@ control::SetupStatus ControllerNode::configure(const control::Setup& setup, cons
   const control::SetupStatus st = controller_.configure(s);
   if (st != control::SetupStatus::kOk) return st;
   for (int a = 0; a < controller_.num_arms(); ++a) {
-    links_[static_cast<unsigned>(a)].configure(proto::node_of_arm(a), controller_.arm_model(a), config.max_sequence_delta);
+    links_[static_cast<unsigned>(a)].configure(proto::node_of_arm(a), controller_.arm_model(a),
+                                               config.max_sequence_delta);
     link_use_[static_cast<unsigned>(a)] = commands_arm(a) ? LinkUse::kStale : LinkUse::kNotOurs;
   }
   num_peers_ = 0;
@@ -59,7 +60,8 @@ bool ControllerNode::on_frame(const hal::CanFrame& frame, std::uint64_t now_ns) 
     return true;
   }
   for (int a = 0; a < controller_.num_arms(); ++a) {
-    if (commands_arm(a)) used = links_[static_cast<unsigned>(a)].on_frame(frame, now_ns) != proto::DecodeStatus::kWrongId || used;
+    if (commands_arm(a))
+      used = links_[static_cast<unsigned>(a)].on_frame(frame, now_ns) != proto::DecodeStatus::kWrongId || used;
   }
   for (int i = 0; i < num_peers_; ++i) {
     const auto ui = static_cast<unsigned>(i);
@@ -93,8 +95,8 @@ int ControllerNode::send_nmt(proto::NmtCommand command, hal::CanBus& bus) noexce
   return sent;
 }
 
-void ControllerNode::cycle(std::uint64_t cycle, std::uint64_t now_ns, control::Inputs& inputs, control::Outputs& outputs,
-                           hal::CanBus& bus) noexcept {
+void ControllerNode::cycle(std::uint64_t cycle, std::uint64_t now_ns, control::Inputs& inputs,
+                           control::Outputs& outputs, hal::CanBus& bus) noexcept {
   const int arms = controller_.num_arms();
   for (int a = 0; a < arms; ++a) {
     const auto ua = static_cast<unsigned>(a);
@@ -106,9 +108,9 @@ void ControllerNode::cycle(std::uint64_t cycle, std::uint64_t now_ns, control::I
     control::ArmInput& in = inputs.arms[ua];
     const proto::ArmLink& l = links_[ua];
     const proto::DriveState drive = l.state().drive;
-    link_use_[ua] = !l.fresh(now_ns, config_.state_fresh_ns)                                        ? LinkUse::kStale
+    link_use_[ua] = !l.fresh(now_ns, config_.state_fresh_ns)                                      ? LinkUse::kStale
                     : drive == proto::DriveState::kFault || drive == proto::DriveState::kDisabled ? LinkUse::kNotEnabled
-                                                                                                    : LinkUse::kUsable;
+                                                                                                  : LinkUse::kUsable;
     in.q_rad = l.state().position_rad;
     in.qd_radps = l.state().velocity_radps;
     if (link_use_[ua] != LinkUse::kUsable) in.has_target = false;
@@ -119,8 +121,9 @@ void ControllerNode::cycle(std::uint64_t cycle, std::uint64_t now_ns, control::I
     const auto ui = static_cast<unsigned>(i);
     // Lockstep: the broadcasts of the previous cycle (none before the first: the arms wait a cycle).
     const std::uint8_t previous = proto::sequence_of(cycle - 1);
-    peer_status_[ui] = config_.lockstep && cycle == 0 ? proto::PeerStatus::kNeverHeard
-                                                      : peers_[ui].add_spheres(now_ns, inputs, config_.lockstep ? &previous : nullptr);
+    peer_status_[ui] = config_.lockstep && cycle == 0
+                           ? proto::PeerStatus::kNeverHeard
+                           : peers_[ui].add_spheres(now_ns, inputs, config_.lockstep ? &previous : nullptr);
     counters_.stale_peer_cycles += peer_status_[ui] == proto::PeerStatus::kStale ? 1U : 0U;
     peer_silent = peer_silent || peer_status_[ui] == proto::PeerStatus::kSilent ||
                   peer_status_[ui] == proto::PeerStatus::kNeverHeard;
@@ -185,8 +188,9 @@ bool ControllerNode::states_arrived(std::uint64_t cycle) const noexcept {
   // The SYNC of this cycle or a later one: a controller that fell behind (the producer stopped
   // waiting for it) catches up instead of waiting for a SYNC that has gone by.
   if (!sync_seen_) return false;
-  const int ahead = (static_cast<int>(sync_counter_) - static_cast<int>(proto::sync_counter_of(cycle)) + proto::kSyncCounterMax) %
-                    proto::kSyncCounterMax;
+  const int ahead =
+      (static_cast<int>(sync_counter_) - static_cast<int>(proto::sync_counter_of(cycle)) + proto::kSyncCounterMax) %
+      proto::kSyncCounterMax;
   if (ahead >= proto::kSyncCounterMax / 2) return false;
   for (int a = 0; a < controller_.num_arms(); ++a) {
     const auto ua = static_cast<unsigned>(a);

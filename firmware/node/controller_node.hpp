@@ -26,7 +26,7 @@
 namespace cfk::node {
 
 struct NodeConfig {
-  int robot = -1;                        ///< -1: plans every robot of the setup; k: only robot k (a cell)
+  int robot = -1;                             ///< -1: plans every robot of the setup; k: only robot k (a cell)
   std::uint64_t state_fresh_ns = 50'000'000;  ///< an arm state older than this is stale
   std::uint8_t max_sequence_delta = 3;
   proto::PeerTiming peers{};
@@ -38,19 +38,19 @@ struct NodeConfig {
 enum class LinkUse : std::uint8_t { kUsable, kStale, kNotEnabled, kNotOurs };
 
 struct NodeCounters {
-  std::uint64_t frames_in = 0;         ///< data frames handed to on_frame
-  std::uint64_t syncs_seen = 0;        ///< valid SYNC frames from the cell's producer
-  std::uint64_t sync_rejected = 0;     ///< frames on the SYNC id that are no valid SYNC
-  std::uint64_t other_frames = 0;      ///< frames no link of this node reads
+  std::uint64_t frames_in = 0;      ///< data frames handed to on_frame
+  std::uint64_t syncs_seen = 0;     ///< valid SYNC frames from the cell's producer
+  std::uint64_t sync_rejected = 0;  ///< frames on the SYNC id that are no valid SYNC
+  std::uint64_t other_frames = 0;   ///< frames no link of this node reads
   std::uint64_t commands_sent = 0;
-  std::uint64_t no_buffer = 0;         ///< sends refused with ENOBUFS (dropped, never retried in a loop)
-  std::uint64_t encode_failures = 0;   ///< commands not sent: non-finite or unrepresentable
-  std::uint64_t stale_cycles = 0;      ///< arm-cycles without a command: the drive's state was stale
-  std::uint64_t fault_cycles = 0;      ///< arm-cycles without a command: the drive disabled or faulted
-  std::uint64_t peer_stop_cycles = 0;  ///< cycles this controller's arms were stopping: a peer silent
-  std::uint64_t stale_peer_cycles = 0; ///< peer-cycles a peer's spheres were stale (static, inflated)
+  std::uint64_t no_buffer = 0;          ///< sends refused with ENOBUFS (dropped, never retried in a loop)
+  std::uint64_t encode_failures = 0;    ///< commands not sent: non-finite or unrepresentable
+  std::uint64_t stale_cycles = 0;       ///< arm-cycles without a command: the drive's state was stale
+  std::uint64_t fault_cycles = 0;       ///< arm-cycles without a command: the drive disabled or faulted
+  std::uint64_t peer_stop_cycles = 0;   ///< cycles this controller's arms were stopping: a peer silent
+  std::uint64_t stale_peer_cycles = 0;  ///< peer-cycles a peer's spheres were stale (static, inflated)
   std::uint64_t broadcast_frames = 0;
-  std::uint64_t broadcast_failures = 0;  ///< cycles whose broadcast could not be encoded (nothing sent)
+  std::uint64_t broadcast_failures = 0;       ///< cycles whose broadcast could not be encoded (nothing sent)
   std::array<std::uint64_t, 5> arm_status{};  ///< arm-cycles per control::ArmStatus
 };
 

@@ -94,7 +94,9 @@ void DriveNode::on_nmt(const Nmt& n, double now_s) noexcept {
       has_pending_ = false;
       break;
     case NmtCommand::kResetNode:
-    case NmtCommand::kResetComm: boot(measured_, now_s); return;
+    case NmtCommand::kResetComm:
+      boot(measured_, now_s);
+      return;
   }
   // A state change is announced at once, as CANopen nodes do.
   CanFrame f;
@@ -188,7 +190,8 @@ void DriveNode::report(const JointVector& q, const JointVector& qd, const JointV
   if (state_ == DriveState::kEnabled || state_ == DriveState::kHold || state_ == DriveState::kReady) {
     std::uint8_t mask = 0;
     for (int j = 0; j < kNumJoints; ++j) {
-      if (std::fabs(q(j) - setpoint_.q_to(j)) > config_.following_error_rad) mask = static_cast<std::uint8_t>(mask | (1U << static_cast<unsigned>(j)));
+      if (std::fabs(q(j) - setpoint_.q_to(j)) > config_.following_error_rad)
+        mask = static_cast<std::uint8_t>(mask | (1U << static_cast<unsigned>(j)));
     }
     if (mask != 0U) {
       state_ = DriveState::kFault;

@@ -18,8 +18,8 @@ namespace cfk::proto {
 
 struct DriveConfig {
   int node = 1;
-  double period_s = 0.01;               ///< SYNC period the step check assumes
-  double command_timeout_s = 0.2;       ///< no valid command for this long: hold (Baxter: 0.2 s)
+  double period_s = 0.01;          ///< SYNC period the step check assumes
+  double command_timeout_s = 0.2;  ///< no valid command for this long: hold (Baxter: 0.2 s)
   double heartbeat_period_s = 0.1;
   std::uint8_t max_sequence_delta = 3;  ///< commands may skip up to max_delta - 1 cycles
   double step_factor = 1.5;             ///< a setpoint may lie step_factor x v_max x period away
@@ -37,10 +37,10 @@ struct Setpoint {
 
 /// Why a decodable command was still not taken.
 enum class CommandRefusal : std::uint8_t {
-  kNotOperational,  ///< NMT state is not operational, or the drive is disabled
-  kFaulted,         ///< the drive is in fault and the command is no fault reset
-  kStepTooLarge,    ///< the setpoint is further than one period's travel from the current one
-  kFaultPersists,   ///< fault reset while the cause is still there
+  kNotOperational,     ///< NMT state is not operational, or the drive is disabled
+  kFaulted,            ///< the drive is in fault and the command is no fault reset
+  kStepTooLarge,       ///< the setpoint is further than one period's travel from the current one
+  kFaultPersists,      ///< fault reset while the cause is still there
   kResetWhileEnabled,  ///< fault reset combined with enable
 };
 inline constexpr int kNumCommandRefusals = 5;

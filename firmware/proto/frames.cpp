@@ -10,9 +10,7 @@ void put_u16(std::uint8_t* p, std::uint16_t v) noexcept {
   p[0] = static_cast<std::uint8_t>(v & 0xFFU);
   p[1] = static_cast<std::uint8_t>(v >> 8U);
 }
-std::uint16_t get_u16(const std::uint8_t* p) noexcept {
-  return static_cast<std::uint16_t>(p[0] | (p[1] << 8U));
-}
+std::uint16_t get_u16(const std::uint8_t* p) noexcept { return static_cast<std::uint16_t>(p[0] | (p[1] << 8U)); }
 void put_i16(std::uint8_t* p, std::int16_t v) noexcept { put_u16(p, static_cast<std::uint16_t>(v)); }
 std::int16_t get_i16(const std::uint8_t* p) noexcept { return static_cast<std::int16_t>(get_u16(p)); }
 
@@ -97,17 +95,28 @@ bool within(const std::array<std::int16_t, kNumJoints>& v, const std::array<std:
 
 const char* to_string(DecodeStatus s) noexcept {
   switch (s) {
-    case DecodeStatus::kOk: return "ok";
-    case DecodeStatus::kWrongId: return "wrong_id";
-    case DecodeStatus::kWrongFormat: return "wrong_format";
-    case DecodeStatus::kWrongLength: return "wrong_length";
-    case DecodeStatus::kBadCrc: return "bad_crc";
-    case DecodeStatus::kReservedValue: return "reserved_value";
-    case DecodeStatus::kOutOfLimits: return "out_of_limits";
-    case DecodeStatus::kBadField: return "bad_field";
-    case DecodeStatus::kDuplicate: return "duplicate";
-    case DecodeStatus::kStale: return "stale";
-    case DecodeStatus::kSequenceJump: return "sequence_jump";
+    case DecodeStatus::kOk:
+      return "ok";
+    case DecodeStatus::kWrongId:
+      return "wrong_id";
+    case DecodeStatus::kWrongFormat:
+      return "wrong_format";
+    case DecodeStatus::kWrongLength:
+      return "wrong_length";
+    case DecodeStatus::kBadCrc:
+      return "bad_crc";
+    case DecodeStatus::kReservedValue:
+      return "reserved_value";
+    case DecodeStatus::kOutOfLimits:
+      return "out_of_limits";
+    case DecodeStatus::kBadField:
+      return "bad_field";
+    case DecodeStatus::kDuplicate:
+      return "duplicate";
+    case DecodeStatus::kStale:
+      return "stale";
+    case DecodeStatus::kSequenceJump:
+      return "sequence_jump";
   }
   return "?";
 }
@@ -122,7 +131,8 @@ std::uint16_t crc16_ccitt(const std::uint8_t* data, int len, std::uint16_t crc) 
 }
 
 std::uint16_t frame_crc(std::uint32_t id, const std::uint8_t* data, int len) noexcept {
-  const std::uint8_t id_bytes[2] = {static_cast<std::uint8_t>(id & 0xFFU), static_cast<std::uint8_t>((id >> 8U) & 0x07U)};
+  const std::uint8_t id_bytes[2] = {static_cast<std::uint8_t>(id & 0xFFU),
+                                    static_cast<std::uint8_t>((id >> 8U) & 0x07U)};
   const int n = len < 0 ? 0 : (len > hal::kMaxCanPayload ? hal::kMaxCanPayload : len);
   return crc16_ccitt(data, n, crc16_ccitt(id_bytes, 2));
 }
@@ -172,7 +182,8 @@ DecodeStatus decode_command(const CanFrame& f, int node, const JointCounts& limi
   if (!crc_ok(f, kCmdCrc)) return DecodeStatus::kBadCrc;
   std::array<std::int16_t, kNumJoints> p{}, v{};
   if (!unpack_joints(f, kCmdPosition, p) || !unpack_joints(f, kCmdVelocity, v)) return DecodeStatus::kReservedValue;
-  if (!within(p, limits.position_lo, limits.position_hi) || !within(v, limits.velocity_max)) return DecodeStatus::kOutOfLimits;
+  if (!within(p, limits.position_lo, limits.position_hi) || !within(v, limits.velocity_max))
+    return DecodeStatus::kOutOfLimits;
   const std::uint8_t control = f.data[kCmdControl];
   if ((control & ~(kControlValidMask | kControlModeMask)) != 0U || (control & kControlModeMask) != 0U) {
     return DecodeStatus::kBadField;  // reserved bits set, or a mode other than position
@@ -215,10 +226,12 @@ DecodeStatus decode_state(const CanFrame& f, int node, const JointCounts& limits
   if (s != DecodeStatus::kOk) return s;
   if (!crc_ok(f, kStateCrc)) return DecodeStatus::kBadCrc;
   std::array<std::int16_t, kNumJoints> p{}, v{}, e{};
-  if (!unpack_joints(f, kStatePosition, p) || !unpack_joints(f, kStateVelocity, v) || !unpack_joints(f, kStateEffort, e)) {
+  if (!unpack_joints(f, kStatePosition, p) || !unpack_joints(f, kStateVelocity, v) ||
+      !unpack_joints(f, kStateEffort, e)) {
     return DecodeStatus::kReservedValue;
   }
-  if (!within(p, limits.position_lo, limits.position_hi) || !within(v, limits.velocity_max) || !within(e, limits.effort_max)) {
+  if (!within(p, limits.position_lo, limits.position_hi) || !within(v, limits.velocity_max) ||
+      !within(e, limits.effort_max)) {
     return DecodeStatus::kOutOfLimits;
   }
   if (f.data[kStateDrive] >= kNumDriveStates || (f.data[kStateFaultMask] & 0x80U) != 0U) return DecodeStatus::kBadField;
@@ -267,7 +280,8 @@ EncodeStatus encode_sphere_frame(int robot, const SphereFrame& s, CanFrame& fram
   return EncodeStatus::kOk;
 }
 
-DecodeStatus decode_sphere_frame(const CanFrame& f, int robot, const SequenceRule& sequence, SphereFrame& out) noexcept {
+DecodeStatus decode_sphere_frame(const CanFrame& f, int robot, const SequenceRule& sequence,
+                                 SphereFrame& out) noexcept {
   DecodeStatus s = check_frame(f, kSphereBase + static_cast<std::uint32_t>(robot), true, kSphereLen);
   if (s != DecodeStatus::kOk) return s;
   if (!crc_ok(f, kSphereCrc)) return DecodeStatus::kBadCrc;
@@ -320,8 +334,10 @@ DecodeStatus decode_emcy(const CanFrame& f, int node, Emcy& out) noexcept {
     case EmcyCode::kCommandTimeout:
     case EmcyCode::kFollowingError:
     case EmcyCode::kStepTooLarge:
-    case EmcyCode::kPositionLimit: break;
-    default: return DecodeStatus::kBadField;
+    case EmcyCode::kPositionLimit:
+      break;
+    default:
+      return DecodeStatus::kBadField;
   }
   out.code = static_cast<EmcyCode>(code);
   out.error_register = f.data[kEmcyRegister];
@@ -342,7 +358,9 @@ DecodeStatus decode_heartbeat(const CanFrame& f, int node, NmtState& out) noexce
     case NmtState::kBootUp:
     case NmtState::kStopped:
     case NmtState::kOperational:
-    case NmtState::kPreOperational: out = static_cast<NmtState>(f.data[0]); return DecodeStatus::kOk;
+    case NmtState::kPreOperational:
+      out = static_cast<NmtState>(f.data[0]);
+      return DecodeStatus::kOk;
   }
   return DecodeStatus::kBadField;
 }

@@ -76,9 +76,9 @@ struct ArmState {
   JointVector velocity_radps = JointVector::Zero();
   JointVector effort_nm = JointVector::Zero();
   DriveState drive = DriveState::kDisabled;
-  std::uint8_t fault_mask = 0;   ///< bit j: joint j caused the latched fault
-  std::uint8_t applied = 0;      ///< sequence of the last command applied
-  std::uint8_t counter = 0;      ///< the node's transmit counter (sequence of the state frames)
+  std::uint8_t fault_mask = 0;  ///< bit j: joint j caused the latched fault
+  std::uint8_t applied = 0;     ///< sequence of the last command applied
+  std::uint8_t counter = 0;     ///< the node's transmit counter (sequence of the state frames)
 };
 
 struct Emcy {

@@ -23,13 +23,13 @@ inline constexpr int kMaxNodes = kMaxArms;  ///< nodes 1..kMaxNodes
 [[nodiscard]] constexpr int node_of_arm(int arm) noexcept { return arm + 1; }
 
 // Lengths (bytes) and formats.
-inline constexpr int kNmtLen = 2;         // classic
-inline constexpr int kSyncLen = 1;        // classic
-inline constexpr int kCommandLen = 32;    // FD
-inline constexpr int kStateLen = 48;      // FD
-inline constexpr int kEmcyLen = 8;        // classic
-inline constexpr int kHeartbeatLen = 1;   // classic
-inline constexpr int kSphereLen = 64;     // FD
+inline constexpr int kNmtLen = 2;        // classic
+inline constexpr int kSyncLen = 1;       // classic
+inline constexpr int kCommandLen = 32;   // FD
+inline constexpr int kStateLen = 48;     // FD
+inline constexpr int kEmcyLen = 8;       // classic
+inline constexpr int kHeartbeatLen = 1;  // classic
+inline constexpr int kSphereLen = 64;    // FD
 
 // Scales of the 16-bit signals; 0x7FFF and -0x8000 are reserved as invalid in every one of them.
 inline constexpr double kPositionLsb_rad = 1e-4;
@@ -100,16 +100,22 @@ enum class DriveState : std::uint8_t {
 inline constexpr std::uint8_t kNumDriveStates = 5;
 
 /// NMT commands (CiA 301) and heartbeat states.
-enum class NmtCommand : std::uint8_t { kStart = 0x01, kStop = 0x02, kPreOperational = 0x80, kResetNode = 0x81, kResetComm = 0x82 };
+enum class NmtCommand : std::uint8_t {
+  kStart = 0x01,
+  kStop = 0x02,
+  kPreOperational = 0x80,
+  kResetNode = 0x81,
+  kResetComm = 0x82
+};
 enum class NmtState : std::uint8_t { kBootUp = 0x00, kStopped = 0x04, kOperational = 0x05, kPreOperational = 0x7F };
 
 /// EMCY error codes (CiA 301 / 402 where one fits).
 enum class EmcyCode : std::uint16_t {
-  kNoError = 0x0000,          ///< error reset
-  kCommandTimeout = 0x8250,   ///< no valid command within the timeout: the drive holds
-  kFollowingError = 0x8611,   ///< measured position too far from the setpoint: fault
-  kStepTooLarge = 0x8612,     ///< a setpoint further than one period's travel: rejected
-  kPositionLimit = 0x8613,    ///< a joint reached its limit switch range: fault
+  kNoError = 0x0000,         ///< error reset
+  kCommandTimeout = 0x8250,  ///< no valid command within the timeout: the drive holds
+  kFollowingError = 0x8611,  ///< measured position too far from the setpoint: fault
+  kStepTooLarge = 0x8612,    ///< a setpoint further than one period's travel: rejected
+  kPositionLimit = 0x8613,   ///< a joint reached its limit switch range: fault
 };
 
 /// SYNC counter range (CiA 301): 1..kSyncCounterMax, then 1 again.

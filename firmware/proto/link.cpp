@@ -8,7 +8,8 @@ std::uint32_t LinkCounters::total_rejected() const noexcept {
   return n;
 }
 
-void ArmLink::configure(int node, const ArmModel& model, std::uint8_t max_sequence_delta, double measured_slack_rad) noexcept {
+void ArmLink::configure(int node, const ArmModel& model, std::uint8_t max_sequence_delta,
+                        double measured_slack_rad) noexcept {
   node_ = node;
   // Measured velocities may overshoot the limit a little while the servo settles.
   limits_ = joint_counts(model, measured_slack_rad, 1.5);

@@ -22,7 +22,8 @@ struct LinkCounters {
 class ArmLink {
  public:
   /// `model`: the arm's limits (a measured position may lie `measured_slack_rad` beyond them).
-  void configure(int node, const ArmModel& model, std::uint8_t max_sequence_delta, double measured_slack_rad = 0.02) noexcept;
+  void configure(int node, const ArmModel& model, std::uint8_t max_sequence_delta,
+                 double measured_slack_rad = 0.02) noexcept;
 
   /// Uses the frame when it is this node's state, EMCY or heartbeat; kWrongId when it is not ours.
   DecodeStatus on_frame(const CanFrame& frame, std::uint64_t now_ns) noexcept;

@@ -9,10 +9,14 @@ static_assert(kMaxBroadcastSpheres == kMaxSphereFragments * kSpheresPerFrame,
 
 const char* to_string(PeerStatus s) noexcept {
   switch (s) {
-    case PeerStatus::kNeverHeard: return "never_heard";
-    case PeerStatus::kFresh: return "fresh";
-    case PeerStatus::kStale: return "stale";
-    case PeerStatus::kSilent: return "silent";
+    case PeerStatus::kNeverHeard:
+      return "never_heard";
+    case PeerStatus::kFresh:
+      return "fresh";
+    case PeerStatus::kStale:
+      return "stale";
+    case PeerStatus::kSilent:
+      return "silent";
   }
   return "?";
 }
@@ -34,7 +38,8 @@ void PeerLink::configure(int robot, std::uint8_t max_sequence_delta, const PeerT
 }
 
 DecodeStatus PeerLink::on_frame(const CanFrame& frame, std::uint64_t now_ns) noexcept {
-  if ((frame.flags & hal::kFrameError) != 0U || (frame.id & 0x7FFU) != kSphereBase + static_cast<std::uint32_t>(robot_)) {
+  if ((frame.flags & hal::kFrameError) != 0U ||
+      (frame.id & 0x7FFU) != kSphereBase + static_cast<std::uint32_t>(robot_)) {
     return DecodeStatus::kWrongId;
   }
   // A peer silent for longer than silent_after may have restarted: its sequence counts from anew.
@@ -44,7 +49,8 @@ DecodeStatus PeerLink::on_frame(const CanFrame& frame, std::uint64_t now_ns) noe
   }
   // The fragments of the broadcast being reassembled share its sequence, in whatever order they come.
   SequenceRule rule = sequence_;
-  if (assembling_ && frame.len > kSphereSequence && frame.data[kSphereSequence] == assembly_sequence_) rule.has_last = false;
+  if (assembling_ && frame.len > kSphereSequence && frame.data[kSphereSequence] == assembly_sequence_)
+    rule.has_last = false;
   SphereFrame s;
   DecodeStatus st = decode_sphere_frame(frame, robot_, rule, s);
   if (st == DecodeStatus::kOk) {

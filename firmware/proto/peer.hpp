@@ -33,8 +33,8 @@ enum class PeerStatus : std::uint8_t { kNeverHeard, kFresh, kStale, kSilent };
 
 struct PeerCounters {
   std::array<std::uint32_t, kNumDecodeStatus> rejected{};  ///< by decode status (a repeated fragment: kDuplicate)
-  std::uint32_t fragments = 0;        ///< accepted fragments
-  std::uint32_t sets = 0;             ///< complete broadcasts
+  std::uint32_t fragments = 0;                             ///< accepted fragments
+  std::uint32_t sets = 0;                                  ///< complete broadcasts
   std::uint32_t incomplete_sets = 0;  ///< broadcasts given up: a newer one began before every fragment came
   [[nodiscard]] std::uint32_t total_rejected() const noexcept;
 };
@@ -51,7 +51,8 @@ class PeerLink {
   /// `wanted` (a lockstep cell: the previous cycle's sequence): the most recent of the last two
   /// complete broadcasts that is not newer than it, so that a run does not depend on when frames
   /// are read; kNeverHeard when neither is. Without it: the latest.
-  PeerStatus add_spheres(std::uint64_t now_ns, control::Inputs& in, const std::uint8_t* wanted = nullptr) const noexcept;
+  PeerStatus add_spheres(std::uint64_t now_ns, control::Inputs& in,
+                         const std::uint8_t* wanted = nullptr) const noexcept;
 
   [[nodiscard]] bool has_set() const noexcept { return sets_[latest_].valid; }
   [[nodiscard]] std::uint8_t set_sequence() const noexcept { return sets_[latest_].sequence; }

@@ -15,8 +15,7 @@ class Swarm {
  public:
   /// N particles: particle 0 at `centre`, the others uniformly within +-spread_rad of it (clamped
   /// to the limits); velocities zero.
-  void reset(const ArmModel& model, const JointVector& centre, int particles, double spread_rad,
-             Random& rng) noexcept;
+  void reset(const ArmModel& model, const JointVector& centre, int particles, double spread_rad, Random& rng) noexcept;
 
   [[nodiscard]] int size() const noexcept { return size_; }
   [[nodiscard]] const JointVector& position(int i) const noexcept { return x_[static_cast<unsigned>(i)]; }

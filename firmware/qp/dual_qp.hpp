@@ -48,11 +48,11 @@ struct Problem {
 };
 
 enum class Status : std::uint8_t {
-  kOptimal,        ///< KKT conditions hold (within kFeasibilityTolerance)
-  kIterationCap,   ///< kMaxIterations used: x is the last iterate, dual feasible, possibly violating rows
-  kInfeasible,     ///< the constraints admit no x; x is the last iterate
-  kNotConvex,      ///< H is not positive definite; x = 0
-  kBadProblem,     ///< rows out of range, a non-finite entry, or lower > upper; x = 0
+  kOptimal,       ///< KKT conditions hold (within kFeasibilityTolerance)
+  kIterationCap,  ///< kMaxIterations used: x is the last iterate, dual feasible, possibly violating rows
+  kInfeasible,    ///< the constraints admit no x; x is the last iterate
+  kNotConvex,     ///< H is not positive definite; x = 0
+  kBadProblem,    ///< rows out of range, a non-finite entry, or lower > upper; x = 0
 };
 
 /// A row or bound counts as violated when it misses by more than this, measured as a distance in

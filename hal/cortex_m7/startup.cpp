@@ -33,9 +33,21 @@ volatile std::uint32_t g_wraps = 0;
 
 __attribute__((section(".isr_vector"), used)) void (*const g_vectors[16])() = {
     reinterpret_cast<void (*)()>(&_estack),  // initial stack pointer
-    Reset_Handler,   Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
-    nullptr,         nullptr,         nullptr,         nullptr,          // reserved
-    Default_Handler, Default_Handler, nullptr,         Default_Handler, SysTick_Handler,
+    Reset_Handler,
+    Default_Handler,
+    Default_Handler,
+    Default_Handler,
+    Default_Handler,
+    Default_Handler,
+    nullptr,
+    nullptr,
+    nullptr,
+    nullptr,  // reserved
+    Default_Handler,
+    Default_Handler,
+    nullptr,
+    Default_Handler,
+    SysTick_Handler,
 };
 
 extern "C" void Reset_Handler() {

@@ -46,14 +46,16 @@ bool parse_line(const std::string& line, hal::CanFrame& f) {
   }
   if (rest.size() % 2 != 0 || rest.size() > 128) return false;
   f.len = static_cast<std::uint8_t>(rest.size() / 2);
-  for (std::size_t i = 0; i < f.len; ++i) f.data[i] = static_cast<std::uint8_t>(std::stoul(rest.substr(2 * i, 2), nullptr, 16));
+  for (std::size_t i = 0; i < f.len; ++i)
+    f.data[i] = static_cast<std::uint8_t>(std::stoul(rest.substr(2 * i, 2), nullptr, 16));
   return true;
 }
 
 }  // namespace
 
 constexpr const char* kProgram = "cfk-busload";
-constexpr const char* kUsage = "usage: cfk-busload LOG [--nominal BPS] [--data BPS] [--rates HZ,HZ,...] [--help] [--version]\n";
+constexpr const char* kUsage =
+    "usage: cfk-busload LOG [--nominal BPS] [--data BPS] [--rates HZ,HZ,...] [--help] [--version]\n";
 
 int main(int argc, char** argv) {
   if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
@@ -65,8 +67,10 @@ int main(int argc, char** argv) {
     if (i + 1 >= argc) return cli::usage_error(kProgram, kUsage, "option '" + a + "' needs a value");
     const std::string v = argv[i + 1];
     try {
-      if (a == "--nominal") nominal = std::stod(v);
-      else if (a == "--data") data = std::stod(v);
+      if (a == "--nominal")
+        nominal = std::stod(v);
+      else if (a == "--data")
+        data = std::stod(v);
       else if (a == "--rates") {
         rates.clear();
         std::stringstream ss(v);

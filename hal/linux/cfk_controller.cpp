@@ -40,14 +40,14 @@
 #include <nlohmann/json.hpp>
 
 #include "control/controller.hpp"
-#include "kinematics/kinematics.hpp"
-#include "linux/socketcan.hpp"
-#include "node/controller_node.hpp"
-#include "linux/record/cycle_log.hpp"
 #include "control/input_checks.hpp"
+#include "kinematics/kinematics.hpp"
+#include "linux/cli.hpp"
+#include "linux/record/cycle_log.hpp"
 #include "linux/record/json_summary.hpp"
 #include "linux/record/motion.hpp"
-#include "linux/cli.hpp"
+#include "linux/socketcan.hpp"
+#include "node/controller_node.hpp"
 #include "scenario/scenario.hpp"
 
 namespace {
@@ -74,33 +74,45 @@ constexpr double kPeerWaitS = 3.0;
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
-
-
 }  // namespace
 
 int main(int argc, char** argv) {
   if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
-  std::string scenario_path = argv[1], iface = "vcan0", mode = "lockstep", planner, summary_path, csv_path, geometry_path;
+  std::string scenario_path = argv[1], iface = "vcan0", mode = "lockstep", planner, summary_path, csv_path,
+              geometry_path;
   double rate = 0.0, duration = -1.0, start_timeout = 10.0;
   long die_at_cycle = -1;
   int robot = -1;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
-    if (a == "--iface") iface = value();
-    else if (a == "--mode") mode = value();
-    else if (a == "--rate") rate = std::atof(value().c_str());
-    else if (a == "--duration") duration = std::atof(value().c_str());
-    else if (a == "--planner") planner = value();
-    else if (a == "--summary") summary_path = value();
-    else if (a == "--csv") csv_path = value();
-    else if (a == "--geometry") geometry_path = value();
-    else if (a == "--start-timeout") start_timeout = std::atof(value().c_str());
-    else if (a == "--die-at-cycle") die_at_cycle = std::atol(value().c_str());
-    else if (a == "--robot") robot = std::atoi(value().c_str());
-    else return cli::unknown_option(kProgram, kUsage, a);
+    if (a == "--iface")
+      iface = value();
+    else if (a == "--mode")
+      mode = value();
+    else if (a == "--rate")
+      rate = std::atof(value().c_str());
+    else if (a == "--duration")
+      duration = std::atof(value().c_str());
+    else if (a == "--planner")
+      planner = value();
+    else if (a == "--summary")
+      summary_path = value();
+    else if (a == "--csv")
+      csv_path = value();
+    else if (a == "--geometry")
+      geometry_path = value();
+    else if (a == "--start-timeout")
+      start_timeout = std::atof(value().c_str());
+    else if (a == "--die-at-cycle")
+      die_at_cycle = std::atol(value().c_str());
+    else if (a == "--robot")
+      robot = std::atoi(value().c_str());
+    else
+      return cli::unknown_option(kProgram, kUsage, a);
   }
-  if (mode != "lockstep" && mode != "realtime") return cli::usage_error(kProgram, kUsage, "--mode must be lockstep or realtime");
+  if (mode != "lockstep" && mode != "realtime")
+    return cli::usage_error(kProgram, kUsage, "--mode must be lockstep or realtime");
 
   sim::Scenario sc;
   try {
@@ -126,12 +138,13 @@ int main(int argc, char** argv) {
   node::NodeConfig config;
   config.robot = robot;
   config.lockstep = lockstep;
-  config.state_fresh_ns = lockstep ? std::numeric_limits<std::uint64_t>::max() / 2
-                                   : std::max<std::uint64_t>(2 * period_ns, 50000000ULL);
+  config.state_fresh_ns =
+      lockstep ? std::numeric_limits<std::uint64_t>::max() / 2 : std::max<std::uint64_t>(2 * period_ns, 50000000ULL);
   auto controller_node = std::make_unique<node::ControllerNode>();
   node::ControllerNode& cn = *controller_node;
   if (robot < -1 || robot >= static_cast<int>(sc.robots.size())) {
-    std::fprintf(stderr, "cfk-controller: error: --robot %d: the scenario has robots 0..%zu\n", robot, sc.robots.size() - 1);
+    std::fprintf(stderr, "cfk-controller: error: --robot %d: the scenario has robots 0..%zu\n", robot,
+                 sc.robots.size() - 1);
     return 1;
   }
   if (cn.configure(sim::controller_setup(sc), config) != control::SetupStatus::kOk) {
@@ -174,7 +187,10 @@ int main(int argc, char** argv) {
     hal::CanFrame f;
     hal::BusStatus s;
     for (int n = 0; n < kDrainBatch && (s = bus->receive(f)) != hal::BusStatus::kEmpty; ++n) {
-      if (s == hal::BusStatus::kErrorFrame) { ++error_frames; continue; }
+      if (s == hal::BusStatus::kErrorFrame) {
+        ++error_frames;
+        continue;
+      }
       if (s != hal::BusStatus::kOk) break;
       (void)cn.on_frame(f, lockstep ? static_cast<std::uint64_t>(k) * period_ns : f.timestamp_ns);
     }
@@ -187,7 +203,8 @@ int main(int argc, char** argv) {
     drain();
     if (cn.drives_ready()) break;
     if (now_ns() > start_deadline || g_stop) {
-      std::fprintf(stderr, "cfk-controller: error: the drives did not report ready within %.1f s (is cfk-sim running on %s?)\n",
+      std::fprintf(stderr,
+                   "cfk-controller: error: the drives did not report ready within %.1f s (is cfk-sim running on %s?)\n",
                    start_timeout, iface.c_str());
       return 1;
     }
@@ -201,7 +218,8 @@ int main(int argc, char** argv) {
   std::FILE* csv_file = csv_path.empty() ? nullptr : std::fopen(csv_path.c_str(), "w");
   std::FILE* geometry_file = geometry_path.empty() ? nullptr : std::fopen(geometry_path.c_str(), "w");
   if ((!csv_path.empty() && !csv_file) || (!geometry_path.empty() && !geometry_file)) {
-    std::fprintf(stderr, "cfk-controller: error: cannot write %s\n", !csv_file ? csv_path.c_str() : geometry_path.c_str());
+    std::fprintf(stderr, "cfk-controller: error: cannot write %s\n",
+                 !csv_file ? csv_path.c_str() : geometry_path.c_str());
     return 1;
   }
   sim::CycleCsv csv(csv_file, arms, static_cast<int>(sc.obstacles.size()));
@@ -233,21 +251,25 @@ int main(int argc, char** argv) {
       }
       const std::uint64_t wake = now_ns();
       wake_latency_us.push_back(1e-3 * static_cast<double>(wake - deadline));
-      if (last_wake != 0) period_error_us.push_back(1e-3 * (static_cast<double>(wake - last_wake) - static_cast<double>(period_ns)));
+      if (last_wake != 0)
+        period_error_us.push_back(1e-3 * (static_cast<double>(wake - last_wake) - static_cast<double>(period_ns)));
       last_wake = wake;
       drain();
     }
     sim::set_task_inputs(sc, controller, t, dt, *inputs);
     const std::uint64_t c0 = now_ns(), cpu0 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
-    cn.cycle(static_cast<std::uint64_t>(k), lockstep ? static_cast<std::uint64_t>(k) * period_ns : c0, *inputs, *outputs, *bus);
+    cn.cycle(static_cast<std::uint64_t>(k), lockstep ? static_cast<std::uint64_t>(k) * period_ns : c0, *inputs,
+             *outputs, *bus);
     cycle_us.push_back(1e-3 * static_cast<double>(now_ns() - c0));
     // A refused target is said at once (which arm, when, why); the run goes on, the arm holds.
     for (int a = 0; a < arms; ++a) {
       const auto ua = static_cast<std::size_t>(a);
       const control::InputFault fault = outputs->arms[ua].diagnostics.input_fault;
       if (cn.commands_arm(a) && control::is_target_fault(fault) && refused_cycles[ua]++ == 0) {
-        std::fprintf(stderr, "cfk-controller: arm %d (node %d): target refused at t = %.2f s: %s; the arm holds and still yields\n", a,
-                     proto::node_of_arm(a), t, control::to_string(fault));
+        std::fprintf(
+            stderr,
+            "cfk-controller: arm %d (node %d): target refused at t = %.2f s: %s; the arm holds and still yields\n", a,
+            proto::node_of_arm(a), t, control::to_string(fault));
       }
     }
     cycle_cpu_us.push_back(1e-3 * static_cast<double>(clock_ns(CLOCK_THREAD_CPUTIME_ID) - cpu0));
@@ -257,7 +279,8 @@ int main(int argc, char** argv) {
       // peers' commands on the bus); everyone waits for its arms' states of the period the SYNC
       // started and for the peers' broadcasts it plans the next cycle with.
       bool sync_sent = !sync_producer;
-      const std::uint64_t peers_give_up = now_ns() + static_cast<std::uint64_t>((k == 0 ? start_timeout : kPeerWaitS) * 1e9);
+      const std::uint64_t peers_give_up =
+          now_ns() + static_cast<std::uint64_t>((k == 0 ? start_timeout : kPeerWaitS) * 1e9);
       std::uint64_t states_give_up = now_ns() + 5000000000ULL;  // a failure detector, not a deadline
       for (;;) {
         drain();
@@ -276,9 +299,13 @@ int main(int argc, char** argv) {
           cn.give_up_on_peers(static_cast<std::uint64_t>(k));
           continue;
         }
-        if (sync_sent && n >= states_give_up) { ++lockstep_timeouts; break; }
+        if (sync_sent && n >= states_give_up) {
+          ++lockstep_timeouts;
+          break;
+        }
         if (g_stop) break;
-        const std::uint64_t until = std::min(peers_pending ? peers_give_up : states_give_up, sync_sent ? states_give_up : peers_give_up);
+        const std::uint64_t until =
+            std::min(peers_pending ? peers_give_up : states_give_up, sync_sent ? states_give_up : peers_give_up);
         bus->wait(static_cast<std::int64_t>(until > n ? until - n : 0));
       }
     } else if (sync_producer) {
@@ -292,8 +319,9 @@ int main(int argc, char** argv) {
       measured_qd[ua] = inputs->arms[ua].qd_radps;
       const sim::ArmTask& task = sim::arm_task(sc, a);
       if (cn.commands_arm(a) && measured[ua].allFinite() && measured_qd[ua].allFinite()) {
-        motion[ua].add(t, measured[ua], measured_qd[ua],
-                       !task.waypoints.empty() && sim::goal_error(task, controller.arm_model(a), measured[ua]).reached());
+        motion[ua].add(
+            t, measured[ua], measured_qd[ua],
+            !task.waypoints.empty() && sim::goal_error(task, controller.arm_model(a), measured[ua]).reached());
       }
     }
     for (std::size_t o = 0; o < sc.obstacles.size(); ++o) obstacles_now[o] = inputs->obstacles[o];
@@ -347,16 +375,22 @@ int main(int argc, char** argv) {
   out["error_frames"] = error_frames;
   out["other_frames"] = nc.other_frames;
   out["rx_overflow"] = bus->counters().rx_overflow;
-  out["arm_cycles"] = {{"tracking", nc.arm_status[0]}, {"avoiding", nc.arm_status[1]}, {"unsafe", nc.arm_status[2]},
-                       {"holding", nc.arm_status[3]}, {"invalid_input", nc.arm_status[4]}};
+  out["arm_cycles"] = {{"tracking", nc.arm_status[0]},
+                       {"avoiding", nc.arm_status[1]},
+                       {"unsafe", nc.arm_status[2]},
+                       {"holding", nc.arm_status[3]},
+                       {"invalid_input", nc.arm_status[4]}};
   json arms_json = json::array();
   std::uint64_t rejected = 0;
   for (int a = 0; a < arms; ++a) {
     if (!cn.commands_arm(a)) continue;
     const proto::ArmLink& l = cn.link(a);
     rejected += l.counters().total_rejected();
-    arms_json.push_back({{"node", l.node()}, {"states", l.counters().states}, {"emcy", l.counters().emcy},
-                         {"heartbeats", l.counters().heartbeats}, {"rejected", sim::status_counts(l.counters().rejected)}});
+    arms_json.push_back({{"node", l.node()},
+                         {"states", l.counters().states},
+                         {"emcy", l.counters().emcy},
+                         {"heartbeats", l.counters().heartbeats},
+                         {"rejected", sim::status_counts(l.counters().rejected)}});
   }
   out["arms"] = arms_json;
   std::vector<sim::MotionSummary> tasked_motion, all_motion;
@@ -370,8 +404,11 @@ int main(int argc, char** argv) {
   for (int i = 0; i < cn.num_peers(); ++i) {
     const proto::PeerLink& p = cn.peer(i);
     rejected += p.counters().total_rejected();
-    peers_json.push_back({{"robot", p.robot()}, {"sets", p.counters().sets}, {"fragments", p.counters().fragments},
-                          {"incomplete_sets", p.counters().incomplete_sets}, {"status_at_end", proto::to_string(cn.peer_status(i))},
+    peers_json.push_back({{"robot", p.robot()},
+                          {"sets", p.counters().sets},
+                          {"fragments", p.counters().fragments},
+                          {"incomplete_sets", p.counters().incomplete_sets},
+                          {"status_at_end", proto::to_string(cn.peer_status(i))},
                           {"rejected", sim::status_counts(p.counters().rejected)}});
   }
   if (robot >= 0) {

@@ -30,7 +30,8 @@ std::unique_ptr<SocketCan> SocketCan::open(const std::string& iface, const std::
                                            std::string& error) {
   const int fd = socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
   if (fd < 0) {
-    error = errno_text("socket(PF_CAN)") + (errno == EAFNOSUPPORT ? " (the kernel has no CAN; use tools/vcan-run)" : "");
+    error =
+        errno_text("socket(PF_CAN)") + (errno == EAFNOSUPPORT ? " (the kernel has no CAN; use tools/vcan-run)" : "");
     return nullptr;
   }
   std::unique_ptr<SocketCan> bus(new SocketCan(fd));
@@ -41,8 +42,11 @@ std::unique_ptr<SocketCan> SocketCan::open(const std::string& iface, const std::
   }
   if (!filters.empty()) {
     std::vector<can_filter> f;
-    for (const auto& x : filters) f.push_back(can_filter{x.id & CAN_SFF_MASK, x.mask & CAN_SFF_MASK});  // RTR/extended pass: the decoder rejects and counts them
-    if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, f.data(), static_cast<socklen_t>(f.size() * sizeof(can_filter))) != 0) {
+    for (const auto& x : filters)
+      f.push_back(can_filter{x.id & CAN_SFF_MASK,
+                             x.mask & CAN_SFF_MASK});  // RTR/extended pass: the decoder rejects and counts them
+    if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, f.data(), static_cast<socklen_t>(f.size() * sizeof(can_filter))) !=
+        0) {
       error = errno_text("CAN_RAW_FILTER");
       return nullptr;
     }
@@ -77,11 +81,13 @@ SocketCan::~SocketCan() {
 
 BusStatus SocketCan::send(const CanFrame& frame) noexcept {
   const bool fd = (frame.flags & kFrameFd) != 0U;
-  if ((fd && frame.len > CANFD_MAX_DLEN) || (!fd && frame.len > CAN_MAX_DLEN) || (fd && (frame.flags & kFrameRtr) != 0U)) {
+  if ((fd && frame.len > CANFD_MAX_DLEN) || (!fd && frame.len > CAN_MAX_DLEN) ||
+      (fd && (frame.flags & kFrameRtr) != 0U)) {
     return BusStatus::kBadFrame;
   }
   canfd_frame f{};
-  f.can_id = (frame.flags & kFrameExtended) != 0U ? ((frame.id & CAN_EFF_MASK) | CAN_EFF_FLAG) : (frame.id & CAN_SFF_MASK);
+  f.can_id =
+      (frame.flags & kFrameExtended) != 0U ? ((frame.id & CAN_EFF_MASK) | CAN_EFF_FLAG) : (frame.id & CAN_SFF_MASK);
   if ((frame.flags & kFrameRtr) != 0U) f.can_id |= CAN_RTR_FLAG;
   f.len = frame.len;
   if (fd && (frame.flags & kFrameBrs) != 0U) f.flags = CANFD_BRS;
@@ -121,7 +127,8 @@ BusStatus SocketCan::receive(CanFrame& frame) noexcept {
       timespec ts{};
       std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
       // The kernel stamps with CLOCK_REALTIME; shift it onto the monotonic clock.
-      const std::uint64_t real = static_cast<std::uint64_t>(ts.tv_sec) * 1000000000ULL + static_cast<std::uint64_t>(ts.tv_nsec);
+      const std::uint64_t real =
+          static_cast<std::uint64_t>(ts.tv_sec) * 1000000000ULL + static_cast<std::uint64_t>(ts.tv_nsec);
       stamp_ns = real + clock_ns(CLOCK_MONOTONIC) - clock_ns(CLOCK_REALTIME);
     } else if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
       std::uint32_t dropped = 0;

@@ -23,10 +23,10 @@ struct IdFilter {
 struct SocketCanCounters {
   std::uint64_t sent = 0;
   std::uint64_t received = 0;
-  std::uint64_t no_buffer = 0;      ///< ENOBUFS / EAGAIN on send: the frame was dropped, not retried
+  std::uint64_t no_buffer = 0;  ///< ENOBUFS / EAGAIN on send: the frame was dropped, not retried
   std::uint64_t io_errors = 0;
-  std::uint64_t error_frames = 0;   ///< error frames received (by class below)
-  std::uint64_t rx_overflow = 0;    ///< frames the kernel dropped for a full receive queue (SO_RXQ_OVFL)
+  std::uint64_t error_frames = 0;               ///< error frames received (by class below)
+  std::uint64_t rx_overflow = 0;                ///< frames the kernel dropped for a full receive queue (SO_RXQ_OVFL)
   std::array<std::uint64_t, 10> error_class{};  ///< CAN_ERR_* bit i of the error frame's id
 };
 

@@ -65,9 +65,12 @@ struct OdeWorld::Impl {
 
   dGeomID make_geom(const PrimitiveTable& p) const {
     switch (p.kind) {
-      case PrimitiveKind::kCylinder: return dCreateCylinder(space, p.size_m[0], p.size_m[1]);
-      case PrimitiveKind::kSphere: return dCreateSphere(space, p.size_m[0]);
-      case PrimitiveKind::kBox: return dCreateBox(space, p.size_m[0], p.size_m[1], p.size_m[2]);
+      case PrimitiveKind::kCylinder:
+        return dCreateCylinder(space, p.size_m[0], p.size_m[1]);
+      case PrimitiveKind::kSphere:
+        return dCreateSphere(space, p.size_m[0]);
+      case PrimitiveKind::kBox:
+        return dCreateBox(space, p.size_m[0], p.size_m[1], p.size_m[2]);
     }
     return nullptr;
   }
@@ -99,10 +102,12 @@ struct OdeWorld::Impl {
     for (int i = 0; i < n; ++i) depth = std::max(depth, static_cast<double>(contact[i].depth));
     ++step_contacts;
     ++report.pairs_by_kind[static_cast<std::size_t>(kind)];
-    if (report.pairs_by_arm.size() <= static_cast<std::size_t>(oa->arm)) report.pairs_by_arm.resize(static_cast<std::size_t>(oa->arm) + 1, 0);
+    if (report.pairs_by_arm.size() <= static_cast<std::size_t>(oa->arm))
+      report.pairs_by_arm.resize(static_cast<std::size_t>(oa->arm) + 1, 0);
     ++report.pairs_by_arm[static_cast<std::size_t>(oa->arm)];
     if (ob->kind == Owner::Kind::kArm) {
-      if (report.pairs_by_arm.size() <= static_cast<std::size_t>(ob->arm)) report.pairs_by_arm.resize(static_cast<std::size_t>(ob->arm) + 1, 0);
+      if (report.pairs_by_arm.size() <= static_cast<std::size_t>(ob->arm))
+        report.pairs_by_arm.resize(static_cast<std::size_t>(ob->arm) + 1, 0);
       ++report.pairs_by_arm[static_cast<std::size_t>(ob->arm)];
     }
     report.max_depth_m = std::max(report.max_depth_m, depth);
@@ -122,7 +127,8 @@ struct OdeWorld::Impl {
   static void near_callback(void* data, dGeomID a, dGeomID b) { static_cast<Impl*>(data)->collide_pair(a, b); }
 
   double angle(int a, int j) const {
-    return q0[static_cast<std::size_t>(a)](j) + dJointGetHingeAngle(joints[static_cast<std::size_t>(a)][static_cast<std::size_t>(j)]);
+    return q0[static_cast<std::size_t>(a)](j) +
+           dJointGetHingeAngle(joints[static_cast<std::size_t>(a)][static_cast<std::size_t>(j)]);
   }
 };
 
@@ -160,7 +166,8 @@ OdeWorld::OdeWorld(const Scenario& sc, double physics_dt_s, double servo_gain) :
       const int a = r * kArmsPerRobot + side;
       const auto ua = static_cast<std::size_t>(a);
       const ArmTable& table = robot.arms[static_cast<std::size_t>(side)];
-      if (make_arm_model(table, w.models[ua]) != ModelStatus::kOk) throw ScenarioError("the generated arm model is invalid");
+      if (make_arm_model(table, w.models[ua]) != ModelStatus::kOk)
+        throw ScenarioError("the generated arm model is invalid");
       w.q0[ua] = sc.robots[static_cast<std::size_t>(r)].arms[static_cast<std::size_t>(side)].initial_rad;
       ArmData d;
       forward_kinematics(w.models[ua], d, w.q0[ua]);
@@ -242,7 +249,8 @@ void OdeWorld::advance(double t_s, double period_s) {
         // correction, within the joint's velocity limit; the motor's torque is effort-limited.
         const double ref = sp.q_from(j) + alpha * (sp.q_to(j) - sp.q_from(j));
         const double slope = sp.moving ? (sp.q_to(j) - sp.q_from(j)) / period_s : 0.0;
-        const double v = std::clamp(slope + w.gain * (ref - w.angle(a, j)), -m.velocity_limit_radps(j), m.velocity_limit_radps(j));
+        const double v =
+            std::clamp(slope + w.gain * (ref - w.angle(a, j)), -m.velocity_limit_radps(j), m.velocity_limit_radps(j));
         dJointSetHingeParam(w.joints[ua][uj], dParamVel, v);
       }
       for (int k = 0; k < kNumJoints; ++k) {
@@ -272,7 +280,8 @@ JointVector OdeWorld::q(int arm) const {
 
 JointVector OdeWorld::qd(int arm) const {
   JointVector v;
-  for (int j = 0; j < kNumJoints; ++j) v(j) = dJointGetHingeAngleRate(impl_->joints[static_cast<std::size_t>(arm)][static_cast<std::size_t>(j)]);
+  for (int j = 0; j < kNumJoints; ++j)
+    v(j) = dJointGetHingeAngleRate(impl_->joints[static_cast<std::size_t>(arm)][static_cast<std::size_t>(j)]);
   return v;
 }
 
@@ -294,7 +303,8 @@ Pose OdeWorld::body_pose(int arm, int body) const {
   const dReal* p = dBodyGetPosition(b);
   Pose out;
   out.R = from_ode(dBodyGetRotation(b));
-  out.p = Eigen::Vector3d(p[0], p[1], p[2]) - out.R * impl_->com[static_cast<std::size_t>(arm)][static_cast<std::size_t>(body)];
+  out.p = Eigen::Vector3d(p[0], p[1], p[2]) -
+          out.R * impl_->com[static_cast<std::size_t>(arm)][static_cast<std::size_t>(body)];
   return out;
 }
 

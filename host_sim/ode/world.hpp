@@ -24,18 +24,18 @@ enum class ContactKind { kArmArm, kArmObstacle, kArmBody };
 struct ContactEvent {
   double t_s = 0.0;
   ContactKind kind = ContactKind::kArmArm;
-  int arm = 0, body = 0;    ///< the arm part
-  int other = 0;            ///< other arm, obstacle index, or robot whose static body was touched
-  int other_body = 0;       ///< other arm's body (arm-arm)
+  int arm = 0, body = 0;  ///< the arm part
+  int other = 0;          ///< other arm, obstacle index, or robot whose static body was touched
+  int other_body = 0;     ///< other arm's body (arm-arm)
   double depth_m = 0.0;
 };
 
 struct ContactReport {
-  int contact_steps = 0;                ///< physics steps with at least one contact
-  std::array<int, 3> pairs_by_kind{};   ///< contact pairs summed over steps, by ContactKind
-  std::vector<int> pairs_by_arm;        ///< contact pairs summed over steps that involve each arm
+  int contact_steps = 0;               ///< physics steps with at least one contact
+  std::array<int, 3> pairs_by_kind{};  ///< contact pairs summed over steps, by ContactKind
+  std::vector<int> pairs_by_arm;       ///< contact pairs summed over steps that involve each arm
   double max_depth_m = 0.0;
-  std::vector<ContactEvent> first;      ///< the first kMaxEvents contacts
+  std::vector<ContactEvent> first;  ///< the first kMaxEvents contacts
   static constexpr std::size_t kMaxEvents = 20;
 };
 

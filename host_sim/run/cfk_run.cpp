@@ -1,7 +1,8 @@
 // cfk-run: steps the controller against an ideal kinematic plant (q <- q_cmd each period) for a
 // scenario, writes a CSV of every cycle and prints a JSON summary.
 //
-//   cfk-run SCENARIO [--planner cfk|paper|none] [--planner-settings JSON] [--csv FILE] [--geometry FILE] [--summary FILE] [--quiet]
+//   cfk-run SCENARIO [--planner cfk|paper|none] [--planner-settings JSON] [--csv FILE] [--geometry FILE] [--summary
+//   FILE] [--quiet]
 //
 // --planner-settings takes a planner block as in a scenario file, applied over the scenario's
 // (e.g. '{"cfk": {"tau": 0.8}}'), after --planner.

@@ -21,10 +21,10 @@
 #include <string>
 #include <vector>
 
-#include "linux/cli.hpp"
+#include <nlohmann/json.hpp>
 #include "generated/baxter_model.hpp"
 #include "kinematics/kinematics.hpp"
-#include <nlohmann/json.hpp>
+#include "linux/cli.hpp"
 
 #include "run/episode.hpp"
 
@@ -56,14 +56,16 @@ std::vector<std::pair<Eigen::Vector3d, double>> immovable_spheres() {
     for (int i = 0; i < set.num_arm_spheres[static_cast<std::size_t>(a)]; ++i) {
       const SphereTable& t = set.arm_spheres[static_cast<std::size_t>(a)][static_cast<std::size_t>(i)];
       const Eigen::Vector3d c(t.center_m[0], t.center_m[1], t.center_m[2]);
-      if (t.body == 0 && model.axis[0].cross(c).norm() < 1e-12) out.emplace_back(transform_point(data.body[0], c), t.radius_m);
+      if (t.body == 0 && model.axis[0].cross(c).norm() < 1e-12)
+        out.emplace_back(transform_point(data.body[0], c), t.radius_m);
     }
   }
   return out;
 }
 
 /// Whether the obstacle's path over [0, duration] keeps `margin` from every immovable sphere.
-bool clear_of_robot(const sim::ObstacleSpec& o, double duration_s, const std::vector<std::pair<Eigen::Vector3d, double>>& fixed) {
+bool clear_of_robot(const sim::ObstacleSpec& o, double duration_s,
+                    const std::vector<std::pair<Eigen::Vector3d, double>>& fixed) {
   constexpr double kMargin_m = 0.05;
   for (double t = 0.0; t <= duration_s; t += 0.05) {
     const Eigen::Vector3d x = o.trajectory.position(t);
@@ -140,8 +142,8 @@ struct Tally {
   int open_goals = 0, open_goals_reached = 0;  ///< episodes whose goal is not blocked at the end, and of those reached
   double tracking_sum = 0.0, cycle_sum = 0.0, worst_clearance = 1e9;
   double reversals_sum = 0.0, jerk_sum = 0.0, acceleration_sum = 0.0, travel_sum = 0.0;
-  std::vector<double> time_to_goal_s;     ///< episodes that reached the goal
-  std::vector<double> time_to_goal_ratio; ///< against the reference planner, episodes where both reached it
+  std::vector<double> time_to_goal_s;      ///< episodes that reached the goal
+  std::vector<double> time_to_goal_ratio;  ///< against the reference planner, episodes where both reached it
   std::vector<double> travel_ratio, jerk_ratio;
 
   void add(const sim::EpisodeSummary& r, bool blocked) {
@@ -168,7 +170,8 @@ struct Tally {
       time_to_goal_ratio.push_back(r.motion.time_to_goal_s / reference.motion.time_to_goal_s);
     }
     if (reference.motion.travel_rad > 0.0) travel_ratio.push_back(r.motion.travel_rad / reference.motion.travel_rad);
-    if (reference.motion.jerk_rms_radps3 > 0.0) jerk_ratio.push_back(r.motion.jerk_rms_radps3 / reference.motion.jerk_rms_radps3);
+    if (reference.motion.jerk_rms_radps3 > 0.0)
+      jerk_ratio.push_back(r.motion.jerk_rms_radps3 / reference.motion.jerk_rms_radps3);
   }
 };
 
@@ -193,8 +196,8 @@ class Progress {
     shown_ = elapsed;
     const double rate = elapsed > 0.0 ? done / elapsed : 0.0;
     const double left = rate > 0.0 ? (total_ - done) / rate : 0.0;
-    std::fprintf(stderr, "%scfk-suite: %d / %d episodes, %.1f a second, %.0f s left%s", tty_ ? "\r" : "", done, total_, rate, left,
-                 tty_ && !last ? "" : "\n");
+    std::fprintf(stderr, "%scfk-suite: %d / %d episodes, %.1f a second, %.0f s left%s", tty_ ? "\r" : "", done, total_,
+                 rate, left, tty_ && !last ? "" : "\n");
     std::fflush(stderr);
   }
 
@@ -210,7 +213,8 @@ class Progress {
 
 constexpr const char* kProgram = "cfk-suite";
 constexpr const char* kUsage =
-    "usage: cfk-suite [--episodes N] [--seed S] [--planners cfk,paper,none] [--planner-settings JSON] [--json FILE] [--quiet]\n"
+    "usage: cfk-suite [--episodes N] [--seed S] [--planners cfk,paper,none] [--planner-settings JSON] [--json FILE] "
+    "[--quiet]\n"
     "       cfk-suite --replay K [--csv FILE] [--geometry FILE] [--planners PLANNER]\n"
     "       cfk-suite --help | --version\n";
 
@@ -299,35 +303,43 @@ int main(int argc, char** argv) {
       const sim::EpisodeSummary& r = results.back();
       t.add(r, blocked);
       if (!quiet && (r.exact_contact_cycles > 0 || !r.goal_reached) && t.planner == "cfk") {
-        std::fprintf(stderr, "episode %d (%s): %d contact cycles, min clearance %.4f m, goal %s\n", e, t.planner.c_str(),
-                     r.exact_contact_cycles, r.min_clearance_m,
-                     r.goal_reached ? "reached" : (blocked ? "not reached (an obstacle is on it at the end)" : "not reached"));
+        std::fprintf(
+            stderr, "episode %d (%s): %d contact cycles, min clearance %.4f m, goal %s\n", e, t.planner.c_str(),
+            r.exact_contact_cycles, r.min_clearance_m,
+            r.goal_reached ? "reached" : (blocked ? "not reached (an obstacle is on it at the end)" : "not reached"));
       }
     }
     if (reference >= 0) {
-      for (std::size_t i = 0; i < tallies.size(); ++i) tallies[i].compare(results[i], results[static_cast<std::size_t>(reference)]);
+      for (std::size_t i = 0; i < tallies.size(); ++i)
+        tallies[i].compare(results[i], results[static_cast<std::size_t>(reference)]);
     }
     progress.update(e + 1);
   }
-  std::printf("Randomised suite: %d episodes (seed %llu), one Baxter, both arms reaching, 1-3 crossing spheres\n\n", episodes,
-              static_cast<unsigned long long>(seed));
-  std::printf("| planner | episodes | with sphere-model collision | with exact contact | goals reached | of goals not blocked at the end | worst clearance m | mean max tracking error m | mean cycle us |\n");
+  std::printf("Randomised suite: %d episodes (seed %llu), one Baxter, both arms reaching, 1-3 crossing spheres\n\n",
+              episodes, static_cast<unsigned long long>(seed));
+  std::printf(
+      "| planner | episodes | with sphere-model collision | with exact contact | goals reached | of goals not blocked "
+      "at the end | worst clearance m | mean max tracking error m | mean cycle us |\n");
   std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const Tally& t : tallies) {
-    std::printf("| %s | %d | %d (%.1f %%) | %d (%.1f %%) | %d (%.1f %%) | %d / %d (%.1f %%) | %.4f | %.5f | %.0f |\n", t.planner.c_str(),
-                t.episodes, t.sphere_collision_episodes, 100.0 * t.sphere_collision_episodes / t.episodes, t.contact_episodes,
-                100.0 * t.contact_episodes / t.episodes, t.goals, 100.0 * t.goals / t.episodes, t.open_goals_reached, t.open_goals,
-                t.open_goals > 0 ? 100.0 * t.open_goals_reached / t.open_goals : 0.0, t.worst_clearance, t.tracking_sum / t.episodes,
-                t.cycle_sum / t.episodes);
+    std::printf("| %s | %d | %d (%.1f %%) | %d (%.1f %%) | %d (%.1f %%) | %d / %d (%.1f %%) | %.4f | %.5f | %.0f |\n",
+                t.planner.c_str(), t.episodes, t.sphere_collision_episodes,
+                100.0 * t.sphere_collision_episodes / t.episodes, t.contact_episodes,
+                100.0 * t.contact_episodes / t.episodes, t.goals, 100.0 * t.goals / t.episodes, t.open_goals_reached,
+                t.open_goals, t.open_goals > 0 ? 100.0 * t.open_goals_reached / t.open_goals : 0.0, t.worst_clearance,
+                t.tracking_sum / t.episodes, t.cycle_sum / t.episodes);
   }
   std::printf("\nMotion (means over the episodes; ratios per episode against 'none', the median of them)\n\n");
-  std::printf("| planner | reversals / joint / s | RMS acceleration rad/s^2 | RMS jerk rad/s^3 | travel rad | median time to goal s | "
-              "median time to goal / none | median travel / none | median RMS jerk / none |\n");
+  std::printf(
+      "| planner | reversals / joint / s | RMS acceleration rad/s^2 | RMS jerk rad/s^3 | travel rad | median time to "
+      "goal s | "
+      "median time to goal / none | median travel / none | median RMS jerk / none |\n");
   std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const Tally& t : tallies) {
-    std::printf("| %s | %.3f | %.2f | %.1f | %.2f | %.2f | %.3f | %.3f | %.2f |\n", t.planner.c_str(), t.reversals_sum / t.episodes,
-                t.acceleration_sum / t.episodes, t.jerk_sum / t.episodes, t.travel_sum / t.episodes, median(t.time_to_goal_s),
-                median(t.time_to_goal_ratio), median(t.travel_ratio), median(t.jerk_ratio));
+    std::printf("| %s | %.3f | %.2f | %.1f | %.2f | %.2f | %.3f | %.3f | %.2f |\n", t.planner.c_str(),
+                t.reversals_sum / t.episodes, t.acceleration_sum / t.episodes, t.jerk_sum / t.episodes,
+                t.travel_sum / t.episodes, median(t.time_to_goal_s), median(t.time_to_goal_ratio),
+                median(t.travel_ratio), median(t.jerk_ratio));
   }
   if (!json_path.empty()) {
     nlohmann::json j{{"episodes", episodes}, {"seed", seed}, {"planners", nlohmann::json::array()}};

@@ -5,10 +5,10 @@
 #include <cstdio>
 #include <memory>
 
+#include "control/input_checks.hpp"
 #include "generated/baxter_model.hpp"
 #include "ik/pose_error.hpp"
 #include "linux/record/cycle_log.hpp"
-#include "control/input_checks.hpp"
 #include "run/exact_clearance.hpp"
 
 namespace cfk::sim {
@@ -37,21 +37,23 @@ nlohmann::json EpisodeSummary::to_json() const {
     }
     arms_json.push_back(a);
   }
-  return nlohmann::json{
-      {"scenario", scenario},
-      {"planner", planner},
-      {"cycles", cycles},
-      {"collisions", collisions},
-      {"exact_contact_cycles", exact_contact_cycles},
-      {"min_clearance_m", min_clearance_m},
-      {"max_tracking_error_m", max_tracking_error_m},
-      {"goal_reached", goal_reached},
-      {"cycle_us", {{"mean", cycle_mean_us}, {"p99", cycle_p99_us}, {"max", cycle_max_us}}},
-      {"arm_cycles",
-       {{"tracking", arm_cycles[0]}, {"avoiding", arm_cycles[1]}, {"unsafe", arm_cycles[2]}, {"holding", arm_cycles[3]},
-        {"invalid_input", arm_cycles[4]}}},
-      {"motion", motion.json()},
-      {"arms", arms_json}};
+  return nlohmann::json{{"scenario", scenario},
+                        {"planner", planner},
+                        {"cycles", cycles},
+                        {"collisions", collisions},
+                        {"exact_contact_cycles", exact_contact_cycles},
+                        {"min_clearance_m", min_clearance_m},
+                        {"max_tracking_error_m", max_tracking_error_m},
+                        {"goal_reached", goal_reached},
+                        {"cycle_us", {{"mean", cycle_mean_us}, {"p99", cycle_p99_us}, {"max", cycle_max_us}}},
+                        {"arm_cycles",
+                         {{"tracking", arm_cycles[0]},
+                          {"avoiding", arm_cycles[1]},
+                          {"unsafe", arm_cycles[2]},
+                          {"holding", arm_cycles[3]},
+                          {"invalid_input", arm_cycles[4]}}},
+                        {"motion", motion.json()},
+                        {"arms", arms_json}};
 }
 
 std::vector<std::string> refusal_messages(const EpisodeSummary& s) {
@@ -60,9 +62,10 @@ std::vector<std::string> refusal_messages(const EpisodeSummary& s) {
     const ArmReport& r = s.arms[a];
     if (r.refused_cycles == 0) continue;
     char line[256];
-    std::snprintf(line, sizeof line, "arm %zu (robot %zu %s): target refused from t = %.2f s, %d of %d cycles: %s; it held and yielded", a,
-                  a / kArmsPerRobot, a % kArmsPerRobot == 0 ? "left" : "right", r.first_refusal_s, r.refused_cycles, s.cycles,
-                  control::to_string(r.first_refusal));
+    std::snprintf(line, sizeof line,
+                  "arm %zu (robot %zu %s): target refused from t = %.2f s, %d of %d cycles: %s; it held and yielded", a,
+                  a / kArmsPerRobot, a % kArmsPerRobot == 0 ? "left" : "right", r.first_refusal_s, r.refused_cycles,
+                  s.cycles, control::to_string(r.first_refusal));
     out.emplace_back(line);
   }
   return out;
@@ -76,7 +79,8 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
   std::vector<const ArmTask*> tasks;
   for (int a = 0; a < arms; ++a) {
     models.push_back(controller->arm_model(a));
-    tasks.push_back(&sc.robots[static_cast<std::size_t>(a / kArmsPerRobot)].arms[static_cast<std::size_t>(a % kArmsPerRobot)]);
+    tasks.push_back(
+        &sc.robots[static_cast<std::size_t>(a / kArmsPerRobot)].arms[static_cast<std::size_t>(a % kArmsPerRobot)]);
   }
   std::array<Pose, kMaxRobots> bases{};
   for (std::size_t r = 0; r < sc.robots.size(); ++r) bases[r] = sc.robots[r].base;
@@ -155,7 +159,8 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
     // The world after the step: obstacles at t + dt.
     std::vector<control::Obstacle> truth;
     for (std::size_t o = 0; o < sc.obstacles.size(); ++o) {
-      truth.push_back(control::Obstacle{sc.obstacles[o].trajectory.position(t + dt), sc.obstacles[o].radius_m, Eigen::Vector3d::Zero()});
+      truth.push_back(control::Obstacle{sc.obstacles[o].trajectory.position(t + dt), sc.obstacles[o].radius_m,
+                                        Eigen::Vector3d::Zero()});
     }
     // Sphere-model collisions: arm spheres against obstacles and other arms' spheres.
     bool overlap = false;
@@ -200,7 +205,8 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
   bool goal = true;
   for (int a = 0; a < arms; ++a) {
     const auto& task = *tasks[static_cast<std::size_t>(a)];
-    if (!task.waypoints.empty()) goal = goal && goal_error(task, models[static_cast<std::size_t>(a)], q[static_cast<std::size_t>(a)]).reached();
+    if (!task.waypoints.empty())
+      goal = goal && goal_error(task, models[static_cast<std::size_t>(a)], q[static_cast<std::size_t>(a)]).reached();
   }
   std::vector<double> sorted = cycle_us;
   std::sort(sorted.begin(), sorted.end());

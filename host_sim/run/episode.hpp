@@ -21,8 +21,8 @@ struct EpisodeFiles {
 
 /// One arm over an episode.
 struct ArmReport {
-  bool tasked = false;             ///< its task has waypoints
-  bool goal_reached = false;       ///< tasked: within 1 cm and 0.05 rad of the final target at the end
+  bool tasked = false;        ///< its task has waypoints
+  bool goal_reached = false;  ///< tasked: within 1 cm and 0.05 rad of the final target at the end
   double goal_error_m = 0.0;
   double tool_excursion_m = 0.0;   ///< largest distance of the tool from where it started
   double tool_offset_end_m = 0.0;  ///< distance of the tool from where it started, at the end
@@ -49,7 +49,8 @@ struct EpisodeSummary {
 };
 
 /// One line per arm whose target was refused: which arm, from when, how often, why
-/// ("arm 1 (robot 0 right): target refused from t = 0.00 s, 1200 of 1200 cycles: target_out_of_reach; it held and yielded").
+/// ("arm 1 (robot 0 right): target refused from t = 0.00 s, 1200 of 1200 cycles: target_out_of_reach; it held and
+/// yielded").
 std::vector<std::string> refusal_messages(const EpisodeSummary& summary);
 
 /// Steps the controller against an ideal kinematic plant (q <- q_cmd each period) through the

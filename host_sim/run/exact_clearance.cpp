@@ -1,13 +1,13 @@
 #include "run/exact_clearance.hpp"
 
-#include <memory>
 #include <exception>
+#include <memory>
 
-#include <fcl/narrowphase/collision.h>
-#include <fcl/narrowphase/distance.h>
+#include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/geometry/shape/sphere.h>
-#include <fcl/geometry/shape/box.h>
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/distance.h>
 
 #include "generated/baxter_model.hpp"
 
@@ -18,9 +18,12 @@ using Shape = std::shared_ptr<fcl::CollisionGeometryd>;
 
 Shape shape_of(const PrimitiveTable& p) {
   switch (p.kind) {
-    case PrimitiveKind::kCylinder: return std::make_shared<fcl::Cylinderd>(p.size_m[0], p.size_m[1]);
-    case PrimitiveKind::kSphere: return std::make_shared<fcl::Sphered>(p.size_m[0]);
-    case PrimitiveKind::kBox: return std::make_shared<fcl::Boxd>(p.size_m[0], p.size_m[1], p.size_m[2]);
+    case PrimitiveKind::kCylinder:
+      return std::make_shared<fcl::Cylinderd>(p.size_m[0], p.size_m[1]);
+    case PrimitiveKind::kSphere:
+      return std::make_shared<fcl::Sphered>(p.size_m[0]);
+    case PrimitiveKind::kBox:
+      return std::make_shared<fcl::Boxd>(p.size_m[0], p.size_m[1], p.size_m[2]);
   }
   return nullptr;
 }

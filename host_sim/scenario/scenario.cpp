@@ -76,7 +76,8 @@ class Field {
   }
   template <int N>
   Eigen::Matrix<double, N, 1> vector() const {
-    if (!j_.is_array() || j_.size() != static_cast<std::size_t>(N)) fail("must be an array of " + std::to_string(N) + " numbers");
+    if (!j_.is_array() || j_.size() != static_cast<std::size_t>(N))
+      fail("must be an array of " + std::to_string(N) + " numbers");
     Eigen::Matrix<double, N, 1> v;
     for (int i = 0; i < N; ++i) v(i) = at(static_cast<std::size_t>(i)).number();
     return v;
@@ -92,10 +93,10 @@ Pose parse_pose(const Field& f) {
   f.keys({"xyz", "rpy"});
   const Eigen::Vector3d xyz = f.at("xyz").vector<3>();
   const Eigen::Vector3d rpy = f.has("rpy") ? f.at("rpy").vector<3>() : Eigen::Vector3d::Zero();
-  const Eigen::Matrix3d R = (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) *
-                             Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
-                             Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
-                                .toRotationMatrix();
+  const Eigen::Matrix3d R =
+      (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
   return Pose{R, xyz};
 }
 
@@ -109,7 +110,8 @@ JointVector joints_within_limits(const Field& f, int side) {
     if (q(j) < joint.lower_rad || q(j) > joint.upper_rad) {
       char range[96];
       std::snprintf(range, sizeof range, " [%.4f, %.4f] rad", joint.lower_rad, joint.upper_rad);
-      f.at(static_cast<std::size_t>(j)).fail(std::to_string(q(j)) + " rad is beyond " + joint.name + "'s limits" + range);
+      f.at(static_cast<std::size_t>(j))
+          .fail(std::to_string(q(j)) + " rad is beyond " + joint.name + "'s limits" + range);
     }
   }
   return q;
@@ -209,9 +211,27 @@ void parse_planner(const Field& pl, Scenario& s) {
   if (pl.has("cfk")) {
     // The cfk planner's own parameters (control::CfkParameters); the others above are the paper planner's.
     const Field cf = pl.at("cfk");
-    cf.keys({"tau", "margin", "orca_rate", "orientation_weight", "smoothness", "jerk_limit", "acceleration_margin", "deviation", "reference_damping", "slack_weight", "slack_linear", "convergence_time", "task_speed",
-             "task_acceleration", "task_rate", "task_angular_acceleration", "stall_time",
-             "escape_rate", "escape_time", "clearance_distance", "clearance_rate"});
+    cf.keys({"tau",
+             "margin",
+             "orca_rate",
+             "orientation_weight",
+             "smoothness",
+             "jerk_limit",
+             "acceleration_margin",
+             "deviation",
+             "reference_damping",
+             "slack_weight",
+             "slack_linear",
+             "convergence_time",
+             "task_speed",
+             "task_acceleration",
+             "task_rate",
+             "task_angular_acceleration",
+             "stall_time",
+             "escape_rate",
+             "escape_time",
+             "clearance_distance",
+             "clearance_rate"});
     control::CfkParameters& c = p.cfk;
     if (cf.has("tau")) c.tau_s = cf.at("tau").positive();
     if (cf.has("margin")) c.margin_m = cf.at("margin").non_negative();
@@ -230,7 +250,8 @@ void parse_planner(const Field& pl, Scenario& s) {
     if (cf.has("convergence_time")) c.convergence_time_s = cf.at("convergence_time").positive();
     if (cf.has("task_speed")) c.task_speed_mps = cf.at("task_speed").positive();
     if (cf.has("task_acceleration")) c.task_acceleration_mps2 = cf.at("task_acceleration").positive();
-    if (cf.has("task_angular_acceleration")) c.task_angular_acceleration_radps2 = cf.at("task_angular_acceleration").positive();
+    if (cf.has("task_angular_acceleration"))
+      c.task_angular_acceleration_radps2 = cf.at("task_angular_acceleration").positive();
     if (cf.has("task_rate")) c.task_rate_radps = cf.at("task_rate").positive();
     if (cf.has("stall_time")) c.stall_time_s = cf.at("stall_time").positive();
     if (cf.has("escape_rate")) c.escape_rate_radps = cf.at("escape_rate").non_negative();
@@ -245,8 +266,10 @@ void parse_planner(const Field& pl, Scenario& s) {
 
 Eigen::Vector3d Trajectory::position(double t_s) const {
   switch (kind) {
-    case Kind::kStatic: return start_m;
-    case Kind::kLinear: return start_m + velocity_mps * (t_s > t0_s ? t_s - t0_s : 0.0);
+    case Kind::kStatic:
+      return start_m;
+    case Kind::kLinear:
+      return start_m + velocity_mps * (t_s > t0_s ? t_s - t0_s : 0.0);
     case Kind::kWaypoints: {
       if (t_s <= points.front().first) return points.front().second;
       for (std::size_t i = 1; i < points.size(); ++i) {
@@ -309,8 +332,10 @@ class PathTracker : public nlohmann::json_sax<Json> {
   std::string path() const {
     std::string p;
     for (const Frame& f : frames_) {
-      if (f.array) p += "[" + std::to_string(f.index) + "]";
-      else if (!f.key.empty()) p += (p.empty() ? "" : ".") + f.key;
+      if (f.array)
+        p += "[" + std::to_string(f.index) + "]";
+      else if (!f.key.empty())
+        p += (p.empty() ? "" : ".") + f.key;
     }
     return p;
   }
@@ -454,7 +479,8 @@ void set_task_inputs(const Scenario& sc, const control::Controller& controller, 
     in.target = ik::Target{target.p, Eigen::Quaterniond(target.R).normalized()};
   }
   inputs.num_obstacles = static_cast<int>(sc.obstacles.size());
-  for (std::size_t o = 0; o < sc.obstacles.size(); ++o) inputs.obstacles[o] = measured_obstacle(sc.obstacles[o], t_s, dt_s);
+  for (std::size_t o = 0; o < sc.obstacles.size(); ++o)
+    inputs.obstacles[o] = measured_obstacle(sc.obstacles[o], t_s, dt_s);
 }
 
 ArmModel world_arm_model(const Scenario& scenario, int arm) {
@@ -467,7 +493,8 @@ ArmModel world_arm_model(const Scenario& scenario, int arm) {
 }
 
 const ArmTask& arm_task(const Scenario& scenario, int arm) {
-  return scenario.robots.at(static_cast<std::size_t>(arm / kArmsPerRobot)).arms[static_cast<std::size_t>(arm % kArmsPerRobot)];
+  return scenario.robots.at(static_cast<std::size_t>(arm / kArmsPerRobot))
+      .arms[static_cast<std::size_t>(arm % kArmsPerRobot)];
 }
 
 GoalError goal_error(const ArmTask& task, const ArmModel& world_model, const JointVector& q) {

@@ -44,7 +44,7 @@ struct RobotSpec {
 /// position and velocity of each instant.
 struct Trajectory {
   enum class Kind { kStatic, kLinear, kWaypoints, kCircle } kind = Kind::kStatic;
-  Eigen::Vector3d start_m = Eigen::Vector3d::Zero();     ///< static, linear
+  Eigen::Vector3d start_m = Eigen::Vector3d::Zero();       ///< static, linear
   Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();  ///< linear
   double t0_s = 0.0;                                       ///< linear: starts moving at t0
   std::vector<std::pair<double, Eigen::Vector3d>> points;  ///< waypoints (t, xyz), linear between

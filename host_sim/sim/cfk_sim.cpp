@@ -28,13 +28,13 @@
 #include <nlohmann/json.hpp>
 
 #include "kinematics/kinematics.hpp"
+#include "linux/cli.hpp"
+#include "linux/record/json_summary.hpp"
+#include "linux/record/motion.hpp"
 #include "linux/socketcan.hpp"
 #include "ode/world.hpp"
 #include "proto/drive.hpp"
-#include "linux/cli.hpp"
 #include "run/exact_clearance.hpp"
-#include "linux/record/json_summary.hpp"
-#include "linux/record/motion.hpp"
 #include "scenario/scenario.hpp"
 
 namespace {
@@ -56,31 +56,35 @@ double wall_s() {
 
 const char* drive_name(proto::DriveState s) {
   switch (s) {
-    case proto::DriveState::kDisabled: return "disabled";
-    case proto::DriveState::kReady: return "ready";
-    case proto::DriveState::kEnabled: return "enabled";
-    case proto::DriveState::kHold: return "hold";
-    case proto::DriveState::kFault: return "fault";
+    case proto::DriveState::kDisabled:
+      return "disabled";
+    case proto::DriveState::kReady:
+      return "ready";
+    case proto::DriveState::kEnabled:
+      return "enabled";
+    case proto::DriveState::kHold:
+      return "hold";
+    case proto::DriveState::kFault:
+      return "fault";
   }
   return "?";
 }
 
-
 /// What the summary tells about one arm over the run.
 struct ArmRecord {
-  double servo_error_max_rad = 0.0;    ///< |measured - setpoint| at the end of a moving period
-  double step_ratio_max = 0.0;         ///< max over periods and joints of |dq| / (v_max * period)
-  double tool_error_max_m = 0.0;       ///< tool (measured joints) vs tool (setpoint), moving periods
-  double last_command_s = -1.0;        ///< sim time of the last applied command
-  double hold_entered_s = -1.0;        ///< sim time the drive first went to hold after commands
+  double servo_error_max_rad = 0.0;  ///< |measured - setpoint| at the end of a moving period
+  double step_ratio_max = 0.0;       ///< max over periods and joints of |dq| / (v_max * period)
+  double tool_error_max_m = 0.0;     ///< tool (measured joints) vs tool (setpoint), moving periods
+  double last_command_s = -1.0;      ///< sim time of the last applied command
+  double hold_entered_s = -1.0;      ///< sim time the drive first went to hold after commands
   JointVector hold_q = JointVector::Zero();
   double motion_after_hold_max_rad = 0.0;
-  JointVector last_command_q = JointVector::Zero();   ///< measured joints when the last command was applied
-  double motion_after_last_command_max_rad = 0.0;     ///< how far the arm went after it, whatever happened
-  double speed_at_last_command_radps = 0.0;           ///< largest joint speed then (was it moving?)
-  sim::MotionMeter motion{0.01};                      ///< the measured joints, one sample a period
+  JointVector last_command_q = JointVector::Zero();  ///< measured joints when the last command was applied
+  double motion_after_last_command_max_rad = 0.0;    ///< how far the arm went after it, whatever happened
+  double speed_at_last_command_radps = 0.0;          ///< largest joint speed then (was it moving?)
+  sim::MotionMeter motion{0.01};                     ///< the measured joints, one sample a period
   Eigen::Vector3d tool_start = Eigen::Vector3d::Zero();
-  double tool_excursion_m = 0.0;                      ///< largest distance of the tool from where it started
+  double tool_excursion_m = 0.0;  ///< largest distance of the tool from where it started
 };
 
 }  // namespace
@@ -92,20 +96,32 @@ int main(int argc, char** argv) {
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
-    if (a == "--iface") iface = value();
-    else if (a == "--mode") mode = value();
-    else if (a == "--duration") duration = std::atof(value().c_str());
-    else if (a == "--timeout") timeout = std::atof(value().c_str());
-    else if (a == "--sync-grace") grace = std::atof(value().c_str());
-    else if (a == "--physics-dt") physics_dt = std::atof(value().c_str());
-    else if (a == "--start-timeout") start_timeout = std::atof(value().c_str());
-    else if (a == "--rate") rate = std::atof(value().c_str());
-    else if (a == "--summary") summary_path = value();
-    else if (a == "--csv") csv_path = value();
-    else return cli::unknown_option(kProgram, kUsage, a);
+    if (a == "--iface")
+      iface = value();
+    else if (a == "--mode")
+      mode = value();
+    else if (a == "--duration")
+      duration = std::atof(value().c_str());
+    else if (a == "--timeout")
+      timeout = std::atof(value().c_str());
+    else if (a == "--sync-grace")
+      grace = std::atof(value().c_str());
+    else if (a == "--physics-dt")
+      physics_dt = std::atof(value().c_str());
+    else if (a == "--start-timeout")
+      start_timeout = std::atof(value().c_str());
+    else if (a == "--rate")
+      rate = std::atof(value().c_str());
+    else if (a == "--summary")
+      summary_path = value();
+    else if (a == "--csv")
+      csv_path = value();
+    else
+      return cli::unknown_option(kProgram, kUsage, a);
   }
   if ((mode != "lockstep" && mode != "realtime") || !(timeout > 0.0) || !(grace > 0.0) || !(physics_dt > 0.0)) {
-    return cli::usage_error(kProgram, kUsage, "--mode must be lockstep or realtime, --timeout, --sync-grace and --physics-dt positive");
+    return cli::usage_error(kProgram, kUsage,
+                            "--mode must be lockstep or realtime, --timeout, --sync-grace and --physics-dt positive");
   }
 
   sim::Scenario sc;
@@ -131,7 +147,8 @@ int main(int argc, char** argv) {
   const int arms = world->num_arms();
 
   std::vector<hal::IdFilter> filters{{proto::kNmtId, 0x7FF}, {proto::kSyncId, 0x7FF}};
-  for (int a = 0; a < arms; ++a) filters.push_back({proto::kCommandBase + static_cast<std::uint32_t>(proto::node_of_arm(a)), 0x7FF});
+  for (int a = 0; a < arms; ++a)
+    filters.push_back({proto::kCommandBase + static_cast<std::uint32_t>(proto::node_of_arm(a)), 0x7FF});
   std::string error;
   auto bus = hal::SocketCan::open(iface, filters, error);
   if (!bus) {
@@ -148,7 +165,8 @@ int main(int argc, char** argv) {
     forward_kinematics(models[static_cast<std::size_t>(a)], d0, world->q(a));
     r.tool_start = d0.tool.p;
     r.motion.add(0.0, world->q(a), JointVector::Zero(),
-                 !sim::arm_task(sc, a).waypoints.empty() && sim::goal_error(sim::arm_task(sc, a), models[static_cast<std::size_t>(a)], world->q(a)).reached());
+                 !sim::arm_task(sc, a).waypoints.empty() &&
+                     sim::goal_error(sim::arm_task(sc, a), models[static_cast<std::size_t>(a)], world->q(a)).reached());
   }
   for (int a = 0; a < arms; ++a) {
     proto::DriveConfig cfg;
@@ -182,7 +200,8 @@ int main(int argc, char** argv) {
     }
   };
   auto report_all = [&](double t) {
-    for (int a = 0; a < arms; ++a) drives[static_cast<std::size_t>(a)].report(world->q(a), world->qd(a), world->effort(a), t);
+    for (int a = 0; a < arms; ++a)
+      drives[static_cast<std::size_t>(a)].report(world->q(a), world->qd(a), world->effort(a), t);
   };
   flush();  // boot-up heartbeats
 
@@ -194,8 +213,9 @@ int main(int argc, char** argv) {
   while (t < duration - 1e-9 && !stopped) {
     bool sync = false;
     // Before the first SYNC nothing runs: wait for frames (at most 0.1 s, to check the time-out).
-    const double deadline =
-        sync_periods == 0 ? wall_s() + 0.1 : mode == "lockstep" ? last_progress_wall + grace : next_tick_wall;
+    const double deadline = sync_periods == 0    ? wall_s() + 0.1
+                            : mode == "lockstep" ? last_progress_wall + grace
+                                                 : next_tick_wall;
     const double wait = deadline - wall_s();
     if (wait > 0.0) bus->wait(static_cast<std::int64_t>(wait * 1e9));
     hal::CanFrame f;
@@ -203,7 +223,10 @@ int main(int argc, char** argv) {
     bool nmt = false;
     // At most 512 frames per pass: a flood cannot hold the loop (the next pass reads on).
     for (int batch = 0; batch < 512 && (s = bus->receive(f)) != hal::BusStatus::kEmpty; ++batch) {
-      if (s == hal::BusStatus::kErrorFrame) { ++error_frames; continue; }
+      if (s == hal::BusStatus::kErrorFrame) {
+        ++error_frames;
+        continue;
+      }
       if (s != hal::BusStatus::kOk) break;
       ++frames_in;
       for (auto& d : drives) {
@@ -217,13 +240,13 @@ int main(int argc, char** argv) {
     if (nmt) report_all(t);  // a state frame on every NMT change, so the controller sees the drives at once
     const double now = wall_s();
     if (sync_periods == 0 && !sync && now - started_wall > start_timeout) {
-      std::fprintf(stderr, "cfk-sim: error: no SYNC within %.0f s of starting (is cfk-controller running on %s?)\n", start_timeout,
-                   iface.c_str());
+      std::fprintf(stderr, "cfk-sim: error: no SYNC within %.0f s of starting (is cfk-controller running on %s?)\n",
+                   start_timeout, iface.c_str());
       return 1;
     }
     // Lockstep time starts with the first SYNC; only then do the drives' clocks run on alone.
-    const bool free_run = sync_periods > 0 && !sync &&
-                          (mode == "lockstep" ? now >= last_progress_wall + grace : now >= next_tick_wall);
+    const bool free_run =
+        sync_periods > 0 && !sync && (mode == "lockstep" ? now >= last_progress_wall + grace : now >= next_tick_wall);
     if (!sync && !free_run) {
       flush();
       continue;
@@ -237,7 +260,8 @@ int main(int argc, char** argv) {
     }
     if (mode == "realtime") {
       if (sync_periods == 0) next_tick_wall = now;  // the first SYNC starts the world's clock
-      if (!sync) for (auto& d : drives) d.idle(t);
+      if (!sync)
+        for (auto& d : drives) d.idle(t);
       next_tick_wall += period;
     }
     sync_periods += sync;
@@ -265,7 +289,8 @@ int main(int argc, char** argv) {
       const JointVector q = world->q(a);
       const proto::Setpoint& sp = d.setpoint();
       for (int j = 0; j < kNumJoints; ++j) {
-        r.step_ratio_max = std::max(r.step_ratio_max, std::fabs(q(j) - before[ua](j)) / (models[ua].velocity_limit_radps(j) * period));
+        r.step_ratio_max =
+            std::max(r.step_ratio_max, std::fabs(q(j) - before[ua](j)) / (models[ua].velocity_limit_radps(j) * period));
       }
       if (sp.moving) {
         r.last_command_s = t - period;
@@ -279,15 +304,18 @@ int main(int argc, char** argv) {
         r.tool_error_max_m = std::max(r.tool_error_max_m, (dm.tool.p - ds.tool.p).norm());
       }
       if (r.last_command_s >= 0.0) {
-        r.motion_after_last_command_max_rad = std::max(r.motion_after_last_command_max_rad, (q - r.last_command_q).cwiseAbs().maxCoeff());
+        r.motion_after_last_command_max_rad =
+            std::max(r.motion_after_last_command_max_rad, (q - r.last_command_q).cwiseAbs().maxCoeff());
       }
       if (r.hold_entered_s < 0.0 && r.last_command_s >= 0.0 && d.state() == proto::DriveState::kHold) {
         r.hold_entered_s = t - period;  // the drive held from the start of this period
         r.hold_q = before[ua];
       }
-      if (r.hold_entered_s >= 0.0) r.motion_after_hold_max_rad = std::max(r.motion_after_hold_max_rad, (q - r.hold_q).cwiseAbs().maxCoeff());
+      if (r.hold_entered_s >= 0.0)
+        r.motion_after_hold_max_rad = std::max(r.motion_after_hold_max_rad, (q - r.hold_q).cwiseAbs().maxCoeff());
       const sim::ArmTask& task = sim::arm_task(sc, a);
-      r.motion.add(t, q, (q - before[ua]) / period, !task.waypoints.empty() && sim::goal_error(task, models[ua], q).reached());
+      r.motion.add(t, q, (q - before[ua]) / period,
+                   !task.waypoints.empty() && sim::goal_error(task, models[ua], q).reached());
       ArmData dq;
       forward_kinematics(models[ua], dq, q);
       r.tool_excursion_m = std::max(r.tool_excursion_m, (dq.tool.p - r.tool_start).norm());
@@ -309,12 +337,14 @@ int main(int argc, char** argv) {
       for (int a = 0; a < arms; ++a) {
         const JointVector q = world->q(a);
         for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",%.6f", q(j));
-        for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",%.6f", drives[static_cast<std::size_t>(a)].setpoint().q_to(j));
+        for (int j = 0; j < kNumJoints; ++j)
+          std::fprintf(csv, ",%.6f", drives[static_cast<std::size_t>(a)].setpoint().q_to(j));
         std::fprintf(csv, ",%s", drive_name(drives[static_cast<std::size_t>(a)].state()));
       }
       std::fprintf(csv, ",%d,%.5f\n", world->contacts().contact_steps, clearance.min_distance_m);
     }
-    stopped = std::all_of(drives.begin(), drives.end(), [](const proto::DriveNode& d) { return d.nmt() == proto::NmtState::kStopped; });
+    stopped = std::all_of(drives.begin(), drives.end(),
+                          [](const proto::DriveNode& d) { return d.nmt() == proto::NmtState::kStopped; });
   }
   flush();
   if (csv) std::fclose(csv);
@@ -340,8 +370,13 @@ int main(int argc, char** argv) {
   json events = json::array();
   for (const auto& e : contacts.first) {
     static const char* kinds[] = {"arm_arm", "arm_obstacle", "arm_body"};
-    events.push_back({{"t", e.t_s}, {"kind", kinds[static_cast<int>(e.kind)]}, {"arm", e.arm}, {"body", e.body},
-                      {"other", e.other}, {"other_body", e.other_body}, {"depth_m", e.depth_m}});
+    events.push_back({{"t", e.t_s},
+                      {"kind", kinds[static_cast<int>(e.kind)]},
+                      {"arm", e.arm},
+                      {"body", e.body},
+                      {"other", e.other},
+                      {"other_body", e.other_body},
+                      {"depth_m", e.depth_m}});
   }
   out["contacts"]["first"] = events;
   out["exact_clearance"] = {{"min_m", exact_min_m}, {"contact_periods", exact_contact_periods}};
@@ -360,9 +395,11 @@ int main(int argc, char** argv) {
     all_motion.push_back(m);
     if (tasked) tasked_motion.push_back(m);
     json refused = json::object();
-    static const char* refusals[] = {"not_operational", "faulted", "step_too_large", "fault_persists", "reset_while_enabled"};
+    static const char* refusals[] = {"not_operational", "faulted", "step_too_large", "fault_persists",
+                                     "reset_while_enabled"};
     for (int i = 0; i < proto::kNumCommandRefusals; ++i) {
-      if (c.command_refused[static_cast<std::size_t>(i)] != 0) refused[refusals[i]] = c.command_refused[static_cast<std::size_t>(i)];
+      if (c.command_refused[static_cast<std::size_t>(i)] != 0)
+        refused[refusals[i]] = c.command_refused[static_cast<std::size_t>(i)];
     }
     const int contact_pairs = ua < contacts.pairs_by_arm.size() ? contacts.pairs_by_arm[ua] : 0;
     ArmData d_end;

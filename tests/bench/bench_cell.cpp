@@ -31,8 +31,10 @@ int main(int argc, char** argv) {
   if (const int rc = cfk::cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
   std::string json_path;
   for (int i = 2; i < argc; ++i) {
-    if (std::string(argv[i]) == "--json" && i + 1 < argc) json_path = argv[++i];
-    else return cfk::cli::unknown_option(kProgram, kUsage, argv[i]);
+    if (std::string(argv[i]) == "--json" && i + 1 < argc)
+      json_path = argv[++i];
+    else
+      return cfk::cli::unknown_option(kProgram, kUsage, argv[i]);
   }
   cfk::sim::Scenario base;
   try {
@@ -67,9 +69,16 @@ int main(int argc, char** argv) {
         std::printf("%-10s %-22s %-12s %10.0f %10.0f %10.0f %8s %3d/%-2d %9.1f\n", planner,
                     per_robot ? "one per robot (cell)" : "one for the cell", who.c_str(), mean, p99, max,
                     p99 < period_us ? "yes" : "NO", goals, cell.num_arms(), 1000 * cell.min_robot_gap());
-        out.push_back({{"planner", planner}, {"per_robot", per_robot}, {"controller", who}, {"mean_us", mean},
-                       {"p99_us", p99}, {"max_us", max}, {"period_us", period_us}, {"goals", goals},
-                       {"arms", cell.num_arms()}, {"min_gap_m", cell.min_robot_gap()}});
+        out.push_back({{"planner", planner},
+                       {"per_robot", per_robot},
+                       {"controller", who},
+                       {"mean_us", mean},
+                       {"p99_us", p99},
+                       {"max_us", max},
+                       {"period_us", period_us},
+                       {"goals", goals},
+                       {"arms", cell.num_arms()},
+                       {"min_gap_m", cell.min_robot_gap()}});
       }
     }
   }

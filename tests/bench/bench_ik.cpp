@@ -22,9 +22,9 @@
 #include <kdl/chainiksolverpos_nr_jl.hpp>
 #include <kdl/chainiksolvervel_pinv.hpp>
 
-#include "linux/cli.hpp"
 #include "ik/ik.hpp"
 #include "ik/pose_error.hpp"
+#include "linux/cli.hpp"
 #include "math/random.hpp"
 #include "support/fixtures.hpp"
 #include "support/kdl_oracle.hpp"
@@ -79,16 +79,13 @@ Stats summarise(const std::string& arm, const std::string& solver, const std::st
   return s;
 }
 
-ik::Target to_target(const Pose& pose) {
-  return ik::Target{pose.p, Eigen::Quaterniond(pose.R).normalized()};
-}
+ik::Target to_target(const Pose& pose) { return ik::Target{pose.p, Eigen::Quaterniond(pose.R).normalized()}; }
 
 /// Checks a claimed solution independently: within limits and within tolerance.
 bool verify(const ArmModel& model, const Pose& target, const JointVector& q) {
   ArmData data;
   forward_kinematics(model, data, q);
-  return within_limits(model, q) &&
-         pose_error_max_component(target, pose_error(target, data.tool)) < kTolerance;
+  return within_limits(model, q) && pose_error_max_component(target, pose_error(target, data.tool)) < kTolerance;
 }
 
 int g_budget = kMaxIkIterations;
@@ -192,7 +189,8 @@ std::string cpu_model() {
 }  // namespace
 
 constexpr const char* kBenchIkUsage =
-    "usage: cfk-bench-ik [--samples N] [--paths N] [--budget ITERATIONS] [--speed-only] [--json FILE] [--help] [--version]\n";
+    "usage: cfk-bench-ik [--samples N] [--paths N] [--budget ITERATIONS] [--speed-only] [--json FILE] [--help] "
+    "[--version]\n";
 
 int main(int argc, char** argv) {
   if (const int rc = cfk::cli::standard_options(argc, argv, "cfk-bench-ik", kBenchIkUsage); rc >= 0) return rc;
@@ -243,7 +241,8 @@ int main(int argc, char** argv) {
     for (const auto& m : modes) {
       if (speed_only && m.mode != ik::Mode::kSpeed) continue;
       std::vector<Outcome> out;
-      for (std::size_t i = 0; i < set.size(); ++i) out.push_back(run_cfk(model, set[i].target, mid, m.mode, i + 1, nullptr));
+      for (std::size_t i = 0; i < set.size(); ++i)
+        out.push_back(run_cfk(model, set[i].target, mid, m.mode, i + 1, nullptr));
       table.push_back(summarise(arm_names[a], m.name, "random", out));
     }
     if (!speed_only) {
@@ -270,28 +269,34 @@ int main(int argc, char** argv) {
     if (!speed_only) table.push_back(summarise(arm_names[a], "KDL NR_JL", "tracking", kdl_track));
   }
 
-  std::printf("IK benchmark (TRAC-IK protocol: seed = joint-limit midpoint, tolerance 1e-5; "
-              "tracking: previous solution at 100 Hz)\nCPU: %s, one core\n\n", cpu_model().c_str());
-  std::printf("| arm | protocol | solver | samples | solved | mean ms | median ms | p99 ms | max ms | mean iters | max iters |\n");
+  std::printf(
+      "IK benchmark (TRAC-IK protocol: seed = joint-limit midpoint, tolerance 1e-5; "
+      "tracking: previous solution at 100 Hz)\nCPU: %s, one core\n\n",
+      cpu_model().c_str());
+  std::printf(
+      "| arm | protocol | solver | samples | solved | mean ms | median ms | p99 ms | max ms | mean iters | max iters "
+      "|\n");
   std::printf("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const auto& s : table) {
     std::printf("| %s | %s | %s | %d | %.2f %% | %.4f | %.4f | %.4f | %.3f | %.1f | %d |\n", s.arm.c_str(),
-                s.protocol.c_str(), s.solver.c_str(), s.samples, 100.0 * s.solved / s.samples,
-                s.mean_ms, s.median_ms, s.p99_ms, s.max_ms, s.mean_iterations, s.max_iterations);
+                s.protocol.c_str(), s.solver.c_str(), s.samples, 100.0 * s.solved / s.samples, s.mean_ms, s.median_ms,
+                s.p99_ms, s.max_ms, s.mean_iterations, s.max_iterations);
   }
-  std::printf("\nTimes are wall-clock per solve (failures included in the mean); KDL's iterations are "
-              "NR_JL calls of one iteration each.\n");
+  std::printf(
+      "\nTimes are wall-clock per solve (failures included in the mean); KDL's iterations are "
+      "NR_JL calls of one iteration each.\n");
   if (!json_path.empty()) {
     std::ofstream j(json_path);
     j << "{\n  \"cpu\": \"" << cpu_model() << "\",\n  \"tolerance\": " << kTolerance
       << ",\n  \"kdl_timeout_s\": " << kKdlTimeout_s << ",\n  \"rows\": [\n";
     for (std::size_t i = 0; i < table.size(); ++i) {
       const auto& s = table[i];
-      j << "    {\"arm\": \"" << s.arm << "\", \"protocol\": \"" << s.protocol << "\", \"solver\": \""
-        << s.solver << "\", \"samples\": " << s.samples << ", \"solved\": " << s.solved
+      j << "    {\"arm\": \"" << s.arm << "\", \"protocol\": \"" << s.protocol << "\", \"solver\": \"" << s.solver
+        << "\", \"samples\": " << s.samples << ", \"solved\": " << s.solved
         << ", \"solve_rate\": " << static_cast<double>(s.solved) / s.samples << ", \"mean_ms\": " << s.mean_ms
         << ", \"median_ms\": " << s.median_ms << ", \"p99_ms\": " << s.p99_ms << ", \"max_ms\": " << s.max_ms
-        << ", \"mean_iterations\": " << s.mean_iterations << ", \"max_iterations\": " << s.max_iterations << "}" << (i + 1 < table.size() ? "," : "") << "\n";
+        << ", \"mean_iterations\": " << s.mean_iterations << ", \"max_iterations\": " << s.max_iterations << "}"
+        << (i + 1 < table.size() ? "," : "") << "\n";
     }
     j << "  ]\n}\n";
     std::printf("JSON written to %s\n", json_path.c_str());

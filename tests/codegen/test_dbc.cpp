@@ -138,7 +138,8 @@ TEST(Dbc, SmallFramesAndSpheres) {
   SphereFrame sp;
   sp.num_spheres = kSpheresPerFrame;
   for (int i = 0; i < kSpheresPerFrame; ++i) {
-    sp.spheres[static_cast<unsigned>(i)] = BroadcastSphere{{0.1 * i, -0.2 * i, 1.0}, {0.5, -0.5 * i, 0.0}, 0.05 + 0.01 * i};
+    sp.spheres[static_cast<unsigned>(i)] =
+        BroadcastSphere{{0.1 * i, -0.2 * i, 1.0}, {0.5, -0.5 * i, 0.0}, 0.05 + 0.01 * i};
   }
   ASSERT_EQ(encode_sphere_frame(2, sp, f), EncodeStatus::kOk);
   expect_message(dbc, f);

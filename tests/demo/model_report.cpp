@@ -16,8 +16,8 @@ using namespace cfk;
 
 void print_pose(const char* label, const Pose& pose) {
   const Eigen::Quaterniond q(pose.R);
-  std::printf("    %-8s p = (%+.5f, %+.5f, %+.5f) m   q(xyzw) = (%+.4f, %+.4f, %+.4f, %+.4f)\n", label,
-              pose.p.x(), pose.p.y(), pose.p.z(), q.x(), q.y(), q.z(), q.w());
+  std::printf("    %-8s p = (%+.5f, %+.5f, %+.5f) m   q(xyzw) = (%+.4f, %+.4f, %+.4f, %+.4f)\n", label, pose.p.x(),
+              pose.p.y(), pose.p.z(), q.x(), q.y(), q.z(), q.w());
 }
 
 double worst_fk_difference_vs_kdl(const ArmModel& model, const char* tip, int samples) {
@@ -43,8 +43,8 @@ double worst_fk_difference_vs_kdl(const ArmModel& model, const char* tip, int sa
 
 int main() {
   const RobotTable& robot = generated::kBaxter;
-  std::printf("cfk model '%s' (generated from codegen/models/baxter.urdf, SHA-256 %.16s...)\n",
-              robot.name, generated::kBaxterSourceSha256);
+  std::printf("cfk model '%s' (generated from codegen/models/baxter.urdf, SHA-256 %.16s...)\n", robot.name,
+              generated::kBaxterSourceSha256);
   std::printf("  static collision primitives: %d (torso, pedestal, head)\n\n", robot.num_static_primitives);
 
   JointVector neutral;
@@ -54,15 +54,15 @@ int main() {
     const ArmTable& arm = robot.arms[static_cast<unsigned>(a)];
     const ArmModel model = test::baxter_arm(a);
     std::printf("  arm '%s': %s -> %s\n", arm.name, arm.base_link, arm.tip_link);
-    std::printf("    %-9s %9s %9s %9s %8s   %-22s %8s %5s\n", "joint", "lower", "upper", "vel", "effort",
-                "body", "mass", "prims");
+    std::printf("    %-9s %9s %9s %9s %8s   %-22s %8s %5s\n", "joint", "lower", "upper", "vel", "effort", "body",
+                "mass", "prims");
     double total_mass = 0.0;
     for (int k = 0; k < kNumJoints; ++k) {
       const JointTable& j = arm.joints[static_cast<unsigned>(k)];
       const BodyTable& b = arm.bodies[static_cast<unsigned>(k)];
       total_mass += b.inertia.mass_kg;
-      std::printf("    %-9s %+9.4f %+9.4f %9.2f %8.1f   %-22s %8.4f %5d\n", j.name, j.lower_rad,
-                  j.upper_rad, j.velocity_radps, j.effort_nm, b.link, b.inertia.mass_kg, b.num_primitives);
+      std::printf("    %-9s %+9.4f %+9.4f %9.2f %8.1f   %-22s %8.4f %5d\n", j.name, j.lower_rad, j.upper_rad,
+                  j.velocity_radps, j.effort_nm, b.link, b.inertia.mass_kg, b.num_primitives);
     }
     std::printf("    arm mass %.4f kg\n", total_mass);
     ArmData data;
@@ -73,8 +73,8 @@ int main() {
     const double worst = worst_fk_difference_vs_kdl(model, arm.tip_link, 10000);
     const bool pass = worst >= 0.0 && worst < 1e-12;
     ok = ok && pass;
-    std::printf("    FK vs KDL over 10000 random configurations: worst tool difference %.2e m  [%s]\n\n",
-                worst, pass ? "ok" : "FAIL");
+    std::printf("    FK vs KDL over 10000 random configurations: worst tool difference %.2e m  [%s]\n\n", worst,
+                pass ? "ok" : "FAIL");
   }
   return ok ? 0 : 1;
 }

@@ -9,8 +9,8 @@
 #include <gtest/gtest.h>
 
 #include "control/controller.hpp"
-#include "node/controller_node.hpp"
 #include "ik/ik.hpp"
+#include "node/controller_node.hpp"
 #include "support/counting_allocator.hpp"
 #include "support/fixtures.hpp"
 
@@ -64,7 +64,7 @@ TEST(NoAllocation, IkAllocatesNothingInAnyModeOrOutcome) {
     forward_kinematics(model, data, test::random_within_limits(model, rng));
     targets.push_back({data.tool.p, Eigen::Quaterniond(data.tool.R)});
   }
-  targets.push_back({Eigen::Vector3d(3.0, 0.0, 0.0), Eigen::Quaterniond::Identity()});      // unreachable
+  targets.push_back({Eigen::Vector3d(3.0, 0.0, 0.0), Eigen::Quaterniond::Identity()});    // unreachable
   targets.push_back({Eigen::Vector3d(0.5, 0.0, 0.0), Eigen::Quaterniond(2.0, 0, 0, 0)});  // invalid
   int solved = 0;
   {
@@ -155,8 +155,9 @@ TEST(NoAllocation, CellNodeCycleAllocatesNothing) {
       (void)n->on_frame(f, now);
     }
     peer->step(*peer_in, out);
-    const int count = proto::encode_broadcast(1, spheres.data(), peer->planned_spheres(spheres.data(), kMaxBroadcastSpheres),
-                                              static_cast<std::uint64_t>(k), frames);
+    const int count =
+        proto::encode_broadcast(1, spheres.data(), peer->planned_spheres(spheres.data(), kMaxBroadcastSpheres),
+                                static_cast<std::uint64_t>(k), frames);
     for (int i = 0; i < count; ++i) (void)n->on_frame(frames[static_cast<unsigned>(i)], now);
     for (int a = 0; a < 2; ++a) {
       ArmData data;

@@ -24,12 +24,16 @@ sim::Scenario scenario(const std::string& name) {
   return sim::load_scenario(std::string(CFK_SCENARIOS_DIR) + "/" + name + ".json");
 }
 
-constexpr int kRightArm = 1;  // node 2
+constexpr int kRightArm = 1;   // node 2
 constexpr int kFaultAt = 300;  // 3 s into pick_and_place_right: the right arm is moving
 
 std::uint32_t id_of(const hal::CanFrame& f) { return f.id & 0x7FFU; }
-bool is_command(const hal::CanFrame& f, int arm) { return id_of(f) == proto::kCommandBase + static_cast<std::uint32_t>(proto::node_of_arm(arm)); }
-bool is_state(const hal::CanFrame& f, int arm) { return id_of(f) == proto::kStateBase + static_cast<std::uint32_t>(proto::node_of_arm(arm)); }
+bool is_command(const hal::CanFrame& f, int arm) {
+  return id_of(f) == proto::kCommandBase + static_cast<std::uint32_t>(proto::node_of_arm(arm));
+}
+bool is_state(const hal::CanFrame& f, int arm) {
+  return id_of(f) == proto::kStateBase + static_cast<std::uint32_t>(proto::node_of_arm(arm));
+}
 
 /// Counts the frames delivered to each kind of receiver, for the accounting check.
 struct Tally {
@@ -92,7 +96,8 @@ void expect_sound(VirtualCell& cell, const Tally& t, double step_bound = 1.0) {
   EXPECT_LE(cell.step_ratio_max(), step_bound + 1e-9) << "an arm moved further in a period than allowed";
   for (int a = 0; a < cell.num_arms(); ++a) {
     const proto::DriveCounters& c = cell.drive(a).counters();
-    EXPECT_EQ(c.commands_accepted + sum(c.command_rejected) + sum(c.command_refused), t.commands[static_cast<std::size_t>(a)])
+    EXPECT_EQ(c.commands_accepted + sum(c.command_rejected) + sum(c.command_refused),
+              t.commands[static_cast<std::size_t>(a)])
         << "drive " << a << ": every command frame accepted, rejected or refused";
     EXPECT_EQ(c.syncs + sum(c.sync_rejected), t.syncs[static_cast<std::size_t>(a)]) << "drive " << a << ": SYNC frames";
   }
@@ -106,11 +111,13 @@ void expect_sound(VirtualCell& cell, const Tally& t, double step_bound = 1.0) {
           << "controller " << i << ", arm " << a << ": every state, EMCY and heartbeat frame used or rejected";
     }
     if (i > 0) {  // controller 0 sends the SYNC; the others hear every SYNC frame the drives hear
-      EXPECT_EQ(n.counters().syncs_seen + n.counters().sync_rejected, t.syncs[0]) << "controller " << i << ": SYNC frames";
+      EXPECT_EQ(n.counters().syncs_seen + n.counters().sync_rejected, t.syncs[0])
+          << "controller " << i << ": SYNC frames";
     }
     for (int p = 0; p < n.num_peers(); ++p) {
       const proto::PeerLink& pl = n.peer(p);
-      EXPECT_EQ(pl.counters().fragments + pl.counters().total_rejected(), t.sphere_frames[static_cast<std::size_t>(pl.robot())])
+      EXPECT_EQ(pl.counters().fragments + pl.counters().total_rejected(),
+                t.sphere_frames[static_cast<std::size_t>(pl.robot())])
           << "controller " << i << ", peer " << pl.robot() << ": every broadcast frame used or rejected";
     }
   }
@@ -187,7 +194,8 @@ TEST(Faults, CommandSilenceHoldsAfterTheTimeoutAndResumesWithoutAJump) {
   EXPECT_EQ(r.cell.drive(kRightArm).state(), proto::DriveState::kHold) << "held 0.2 s after the last command";
   EXPECT_EQ(r.drive().timeouts, 1U);
   r.cell.drain();
-  EXPECT_EQ(r.cell.node(0).link(kRightArm).last_emcy().code, proto::EmcyCode::kCommandTimeout) << "the controller heard why";
+  EXPECT_EQ(r.cell.node(0).link(kRightArm).last_emcy().code, proto::EmcyCode::kCommandTimeout)
+      << "the controller heard why";
   const JointVector held = r.cell.q(kRightArm);
   r.cell.run(19);
   EXPECT_EQ(r.cell.q(kRightArm), held) << "no motion while holding";
@@ -212,16 +220,17 @@ TEST(Faults, StateSilenceStopsTheControllerCommandingThatArmThenRecovers) {
 }
 
 void delayed_commands(int delay_ticks, double step_bound) {
-  OneArm r(during(kFaultAt, kFaultAt + 50, [delay_ticks](const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
-    out.push_back(Delivery{f, is_command(f, kRightArm) ? delay_ticks : 0});
-  }));
+  OneArm r(
+      during(kFaultAt, kFaultAt + 50, [delay_ticks](const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
+        out.push_back(Delivery{f, is_command(f, kRightArm) ? delay_ticks : 0});
+      }));
   r.run_to_end();
   EXPECT_TRUE(r.cell.goal_reached(kRightArm));
   EXPECT_EQ(sum(r.drive().command_refused), 0U) << "no setpoint beyond one period's travel was even offered";
   expect_sound(r.cell, r.tally, step_bound);
   std::printf("  delay %.1f periods: applied %u, superseded %u, syncs without command %u, rejected %u, timeouts %u\n",
-              0.5 * delay_ticks, r.drive().commands_applied, r.drive().commands_superseded, r.drive().syncs_without_command,
-              sum(r.drive().command_rejected), r.drive().timeouts);
+              0.5 * delay_ticks, r.drive().commands_applied, r.drive().commands_superseded,
+              r.drive().syncs_without_command, sum(r.drive().command_rejected), r.drive().timeouts);
 }
 
 // Half a period: every command arrives after its SYNC and is applied one period late.
@@ -269,17 +278,18 @@ TEST(Faults, ReorderedCommandsTheOlderIsRejectedAsStale) {
   // Every other command is held back and sent right after the next one.
   auto held = std::make_shared<std::vector<hal::CanFrame>>();
   auto count = std::make_shared<int>(0);
-  OneArm r(during(kFaultAt, kFaultAt + 40, [held, count](const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
-    if (!is_command(f, kRightArm)) {
-      out.push_back(Delivery{f, 0});
-    } else if ((*count)++ % 2 == 0) {
-      held->push_back(f);
-    } else {
-      out.push_back(Delivery{f, 0});
-      for (const auto& h : *held) out.push_back(Delivery{h, 0});
-      held->clear();
-    }
-  }));
+  OneArm r(
+      during(kFaultAt, kFaultAt + 40, [held, count](const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
+        if (!is_command(f, kRightArm)) {
+          out.push_back(Delivery{f, 0});
+        } else if ((*count)++ % 2 == 0) {
+          held->push_back(f);
+        } else {
+          out.push_back(Delivery{f, 0});
+          for (const auto& h : *held) out.push_back(Delivery{h, 0});
+          held->clear();
+        }
+      }));
   r.run_to_end();
   EXPECT_EQ(r.drive().command_rejected[static_cast<std::size_t>(DecodeStatus::kStale)], 20U);
   EXPECT_TRUE(r.cell.goal_reached(kRightArm));
@@ -314,7 +324,9 @@ hal::CanFrame with_sequence(const hal::CanFrame& f, std::uint8_t seq) {
 
 TEST(Faults, ASequenceJumpPastMaxDeltaIsRejected) {
   OneArm r(during(kFaultAt, kFaultAt + 1, [](const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
-    out.push_back(Delivery{is_command(f, kRightArm) ? with_sequence(f, static_cast<std::uint8_t>(f.data[proto::kCmdSequence] + 4)) : f, 0});
+    out.push_back(Delivery{
+        is_command(f, kRightArm) ? with_sequence(f, static_cast<std::uint8_t>(f.data[proto::kCmdSequence] + 4)) : f,
+        0});
   }));
   r.run_to_end();
   EXPECT_EQ(r.drive().command_rejected[static_cast<std::size_t>(DecodeStatus::kSequenceJump)], 1U);
@@ -338,7 +350,8 @@ TEST(Faults, OneBitFlippedAtEveryBytePositionIsABadCrc) {
     out.push_back(Delivery{g, 0, true});
   }));
   r.run_to_end();
-  EXPECT_EQ(r.drive().command_rejected[static_cast<std::size_t>(DecodeStatus::kBadCrc)], static_cast<std::uint32_t>(proto::kCommandLen));
+  EXPECT_EQ(r.drive().command_rejected[static_cast<std::size_t>(DecodeStatus::kBadCrc)],
+            static_cast<std::uint32_t>(proto::kCommandLen));
   EXPECT_EQ(r.cell.node(0).link(kRightArm).counters().rejected[static_cast<std::size_t>(DecodeStatus::kBadCrc)],
             static_cast<std::uint32_t>(proto::kStateLen));
   EXPECT_TRUE(r.cell.goal_reached(kRightArm));
@@ -372,24 +385,30 @@ TEST(Faults, AFloodOfRandomFramesChangesNothing) {
   // 20 random frames (any id, format and length, random bytes) beside every frame for 4 s, next to the
   // real traffic: the run goes on as without them, and every one on our ids is counted.
   auto rng = std::make_shared<std::mt19937>(2026);
-  OneArm r(during(kFaultAt - 200, kFaultAt + 200, [rng](const Sender& s, const hal::CanFrame& f, std::vector<Delivery>& out) {
-    out.push_back(Delivery{f, 0});
-    (void)s;
-    static const std::uint8_t fd_lengths[] = {0, 1, 8, 12, 16, 20, 24, 32, 48, 64};
-    for (int i = 0; i < 20; ++i) {
-      hal::CanFrame g;
-      std::uniform_int_distribution<int> kind(0, 3), byte(0, 255);
-      const int k = kind(*rng);
-      // Half of them on the ids the controller and the drive read, so that they are tested.
-      static const std::uint32_t ours[] = {0x000, 0x080, 0x082, 0x182, 0x202, 0x702};
-      g.id = (i % 2 == 0) ? ours[std::uniform_int_distribution<int>(0, 5)(*rng)] : static_cast<std::uint32_t>(std::uniform_int_distribution<int>(0, 0x7FF)(*rng));
-      g.flags = k == 0 ? std::uint8_t{0} : k == 1 ? static_cast<std::uint8_t>(hal::kFrameFd | hal::kFrameBrs) : k == 2 ? std::uint8_t{hal::kFrameRtr} : std::uint8_t{hal::kFrameExtended};
-      g.len = k == 1 ? fd_lengths[std::uniform_int_distribution<int>(0, 9)(*rng)] : static_cast<std::uint8_t>(std::uniform_int_distribution<int>(0, 8)(*rng));
-      if (k == 2) g.len = 0;
-      for (int b = 0; b < g.len; ++b) g.data[static_cast<std::size_t>(b)] = static_cast<std::uint8_t>(byte(*rng));
-      out.push_back(Delivery{g, 0, true});
-    }
-  }));
+  OneArm r(during(
+      kFaultAt - 200, kFaultAt + 200, [rng](const Sender& s, const hal::CanFrame& f, std::vector<Delivery>& out) {
+        out.push_back(Delivery{f, 0});
+        (void)s;
+        static const std::uint8_t fd_lengths[] = {0, 1, 8, 12, 16, 20, 24, 32, 48, 64};
+        for (int i = 0; i < 20; ++i) {
+          hal::CanFrame g;
+          std::uniform_int_distribution<int> kind(0, 3), byte(0, 255);
+          const int k = kind(*rng);
+          // Half of them on the ids the controller and the drive read, so that they are tested.
+          static const std::uint32_t ours[] = {0x000, 0x080, 0x082, 0x182, 0x202, 0x702};
+          g.id = (i % 2 == 0) ? ours[std::uniform_int_distribution<int>(0, 5)(*rng)]
+                              : static_cast<std::uint32_t>(std::uniform_int_distribution<int>(0, 0x7FF)(*rng));
+          g.flags = k == 0   ? std::uint8_t{0}
+                    : k == 1 ? static_cast<std::uint8_t>(hal::kFrameFd | hal::kFrameBrs)
+                    : k == 2 ? std::uint8_t{hal::kFrameRtr}
+                             : std::uint8_t{hal::kFrameExtended};
+          g.len = k == 1 ? fd_lengths[std::uniform_int_distribution<int>(0, 9)(*rng)]
+                         : static_cast<std::uint8_t>(std::uniform_int_distribution<int>(0, 8)(*rng));
+          if (k == 2) g.len = 0;
+          for (int b = 0; b < g.len; ++b) g.data[static_cast<std::size_t>(b)] = static_cast<std::uint8_t>(byte(*rng));
+          out.push_back(Delivery{g, 0, true});
+        }
+      }));
   OneArm clean;
   r.run_to_end();
   clean.run_to_end();
@@ -404,13 +423,15 @@ TEST(Faults, ENobufsOnSendIsCountedAndLooksLikeALoss) {
   int refused = 0;
   r.cell.refuse_send = [&refused](std::uint64_t tick, const Sender& s, const hal::CanFrame& f) {
     const long cycle = (static_cast<long>(tick) - 100) / 2;
-    const bool refuse = s.controller && is_command(f, kRightArm) && cycle >= kFaultAt && cycle < kFaultAt + 60 && cycle % 3 == 0;
+    const bool refuse =
+        s.controller && is_command(f, kRightArm) && cycle >= kFaultAt && cycle < kFaultAt + 60 && cycle % 3 == 0;
     refused += refuse ? 1 : 0;
     return refuse;
   };
   r.run_to_end();
   EXPECT_EQ(r.cell.node(0).counters().no_buffer, static_cast<std::uint64_t>(refused));
-  EXPECT_EQ(r.drive().syncs_without_command, static_cast<std::uint32_t>(refused)) << "each refused command is a lost period";
+  EXPECT_EQ(r.drive().syncs_without_command, static_cast<std::uint32_t>(refused))
+      << "each refused command is a lost period";
   EXPECT_EQ(r.drive().timeouts, 0U);
   EXPECT_TRUE(r.cell.goal_reached(kRightArm));
   expect_sound(r.cell, r.tally);
@@ -489,20 +510,23 @@ TEST(Faults, OutOfRangeValuesAreRejectedAtEachLimitAndRefusedBeforeEncoding) {
   const proto::JointCounts limits = proto::joint_counts(model, 0.0, 1.0);
   for (int j = 0; j < kNumJoints; ++j) {
     for (int side = 0; side < 2; ++side) {
-      const std::int32_t at = side == 0 ? limits.position_lo[static_cast<std::size_t>(j)] : limits.position_hi[static_cast<std::size_t>(j)];
+      const std::int32_t at =
+          side == 0 ? limits.position_lo[static_cast<std::size_t>(j)] : limits.position_hi[static_cast<std::size_t>(j)];
       for (int delta : {-1, 0, 1}) {
         hal::CanFrame f;
         proto::ArmCommand c;
         ASSERT_EQ(proto::encode_command(2, c, f), proto::EncodeStatus::kOk);
         const std::int32_t counts = at + delta;
         f.data[static_cast<std::size_t>(proto::kCmdPosition + 2 * j)] = static_cast<std::uint8_t>(counts & 0xFF);
-        f.data[static_cast<std::size_t>(proto::kCmdPosition + 2 * j + 1)] = static_cast<std::uint8_t>((counts >> 8) & 0xFF);
+        f.data[static_cast<std::size_t>(proto::kCmdPosition + 2 * j + 1)] =
+            static_cast<std::uint8_t>((counts >> 8) & 0xFF);
         const std::uint16_t crc = proto::frame_crc(f.id, f.data.data(), proto::kCmdCrc);
         f.data[proto::kCmdCrc] = static_cast<std::uint8_t>(crc & 0xFFU);
         f.data[proto::kCmdCrc + 1] = static_cast<std::uint8_t>(crc >> 8U);
         proto::ArmCommand out;
         const bool beyond = side == 0 ? delta < 0 : delta > 0;
-        EXPECT_EQ(proto::decode_command(f, 2, limits, proto::SequenceRule{}, out), beyond ? DecodeStatus::kOutOfLimits : DecodeStatus::kOk)
+        EXPECT_EQ(proto::decode_command(f, 2, limits, proto::SequenceRule{}, out),
+                  beyond ? DecodeStatus::kOutOfLimits : DecodeStatus::kOk)
             << "joint " << j << (side == 0 ? " lower" : " upper") << " limit " << delta << " LSB";
       }
     }
@@ -544,7 +568,8 @@ TEST(Faults, CellWithoutFaultsReachesEveryGoalWithoutContact) {
   cell.run(cell_cycles(cell));
   for (int a = 0; a < cell.num_arms(); ++a) EXPECT_TRUE(cell.goal_reached(a)) << "arm " << a;
   EXPECT_GT(cell.min_robot_gap(), 0.0);
-  for (int i = 0; i < 3; ++i) EXPECT_LE(cell.node(i).counters().peer_stop_cycles, 1U) << "only the first cycle: peers not yet heard";
+  for (int i = 0; i < 3; ++i)
+    EXPECT_LE(cell.node(i).counters().peer_stop_cycles, 1U) << "only the first cycle: peers not yet heard";
   expect_sound(cell, t);
   std::printf("  cell: smallest gap between robots' spheres %.1f mm\n", 1000 * cell.min_robot_gap());
 }
@@ -563,7 +588,8 @@ TEST(Faults, CellPeerKilledMidMotionTheOthersStop) {
   cell.run(20);  // > silent_after (20 periods)
   EXPECT_EQ(cell.node(0).peer_status(0), proto::PeerStatus::kSilent);
   cell.run(100);
-  for (int a : {2, 3}) EXPECT_EQ(cell.drive(a).state(), proto::DriveState::kHold) << "robot 1's drives hold on their own";
+  for (int a : {2, 3})
+    EXPECT_EQ(cell.drive(a).state(), proto::DriveState::kHold) << "robot 1's drives hold on their own";
   // Robot 1's arms stay where its drives hold them; the others hold too (no target), and move
   // only to yield to what comes at them (an obstacle still sweeps the cell) or on their way back
   // to where they held.

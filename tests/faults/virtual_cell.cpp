@@ -32,7 +32,9 @@ class VirtualCell::Port final : public hal::CanBus {
 };
 
 VirtualCell::VirtualCell(const sim::Scenario& scenario, bool per_robot)
-    : sc_(scenario), dt_(scenario.parameters.period_s), period_ns_(static_cast<std::uint64_t>(std::llround(dt_ * 1e9))) {
+    : sc_(scenario),
+      dt_(scenario.parameters.period_s),
+      period_ns_(static_cast<std::uint64_t>(std::llround(dt_ * 1e9))) {
   const int robots = static_cast<int>(sc_.robots.size());
   const int arms = kArmsPerRobot * robots;
   const int controllers = per_robot ? robots : 1;
@@ -70,7 +72,8 @@ VirtualCell::VirtualCell(const sim::Scenario& scenario, bool per_robot)
 VirtualCell::~VirtualCell() = default;
 
 void VirtualCell::post(const Sender& from, const hal::CanFrame& f) {
-  if (from.controller && (f.id & 0x7FFU) >= proto::kCommandBase + 1 && (f.id & 0x7FFU) <= proto::kCommandBase + kMaxArms) {
+  if (from.controller && (f.id & 0x7FFU) >= proto::kCommandBase + 1 &&
+      (f.id & 0x7FFU) <= proto::kCommandBase + kMaxArms) {
     sent_commands_[static_cast<std::size_t>((f.id & 0x7FFU) - proto::kCommandBase - 1)].push_back(f);
   }
   std::vector<Delivery> out;
@@ -175,9 +178,11 @@ void VirtualCell::run_cycle() {
     const auto t0 = std::chrono::steady_clock::now();
     n.cycle(static_cast<std::uint64_t>(k), now_ns, in, *outputs_, *ports_[i]);
     for (int a = 0; a < n.num_arms(); ++a) {
-      if (n.commands_arm(a)) last_outputs_->arms[static_cast<std::size_t>(a)] = outputs_->arms[static_cast<std::size_t>(a)];
+      if (n.commands_arm(a))
+        last_outputs_->arms[static_cast<std::size_t>(a)] = outputs_->arms[static_cast<std::size_t>(a)];
     }
-    cycle_ns_[i].push_back(static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count()));
+    cycle_ns_[i].push_back(static_cast<double>(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count()));
   }
   deliver_due();
   std::vector<std::uint32_t> syncs(drives_.size());
@@ -193,7 +198,8 @@ void VirtualCell::run_cycle() {
     const JointVector q_new = d.setpoint().q_to;
     const ArmModel& model = models_[a];
     for (int j = 0; j < kNumJoints; ++j) {
-      step_ratio_max_ = std::max(step_ratio_max_, std::abs(q_new(j) - q_[a](j)) / (model.velocity_limit_radps(j) * dt_));
+      step_ratio_max_ =
+          std::max(step_ratio_max_, std::abs(q_new(j) - q_[a](j)) / (model.velocity_limit_radps(j) * dt_));
     }
     qd_[a] = (q_new - q_[a]) / dt_;
     q_[a] = q_new;
@@ -236,8 +242,12 @@ int VirtualCell::foreign_setpoints() const {
     bool found = false;
     for (const hal::CanFrame& f : sent_commands_[static_cast<std::size_t>(ap.arm)]) {
       proto::ArmCommand c;
-      if (proto::decode_command(f, proto::node_of_arm(ap.arm), limits, proto::SequenceRule{}, c) != proto::DecodeStatus::kOk) continue;
-      if (c.sequence == ap.sequence && (c.position_rad.cwiseMax(model.lower_rad).cwiseMin(model.upper_rad) - ap.q_rad).cwiseAbs().maxCoeff() == 0.0) {
+      if (proto::decode_command(f, proto::node_of_arm(ap.arm), limits, proto::SequenceRule{}, c) !=
+          proto::DecodeStatus::kOk)
+        continue;
+      if (c.sequence == ap.sequence &&
+          (c.position_rad.cwiseMax(model.lower_rad).cwiseMin(model.upper_rad) - ap.q_rad).cwiseAbs().maxCoeff() ==
+              0.0) {
         found = true;
         break;
       }
@@ -249,7 +259,8 @@ int VirtualCell::foreign_setpoints() const {
 
 bool VirtualCell::goal_reached(int arm) const {
   const sim::ArmTask& task = sim::arm_task(sc_, arm);
-  return task.waypoints.empty() || sim::goal_error(task, models_[static_cast<std::size_t>(arm)], q_[static_cast<std::size_t>(arm)]).reached();
+  return task.waypoints.empty() ||
+         sim::goal_error(task, models_[static_cast<std::size_t>(arm)], q_[static_cast<std::size_t>(arm)]).reached();
 }
 
 }  // namespace cfk::test

@@ -36,8 +36,8 @@ struct Delivery {
   int delay_ticks = 0;
   bool injected = false;  ///< from a third node (a flooder): reaches the sender of the original too
 };
-using FaultHook = std::function<void(std::uint64_t tick, const Sender& from, const hal::CanFrame& frame,
-                                     std::vector<Delivery>& out)>;
+using FaultHook =
+    std::function<void(std::uint64_t tick, const Sender& from, const hal::CanFrame& frame, std::vector<Delivery>& out)>;
 /// Whether a send is refused with ENOBUFS (the frame never reaches the bus).
 using SendRefusal = std::function<bool(std::uint64_t tick, const Sender& from, const hal::CanFrame& frame)>;
 
@@ -57,8 +57,8 @@ class VirtualCell {
   VirtualCell(const VirtualCell&) = delete;
   VirtualCell& operator=(const VirtualCell&) = delete;
 
-  FaultHook hook;          ///< every frame on the bus passes here (default: delivered as it is)
-  SendRefusal refuse_send; ///< default: every send succeeds
+  FaultHook hook;                      ///< every frame on the bus passes here (default: delivered as it is)
+  SendRefusal refuse_send;             ///< default: every send succeeds
   std::vector<bool> controller_alive;  ///< a dead controller does nothing (killed)
   bool sync_enabled = true;            ///< false: no SYNC at all (the drives' clocks run on)
 

@@ -42,7 +42,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         c.control = static_cast<std::uint8_t>(a >> 4U) & 0x07U;
         c.sequence = b;
         if (encode_command(2, c, f) == EncodeStatus::kOk) {
-          if ((op & 0x80U) != 0U) f.data[a % kCommandLen] = static_cast<std::uint8_t>(f.data[a % kCommandLen] ^ (1U << (b % 8U)));
+          if ((op & 0x80U) != 0U)
+            f.data[a % kCommandLen] = static_cast<std::uint8_t>(f.data[a % kCommandLen] ^ (1U << (b % 8U)));
           drive.on_frame(f, t);
         }
         break;
@@ -52,7 +53,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         drive.on_frame(f, t);
         break;
       case 2:
-        encode_nmt(Nmt{static_cast<NmtCommand>(a % 3 == 0 ? 0x01 : (a % 3 == 1 ? 0x80 : 0x81)), static_cast<std::uint8_t>(b % 4)}, f);
+        encode_nmt(Nmt{static_cast<NmtCommand>(a % 3 == 0 ? 0x01 : (a % 3 == 1 ? 0x80 : 0x81)),
+                       static_cast<std::uint8_t>(b % 4)},
+                   f);
         drive.on_frame(f, t);
         break;
       case 3:  // a period of motion: the arm reaches the setpoint (or is pushed off it)
@@ -76,7 +79,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const Setpoint& sp = drive.setpoint();
     for (int j = 0; j < kNumJoints; ++j) {
       require(std::isfinite(sp.q_to(j)) && std::isfinite(sp.q_from(j)));
-      require(sp.q_to(j) >= std::fmin(model.lower_rad(j), q(j)) - 1e-9 && sp.q_to(j) <= std::fmax(model.upper_rad(j), q(j)) + 1e-9);
+      require(sp.q_to(j) >= std::fmin(model.lower_rad(j), q(j)) - 1e-9 &&
+              sp.q_to(j) <= std::fmax(model.upper_rad(j), q(j)) + 1e-9);
       // A new setpoint (from a command) is within the step bound of the last one, or a hold where the arm is.
       const double reach = cfg.step_factor * model.velocity_limit_radps(j) * cfg.period_s + kPositionLsb_rad + 1e-9;
       require(std::fabs(sp.q_to(j) - before(j)) <= reach || std::fabs(sp.q_to(j) - q(j)) <= 1e-9);

@@ -31,7 +31,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   CanFrame f;
   // Bytes 0-1: identifier (a few ids of ours are made likely), 2: flags, 3: length, 4: sequence rule.
   const std::uint16_t raw_id = static_cast<std::uint16_t>(data[0] | (data[1] << 8));
-  static const std::uint32_t kOurs[] = {kNmtId, kSyncId, kCommandBase + 2, kStateBase + 2, kEmcyBase + 2, kHeartbeatBase + 2, kSphereBase + 1};
+  static const std::uint32_t kOurs[] = {
+      kNmtId, kSyncId, kCommandBase + 2, kStateBase + 2, kEmcyBase + 2, kHeartbeatBase + 2, kSphereBase + 1};
   f.id = (raw_id & 0x8000U) != 0U ? kOurs[raw_id % 7] : (raw_id & 0x7FFU);
   f.flags = static_cast<std::uint8_t>(data[2] & 0x1FU);
   f.len = static_cast<std::uint8_t>(data[3] % (hal::kMaxCanPayload + 1));

@@ -14,8 +14,8 @@
 //     joint pinned (lower = upper), zero rows that are always true
 //   4 general: dense H with a condition number up to 1e6, random rows (feasible or not)
 
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 
 #include <Eigen/QR>
@@ -57,7 +57,8 @@ void planner_objective(Random& rng, qp::Problem& p) {
   for (int i = 0; i < 6; ++i) {
     for (int j = 0; j < kNumJoints; ++j) J(i, j) = unit(rng);
   }
-  const double w_o = rng.uniform(0.05, 1.0), w_a = std::pow(10.0, rng.uniform(-4.0, -1.0)), w_d = std::pow(10.0, rng.uniform(-6.0, -2.0));
+  const double w_o = rng.uniform(0.05, 1.0), w_a = std::pow(10.0, rng.uniform(-4.0, -1.0)),
+               w_d = std::pow(10.0, rng.uniform(-6.0, -2.0));
   Eigen::Matrix<double, 6, 1> w, xi;
   w << 1, 1, 1, w_o, w_o, w_o;
   for (int i = 0; i < 6; ++i) xi(i) = 0.01 * unit(rng);
@@ -209,7 +210,8 @@ int main(int argc, char** argv) {
     j["lower"] = to_json(p.lower);
     j["upper"] = to_json(p.upper);
     nlohmann::json rows = nlohmann::json::array();
-    for (int i = 0; i < p.rows; ++i) rows.push_back({{"a", to_json(p.a[static_cast<unsigned>(i)])}, {"b", p.b[static_cast<unsigned>(i)]}});
+    for (int i = 0; i < p.rows; ++i)
+      rows.push_back({{"a", to_json(p.a[static_cast<unsigned>(i)])}, {"b", p.b[static_cast<unsigned>(i)]}});
     j["rows"] = rows;
     j["status"] = kStatus[static_cast<int>(s.status)];
     j["iterations"] = s.iterations;

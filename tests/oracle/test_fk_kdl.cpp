@@ -70,8 +70,8 @@ TEST(FkOracle, EveryFrameMatchesKdl) {
     }
     EXPECT_LT(worst_p, kTolerance) << "arm " << arm;
     EXPECT_LT(worst_r, kTolerance) << "arm " << arm;
-    std::printf("arm %d: %d configurations x 8 frames, worst %.3g m, %.3g rad\n", arm,
-                kSamplesPerArm, worst_p, worst_r);
+    std::printf("arm %d: %d configurations x 8 frames, worst %.3g m, %.3g rad\n", arm, kSamplesPerArm, worst_p,
+                worst_r);
   }
 }
 

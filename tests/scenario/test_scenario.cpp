@@ -15,7 +15,8 @@ const std::string kGood = R"({
   "robots": [{"base": {"xyz": [1, 0, 0], "rpy": [0, 0, 3.14159]}, "arms": {
     "left": {"initial_joints": [0, -0.55, 0, 0.75, 0, 1.26, 0]},
     "right": {"initial_joints": [0, -0.55, 0, 0.75, 0, 1.26, 0],
-              "waypoints": [{"t": 1.0, "xyz": [0.6, -0.6, 0.1], "rpy": [3.14, 0, 0]}, {"t": 2.0, "joints": [0, 0, 0, 0, 0, 0, 0]}]}}}],
+              "waypoints": [{"t": 1.0, "xyz": [0.6, -0.6, 0.1], "rpy": [3.14, 0, 0]},
+                            {"t": 2.0, "joints": [0, 0, 0, 0, 0, 0, 0]}]}}}],
   "obstacles": [{"radius": 0.1, "trajectory": {"type": "circle", "center": [0.7, 0, 0.2], "radius": 0.3, "period": 4}}]
 })";
 
@@ -86,7 +87,8 @@ TEST(Scenario, FuzzFindingsAreClearErrors) {
   expect_error("1111111e111111111111111111111111111111111111111111111111111111111{\n  \"na", "", "not valid JSON");
   // Named by its field, as every other scenario error is (issue 13, defect 9).
   expect_error(with(R"("duration": 2.0)", R"("duration": 1e999)"), "field 'duration'", "beyond the range of a double");
-  expect_error(with(R"("radius": 0.1,)", R"("radius": 1e999,)"), "field 'obstacles[0].radius'", "beyond the range of a double");
+  expect_error(with(R"("radius": 0.1,)", R"("radius": 1e999,)"), "field 'obstacles[0].radius'",
+               "beyond the range of a double");
   expect_error(with(R"("xyz": [1, 0, 0])", R"("xyz": [1, 0, -1e999])"), "field 'robots[0].base.xyz[2]'",
                "beyond the range of a double");
 }

@@ -23,7 +23,8 @@ inline ik::Target target_of(const ArmModel& model, const JointVector& q) {
   return ik::Target{data.tool.p, Eigen::Quaterniond(data.tool.R).normalized()};
 }
 
-inline control::Setup one_baxter(control::Planner planner, control::SphereModel spheres = control::SphereModel::kTight) {
+inline control::Setup one_baxter(control::Planner planner,
+                                 control::SphereModel spheres = control::SphereModel::kTight) {
   control::Setup s;
   s.num_robots = 1;
   s.robot_base[0] = Pose{};

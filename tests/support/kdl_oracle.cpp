@@ -2,22 +2,20 @@
 
 #include <vector>
 
-#include <kdl/frames.hpp>
 #include <urdf_parser/urdf_parser.h>
+#include <kdl/frames.hpp>
 
 namespace cfk::test {
 namespace {
 
 KDL::Frame to_kdl(const urdf::Pose& pose) {
-  return KDL::Frame(KDL::Rotation::Quaternion(pose.rotation.x, pose.rotation.y, pose.rotation.z,
-                                              pose.rotation.w),
+  return KDL::Frame(KDL::Rotation::Quaternion(pose.rotation.x, pose.rotation.y, pose.rotation.z, pose.rotation.w),
                     KDL::Vector(pose.position.x, pose.position.y, pose.position.z));
 }
 
 }  // namespace
 
-bool kdl_chain_from_urdf(const std::string& path, const std::string& base, const std::string& tip,
-                         KDL::Chain& chain) {
+bool kdl_chain_from_urdf(const std::string& path, const std::string& base, const std::string& tip, KDL::Chain& chain) {
   chain = KDL::Chain();
   const auto model = urdf::parseURDFFile(path);
   if (!model || !model->getLink(base) || !model->getLink(tip)) return false;

@@ -90,8 +90,8 @@ UnitCosts measure_units(const control::CellModel& model) {
     t1 = now();
     if (res.iterations > 0) keep_max(u.ik_iteration, (t1 - t0) / static_cast<std::uint64_t>(res.iterations));
     t0 = now();
-    const VelocityObstacle vo = velocity_obstacle(Eigen::Vector3d(0.1 * r, 0, 0), 0.08, Eigen::Vector3d(0.5, 0.1, 0), 0.1,
-                                                  Eigen::Vector3d(-0.2, 0.05 * r, 0), 5.0, 0.01);
+    const VelocityObstacle vo = velocity_obstacle(Eigen::Vector3d(0.1 * r, 0, 0), 0.08, Eigen::Vector3d(0.5, 0.1, 0),
+                                                  0.1, Eigen::Vector3d(-0.2, 0.05 * r, 0), 5.0, 0.01);
     t1 = now();
     (void)vo;
     keep_max(u.vo, t1 - t0);
@@ -100,8 +100,8 @@ UnitCosts measure_units(const control::CellModel& model) {
     g_cycle.num_others = 0;
     for (int k = 0; k < 24; ++k) {
       control::OtherSphere& o = g_cycle.others[static_cast<unsigned>(g_cycle.num_others++)];
-      o.sphere = control::Sphere{d.body[static_cast<unsigned>(k % kNumJoints)].p + Eigen::Vector3d(0.2, 0.01 * k, 0.1), 0.1,
-                                 Eigen::Vector3d(-0.3, 0, 0)};
+      o.sphere = control::Sphere{d.body[static_cast<unsigned>(k % kNumJoints)].p + Eigen::Vector3d(0.2, 0.01 * k, 0.1),
+                                 0.1, Eigen::Vector3d(-0.3, 0, 0)};
       o.speed_mps = 0.3;
       o.source = control::SphereSource::kObstacle;
       o.index = static_cast<std::int16_t>(k);
@@ -109,7 +109,8 @@ UnitCosts measure_units(const control::CellModel& model) {
     t0 = now();
     control::gather_neighbours(model, g_cycle, 0, 1.0, 0.03, g_neighbours);
     t1 = now();
-    if (g_neighbours.tested > 0) keep_max(u.neighbour_test, (t1 - t0) / static_cast<std::uint64_t>(g_neighbours.tested));
+    if (g_neighbours.tested > 0)
+      keep_max(u.neighbour_test, (t1 - t0) / static_cast<std::uint64_t>(g_neighbours.tested));
     // A QP of the planner's shape with every row: the cost of a solve over its working-set changes.
     qp::Problem p;
     for (int i = 0; i < kNumJoints; ++i) {
@@ -169,21 +170,27 @@ int run(const std::uint8_t* data, std::size_t size) {
   const control::Parameters& p = setup.parameters;
   const int spheres = p.spheres == control::SphereModel::kTight ? generated::kBaxterSpheresTight.num_arm_spheres[0]
                                                                 : generated::kBaxterSpheresPaper.num_arm_spheres[0];
-  const int statics = (p.spheres == control::SphereModel::kTight ? generated::kBaxterSpheresTight : generated::kBaxterSpheresPaper)
-                          .num_static_spheres * setup.num_robots;
-  const control::CycleWork w = control::worst_case_work(arms, p.particles, p.pso_iterations, p.ik_iterations, spheres,
-                                                        static_cast<int>(h.obstacles), statics, p.planner == control::Planner::kCfk);
-  const std::uint64_t budget = static_cast<std::uint64_t>(w.ik_iterations) * u.ik_iteration + static_cast<std::uint64_t>(w.fk) * u.fk +
+  const int statics =
+      (p.spheres == control::SphereModel::kTight ? generated::kBaxterSpheresTight : generated::kBaxterSpheresPaper)
+          .num_static_spheres *
+      setup.num_robots;
+  const control::CycleWork w =
+      control::worst_case_work(arms, p.particles, p.pso_iterations, p.ik_iterations, spheres,
+                               static_cast<int>(h.obstacles), statics, p.planner == control::Planner::kCfk);
+  const std::uint64_t budget = static_cast<std::uint64_t>(w.ik_iterations) * u.ik_iteration +
+                               static_cast<std::uint64_t>(w.fk) * u.fk +
                                static_cast<std::uint64_t>(w.velocity_obstacles) * u.vo +
                                static_cast<std::uint64_t>(w.neighbour_tests) * u.neighbour_test +
                                static_cast<std::uint64_t>(w.qp_iterations) * u.qp_iteration;
-  std::printf("work ik_iterations %ld fk %ld vo %ld neighbour_tests %ld qp_iterations %ld\nbudget %llu\n", w.ik_iterations, w.fk,
-              w.velocity_obstacles, w.neighbour_tests, w.qp_iterations, static_cast<unsigned long long>(budget));
+  std::printf("work ik_iterations %ld fk %ld vo %ld neighbour_tests %ld qp_iterations %ld\nbudget %llu\n",
+              w.ik_iterations, w.fk, w.velocity_obstacles, w.neighbour_tests, w.qp_iterations,
+              static_cast<unsigned long long>(budget));
 #endif
   std::uint64_t max_cost = 0, min_cost = ~std::uint64_t{0};
   for (std::uint32_t k = 0; k < h.cycles; ++k) {
     if (!workload::read_cycle(r, h, g_inputs)) {
-      std::printf("error: workload ends at cycle %lu of %lu\n", static_cast<unsigned long>(k), static_cast<unsigned long>(h.cycles));
+      std::printf("error: workload ends at cycle %lu of %lu\n", static_cast<unsigned long>(k),
+                  static_cast<unsigned long>(h.cycles));
       return 1;
     }
     const std::uint64_t t0 = now();
@@ -215,7 +222,8 @@ int run(const std::uint8_t* data, std::size_t size) {
   const std::size_t stack = 0;
 #endif
   std::printf("summary cycles %lu max %llu min %llu stack %lu\n", static_cast<unsigned long>(h.cycles),
-              static_cast<unsigned long long>(max_cost), static_cast<unsigned long long>(min_cost), static_cast<unsigned long>(stack));
+              static_cast<unsigned long long>(max_cost), static_cast<unsigned long long>(min_cost),
+              static_cast<unsigned long>(stack));
   return 0;
 }
 

@@ -42,9 +42,12 @@ int main(int argc, char** argv) {
   int from = 0, cycles = 200;
   std::string planner;
   for (int i = 3; i + 1 < argc; i += 2) {
-    if (std::strcmp(argv[i], "--from") == 0) from = std::atoi(argv[i + 1]);
-    else if (std::strcmp(argv[i], "--cycles") == 0) cycles = std::atoi(argv[i + 1]);
-    else if (std::strcmp(argv[i], "--planner") == 0) planner = argv[i + 1];
+    if (std::strcmp(argv[i], "--from") == 0)
+      from = std::atoi(argv[i + 1]);
+    else if (std::strcmp(argv[i], "--cycles") == 0)
+      cycles = std::atoi(argv[i + 1]);
+    else if (std::strcmp(argv[i], "--planner") == 0)
+      planner = argv[i + 1];
   }
   sim::Scenario sc;
   try {
@@ -67,7 +70,8 @@ int main(int argc, char** argv) {
   w.u32(static_cast<std::uint32_t>(sc.obstacles.size()));
   control::Parameters fields = p;
   auto planner_id = static_cast<std::uint32_t>(p.planner), spheres_id = static_cast<std::uint32_t>(p.spheres);
-  workload::parameter_fields(fields, planner_id, spheres_id, [&w](double& v) { w.f64(v); }, [&w](std::uint32_t& v) { w.u32(v); });
+  workload::parameter_fields(
+      fields, planner_id, spheres_id, [&w](double& v) { w.f64(v); }, [&w](std::uint32_t& v) { w.u32(v); });
   for (const auto& robot : sc.robots) {
     for (int i = 0; i < 3; ++i) {
       for (int j = 0; j < 3; ++j) w.f64(robot.base.R(i, j));
@@ -109,6 +113,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::fclose(f);
-  std::printf("cfk-record-workload: %d cycles of %s from cycle %d, %zu bytes\n", cycles, sc.name.c_str(), from, w.bytes.size());
+  std::printf("cfk-record-workload: %d cycles of %s from cycle %d, %zu bytes\n", cycles, sc.name.c_str(), from,
+              w.bytes.size());
   return 0;
 }

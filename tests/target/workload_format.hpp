@@ -80,16 +80,36 @@ void parameter_fields(control::Parameters& p, std::uint32_t& planner, std::uint3
   f64(p.seed_spread_rad);
   f64(p.acceleration_limit_radps2);
   integer(p.ik_iterations);
-  auto lo = static_cast<std::uint32_t>(p.random_seed & 0xFFFFFFFFU), hi = static_cast<std::uint32_t>(p.random_seed >> 32U);
+  auto lo = static_cast<std::uint32_t>(p.random_seed & 0xFFFFFFFFU),
+       hi = static_cast<std::uint32_t>(p.random_seed >> 32U);
   u32(lo);
   u32(hi);
   p.random_seed = (static_cast<std::uint64_t>(hi) << 32U) | lo;
   control::CfkParameters& c = p.cfk;
   // Every field of CfkParameters is a double and is listed here: a field added there and not here fails this.
-  static_assert(sizeof(control::CfkParameters) == 21 * sizeof(double), "workload_format: list every CfkParameters field");
-  for (double* v : {&c.tau_s, &c.margin_m, &c.orca_rate, &c.orientation_weight_m, &c.smoothness_weight, &c.jerk_limit_radps3, &c.acceleration_margin_radps2, &c.deviation_weight, &c.reference_damping, &c.slack_weight,
-                    &c.slack_linear, &c.convergence_time_s, &c.task_speed_mps, &c.task_acceleration_mps2, &c.task_rate_radps,
-                    &c.task_angular_acceleration_radps2, &c.stall_time_s, &c.escape_rate_radps, &c.escape_time_s, &c.clearance_distance_m, &c.clearance_rate_radps}) {
+  static_assert(sizeof(control::CfkParameters) == 21 * sizeof(double),
+                "workload_format: list every CfkParameters field");
+  for (double* v : {&c.tau_s,
+                    &c.margin_m,
+                    &c.orca_rate,
+                    &c.orientation_weight_m,
+                    &c.smoothness_weight,
+                    &c.jerk_limit_radps3,
+                    &c.acceleration_margin_radps2,
+                    &c.deviation_weight,
+                    &c.reference_damping,
+                    &c.slack_weight,
+                    &c.slack_linear,
+                    &c.convergence_time_s,
+                    &c.task_speed_mps,
+                    &c.task_acceleration_mps2,
+                    &c.task_rate_radps,
+                    &c.task_angular_acceleration_radps2,
+                    &c.stall_time_s,
+                    &c.escape_rate_radps,
+                    &c.escape_time_s,
+                    &c.clearance_distance_m,
+                    &c.clearance_rate_radps}) {
     f64(*v);
   }
 }
@@ -106,7 +126,8 @@ inline bool read_setup(Reader& r, Header& h, control::Setup& setup) noexcept {
   h.obstacles = r.u32();
   if (!r.ok() || h.robots < 1 || h.robots > kMaxRobots || h.obstacles > kMaxObstacles) return false;
   std::uint32_t planner = 0, spheres = 0;
-  parameter_fields(setup.parameters, planner, spheres, [&r](double& v) { v = r.f64(); }, [&r](std::uint32_t& v) { v = r.u32(); });
+  parameter_fields(
+      setup.parameters, planner, spheres, [&r](double& v) { v = r.f64(); }, [&r](std::uint32_t& v) { v = r.u32(); });
   setup.parameters.planner = static_cast<control::Planner>(planner);
   setup.parameters.spheres = static_cast<control::SphereModel>(spheres);
   setup.num_robots = static_cast<int>(h.robots);

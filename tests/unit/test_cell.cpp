@@ -55,7 +55,8 @@ TEST(Broadcast, FragmentsReassembleAndHoldTheTrueSpheres) {
   ASSERT_EQ(b.count, 3);
   PeerLink p = link_to(1);
   // Fragments in reverse order: one broadcast is complete whatever order its frames come in.
-  for (int i = b.count - 1; i >= 0; --i) EXPECT_EQ(p.on_frame(b.frames[static_cast<unsigned>(i)], 100), DecodeStatus::kOk);
+  for (int i = b.count - 1; i >= 0; --i)
+    EXPECT_EQ(p.on_frame(b.frames[static_cast<unsigned>(i)], 100), DecodeStatus::kOk);
   ASSERT_TRUE(p.has_set());
   EXPECT_EQ(p.set_size(), n);
   EXPECT_EQ(p.set_sequence(), 7);
@@ -164,7 +165,8 @@ TEST(Broadcast, FreshThenStaleAndInflatedThenSilent) {
     const control::PeerSphere& s = in.peer_spheres[static_cast<unsigned>(i)];
     EXPECT_FALSE(s.reciprocal);
     EXPECT_EQ(s.velocity_mps, Eigen::Vector3d::Zero());
-    EXPECT_NEAR(s.radius_m - fresh.peer_spheres[static_cast<unsigned>(i)].radius_m, t.max_sphere_speed_mps * 1e-9 * static_cast<double>(age_ns), 1e-12);
+    EXPECT_NEAR(s.radius_m - fresh.peer_spheres[static_cast<unsigned>(i)].radius_m,
+                t.max_sphere_speed_mps * 1e-9 * static_cast<double>(age_ns), 1e-12);
   }
   in.num_peer_spheres = 0;
   EXPECT_EQ(p.add_spheres(heard + t.silent_after_ns + 1, in), PeerStatus::kSilent);
@@ -172,7 +174,8 @@ TEST(Broadcast, FreshThenStaleAndInflatedThenSilent) {
   // A peer back after its silence (restarted: its cycles count from 0 again) is taken as it is.
   const Broadcast restarted = broadcast(1, 5, 0);
   const std::uint64_t later = heard + t.silent_after_ns + 2;
-  for (int i = 0; i < restarted.count; ++i) EXPECT_EQ(p.on_frame(restarted.frames[static_cast<unsigned>(i)], later), DecodeStatus::kOk);
+  for (int i = 0; i < restarted.count; ++i)
+    EXPECT_EQ(p.on_frame(restarted.frames[static_cast<unsigned>(i)], later), DecodeStatus::kOk);
   EXPECT_EQ(p.status(later), PeerStatus::kFresh);
 }
 
@@ -191,10 +194,13 @@ JointVector spread(int side) {
 double swap_tools(bool talk, int cycles = 500) {
   control::Setup setup;
   setup.num_robots = 2;
-  setup.robot_base[1] = Pose{Eigen::Matrix3d(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ())), Eigen::Vector3d(1.3, 0, 0)};
+  setup.robot_base[1] =
+      Pose{Eigen::Matrix3d(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ())), Eigen::Vector3d(1.3, 0, 0)};
   setup.parameters.period_s = 0.01;
-  std::array<std::unique_ptr<control::Controller>, 2> c{std::make_unique<control::Controller>(), std::make_unique<control::Controller>()};
-  std::array<std::unique_ptr<control::Inputs>, 2> in{std::make_unique<control::Inputs>(), std::make_unique<control::Inputs>()};
+  std::array<std::unique_ptr<control::Controller>, 2> c{std::make_unique<control::Controller>(),
+                                                        std::make_unique<control::Controller>()};
+  std::array<std::unique_ptr<control::Inputs>, 2> in{std::make_unique<control::Inputs>(),
+                                                     std::make_unique<control::Inputs>()};
   control::Outputs out;
   std::array<PeerLink, 2> heard{link_to(1), link_to(0)};  // heard[r]: controller r's link to the other
   for (int r = 0; r < 2; ++r) {
@@ -233,11 +239,12 @@ double swap_tools(bool talk, int cycles = 500) {
     }
     for (int r = 0; r < 2; ++r) {
       std::array<hal::CanFrame, proto::kMaxSphereFragments> frames{};
-      const int count = proto::encode_broadcast(r, planned[static_cast<unsigned>(r)].data(), n[static_cast<unsigned>(r)],
-                                                static_cast<std::uint64_t>(k), frames);
+      const int count = proto::encode_broadcast(r, planned[static_cast<unsigned>(r)].data(),
+                                                n[static_cast<unsigned>(r)], static_cast<std::uint64_t>(k), frames);
       EXPECT_GT(count, 0);
       for (int f = 0; f < count; ++f) {
-        EXPECT_EQ(heard[static_cast<unsigned>(1 - r)].on_frame(frames[static_cast<unsigned>(f)], static_cast<std::uint64_t>(k) * kPeriodNs),
+        EXPECT_EQ(heard[static_cast<unsigned>(1 - r)].on_frame(frames[static_cast<unsigned>(f)],
+                                                               static_cast<std::uint64_t>(k) * kPeriodNs),
                   DecodeStatus::kOk);
       }
     }

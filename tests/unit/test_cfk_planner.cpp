@@ -129,7 +129,8 @@ TEST(CfkPlanner, AnArmThatLosesItsTargetComesToRestWhereItStops) {
     p.step();
     const JointVector& qd = p.out.arms[1].qd_cmd_radps;
     // No joint goes back (a reversal as the motion metric counts one: above 1e-3 rad/s).
-    for (int j = 0; j < kNumJoints; ++j) EXPECT_FALSE(qd(j) * direction(j) < 0.0 && std::abs(qd(j)) > 1e-3) << "joint " << j;
+    for (int j = 0; j < kNumJoints; ++j)
+      EXPECT_FALSE(qd(j) * direction(j) < 0.0 && std::abs(qd(j)) > 1e-3) << "joint " << j;
     if (!stopped && qd.cwiseAbs().maxCoeff() < 1e-3) {
       stopped = true;
       q_stop = p.in.arms[1].q_rad;
@@ -184,8 +185,9 @@ TEST(CfkPlanner, NeighboursAreTheMostCriticalPairsInTheRegionSortedAndCapped) {
   for (int i = 0; i < 120; ++i) {
     OtherSphere& o = cycle->others[static_cast<unsigned>(cycle->num_others++)];
     const Sphere& near = cycle->arm[1][static_cast<unsigned>(i % cycle->count[1])];
-    o.sphere = Sphere{near.center_m + Eigen::Vector3d(rng.uniform(-0.4, 0.4), rng.uniform(-0.4, 0.4), rng.uniform(-0.4, 0.4)),
-                      rng.uniform(0.02, 0.1), Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1))};
+    o.sphere =
+        Sphere{near.center_m + Eigen::Vector3d(rng.uniform(-0.4, 0.4), rng.uniform(-0.4, 0.4), rng.uniform(-0.4, 0.4)),
+               rng.uniform(0.02, 0.1), Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1))};
     o.speed_mps = o.sphere.velocity_mps.norm();
     o.index = static_cast<std::int16_t>(i);
   }
@@ -195,7 +197,8 @@ TEST(CfkPlanner, NeighboursAreTheMostCriticalPairsInTheRegionSortedAndCapped) {
   ASSERT_GT(nb.in_region, kMaxOrcaConstraints);
   EXPECT_EQ(nb.count, kMaxOrcaConstraints);
   EXPECT_EQ(nb.tested, cycle->count[1] * cycle->num_others);
-  for (int k = 1; k < nb.count; ++k) EXPECT_LE(nb.items[static_cast<unsigned>(k - 1)].key_m, nb.items[static_cast<unsigned>(k)].key_m);
+  for (int k = 1; k < nb.count; ++k)
+    EXPECT_LE(nb.items[static_cast<unsigned>(k - 1)].key_m, nb.items[static_cast<unsigned>(k)].key_m);
   // Brute force: every pair in the region, by the same definitions.
   std::vector<double> keys;
   int in_region = 0;
@@ -205,7 +208,8 @@ TEST(CfkPlanner, NeighboursAreTheMostCriticalPairsInTheRegionSortedAndCapped) {
       const OtherSphere& o = cycle->others[static_cast<unsigned>(i)];
       const Eigen::Vector3d p = o.sphere.center_m - s.center_m;
       const double d = p.norm();
-      const double reach = s.radius_m + margin + o.sphere.radius_m + tau * (s.velocity_mps.norm() + model.speed_margin(1) + o.speed_mps);
+      const double reach =
+          s.radius_m + margin + o.sphere.radius_m + tau * (s.velocity_mps.norm() + model.speed_margin(1) + o.speed_mps);
       if (d > reach) continue;
       ++in_region;
       const double closing = (s.velocity_mps - o.sphere.velocity_mps).dot(p) / d;
@@ -214,7 +218,8 @@ TEST(CfkPlanner, NeighboursAreTheMostCriticalPairsInTheRegionSortedAndCapped) {
   }
   std::sort(keys.begin(), keys.end());
   EXPECT_EQ(nb.in_region, in_region);
-  for (int k = 0; k < nb.count; ++k) EXPECT_NEAR(nb.items[static_cast<unsigned>(k)].key_m, keys[static_cast<std::size_t>(k)], 1e-12);
+  for (int k = 0; k < nb.count; ++k)
+    EXPECT_NEAR(nb.items[static_cast<unsigned>(k)].key_m, keys[static_cast<std::size_t>(k)], 1e-12);
 }
 
 TEST(CfkPlanner, APairNoJointCanMoveIsCountedNotDropped) {

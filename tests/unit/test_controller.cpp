@@ -23,9 +23,9 @@ using test::one_baxter;
 using test::target_of;
 
 struct CrossingResult {
-  int overlaps = 0;          ///< cycles with an arm sphere overlapping the obstacle
-  double max_tracking = 0;   ///< largest tracking error (m or rad) after settling
-  double min_gap = 1e9;      ///< smallest obstacle - arm sphere gap (m)
+  int overlaps = 0;         ///< cycles with an arm sphere overlapping the obstacle
+  double max_tracking = 0;  ///< largest tracking error (m or rad) after settling
+  double min_gap = 1e9;     ///< smallest obstacle - arm sphere gap (m)
   int velocity_violations = 0;
   int acceleration_violations = 0;
 };
@@ -66,7 +66,8 @@ CrossingResult crossing(const control::Setup& setup, double obstacle_speed_mps, 
       }
       if (a == 1) {
         for (int j = 0; j < kNumJoints; ++j) {
-          if (std::abs(qd(j) - qd_prev(j)) > setup.parameters.acceleration_limit_radps2 * kDt + 1e-9) ++run.acceleration_violations;
+          if (std::abs(qd(j) - qd_prev(j)) > setup.parameters.acceleration_limit_radps2 * kDt + 1e-9)
+            ++run.acceleration_violations;
         }
         qd_prev = qd;
       }
@@ -316,7 +317,8 @@ TEST(Controller, IdenticalInputsGiveIdenticalSetpoints) {
     b->step(in, ob);
     for (int arm = 0; arm < 2; ++arm) {
       ASSERT_EQ(std::memcmp(oa.arms[static_cast<unsigned>(arm)].q_cmd_rad.data(),
-                            ob.arms[static_cast<unsigned>(arm)].q_cmd_rad.data(), sizeof(double) * kNumJoints), 0);
+                            ob.arms[static_cast<unsigned>(arm)].q_cmd_rad.data(), sizeof(double) * kNumJoints),
+                0);
     }
     in.arms[1].q_rad = oa.arms[1].q_cmd_rad;
     in.arms[1].qd_radps = oa.arms[1].qd_cmd_radps;

@@ -7,8 +7,8 @@
 #include <limits>
 #include <random>
 
-#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
 
 #include "ik/box_qp.hpp"
 #include "ik/ik.hpp"
@@ -229,7 +229,8 @@ TEST(PoseError, RotationLogInvertsExponentialIncludingNearPi) {
     const Eigen::Matrix3d R = Eigen::AngleAxisd(a, axis).toRotationMatrix();
     const Eigen::Vector3d w = rotation_log(R);
     EXPECT_NEAR(w.norm(), a, 1e-9) << "angle " << a;
-    const Eigen::Matrix3d back = Eigen::AngleAxisd(w.norm(), w.norm() > 0 ? Eigen::Vector3d(w.normalized()) : axis).toRotationMatrix();
+    const Eigen::Matrix3d back =
+        Eigen::AngleAxisd(w.norm(), w.norm() > 0 ? Eigen::Vector3d(w.normalized()) : axis).toRotationMatrix();
     EXPECT_LT((back - R).cwiseAbs().maxCoeff(), 1e-9) << "angle " << a;
   }
   EXPECT_EQ(rotation_log(Eigen::Matrix3d::Identity()).norm(), 0.0);

@@ -54,9 +54,7 @@ Pair random_pair(std::mt19937_64& rng, bool allow_overlap) {
   return c;
 }
 
-VelocityObstacle vo_of(const Pair& c) {
-  return velocity_obstacle(c.o_m, c.r_m, c.o_A, c.r_A, c.v_rel, c.tau, kDt);
-}
+VelocityObstacle vo_of(const Pair& c) { return velocity_obstacle(c.o_m, c.r_m, c.o_A, c.r_A, c.v_rel, c.tau, kDt); }
 
 TEST(Rvo, PsiNegativeExactlyWhenSamplingFindsAPenetration) {
   std::mt19937_64 rng(31);
@@ -169,8 +167,8 @@ TEST(Rvo, OverlappingSpheresAreAlwaysInside) {
     const Eigen::Vector3d escaped = c.v_rel + vo.omega;
     EXPECT_GE(((c.o_A - c.o_m) - kDt * escaped).norm(), c.r_m + c.r_A - 1e-9);
   }
-  const VelocityObstacle same = velocity_obstacle(Eigen::Vector3d::Zero(), 0.1, Eigen::Vector3d::Zero(), 0.1,
-                                                  Eigen::Vector3d::Zero(), 1.0, kDt);
+  const VelocityObstacle same =
+      velocity_obstacle(Eigen::Vector3d::Zero(), 0.1, Eigen::Vector3d::Zero(), 0.1, Eigen::Vector3d::Zero(), 1.0, kDt);
   EXPECT_TRUE(same.normal.allFinite() && same.omega.allFinite());
   EXPECT_LT(same.psi, 0.0);
 }

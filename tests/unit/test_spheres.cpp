@@ -16,7 +16,6 @@ namespace {
 
 const SphereSetTable* const kSets[] = {&generated::kBaxterSpheresPaper, &generated::kBaxterSpheresTight};
 
-
 /// Points on the surface of a primitive (in the frame its pose is given in).
 std::vector<Eigen::Vector3d> surface_points(const PrimitiveTable& p, std::mt19937_64& rng, int n) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -28,8 +27,12 @@ std::vector<Eigen::Vector3d> surface_points(const PrimitiveTable& p, std::mt1993
     if (p.kind == PrimitiveKind::kCylinder) {
       const double r = p.size_m[0], half = 0.5 * p.size_m[1];
       switch (i % 4) {
-        case 0: local = Eigen::Vector3d(r * std::cos(phi), r * std::sin(phi), half * (2 * u(rng) - 1)); break;   // side
-        case 1: local = Eigen::Vector3d(r * std::cos(phi), r * std::sin(phi), (i % 8 < 4) ? half : -half); break;  // rims
+        case 0:
+          local = Eigen::Vector3d(r * std::cos(phi), r * std::sin(phi), half * (2 * u(rng) - 1));
+          break;  // side
+        case 1:
+          local = Eigen::Vector3d(r * std::cos(phi), r * std::sin(phi), (i % 8 < 4) ? half : -half);
+          break;  // rims
         default: {
           const double rho = r * std::sqrt(u(rng));
           local = Eigen::Vector3d(rho * std::cos(phi), rho * std::sin(phi), i % 2 ? half : -half);  // caps
@@ -50,7 +53,8 @@ std::vector<Eigen::Vector3d> surface_points(const PrimitiveTable& p, std::mt1993
 
 bool covered(const Eigen::Vector3d& x, const SphereTable* spheres, int n, int body) {
   for (int i = 0; i < n; ++i) {
-    if (spheres[i].body == body && (x - vector_from_table(spheres[i].center_m)).norm() <= spheres[i].radius_m + 1e-12) return true;
+    if (spheres[i].body == body && (x - vector_from_table(spheres[i].center_m)).norm() <= spheres[i].radius_m + 1e-12)
+      return true;
   }
   return false;
 }
@@ -95,10 +99,14 @@ TEST(Spheres, PaperSetHasOneSpherePerLinkAndTightSetIsSmaller) {
   for (int a = 0; a < kArmsPerRobot; ++a) {
     EXPECT_EQ(generated::kBaxterSpheresPaper.num_arm_spheres[static_cast<unsigned>(a)], kNumJoints);
     for (int i = 0; i < generated::kBaxterSpheresPaper.num_arm_spheres[static_cast<unsigned>(a)]; ++i) {
-      paper_max = std::max(paper_max, generated::kBaxterSpheresPaper.arm_spheres[static_cast<unsigned>(a)][static_cast<unsigned>(i)].radius_m);
+      paper_max = std::max(
+          paper_max,
+          generated::kBaxterSpheresPaper.arm_spheres[static_cast<unsigned>(a)][static_cast<unsigned>(i)].radius_m);
     }
     for (int i = 0; i < generated::kBaxterSpheresTight.num_arm_spheres[static_cast<unsigned>(a)]; ++i) {
-      tight_max = std::max(tight_max, generated::kBaxterSpheresTight.arm_spheres[static_cast<unsigned>(a)][static_cast<unsigned>(i)].radius_m);
+      tight_max = std::max(
+          tight_max,
+          generated::kBaxterSpheresTight.arm_spheres[static_cast<unsigned>(a)][static_cast<unsigned>(i)].radius_m);
     }
   }
   EXPECT_LT(tight_max, 0.5 * paper_max);
@@ -117,7 +125,9 @@ TEST(Spheres, ReportVolumeAddedOverTheCylinders) {
   auto in_set = [&](const SphereSetTable& set, const Eigen::Vector3d& x) {
     for (int i = 0; i < set.num_arm_spheres[0]; ++i) {
       const SphereTable& s = set.arm_spheres[0][static_cast<unsigned>(i)];
-      if ((x - transform_point(data.body[static_cast<unsigned>(s.body)], vector_from_table(s.center_m))).norm() <= s.radius_m) return true;
+      if ((x - transform_point(data.body[static_cast<unsigned>(s.body)], vector_from_table(s.center_m))).norm() <=
+          s.radius_m)
+        return true;
     }
     return false;
   };

@@ -72,10 +72,10 @@ TEST(Trig, Atan2WithinOneUlpOfLibm) {
 
 TEST(Trig, Atan2SpecialValues) {
   const double inf = std::numeric_limits<double>::infinity();
-  const double cases[][2] = {{0.0, 0.0},   {-0.0, 0.0}, {0.0, -0.0}, {-0.0, -0.0}, {1.0, 0.0},
-                             {-1.0, 0.0},  {0.0, -1.0}, {-0.0, -1.0}, {inf, inf},  {-inf, inf},
-                             {inf, -inf},  {-inf, -inf}, {1.0, inf},  {1.0, -inf}, {-1.0, -inf},
-                             {inf, 1.0},   {1e308, 1e-308}, {1e-308, 1e308}, {-1e-308, -1e308}};
+  const double cases[][2] = {{0.0, 0.0},  {-0.0, 0.0},     {0.0, -0.0},     {-0.0, -0.0},     {1.0, 0.0},
+                             {-1.0, 0.0}, {0.0, -1.0},     {-0.0, -1.0},    {inf, inf},       {-inf, inf},
+                             {inf, -inf}, {-inf, -inf},    {1.0, inf},      {1.0, -inf},      {-1.0, -inf},
+                             {inf, 1.0},  {1e308, 1e-308}, {1e-308, 1e308}, {-1e-308, -1e308}};
   for (const auto& c : cases) {
     const double ours = cfk::atan2(c[0], c[1]);
     const double ref = std::atan2(c[0], c[1]);

@@ -21,7 +21,8 @@ namespace cfk::sim {
 inline nlohmann::json status_counts(const std::array<std::uint32_t, proto::kNumDecodeStatus>& c) {
   nlohmann::json j = nlohmann::json::object();
   for (int i = 1; i < proto::kNumDecodeStatus; ++i) {
-    if (c[static_cast<std::size_t>(i)] != 0) j[proto::to_string(static_cast<proto::DecodeStatus>(i))] = c[static_cast<std::size_t>(i)];
+    if (c[static_cast<std::size_t>(i)] != 0)
+      j[proto::to_string(static_cast<proto::DecodeStatus>(i))] = c[static_cast<std::size_t>(i)];
   }
   return j;
 }
@@ -33,8 +34,11 @@ inline nlohmann::json sample_stats(std::vector<double> v) {
   double mean = 0.0;
   for (double x : v) mean += x;
   mean /= static_cast<double>(v.size());
-  return nlohmann::json{{"n", v.size()}, {"min", v.front()}, {"mean", mean},
-                        {"p99", v[static_cast<std::size_t>(0.99 * static_cast<double>(v.size() - 1))]}, {"max", v.back()}};
+  return nlohmann::json{{"n", v.size()},
+                        {"min", v.front()},
+                        {"mean", mean},
+                        {"p99", v[static_cast<std::size_t>(0.99 * static_cast<double>(v.size() - 1))]},
+                        {"max", v.back()}};
 }
 
 /// Writes the summary to `path`, or to stdout when `path` is empty.

@@ -73,7 +73,8 @@ MotionSummary MotionMeter::combine(const std::vector<MotionSummary>& arms) {
   }
   if (!m.goal_reached) m.time_to_goal_s = 0.0;
   m.reversals_per_joint_s = m.duration_s > 0.0 ? static_cast<double>(m.reversals) / (m.joints * m.duration_s) : 0.0;
-  m.acceleration_rms_radps2 = m.acceleration_samples > 0 ? std::sqrt(acc_sq / static_cast<double>(m.acceleration_samples)) : 0.0;
+  m.acceleration_rms_radps2 =
+      m.acceleration_samples > 0 ? std::sqrt(acc_sq / static_cast<double>(m.acceleration_samples)) : 0.0;
   m.jerk_rms_radps3 = m.jerk_samples > 0 ? std::sqrt(jerk_sq / static_cast<double>(m.jerk_samples)) : 0.0;
   return m;
 }

@@ -19,9 +19,9 @@ namespace cfk::sim {
 inline constexpr double kReversalSpeed_radps = 1e-3;
 
 struct MotionSummary {
-  int joints = 0;              ///< joints measured (7 per arm)
-  double duration_s = 0.0;     ///< the run's time (samples x period)
-  long reversals = 0;          ///< joint-velocity sign reversals, all joints together
+  int joints = 0;           ///< joints measured (7 per arm)
+  double duration_s = 0.0;  ///< the run's time (samples x period)
+  long reversals = 0;       ///< joint-velocity sign reversals, all joints together
   double reversals_per_joint_s = 0.0;
   double acceleration_rms_radps2 = 0.0;  ///< over every joint and period (backward differences)
   double acceleration_max_radps2 = 0.0;
@@ -29,9 +29,10 @@ struct MotionSummary {
   double jerk_max_radps3 = 0.0;
   long acceleration_samples = 0;  ///< joint-periods behind the RMS figures (for combine())
   long jerk_samples = 0;
-  double travel_rad = 0.0;     ///< sum over joints of the path length |dq|
-  bool goal_reached = false;   ///< every arm at its goal at the end
-  double time_to_goal_s = 0.0; ///< when the last arm arrived for good (the final streak at the goal began); valid if goal_reached
+  double travel_rad = 0.0;    ///< sum over joints of the path length |dq|
+  bool goal_reached = false;  ///< every arm at its goal at the end
+  double time_to_goal_s =
+      0.0;  ///< when the last arm arrived for good (the final streak at the goal began); valid if goal_reached
 
   [[nodiscard]] nlohmann::json json() const;
 };
