@@ -224,6 +224,12 @@ endif()
 
 # --- The benchmark scripts: a run that failed is no figure -----------------------------------------
 if(NOT CMAKE_CROSSCOMPILING)
+  # The format check tools/test runs first finds a badly formatted file (written into the build tree,
+  # under the repository's .clang-format).
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/format_canary.cpp "int  main( ){return 0;}\n")
+  cfk_add_test(unit format_check_catches_a_finding
+    COMMAND ${PROJECT_SOURCE_DIR}/tools/check-format ${CMAKE_CURRENT_BINARY_DIR}/format_canary.cpp)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "format_canary.cpp:.*clang-format-violations")
   # The parity check skips without a host build, and fails instead when tools/test requires one.
   cfk_add_test(target parity_check_skips_without_a_host_build
     COMMAND ${CMAKE_COMMAND} -DHOST_PROGRAM=/nonexistent/cfk-ik-digest -DTARGET_COMMAND=true
