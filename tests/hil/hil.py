@@ -144,6 +144,7 @@ def case_realtime_late_start(args):
     c = sim_s["contacts"]
     expect(c["contact_steps"] == 0, f"ODE reports no contact (contact steps {c['contact_steps']}, arm-obstacle {c['arm_obstacle']})")
     expect(sim_s["goal_reached"], "the goal was reached")
+    check_exact_clearance(sim_s)
     print(f"        realtime: {ctl_s['overruns']} overruns, {ctl_s['skipped_periods']} skipped periods, "
           f"period error p99 {ctl_s['period_error_us']['p99']:.0f} us")
 
@@ -427,6 +428,7 @@ def case_cell(args):
     expect(c["contact_steps"] == 0, f"ODE reports no contact (contact steps {c['contact_steps']}, "
            f"arm-arm {c['arm_arm']}, arm-obstacle {c['arm_obstacle']}, arm-body {c['arm_body']})")
     expect(sim_s["goal_reached"], "every arm of the three robots reached its goal (1 cm, 0.05 rad)")
+    check_exact_clearance(sim_s)
     for a in sim_s["arms"]:
         expect(a["step_ratio_max"] <= STEP_RATIO_BOUND and a["faults"] == 0 and a["timeouts"] == 0,
                f"node {a['node']}: no per-period jump ({a['step_ratio_max']:.4f}), no fault, no timeout; "
