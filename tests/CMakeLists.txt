@@ -354,4 +354,7 @@ if(NOT CMAKE_CROSSCOMPILING)
                 -P ${CMAKE_CURRENT_SOURCE_DIR}/support/check_cli.cmake)
     endif()
   endforeach()
+  # A value that is not a number is a usage error naming the option (cli::Options), not 0.
+  cfk_add_test(unit cli_bad_number COMMAND cfk-sim ${scenario} --rate abc)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "option '--rate': 'abc' is not a number")
 endif()

@@ -81,36 +81,14 @@ int main(int argc, char** argv) {
   std::string scenario_path = argv[1], iface = "vcan0", mode = "lockstep", planner, summary_path, csv_path,
               geometry_path;
   double rate = 0.0, duration = -1.0, start_timeout = 10.0;
-  long die_at_cycle = -1;
-  int robot = -1;
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
-    if (a == "--iface")
-      iface = value();
-    else if (a == "--mode")
-      mode = value();
-    else if (a == "--rate")
-      rate = std::atof(value().c_str());
-    else if (a == "--duration")
-      duration = std::atof(value().c_str());
-    else if (a == "--planner")
-      planner = value();
-    else if (a == "--summary")
-      summary_path = value();
-    else if (a == "--csv")
-      csv_path = value();
-    else if (a == "--geometry")
-      geometry_path = value();
-    else if (a == "--start-timeout")
-      start_timeout = std::atof(value().c_str());
-    else if (a == "--die-at-cycle")
-      die_at_cycle = std::atol(value().c_str());
-    else if (a == "--robot")
-      robot = std::atoi(value().c_str());
-    else
-      return cli::unknown_option(kProgram, kUsage, a);
-  }
+  long die_at_cycle = -1, robot_option = -1;
+  cli::Options options(argc, argv, 2, kProgram, kUsage);
+  options.text("--iface", iface).text("--mode", mode).number("--rate", rate).number("--duration", duration);
+  options.text("--planner", planner).text("--summary", summary_path).text("--csv", csv_path);
+  options.text("--geometry", geometry_path).number("--start-timeout", start_timeout);
+  options.integer("--die-at-cycle", die_at_cycle).integer("--robot", robot_option);
+  if (const int rc = options.parse(); rc >= 0) return rc;
+  const int robot = static_cast<int>(robot_option);
   if (mode != "lockstep" && mode != "realtime")
     return cli::usage_error(kProgram, kUsage, "--mode must be lockstep or realtime");
 

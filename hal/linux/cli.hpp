@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 
@@ -50,5 +51,83 @@ inline int standard_options(int argc, char** argv, const char* program, const ch
   }
   return -1;
 }
+
+/// The options after a program's positional arguments, each bound to the variable it sets:
+///   cli::Options o(argc, argv, 2, kProgram, kUsage);
+///   o.text("--iface", iface).number("--rate", rate).integer("--robot", robot).flag("--quiet", quiet);
+///   if (const int rc = o.parse(); rc >= 0) return rc;
+/// An unknown option, a missing value or a value that is not a (finite) number is a usage error.
+class Options {
+ public:
+  Options(int argc, char** argv, int first, const char* program, const char* usage)
+      : argc_(argc), argv_(argv), first_(first), program_(program), usage_(usage) {}
+
+  Options& text(const char* name, std::string& out) { return add(name, Kind::kText, &out); }
+  Options& number(const char* name, double& out) { return add(name, Kind::kNumber, &out); }
+  Options& integer(const char* name, long& out) { return add(name, Kind::kInteger, &out); }
+  Options& flag(const char* name, bool& out) { return add(name, Kind::kFlag, &out); }
+
+  /// -1 when every option was understood (the variables are set), otherwise the exit code.
+  int parse() const {
+    for (int i = first_; i < argc_; ++i) {
+      const Option* o = find(argv_[i]);
+      if (o == nullptr) return unknown_option(program_, usage_, argv_[i]);
+      if (o->kind == Kind::kFlag) {
+        *static_cast<bool*>(o->out) = true;
+        continue;
+      }
+      if (i + 1 >= argc_) return usage_error(program_, usage_, std::string("option '") + o->name + "' needs a value");
+      const char* value = argv_[++i];
+      if (o->kind == Kind::kText) {
+        *static_cast<std::string*>(o->out) = value;
+        continue;
+      }
+      char* end = nullptr;
+      if (o->kind == Kind::kNumber) {
+        const double v = std::strtod(value, &end);
+        if (end == value || *end != '\0' || !(v == v) || v > 1e300 || v < -1e300) return not_a_number(*o, value);
+        *static_cast<double*>(o->out) = v;
+      } else {
+        const long v = std::strtol(value, &end, 10);
+        if (end == value || *end != '\0') return not_a_number(*o, value);
+        *static_cast<long*>(o->out) = v;
+      }
+    }
+    return -1;
+  }
+
+ private:
+  enum class Kind { kText, kNumber, kInteger, kFlag };
+  struct Option {
+    const char* name;
+    Kind kind;
+    void* out;
+  };
+  static constexpr int kMaxOptions = 24;
+
+  Options& add(const char* name, Kind kind, void* out) {
+    if (count_ < kMaxOptions) options_[count_++] = Option{name, kind, out};
+    return *this;
+  }
+  const Option* find(const char* name) const {
+    for (int k = 0; k < count_; ++k) {
+      if (std::strcmp(options_[k].name, name) == 0) return &options_[k];
+    }
+    return nullptr;
+  }
+  int not_a_number(const Option& o, const char* value) const {
+    return usage_error(program_, usage_,
+                       std::string("option '") + o.name + "': '" + value + "' is not " +
+                           (o.kind == Kind::kNumber ? "a number" : "an integer"));
+  }
+
+  int argc_;
+  char** argv_;
+  int first_;
+  const char* program_;
+  const char* usage_;
+  Option options_[kMaxOptions]{};
+  int count_ = 0;
+};
 
 }  // namespace cfk::cli

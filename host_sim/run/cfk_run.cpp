@@ -38,24 +38,10 @@ int main(int argc, char** argv) {
   if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
   std::string scenario_path = argv[1], planner, settings, csv_path, summary_path, geometry_path;
   bool quiet = false;
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--planner" && i + 1 < argc) {
-      planner = argv[++i];
-    } else if (a == "--planner-settings" && i + 1 < argc) {
-      settings = argv[++i];
-    } else if (a == "--csv" && i + 1 < argc) {
-      csv_path = argv[++i];
-    } else if (a == "--geometry" && i + 1 < argc) {
-      geometry_path = argv[++i];
-    } else if (a == "--summary" && i + 1 < argc) {
-      summary_path = argv[++i];
-    } else if (a == "--quiet") {
-      quiet = true;
-    } else {
-      return cli::unknown_option(kProgram, kUsage, a);
-    }
-  }
+  cli::Options options(argc, argv, 2, kProgram, kUsage);
+  options.text("--planner", planner).text("--planner-settings", settings).text("--csv", csv_path);
+  options.text("--geometry", geometry_path).text("--summary", summary_path).flag("--quiet", quiet);
+  if (const int rc = options.parse(); rc >= 0) return rc;
 
   sim::Scenario sc;
   try {

@@ -220,36 +220,20 @@ constexpr const char* kUsage =
 
 int main(int argc, char** argv) {
   if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage); rc >= 0) return rc;
-  int episodes = 1000;
-  std::uint64_t seed = 2026;
+  long episodes_option = 1000, seed_option = 2026, replay_option = -1;
   std::string planners = "cfk,paper,none", json_path, settings;
   bool quiet = false;
-  int replay = -1;
   std::string csv_path, geometry_path;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--episodes" && i + 1 < argc) {
-      episodes = std::atoi(argv[++i]);
-    } else if (a == "--seed" && i + 1 < argc) {
-      seed = std::strtoull(argv[++i], nullptr, 10);
-    } else if (a == "--planners" && i + 1 < argc) {
-      planners = argv[++i];
-    } else if (a == "--planner-settings" && i + 1 < argc) {
-      settings = argv[++i];
-    } else if (a == "--json" && i + 1 < argc) {
-      json_path = argv[++i];
-    } else if (a == "--quiet") {
-      quiet = true;
-    } else if (a == "--replay" && i + 1 < argc) {
-      replay = std::atoi(argv[++i]);
-    } else if (a == "--csv" && i + 1 < argc) {
-      csv_path = argv[++i];
-    } else if (a == "--geometry" && i + 1 < argc) {
-      geometry_path = argv[++i];
-    } else {
-      return cli::unknown_option(kProgram, kUsage, a);
-    }
-  }
+  cli::Options options(argc, argv, 1, kProgram, kUsage);
+  options.integer("--episodes", episodes_option).integer("--seed", seed_option).text("--planners", planners);
+  options.text("--planner-settings", settings).text("--json", json_path).flag("--quiet", quiet);
+  options.integer("--replay", replay_option).text("--csv", csv_path).text("--geometry", geometry_path);
+  if (const int rc = options.parse(); rc >= 0) return rc;
+  if (episodes_option < 1 || seed_option < 0)
+    return cli::usage_error(kProgram, kUsage, "--episodes must be >= 1, --seed >= 0");
+  const int episodes = static_cast<int>(episodes_option);
+  const auto seed = static_cast<std::uint64_t>(seed_option);
+  const int replay = static_cast<int>(replay_option);
   std::vector<Tally> tallies;
   std::stringstream list(planners);
   for (std::string p; std::getline(list, p, ',');) tallies.push_back(Tally{p});

@@ -93,32 +93,11 @@ int main(int argc, char** argv) {
   if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
   std::string scenario_path = argv[1], iface = "vcan0", mode = "lockstep", summary_path, csv_path;
   double duration = -1.0, timeout = 0.2, grace = 2.0, physics_dt = 0.001, start_timeout = 60.0, rate = 0.0;
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
-    if (a == "--iface")
-      iface = value();
-    else if (a == "--mode")
-      mode = value();
-    else if (a == "--duration")
-      duration = std::atof(value().c_str());
-    else if (a == "--timeout")
-      timeout = std::atof(value().c_str());
-    else if (a == "--sync-grace")
-      grace = std::atof(value().c_str());
-    else if (a == "--physics-dt")
-      physics_dt = std::atof(value().c_str());
-    else if (a == "--start-timeout")
-      start_timeout = std::atof(value().c_str());
-    else if (a == "--rate")
-      rate = std::atof(value().c_str());
-    else if (a == "--summary")
-      summary_path = value();
-    else if (a == "--csv")
-      csv_path = value();
-    else
-      return cli::unknown_option(kProgram, kUsage, a);
-  }
+  cli::Options options(argc, argv, 2, kProgram, kUsage);
+  options.text("--iface", iface).text("--mode", mode).number("--duration", duration).number("--timeout", timeout);
+  options.number("--sync-grace", grace).number("--physics-dt", physics_dt).number("--start-timeout", start_timeout);
+  options.number("--rate", rate).text("--summary", summary_path).text("--csv", csv_path);
+  if (const int rc = options.parse(); rc >= 0) return rc;
   if ((mode != "lockstep" && mode != "realtime") || !(timeout > 0.0) || !(grace > 0.0) || !(physics_dt > 0.0)) {
     return cli::usage_error(kProgram, kUsage,
                             "--mode must be lockstep or realtime, --timeout, --sync-grace and --physics-dt positive");
