@@ -56,7 +56,7 @@ struct CfkParameters {
   double task_angular_acceleration_radps2 = 4.0;  ///< a of its orientation's approach
   /// Deadlock: when the tool has not come closer to its target for stall_time while collision rows
   /// bind, the arm turns in its null space (the tool stays) away from what binds it, at
-  /// escape_rate for escape_time, and tries again from the new posture.
+  /// escape_rate for escape_time, and tries again from the posture it reached.
   double stall_time_s = 0.5;
   /// Pairs nearer than clearance_distance turn the arm in its null space away from each other at up
   /// to clearance_rate (the nearer, the faster): the tool stays, the elbow makes room.

@@ -10,7 +10,7 @@ namespace {
 constexpr double kInfinity = 1e300;
 /// A bound at or beyond this magnitude is no bound.
 constexpr double kNoBound = 1e299;
-/// The new normal counts as lying in the span of the working set's (no primal step) when the
+/// The entering constraint's normal counts as lying in the span of the working set's (no primal step) when the
 /// part of J^T n outside the working set is below this fraction of the whole.
 constexpr double kDependent = 1e-10;
 /// A violated constraint whose normal depends on the working set's, with no working constraint to
@@ -56,7 +56,7 @@ void rotate_columns(Matrix& J, int k, double c, double s) noexcept {
 }
 
 /// Adds the constraint with d = J^T normal to the working set: rotations zero d below the
-/// working set's size, and d's head becomes R's new column.
+/// working set's size, and d's head becomes R's next column.
 void add(WorkingSet& w, Vector d, int constraint_index, double u) noexcept {
   for (int j = kVariables - 1; j > w.size; --j) {
     double c, s, h;
@@ -209,7 +209,7 @@ Solution solve(const Problem& p) noexcept {
     while (!added && !set_aside[up] && iterations < kMaxIterations) {
       const double s_p = n_p.dot(x) - cons[up].offset;
       const Vector d = w.J.transpose().lazyProduct(n_p);
-      // z = J2 J2^T n_p: the primal direction that moves along the new normal while keeping the
+      // z = J2 J2^T n_p: the primal direction that moves along the entering normal while keeping the
       // working constraints; z . n_p = |J2^T n_p|^2.
       Vector z = Vector::Zero();
       double zn = 0.0;
@@ -237,7 +237,7 @@ Solution solve(const Problem& p) noexcept {
           }
         }
       }
-      // Full step: the one that satisfies the new constraint (s_p < 0 but for rounding).
+      // Full step: the one that satisfies the entering constraint (s_p < 0 but for rounding).
       const bool primal = zn > kDependent * kDependent * d.squaredNorm();
       const double t2 = primal ? (s_p < 0.0 ? -s_p / zn : 0.0) : kInfinity;
       const double t = t1 < t2 ? t1 : t2;
@@ -258,7 +258,7 @@ Solution solve(const Problem& p) noexcept {
         working[up] = true;
         added = true;
       } else {
-        // The working constraint l leaves (its multiplier is zero); then try again.
+        // The working constraint l leaves (its multiplier is zero); then the step is taken again.
         working[static_cast<unsigned>(w.index[static_cast<unsigned>(l)])] = false;
         drop(w, l);
       }
