@@ -36,6 +36,16 @@ def time_to_goal(motion):
     return "never (goal not reached)" if t is None else f"{t:.2f} s"
 
 
+def check_measured_motion(m, what):
+    """The motion bounds on the simulator's measured joints (issue 12), and the figures beside them."""
+    expect(m["reversals_per_joint_s"] <= REVERSALS_BOUND,
+           f"{what}: {m['reversals_per_joint_s']:.2f} velocity reversals per joint per second <= {REVERSALS_BOUND}")
+    expect(m["acceleration_max_radps2"] <= ACCELERATION_BOUND,
+           f"{what}: peak acceleration {m['acceleration_max_radps2']:.2f} rad/s^2 <= {ACCELERATION_BOUND:.1f}")
+    print(f"        motion (measured): RMS jerk {m['jerk_rms_radps3']:.1f} rad/s^3, travel {m['travel_rad']:.2f} rad, "
+          f"time to goal {time_to_goal(m)}")
+
+
 def expect(ok, what):
     print(("  ok    " if ok else "  FAIL  ") + what)
     if not ok:
@@ -86,13 +96,7 @@ def check_motion(sim_s, ctl_s, expect_rejections=False):
         expect(all(a["rejected_total"] == 0 for a in sim_s["arms"]), "drives rejected no frame")
     applied = sum(a["commands_applied"] for a in sim_s["arms"])
     expect(applied == ctl_s["commands_sent"], f"every command sent was applied ({applied} of {ctl_s['commands_sent']})")
-    m = sim_s["motion"]
-    expect(m["reversals_per_joint_s"] <= REVERSALS_BOUND,
-           f"measured joints: {m['reversals_per_joint_s']:.2f} velocity reversals per joint per second <= {REVERSALS_BOUND}")
-    expect(m["acceleration_max_radps2"] <= ACCELERATION_BOUND,
-           f"measured joints: peak acceleration {m['acceleration_max_radps2']:.2f} rad/s^2 <= {ACCELERATION_BOUND:.1f}")
-    print(f"        motion (measured): RMS jerk {m['jerk_rms_radps3']:.1f} rad/s^3, travel {m['travel_rad']:.2f} rad, "
-          f"time to goal {time_to_goal(m)}")
+    check_measured_motion(sim_s["motion"], "measured joints")
     cu = ctl_s["cycle_us"]
     print(f"        controller cycle: mean {cu['mean']:.0f} us, p99 {cu['p99']:.0f} us, max {cu['max']:.0f} us over {cu['n']} cycles")
 
@@ -437,13 +441,7 @@ def case_cell(args):
     applied = sum(a["commands_applied"] for a in sim_s["arms"])
     sent = sum(x["commands_sent"] for x in ctl_s)
     expect(applied == sent, f"every command sent was applied ({applied} of {sent})")
-    m = sim_s["motion"]
-    expect(m["reversals_per_joint_s"] <= REVERSALS_BOUND,
-           f"measured joints, six arms: {m['reversals_per_joint_s']:.2f} velocity reversals per joint per second <= {REVERSALS_BOUND}")
-    expect(m["acceleration_max_radps2"] <= ACCELERATION_BOUND,
-           f"measured joints, six arms: peak acceleration {m['acceleration_max_radps2']:.2f} rad/s^2 <= {ACCELERATION_BOUND:.1f}")
-    print(f"        motion (measured): RMS jerk {m['jerk_rms_radps3']:.1f} rad/s^3, travel {m['travel_rad']:.2f} rad, "
-          f"time to goal {time_to_goal(m)}")
+    check_measured_motion(sim_s["motion"], "measured joints, six arms")
     period_us = 1e6 / ctl_s[0]["rate_hz"]
     for k, x in enumerate(ctl_s):
         cycles = x["cycles"]

@@ -89,17 +89,23 @@ CrossingResult crossing(const control::Setup& setup, double obstacle_speed_mps, 
   return run;
 }
 
+/// Both arms of one Baxter at the neutral pose, each holding its neutral tool pose as target.
+Inputs both_arms_at_neutral(const Controller& c) {
+  Inputs in;
+  for (int a = 0; a < 2; ++a) {
+    in.arms[static_cast<unsigned>(a)].q_rad = neutral();
+    in.arms[static_cast<unsigned>(a)].has_target = true;
+    in.arms[static_cast<unsigned>(a)].target = target_of(c.arm_model(a), neutral());
+  }
+  return in;
+}
+
 TEST(Controller, AReconfiguredControllerForgetsItsLastCommand) {
   // Issue 13, defect 1: after configure, a NaN joint reading must not repeat a command of the
   // old setup (it may belong to another robot or mounting): the arm's joint midpoint, at rest.
   auto c = std::make_unique<Controller>();
   ASSERT_EQ(c->configure(one_baxter(Planner::kCfk)), SetupStatus::kOk);
-  Inputs in;
-  for (int a = 0; a < 2; ++a) {
-    in.arms[static_cast<unsigned>(a)].q_rad = neutral();
-    in.arms[static_cast<unsigned>(a)].has_target = true;
-    in.arms[static_cast<unsigned>(a)].target = target_of(c->arm_model(a), neutral());
-  }
+  Inputs in = both_arms_at_neutral(*c);
   Outputs out;
   c->step(in, out);
   ASSERT_TRUE(out.arms[1].q_cmd_rad.isApprox(neutral(), 1e-3));
@@ -126,12 +132,7 @@ TEST(Controller, NoPairExaminedIsNotReportedAsOnTheBoundary) {
     const control::Setup setup = one_baxter(planner, SphereModel::kTight);
     auto c = std::make_unique<Controller>();
     ASSERT_EQ(c->configure(setup), SetupStatus::kOk);
-    Inputs in;
-    for (int a = 0; a < 2; ++a) {
-      in.arms[static_cast<unsigned>(a)].q_rad = neutral();
-      in.arms[static_cast<unsigned>(a)].has_target = true;
-      in.arms[static_cast<unsigned>(a)].target = target_of(c->arm_model(a), neutral());
-    }
+    Inputs in = both_arms_at_neutral(*c);
     Outputs out;
     c->step(in, out);
     int without_pairs = 0;
