@@ -19,9 +19,9 @@ add_library(cfk_firmware STATIC
   control/cfk_planner.cpp
   control/controller.cpp
   proto/frames.cpp
-  proto/drive.cpp
-  proto/link.cpp
-  proto/peer.cpp
+  drive/drive_node.cpp
+  node/arm_link.cpp
+  node/peer_link.cpp
   node/controller_node.cpp
 )
 target_include_directories(cfk_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -5,7 +5,7 @@ namespace {
 
 /// The peer's last complete broadcast is of `cycle` or later: a peer may already be one cycle
 /// ahead when this controller reads its queue late (modulo 256, within half the range).
-bool broadcast_at_or_after(const proto::PeerLink& p, std::uint64_t cycle) {
+bool broadcast_at_or_after(const node::PeerLink& p, std::uint64_t cycle) {
   return p.has_set() && static_cast<std::uint8_t>(p.set_sequence() - proto::sequence_of(cycle)) < 128U;
 }
 
@@ -29,7 +29,7 @@ control::SetupStatus ControllerNode::configure(const control::Setup& setup, cons
       if (r == config.robot) continue;
       const auto i = static_cast<unsigned>(num_peers_++);
       peers_[i].configure(r, config.max_sequence_delta, config.peers);
-      peer_status_[i] = proto::PeerStatus::kNeverHeard;
+      peer_status_[i] = node::PeerStatus::kNeverHeard;
       awaited_[i] = true;
       sets_seen_[i] = 0;
     }
@@ -74,7 +74,7 @@ bool ControllerNode::on_frame(const hal::CanFrame& frame, std::uint64_t now_ns) 
 
 bool ControllerNode::drives_ready() const noexcept {
   for (int a = 0; a < controller_.num_arms(); ++a) {
-    const proto::ArmLink& l = links_[static_cast<unsigned>(a)];
+    const node::ArmLink& l = links_[static_cast<unsigned>(a)];
     if (commands_arm(a) && !(l.has_state() && l.state().drive == proto::DriveState::kReady)) return false;
   }
   return true;
@@ -106,7 +106,7 @@ void ControllerNode::cycle(std::uint64_t cycle, std::uint64_t now_ns, control::I
       continue;
     }
     control::ArmInput& in = inputs.arms[ua];
-    const proto::ArmLink& l = links_[ua];
+    const node::ArmLink& l = links_[ua];
     const proto::DriveState drive = l.state().drive;
     link_use_[ua] = !l.fresh(now_ns, config_.state_fresh_ns)                                      ? LinkUse::kStale
                     : drive == proto::DriveState::kFault || drive == proto::DriveState::kDisabled ? LinkUse::kNotEnabled
@@ -122,11 +122,11 @@ void ControllerNode::cycle(std::uint64_t cycle, std::uint64_t now_ns, control::I
     // Lockstep: the broadcasts of the previous cycle (none before the first: the arms wait a cycle).
     const std::uint8_t previous = proto::sequence_of(cycle - 1);
     peer_status_[ui] = config_.lockstep && cycle == 0
-                           ? proto::PeerStatus::kNeverHeard
+                           ? node::PeerStatus::kNeverHeard
                            : peers_[ui].add_spheres(now_ns, inputs, config_.lockstep ? &previous : nullptr);
-    counters_.stale_peer_cycles += peer_status_[ui] == proto::PeerStatus::kStale ? 1U : 0U;
-    peer_silent = peer_silent || peer_status_[ui] == proto::PeerStatus::kSilent ||
-                  peer_status_[ui] == proto::PeerStatus::kNeverHeard;
+    counters_.stale_peer_cycles += peer_status_[ui] == node::PeerStatus::kStale ? 1U : 0U;
+    peer_silent = peer_silent || peer_status_[ui] == node::PeerStatus::kSilent ||
+                  peer_status_[ui] == node::PeerStatus::kNeverHeard;
   }
   if (peer_silent) {
     // Nobody knows where that robot is: slow to a stop rather than guess.
@@ -140,7 +140,7 @@ void ControllerNode::cycle(std::uint64_t cycle, std::uint64_t now_ns, control::I
     const auto ua = static_cast<unsigned>(a);
     if (!commands_arm(a)) continue;
     const control::ArmOutput& out = outputs.arms[ua];
-    const proto::ArmLink& l = links_[ua];
+    const node::ArmLink& l = links_[ua];
     ++counters_.arm_status[static_cast<unsigned>(out.status)];
     if (link_use_[ua] == LinkUse::kStale) {
       ++counters_.stale_cycles;
@@ -163,7 +163,7 @@ void ControllerNode::cycle(std::uint64_t cycle, std::uint64_t now_ns, control::I
   if (config_.robot < 0) return;
   const int n = controller_.planned_spheres(broadcast_.data(), kMaxBroadcastSpheres);
   std::array<hal::CanFrame, proto::kMaxSphereFragments> frames;
-  const int count = proto::encode_broadcast(config_.robot, broadcast_.data(), n, cycle, frames);
+  const int count = node::encode_broadcast(config_.robot, broadcast_.data(), n, cycle, frames);
   if (count == 0) {
     ++counters_.broadcast_failures;  // the peers will see this robot fall silent and stop
     return;
@@ -201,7 +201,7 @@ bool ControllerNode::states_arrived(std::uint64_t cycle) const noexcept {
 
 bool ControllerNode::awaiting_peers(std::uint64_t cycle) const noexcept {
   for (int i = 0; i < num_peers_; ++i) {
-    const proto::PeerLink& p = peers_[static_cast<unsigned>(i)];
+    const node::PeerLink& p = peers_[static_cast<unsigned>(i)];
     if (awaited_[static_cast<unsigned>(i)] && !broadcast_at_or_after(p, cycle)) return true;
   }
   return false;
@@ -210,7 +210,7 @@ bool ControllerNode::awaiting_peers(std::uint64_t cycle) const noexcept {
 void ControllerNode::give_up_on_peers(std::uint64_t cycle) noexcept {
   for (int i = 0; i < num_peers_; ++i) {
     const auto ui = static_cast<unsigned>(i);
-    const proto::PeerLink& p = peers_[ui];
+    const node::PeerLink& p = peers_[ui];
     if (awaited_[ui] && !broadcast_at_or_after(p, cycle)) {
       awaited_[ui] = false;
       sets_seen_[ui] = p.counters().sets;

@@ -5,8 +5,8 @@
 
 #include "control/controller.hpp"
 #include "hal/can_bus.hpp"
-#include "proto/link.hpp"
-#include "proto/peer.hpp"
+#include "node/arm_link.hpp"
+#include "node/peer_link.hpp"
 
 /// The controller as a CAN node: the control cycle (control::Controller) between the bus and the
 /// task. It owns one ArmLink per arm it commands and one PeerLink per other robot of the cell, and
@@ -29,7 +29,7 @@ struct NodeConfig {
   int robot = -1;                             ///< -1: plans every robot of the setup; k: only robot k (a cell)
   std::uint64_t state_fresh_ns = 50'000'000;  ///< an arm state older than this is stale
   std::uint8_t max_sequence_delta = 3;
-  proto::PeerTiming peers{};
+  node::PeerTiming peers{};
   /// Lockstep: cycle k plans with each peer's broadcast of cycle k - 1 (when it has it), whatever
   /// else has already arrived, so a cell run is deterministic.
   bool lockstep = false;
@@ -85,24 +85,24 @@ class ControllerNode {
   [[nodiscard]] const control::Controller& controller() const noexcept { return controller_; }
   [[nodiscard]] int num_arms() const noexcept { return controller_.num_arms(); }
   [[nodiscard]] bool commands_arm(int arm) const noexcept { return controller_.plans_arm(arm); }
-  [[nodiscard]] const proto::ArmLink& link(int arm) const noexcept { return links_[static_cast<unsigned>(arm)]; }
+  [[nodiscard]] const node::ArmLink& link(int arm) const noexcept { return links_[static_cast<unsigned>(arm)]; }
   [[nodiscard]] LinkUse link_use(int arm) const noexcept { return link_use_[static_cast<unsigned>(arm)]; }
   [[nodiscard]] int num_peers() const noexcept { return num_peers_; }
-  [[nodiscard]] const proto::PeerLink& peer(int i) const noexcept { return peers_[static_cast<unsigned>(i)]; }
-  [[nodiscard]] proto::PeerStatus peer_status(int i) const noexcept { return peer_status_[static_cast<unsigned>(i)]; }
+  [[nodiscard]] const node::PeerLink& peer(int i) const noexcept { return peers_[static_cast<unsigned>(i)]; }
+  [[nodiscard]] node::PeerStatus peer_status(int i) const noexcept { return peer_status_[static_cast<unsigned>(i)]; }
   [[nodiscard]] const NodeCounters& counters() const noexcept { return counters_; }
 
  private:
   NodeConfig config_{};
   control::Controller controller_{};
-  std::array<proto::ArmLink, kMaxArms> links_{};
+  std::array<node::ArmLink, kMaxArms> links_{};
   std::array<LinkUse, kMaxArms> link_use_{};
   std::array<std::uint8_t, kMaxArms> counter_at_sync_{};  ///< each link's state counter when the SYNC went out
   bool sync_seen_ = false;
   std::uint8_t sync_counter_ = 0;
   void note_sync(std::uint8_t counter) noexcept;
-  std::array<proto::PeerLink, kMaxPeers> peers_{};
-  std::array<proto::PeerStatus, kMaxPeers> peer_status_{};
+  std::array<node::PeerLink, kMaxPeers> peers_{};
+  std::array<node::PeerStatus, kMaxPeers> peer_status_{};
   std::array<bool, kMaxPeers> awaited_{};
   std::array<std::uint32_t, kMaxPeers> sets_seen_{};
   int num_peers_ = 0;

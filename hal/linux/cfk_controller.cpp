@@ -362,7 +362,7 @@ int main(int argc, char** argv) {
   std::uint64_t rejected = 0;
   for (int a = 0; a < arms; ++a) {
     if (!cn.commands_arm(a)) continue;
-    const proto::ArmLink& l = cn.link(a);
+    const node::ArmLink& l = cn.link(a);
     rejected += l.counters().total_rejected();
     arms_json.push_back({{"node", l.node()},
                          {"states", l.counters().states},
@@ -380,13 +380,13 @@ int main(int argc, char** argv) {
   out["motion"] = sim::MotionMeter::combine(tasked_motion.empty() ? all_motion : tasked_motion).json();
   json peers_json = json::array();
   for (int i = 0; i < cn.num_peers(); ++i) {
-    const proto::PeerLink& p = cn.peer(i);
+    const node::PeerLink& p = cn.peer(i);
     rejected += p.counters().total_rejected();
     peers_json.push_back({{"robot", p.robot()},
                           {"sets", p.counters().sets},
                           {"fragments", p.counters().fragments},
                           {"incomplete_sets", p.counters().incomplete_sets},
-                          {"status_at_end", proto::to_string(cn.peer_status(i))},
+                          {"status_at_end", node::to_string(cn.peer_status(i))},
                           {"rejected", sim::status_counts(p.counters().rejected)}});
   }
   if (robot >= 0) {

@@ -54,7 +54,7 @@ struct OdeWorld::Impl {
   std::vector<std::array<dJointFeedback, kNumJoints>> feedback;
   std::vector<std::array<Eigen::Vector3d, kNumJoints>> com;  ///< centre of mass in the link frame
   std::vector<JointVector> q0;
-  std::vector<proto::Setpoint> setpoints;
+  std::vector<drive::Setpoint> setpoints;
   std::vector<dGeomID> obstacle_geoms;
   std::vector<std::unique_ptr<Owner>> owners;
   ContactReport report;
@@ -231,7 +231,7 @@ OdeWorld::~OdeWorld() {
 
 int OdeWorld::num_arms() const { return impl_->arms; }
 
-void OdeWorld::set_setpoint(int arm, const proto::Setpoint& s) { impl_->setpoints[static_cast<std::size_t>(arm)] = s; }
+void OdeWorld::set_setpoint(int arm, const drive::Setpoint& s) { impl_->setpoints[static_cast<std::size_t>(arm)] = s; }
 
 void OdeWorld::advance(double t_s, double period_s) {
   Impl& w = *impl_;
@@ -241,7 +241,7 @@ void OdeWorld::advance(double t_s, double period_s) {
     const double alpha = static_cast<double>(s + 1) / steps;
     for (int a = 0; a < w.arms; ++a) {
       const auto ua = static_cast<std::size_t>(a);
-      const proto::Setpoint& sp = w.setpoints[ua];
+      const drive::Setpoint& sp = w.setpoints[ua];
       const ArmModel& m = w.models[ua];
       for (int j = 0; j < kNumJoints; ++j) {
         const auto uj = static_cast<std::size_t>(j);

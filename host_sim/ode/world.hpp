@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "proto/drive.hpp"
+#include "drive/drive_node.hpp"
 #include "scenario/scenario.hpp"
 
 /// The physical stand-in for the Baxters of a scenario, on ODE: every arm body a rigid body with the
@@ -49,7 +49,7 @@ class OdeWorld {
   OdeWorld& operator=(const OdeWorld&) = delete;
 
   [[nodiscard]] int num_arms() const;
-  void set_setpoint(int arm, const proto::Setpoint& setpoint);
+  void set_setpoint(int arm, const drive::Setpoint& setpoint);
   /// Physics from t_s to t_s + period_s: servos interpolate their setpoints linearly over the
   /// period, obstacles follow their trajectories, contacts are checked every step.
   void advance(double t_s, double period_s);

@@ -1,4 +1,4 @@
-// cfk-sim: the Baxter arms of a scenario on ODE, each arm a CAN node (cfk::proto::DriveNode) on a
+// cfk-sim: the Baxter arms of a scenario on ODE, each arm a CAN node (cfk::drive::DriveNode) on a
 // SocketCAN bus. Writes a JSON summary (contacts, goals, servo tracking, every frame counter).
 //
 //   cfk-sim SCENARIO [--iface vcan0] [--mode lockstep|realtime] [--duration S] [--timeout S]
@@ -27,13 +27,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "drive/drive_node.hpp"
 #include "kinematics/kinematics.hpp"
 #include "linux/cli.hpp"
 #include "linux/record/json_summary.hpp"
 #include "linux/record/motion.hpp"
 #include "linux/socketcan.hpp"
 #include "ode/world.hpp"
-#include "proto/drive.hpp"
 #include "run/exact_clearance.hpp"
 #include "scenario/scenario.hpp"
 
@@ -135,7 +135,7 @@ int main(int argc, char** argv) {
     return 1;
   }
 
-  std::vector<proto::DriveNode> drives(static_cast<std::size_t>(arms));
+  std::vector<drive::DriveNode> drives(static_cast<std::size_t>(arms));
   std::vector<ArmRecord> records(static_cast<std::size_t>(arms), ArmRecord{});
   for (int a = 0; a < arms; ++a) {
     ArmRecord& r = records[static_cast<std::size_t>(a)];
@@ -148,7 +148,7 @@ int main(int argc, char** argv) {
                      sim::goal_error(sim::arm_task(sc, a), models[static_cast<std::size_t>(a)], world->q(a)).reached());
   }
   for (int a = 0; a < arms; ++a) {
-    proto::DriveConfig cfg;
+    drive::DriveConfig cfg;
     cfg.node = proto::node_of_arm(a);
     cfg.period_s = period;
     cfg.command_timeout_s = timeout;
@@ -209,9 +209,9 @@ int main(int argc, char** argv) {
       if (s != hal::BusStatus::kOk) break;
       ++frames_in;
       for (auto& d : drives) {
-        const proto::FrameUse use = d.on_frame(f, t);
-        if (use == proto::FrameUse::kAccepted && (f.id & 0x7FFU) == proto::kSyncId) sync = true;
-        if (use == proto::FrameUse::kAccepted && (f.id & 0x7FFU) == proto::kNmtId) nmt = true;
+        const drive::FrameUse use = d.on_frame(f, t);
+        if (use == drive::FrameUse::kAccepted && (f.id & 0x7FFU) == proto::kSyncId) sync = true;
+        if (use == drive::FrameUse::kAccepted && (f.id & 0x7FFU) == proto::kNmtId) nmt = true;
       }
       // In lockstep the period is run at the SYNC itself: frames after it belong to the next.
       if (sync && mode == "lockstep") break;
@@ -263,10 +263,10 @@ int main(int argc, char** argv) {
     }
     for (int a = 0; a < arms; ++a) {
       const auto ua = static_cast<std::size_t>(a);
-      const proto::DriveNode& d = drives[ua];
+      const drive::DriveNode& d = drives[ua];
       ArmRecord& r = records[ua];
       const JointVector q = world->q(a);
-      const proto::Setpoint& sp = d.setpoint();
+      const drive::Setpoint& sp = d.setpoint();
       for (int j = 0; j < kNumJoints; ++j) {
         r.step_ratio_max =
             std::max(r.step_ratio_max, std::fabs(q(j) - before[ua](j)) / (models[ua].velocity_limit_radps(j) * period));
@@ -323,7 +323,7 @@ int main(int argc, char** argv) {
       std::fprintf(csv, ",%d,%.5f\n", world->contacts().contact_steps, clearance.min_distance_m);
     }
     stopped = std::all_of(drives.begin(), drives.end(),
-                          [](const proto::DriveNode& d) { return d.nmt() == proto::NmtState::kStopped; });
+                          [](const drive::DriveNode& d) { return d.nmt() == proto::NmtState::kStopped; });
   }
   flush();
   if (csv) std::fclose(csv);
@@ -364,7 +364,7 @@ int main(int argc, char** argv) {
   std::vector<sim::MotionSummary> tasked_motion, all_motion;
   for (int a = 0; a < arms; ++a) {
     const auto ua = static_cast<std::size_t>(a);
-    const proto::DriveCounters& c = drives[ua].counters();
+    const drive::DriveCounters& c = drives[ua].counters();
     const ArmRecord& r = records[ua];
     const sim::ArmTask& task = sim::arm_task(sc, a);
     const sim::GoalError g = sim::goal_error(task, models[ua], world->q(a));
@@ -376,7 +376,7 @@ int main(int argc, char** argv) {
     json refused = json::object();
     static const char* refusals[] = {"not_operational", "faulted", "step_too_large", "fault_persists",
                                      "reset_while_enabled"};
-    for (int i = 0; i < proto::kNumCommandRefusals; ++i) {
+    for (int i = 0; i < drive::kNumCommandRefusals; ++i) {
       if (c.command_refused[static_cast<std::size_t>(i)] != 0)
         refused[refusals[i]] = c.command_refused[static_cast<std::size_t>(i)];
     }

@@ -156,8 +156,8 @@ TEST(NoAllocation, CellNodeCycleAllocatesNothing) {
     }
     peer->step(*peer_in, out);
     const int count =
-        proto::encode_broadcast(1, spheres.data(), peer->planned_spheres(spheres.data(), kMaxBroadcastSpheres),
-                                static_cast<std::uint64_t>(k), frames);
+        node::encode_broadcast(1, spheres.data(), peer->planned_spheres(spheres.data(), kMaxBroadcastSpheres),
+                               static_cast<std::uint64_t>(k), frames);
     for (int i = 0; i < count; ++i) (void)n->on_frame(frames[static_cast<unsigned>(i)], now);
     for (int a = 0; a < 2; ++a) {
       ArmData data;
@@ -170,7 +170,7 @@ TEST(NoAllocation, CellNodeCycleAllocatesNothing) {
   }
   EXPECT_EQ(test::allocations_counted(), 0u);
   EXPECT_GT(n->counters().commands_sent, 300u);
-  EXPECT_EQ(n->peer_status(0), proto::PeerStatus::kFresh);
+  EXPECT_EQ(n->peer_status(0), node::PeerStatus::kFresh);
 }
 
 }  // namespace

@@ -82,7 +82,7 @@ std::uint32_t sum(const std::array<std::uint32_t, proto::kNumDecodeStatus>& a) {
   for (std::size_t i = 1; i < a.size(); ++i) n += a[i];
   return n;
 }
-std::uint32_t sum(const std::array<std::uint32_t, proto::kNumCommandRefusals>& a) {
+std::uint32_t sum(const std::array<std::uint32_t, drive::kNumCommandRefusals>& a) {
   std::uint32_t n = 0;
   for (std::uint32_t x : a) n += x;
   return n;
@@ -95,7 +95,7 @@ void expect_sound(VirtualCell& cell, const Tally& t, double step_bound = 1.0) {
   EXPECT_EQ(cell.foreign_setpoints(), 0) << "a setpoint no controller sent was applied";
   EXPECT_LE(cell.step_ratio_max(), step_bound + 1e-9) << "an arm moved further in a period than allowed";
   for (int a = 0; a < cell.num_arms(); ++a) {
-    const proto::DriveCounters& c = cell.drive(a).counters();
+    const drive::DriveCounters& c = cell.drive(a).counters();
     EXPECT_EQ(c.commands_accepted + sum(c.command_rejected) + sum(c.command_refused),
               t.commands[static_cast<std::size_t>(a)])
         << "drive " << a << ": every command frame accepted, rejected or refused";
@@ -106,7 +106,7 @@ void expect_sound(VirtualCell& cell, const Tally& t, double step_bound = 1.0) {
     node::ControllerNode& n = cell.node(i);
     for (int a = 0; a < cell.num_arms(); ++a) {
       if (!n.commands_arm(a)) continue;
-      const proto::LinkCounters& l = n.link(a).counters();
+      const node::LinkCounters& l = n.link(a).counters();
       EXPECT_EQ(l.states + l.emcy + l.heartbeats + l.total_rejected(), t.link_frames[static_cast<std::size_t>(a)])
           << "controller " << i << ", arm " << a << ": every state, EMCY and heartbeat frame used or rejected";
     }
@@ -115,7 +115,7 @@ void expect_sound(VirtualCell& cell, const Tally& t, double step_bound = 1.0) {
           << "controller " << i << ": SYNC frames";
     }
     for (int p = 0; p < n.num_peers(); ++p) {
-      const proto::PeerLink& pl = n.peer(p);
+      const node::PeerLink& pl = n.peer(p);
       EXPECT_EQ(pl.counters().fragments + pl.counters().total_rejected(),
                 t.sphere_frames[static_cast<std::size_t>(pl.robot())])
           << "controller " << i << ", peer " << pl.robot() << ": every broadcast frame used or rejected";
@@ -133,7 +133,7 @@ struct OneArm {
     const int cycles = static_cast<int>(std::lround(cell.scenario().duration_s / cell.scenario().parameters.period_s));
     cell.run(cycles - cell.cycle());
   }
-  const proto::DriveCounters& drive() { return cell.drive(kRightArm).counters(); }
+  const drive::DriveCounters& drive() { return cell.drive(kRightArm).counters(); }
   Tally tally;
   VirtualCell cell;
 };
@@ -248,7 +248,7 @@ TEST(Faults, DropBurstsAroundTheThreshold) {
   for (int n : {1, 2, 3}) {
     OneArm r(drop(kFaultAt, n, right_command));
     r.run_to_end();
-    const proto::DriveCounters& c = r.drive();
+    const drive::DriveCounters& c = r.drive();
     EXPECT_TRUE(r.cell.goal_reached(kRightArm)) << n;
     if (n <= 2) {
       EXPECT_EQ(c.timeouts, 0U) << n;
@@ -455,13 +455,13 @@ TEST(Faults, StateMachineMisuseIsRefused) {
   // The drive alone, with commands built the controller's way.
   const sim::Scenario sc = scenario("pick_and_place_right");
   const ArmModel model = sim::world_arm_model(sc, kRightArm);
-  proto::DriveNode d;
-  proto::DriveConfig config;
+  drive::DriveNode d;
+  drive::DriveConfig config;
   config.node = 2;
   d.configure(config, model);
   const JointVector q = sim::arm_task(sc, kRightArm).initial_rad;
   d.boot(q, 0.0);
-  proto::ArmLink link;
+  node::ArmLink link;
   link.configure(2, model, 3);
   std::uint64_t cycle = 0;
   auto command = [&](std::uint8_t control) {
@@ -474,14 +474,14 @@ TEST(Faults, StateMachineMisuseIsRefused) {
     proto::encode_nmt(proto::Nmt{c, 0}, f);
     (void)d.on_frame(f, 0.0);
   };
-  using R = proto::CommandRefusal;
+  using R = drive::CommandRefusal;
   auto refused = [&](R r) { return d.counters().command_refused[static_cast<std::size_t>(r)]; };
-  EXPECT_EQ(d.on_frame(command(proto::kControlEnable), 0.0), proto::FrameUse::kRejected);
+  EXPECT_EQ(d.on_frame(command(proto::kControlEnable), 0.0), drive::FrameUse::kRejected);
   EXPECT_EQ(refused(R::kNotOperational), 1U) << "command while disabled";
   nmt(proto::NmtCommand::kStart);
-  EXPECT_EQ(d.on_frame(command(proto::kControlEnable | proto::kControlFaultReset), 0.0), proto::FrameUse::kRejected);
+  EXPECT_EQ(d.on_frame(command(proto::kControlEnable | proto::kControlFaultReset), 0.0), drive::FrameUse::kRejected);
   EXPECT_EQ(refused(R::kResetWhileEnabled), 1U);
-  EXPECT_EQ(d.on_frame(command(proto::kControlEnable), 0.0), proto::FrameUse::kAccepted);
+  EXPECT_EQ(d.on_frame(command(proto::kControlEnable), 0.0), drive::FrameUse::kAccepted);
   hal::CanFrame sync;
   proto::encode_sync(1, sync);
   (void)d.on_frame(sync, 0.01);
@@ -491,16 +491,16 @@ TEST(Faults, StateMachineMisuseIsRefused) {
   pushed(1) += 0.3;
   d.report(pushed, JointVector::Zero(), JointVector::Zero(), 0.02);
   EXPECT_EQ(d.state(), proto::DriveState::kFault);
-  EXPECT_EQ(d.on_frame(command(proto::kControlEnable), 0.02), proto::FrameUse::kRejected);
+  EXPECT_EQ(d.on_frame(command(proto::kControlEnable), 0.02), drive::FrameUse::kRejected);
   EXPECT_EQ(refused(R::kFaulted), 1U) << "enable without fault reset";
   // The drive holds where the arm was when it faulted; the arm is still being pushed away.
   JointVector further = pushed;
   further(1) += 0.3;
   d.report(further, JointVector::Zero(), JointVector::Zero(), 0.03);
-  EXPECT_EQ(d.on_frame(command(proto::kControlFaultReset), 0.03), proto::FrameUse::kRejected);
+  EXPECT_EQ(d.on_frame(command(proto::kControlFaultReset), 0.03), drive::FrameUse::kRejected);
   EXPECT_EQ(refused(R::kFaultPersists), 1U) << "fault reset while the arm is 0.3 rad from the held position";
   d.report(pushed, JointVector::Zero(), JointVector::Zero(), 0.03);  // back where it faulted: the cause is gone
-  EXPECT_EQ(d.on_frame(command(proto::kControlFaultReset), 0.03), proto::FrameUse::kAccepted);
+  EXPECT_EQ(d.on_frame(command(proto::kControlFaultReset), 0.03), drive::FrameUse::kAccepted);
   EXPECT_EQ(d.state(), proto::DriveState::kReady);
 }
 
@@ -582,11 +582,11 @@ TEST(Faults, CellPeerKilledMidMotionTheOthersStop) {
   cell.run(kFaultAt);
   cell.controller_alive[1] = false;
   cell.run(3);
-  EXPECT_EQ(cell.node(0).peer_status(0), proto::PeerStatus::kFresh);
+  EXPECT_EQ(cell.node(0).peer_status(0), node::PeerStatus::kFresh);
   cell.run(5);  // > stale_after (3 periods)
-  EXPECT_EQ(cell.node(0).peer_status(0), proto::PeerStatus::kStale) << "static, inflated spheres";
+  EXPECT_EQ(cell.node(0).peer_status(0), node::PeerStatus::kStale) << "static, inflated spheres";
   cell.run(20);  // > silent_after (20 periods)
-  EXPECT_EQ(cell.node(0).peer_status(0), proto::PeerStatus::kSilent);
+  EXPECT_EQ(cell.node(0).peer_status(0), node::PeerStatus::kSilent);
   cell.run(100);
   for (int a : {2, 3})
     EXPECT_EQ(cell.drive(a).state(), proto::DriveState::kHold) << "robot 1's drives hold on their own";
@@ -642,7 +642,7 @@ TEST(Faults, CellCorruptedAndLostBroadcastsAreCountedAndSafe) {
   cell.run(cell_cycles(cell));
   EXPECT_GT(cell.min_robot_gap(), 0.0);
   for (int i : {0, 2}) {
-    const proto::PeerLink& p = cell.node(i).peer(i == 0 ? 0 : 1);
+    const node::PeerLink& p = cell.node(i).peer(i == 0 ? 0 : 1);
     ASSERT_EQ(p.robot(), 1);
     EXPECT_GT(p.counters().rejected[static_cast<std::size_t>(DecodeStatus::kBadCrc)], 0U);
     EXPECT_GT(p.counters().rejected[static_cast<std::size_t>(DecodeStatus::kDuplicate)], 0U);

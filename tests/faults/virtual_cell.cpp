@@ -60,7 +60,7 @@ VirtualCell::VirtualCell(const sim::Scenario& scenario, bool per_robot)
     models_.push_back(sim::world_arm_model(sc_, a));
     q_.push_back(sim::arm_task(sc_, a).initial_rad);
     qd_.push_back(JointVector::Zero());
-    proto::DriveConfig config;
+    drive::DriveConfig config;
     config.node = proto::node_of_arm(a);
     config.period_s = dt_;
     drives_[static_cast<std::size_t>(a)].configure(config, models_.back());
@@ -104,7 +104,7 @@ void VirtualCell::deliver(const Sender& from, const hal::CanFrame& f) {
   const double now_s = (tick_ % 2 == 0 ? static_cast<double>(cycle_) : static_cast<double>(cycle_ + 1)) * dt_;
   for (std::size_t a = 0; a < drives_.size(); ++a) {
     if (!from.controller && from.index == static_cast<int>(a)) continue;
-    proto::DriveNode& d = drives_[a];
+    drive::DriveNode& d = drives_[a];
     const std::uint32_t before = d.counters().commands_applied;
     (void)d.on_frame(f, now_s);
     if (d.counters().commands_applied != before) {
@@ -154,7 +154,7 @@ void VirtualCell::drain() {
 }
 
 void VirtualCell::reboot_drive(int arm) {
-  proto::DriveNode& d = drives_[static_cast<std::size_t>(arm)];
+  drive::DriveNode& d = drives_[static_cast<std::size_t>(arm)];
   d.boot(q_[static_cast<std::size_t>(arm)], static_cast<double>(cycle_) * dt_);
   hal::CanFrame out;
   while (d.pop(out)) post(Sender{false, arm}, out);
@@ -193,7 +193,7 @@ void VirtualCell::run_cycle() {
   }
   // The plant: an ideal servo ends each period on its setpoint.
   for (std::size_t a = 0; a < drives_.size(); ++a) {
-    proto::DriveNode& d = drives_[a];
+    drive::DriveNode& d = drives_[a];
     if (d.counters().syncs == syncs[a]) d.idle((k + 1) * dt_);
     const JointVector q_new = d.setpoint().q_to;
     const ArmModel& model = models_[a];

@@ -2,7 +2,7 @@
 
 // A whole cell in one process, for fault injection: the scenario's controllers (firmware
 // node::ControllerNode, one for every robot or one per robot) and drives (firmware
-// proto::DriveNode on an ideal plant: the arm is where its setpoint says at the end of each
+// drive::DriveNode on an ideal plant: the arm is where its setpoint says at the end of each
 // period) on an in-memory CAN bus whose every frame passes a fault hook that may drop, delay,
 // duplicate, reorder or corrupt it. Deterministic and in lockstep, like the HIL runs, with the
 // same frames; what it replaces is only the wire and the physics (cfk-sim and vcan are the HIL
@@ -17,8 +17,8 @@
 #include <memory>
 #include <vector>
 
+#include "drive/drive_node.hpp"
 #include "node/controller_node.hpp"
-#include "proto/drive.hpp"
 #include "scenario/scenario.hpp"
 
 namespace cfk::test {
@@ -77,7 +77,7 @@ class VirtualCell {
   [[nodiscard]] int num_arms() const { return static_cast<int>(q_.size()); }
   [[nodiscard]] int num_controllers() const { return static_cast<int>(nodes_.size()); }
   [[nodiscard]] node::ControllerNode& node(int i) { return *nodes_[static_cast<std::size_t>(i)]; }
-  [[nodiscard]] proto::DriveNode& drive(int arm) { return drives_[static_cast<std::size_t>(arm)]; }
+  [[nodiscard]] drive::DriveNode& drive(int arm) { return drives_[static_cast<std::size_t>(arm)]; }
   [[nodiscard]] const JointVector& q(int arm) const { return q_[static_cast<std::size_t>(arm)]; }
   [[nodiscard]] const std::vector<Applied>& applied() const { return applied_; }
   /// The last cycle's controller outputs, each arm's from the controller that commands it.
@@ -114,7 +114,7 @@ class VirtualCell {
   std::unique_ptr<control::Outputs> outputs_;
   std::unique_ptr<control::Outputs> last_outputs_;
   std::vector<std::vector<hal::CanFrame>> inbox_;  ///< per controller
-  std::vector<proto::DriveNode> drives_;
+  std::vector<drive::DriveNode> drives_;
   std::vector<ArmModel> models_;
   std::vector<JointVector> q_, qd_;
   struct InFlight {

@@ -7,12 +7,13 @@
 #include <cstdint>
 #include <cstdlib>
 
+#include "drive/drive_node.hpp"
 #include "generated/baxter_model.hpp"
-#include "proto/drive.hpp"
 #include "require.hpp"
 
 using namespace cfk;
 using namespace cfk::proto;
+using namespace cfk::drive;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static ArmModel model = [] {

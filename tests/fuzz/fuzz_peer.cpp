@@ -9,11 +9,12 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "proto/peer.hpp"
+#include "node/peer_link.hpp"
 #include "require.hpp"
 
 using namespace cfk;
 using namespace cfk::proto;
+using namespace cfk::node;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   PeerLink link;

@@ -47,7 +47,7 @@ TEST(OdeWorld, ServoReachesASetpointAndGravityIsCompensated) {
   double t = 0.0;
   const int steps = 60;  // 0.6 s; the moves take 0.3 s at the limits
   for (int k = 0; k < steps; ++k) {
-    proto::Setpoint sp;
+    drive::Setpoint sp;
     const double a = std::min(1.0, static_cast<double>(k + 1) / 30.0), b = std::min(1.0, static_cast<double>(k) / 30.0);
     sp.q_from = q0 + b * (goal - q0);
     sp.q_to = q0 + a * (goal - q0);

@@ -8,16 +8,16 @@
 #include <gtest/gtest.h>
 
 #include "control/controller.hpp"
-#include "proto/peer.hpp"
+#include "node/peer_link.hpp"
 
 namespace cfk {
 namespace {
 
 using control::WorldSphere;
+using node::PeerLink;
+using node::PeerStatus;
+using node::PeerTiming;
 using proto::DecodeStatus;
-using proto::PeerLink;
-using proto::PeerStatus;
-using proto::PeerTiming;
 
 constexpr std::uint64_t kPeriodNs = 10'000'000;
 
@@ -39,7 +39,7 @@ struct Broadcast {
 Broadcast broadcast(int robot, int n, std::uint64_t cycle) {
   Broadcast b;
   const auto s = some_spheres(n);
-  b.count = proto::encode_broadcast(robot, s.data(), n, cycle, b.frames);
+  b.count = node::encode_broadcast(robot, s.data(), n, cycle, b.frames);
   return b;
 }
 
@@ -78,13 +78,13 @@ TEST(Broadcast, FragmentsReassembleAndHoldTheTrueSpheres) {
 TEST(Broadcast, RefusesWhatItCannotSend) {
   std::array<hal::CanFrame, proto::kMaxSphereFragments> frames{};
   auto s = some_spheres(kMaxBroadcastSpheres);
-  EXPECT_EQ(proto::encode_broadcast(0, s.data(), 0, 1, frames), 0);
-  EXPECT_EQ(proto::encode_broadcast(0, s.data(), kMaxBroadcastSpheres + 1, 1, frames), 0);
-  EXPECT_EQ(proto::encode_broadcast(0, s.data(), kMaxBroadcastSpheres, 1, frames), proto::kMaxSphereFragments);
+  EXPECT_EQ(node::encode_broadcast(0, s.data(), 0, 1, frames), 0);
+  EXPECT_EQ(node::encode_broadcast(0, s.data(), kMaxBroadcastSpheres + 1, 1, frames), 0);
+  EXPECT_EQ(node::encode_broadcast(0, s.data(), kMaxBroadcastSpheres, 1, frames), proto::kMaxSphereFragments);
   s[5].center_m.x() = std::nan("");
-  EXPECT_EQ(proto::encode_broadcast(0, s.data(), 8, 1, frames), 0);
+  EXPECT_EQ(node::encode_broadcast(0, s.data(), 8, 1, frames), 0);
   s[5].center_m.x() = 40.0;  // beyond the signal's +-32.767 m
-  EXPECT_EQ(proto::encode_broadcast(0, s.data(), 8, 1, frames), 0);
+  EXPECT_EQ(node::encode_broadcast(0, s.data(), 8, 1, frames), 0);
 }
 
 TEST(Broadcast, RepeatedFragmentsAndReplaysAreRejectedAndCounted) {
@@ -128,7 +128,7 @@ TEST(Broadcast, LockstepTakesThePreviousCyclesBroadcastEvenWhenTheNextHasCome) {
     auto s = some_spheres(3);
     for (auto& w : s) w.center_m.x() += dx;
     std::array<hal::CanFrame, proto::kMaxSphereFragments> frames{};
-    const int count = proto::encode_broadcast(1, s.data(), 3, cycle, frames);
+    const int count = node::encode_broadcast(1, s.data(), 3, cycle, frames);
     for (int i = 0; i < count; ++i) ASSERT_EQ(p.on_frame(frames[static_cast<unsigned>(i)], 0), DecodeStatus::kOk);
   };
   feed(5, 0.0);
@@ -239,8 +239,8 @@ double swap_tools(bool talk, int cycles = 500) {
     }
     for (int r = 0; r < 2; ++r) {
       std::array<hal::CanFrame, proto::kMaxSphereFragments> frames{};
-      const int count = proto::encode_broadcast(r, planned[static_cast<unsigned>(r)].data(),
-                                                n[static_cast<unsigned>(r)], static_cast<std::uint64_t>(k), frames);
+      const int count = node::encode_broadcast(r, planned[static_cast<unsigned>(r)].data(), n[static_cast<unsigned>(r)],
+                                               static_cast<std::uint64_t>(k), frames);
       EXPECT_GT(count, 0);
       for (int f = 0; f < count; ++f) {
         EXPECT_EQ(heard[static_cast<unsigned>(1 - r)].on_frame(frames[static_cast<unsigned>(f)],

@@ -5,13 +5,19 @@
 #include <cmath>
 #include <limits>
 
+#include "drive/drive_node.hpp"
 #include "generated/baxter_model.hpp"
-#include "proto/drive.hpp"
+#include "node/arm_link.hpp"
 #include "proto/frames.hpp"
-#include "proto/link.hpp"
 
 namespace cfk::proto {
 namespace {
+
+using drive::CommandRefusal;
+using drive::DriveConfig;
+using drive::DriveNode;
+using drive::FrameUse;
+using node::ArmLink;
 
 ArmModel right_arm() {
   ArmModel m;

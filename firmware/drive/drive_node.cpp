@@ -1,8 +1,10 @@
-#include "proto/drive.hpp"
+#include "drive/drive_node.hpp"
 
 #include <cmath>
 
-namespace cfk::proto {
+namespace cfk::drive {
+
+using namespace proto;  // NOLINT(google-build-using-namespace): the codec this node speaks
 
 std::uint32_t DriveCounters::rejected() const noexcept {
   std::uint32_t n = 0;
@@ -268,4 +270,4 @@ bool DriveNode::pop(CanFrame& frame) noexcept {
   return true;
 }
 
-}  // namespace cfk::proto
+}  // namespace cfk::drive

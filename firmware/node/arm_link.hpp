@@ -9,10 +9,10 @@
 /// heartbeats, keeps the last valid state with its age, counts every rejected frame by reason,
 /// and builds the commands. No OS: times are the caller's clock (ns).
 
-namespace cfk::proto {
+namespace cfk::node {
 
 struct LinkCounters {
-  std::array<std::uint32_t, kNumDecodeStatus> rejected{};  ///< state, EMCY, heartbeat frames by status
+  std::array<std::uint32_t, proto::kNumDecodeStatus> rejected{};  ///< state, EMCY, heartbeat frames by status
   std::uint32_t states = 0;
   std::uint32_t emcy = 0;
   std::uint32_t heartbeats = 0;
@@ -26,36 +26,36 @@ class ArmLink {
                  double measured_slack_rad = 0.02) noexcept;
 
   /// Uses the frame when it is this node's state, EMCY or heartbeat; kWrongId when it is not ours.
-  DecodeStatus on_frame(const CanFrame& frame, std::uint64_t now_ns) noexcept;
+  proto::DecodeStatus on_frame(const proto::CanFrame& frame, std::uint64_t now_ns) noexcept;
 
   [[nodiscard]] bool has_state() const noexcept { return has_state_; }
-  [[nodiscard]] const ArmState& state() const noexcept { return state_; }
+  [[nodiscard]] const proto::ArmState& state() const noexcept { return state_; }
   [[nodiscard]] std::uint64_t state_time_ns() const noexcept { return state_ns_; }
   /// A valid state no older than `timeout_ns`.
   [[nodiscard]] bool fresh(std::uint64_t now_ns, std::uint64_t timeout_ns) const noexcept {
     return has_state_ && now_ns - state_ns_ <= timeout_ns;
   }
-  [[nodiscard]] NmtState heartbeat() const noexcept { return heartbeat_; }
+  [[nodiscard]] proto::NmtState heartbeat() const noexcept { return heartbeat_; }
   [[nodiscard]] bool has_heartbeat() const noexcept { return has_heartbeat_; }
-  [[nodiscard]] const Emcy& last_emcy() const noexcept { return emcy_; }
+  [[nodiscard]] const proto::Emcy& last_emcy() const noexcept { return emcy_; }
   [[nodiscard]] const LinkCounters& counters() const noexcept { return counters_; }
   [[nodiscard]] int node() const noexcept { return node_; }
 
   /// The command for cycle `cycle` (sequence = cycle mod 256); fails on non-finite values.
-  [[nodiscard]] EncodeStatus command(const JointVector& q_rad, const JointVector& qd_radps, std::uint8_t control,
-                                     std::uint64_t cycle, CanFrame& frame) const noexcept;
+  [[nodiscard]] proto::EncodeStatus command(const JointVector& q_rad, const JointVector& qd_radps, std::uint8_t control,
+                                            std::uint64_t cycle, proto::CanFrame& frame) const noexcept;
 
  private:
   int node_ = 1;
-  JointCounts limits_{};
-  SequenceRule counter_{};
-  ArmState state_{};
+  proto::JointCounts limits_{};
+  proto::SequenceRule counter_{};
+  proto::ArmState state_{};
   bool has_state_ = false;
   std::uint64_t state_ns_ = 0;
-  NmtState heartbeat_ = NmtState::kBootUp;
+  proto::NmtState heartbeat_ = proto::NmtState::kBootUp;
   bool has_heartbeat_ = false;
-  Emcy emcy_{};
+  proto::Emcy emcy_{};
   LinkCounters counters_{};
 };
 
-}  // namespace cfk::proto
+}  // namespace cfk::node

@@ -20,7 +20,7 @@
 /// Every frame on the robot's id that is not used is counted by reason. No OS: times are the
 /// caller's clock (ns).
 
-namespace cfk::proto {
+namespace cfk::node {
 
 struct PeerTiming {
   std::uint64_t stale_after_ns = 30'000'000;    ///< 3 periods at 100 Hz
@@ -32,9 +32,10 @@ enum class PeerStatus : std::uint8_t { kNeverHeard, kFresh, kStale, kSilent };
 [[nodiscard]] const char* to_string(PeerStatus s) noexcept;
 
 struct PeerCounters {
-  std::array<std::uint32_t, kNumDecodeStatus> rejected{};  ///< by decode status (a repeated fragment: kDuplicate)
-  std::uint32_t fragments = 0;                             ///< accepted fragments
-  std::uint32_t sets = 0;                                  ///< complete broadcasts
+  std::array<std::uint32_t, proto::kNumDecodeStatus>
+      rejected{};                     ///< by decode status (a repeated fragment: kDuplicate)
+  std::uint32_t fragments = 0;        ///< accepted fragments
+  std::uint32_t sets = 0;             ///< complete broadcasts
   std::uint32_t incomplete_sets = 0;  ///< broadcasts given up: a newer one began before every fragment came
   [[nodiscard]] std::uint32_t total_rejected() const noexcept;
 };
@@ -44,7 +45,7 @@ class PeerLink {
   void configure(int robot, std::uint8_t max_sequence_delta, const PeerTiming& timing) noexcept;
 
   /// Uses the frame when it is this robot's broadcast; kWrongId when it is not.
-  DecodeStatus on_frame(const CanFrame& frame, std::uint64_t now_ns) noexcept;
+  proto::DecodeStatus on_frame(const proto::CanFrame& frame, std::uint64_t now_ns) noexcept;
 
   [[nodiscard]] PeerStatus status(std::uint64_t now_ns) const noexcept;
   /// Appends this peer's spheres to `in` as the status says (see the file comment); returns it.
@@ -63,7 +64,7 @@ class PeerLink {
  private:
   int robot_ = 0;
   PeerTiming timing_{};
-  SequenceRule sequence_{};
+  proto::SequenceRule sequence_{};
   std::uint64_t last_accepted_ns_ = 0;
   // The broadcast being reassembled.
   bool assembling_ = false;
@@ -71,14 +72,14 @@ class PeerLink {
   std::uint16_t assembly_mask_ = 0;
   std::uint8_t assembly_count_ = 0;
   int assembly_last_size_ = 0;
-  std::array<BroadcastSphere, kMaxBroadcastSpheres> assembly_{};
+  std::array<proto::BroadcastSphere, kMaxBroadcastSpheres> assembly_{};
   // The last two complete ones.
   struct Set {
     bool valid = false;
     std::uint8_t sequence = 0;
     std::uint64_t ns = 0;  ///< when it was completed
     int size = 0;
-    std::array<BroadcastSphere, kMaxBroadcastSpheres> spheres{};
+    std::array<proto::BroadcastSphere, kMaxBroadcastSpheres> spheres{};
   };
   std::array<Set, 2> sets_{};
   unsigned latest_ = 0;
@@ -92,6 +93,6 @@ class PeerLink {
 /// sphere still holds the true one. Returns the number of frames, or 0 (nothing written) when n
 /// is out of range or a value does not fit its signal.
 int encode_broadcast(int robot, const control::WorldSphere* spheres, int n, std::uint64_t cycle,
-                     std::array<CanFrame, kMaxSphereFragments>& frames) noexcept;
+                     std::array<proto::CanFrame, proto::kMaxSphereFragments>& frames) noexcept;
 
-}  // namespace cfk::proto
+}  // namespace cfk::node

@@ -14,7 +14,7 @@
 ///   enabled/hold --following error--> fault --fault reset (cause gone)--> ready
 ///   any --NMT pre-operational/stop--> disabled        any enabled --command(no enable)--> ready
 
-namespace cfk::proto {
+namespace cfk::drive {
 
 struct DriveConfig {
   int node = 1;
@@ -46,10 +46,10 @@ enum class CommandRefusal : std::uint8_t {
 inline constexpr int kNumCommandRefusals = 5;
 
 struct DriveCounters {
-  std::array<std::uint32_t, kNumDecodeStatus> command_rejected{};  ///< by decode status
+  std::array<std::uint32_t, proto::kNumDecodeStatus> command_rejected{};  ///< by decode status
   std::array<std::uint32_t, kNumCommandRefusals> command_refused{};
-  std::array<std::uint32_t, kNumDecodeStatus> nmt_rejected{};
-  std::array<std::uint32_t, kNumDecodeStatus> sync_rejected{};
+  std::array<std::uint32_t, proto::kNumDecodeStatus> nmt_rejected{};
+  std::array<std::uint32_t, proto::kNumDecodeStatus> sync_rejected{};
   std::uint32_t commands_accepted = 0;
   std::uint32_t commands_applied = 0;
   std::uint32_t commands_superseded = 0;  ///< accepted, but a newer one came before the SYNC
@@ -74,7 +74,7 @@ class DriveNode {
   void boot(const JointVector& q, double now_s) noexcept;
 
   /// One received frame. NMT, SYNC and this node's command are used; anything else is ignored.
-  FrameUse on_frame(const CanFrame& frame, double now_s) noexcept;
+  FrameUse on_frame(const proto::CanFrame& frame, double now_s) noexcept;
 
   /// After a period of motion: the measured joints (rad, rad/s, Nm). Checks the following error,
   /// queues the state frame, and the heartbeat when it is due.
@@ -83,43 +83,43 @@ class DriveNode {
   void idle(double now_s) noexcept;
 
   /// Frames to send, oldest first; returns false when there is none.
-  bool pop(CanFrame& frame) noexcept;
+  bool pop(proto::CanFrame& frame) noexcept;
 
   [[nodiscard]] const Setpoint& setpoint() const noexcept { return setpoint_; }
-  [[nodiscard]] DriveState state() const noexcept { return state_; }
-  [[nodiscard]] NmtState nmt() const noexcept { return nmt_; }
+  [[nodiscard]] proto::DriveState state() const noexcept { return state_; }
+  [[nodiscard]] proto::NmtState nmt() const noexcept { return nmt_; }
   [[nodiscard]] const DriveCounters& counters() const noexcept { return counters_; }
   [[nodiscard]] std::uint8_t applied_sequence() const noexcept { return applied_; }
 
  private:
-  void on_nmt(const Nmt& n, double now_s) noexcept;
+  void on_nmt(const proto::Nmt& n, double now_s) noexcept;
   void on_sync(double now_s) noexcept;
-  FrameUse on_command(const ArmCommand& c, double now_s) noexcept;
+  FrameUse on_command(const proto::ArmCommand& c, double now_s) noexcept;
   void hold_at(const JointVector& q) noexcept;
-  void emcy(EmcyCode code, std::uint8_t joints, std::uint32_t detail) noexcept;
+  void emcy(proto::EmcyCode code, std::uint8_t joints, std::uint32_t detail) noexcept;
   void heartbeat_if_due(double now_s) noexcept;
-  void push(const CanFrame& f) noexcept;
+  void push(const proto::CanFrame& f) noexcept;
   void check_watchdog(double now_s) noexcept;
 
   DriveConfig config_{};
-  JointCounts limits_{};
+  proto::JointCounts limits_{};
   JointVector velocity_limit_ = JointVector::Ones();
   JointVector lower_ = JointVector::Zero(), upper_ = JointVector::Zero();
-  DriveState state_ = DriveState::kDisabled;
-  NmtState nmt_ = NmtState::kBootUp;
+  proto::DriveState state_ = proto::DriveState::kDisabled;
+  proto::NmtState nmt_ = proto::NmtState::kBootUp;
   Setpoint setpoint_{};
   JointVector measured_ = JointVector::Zero();
-  SequenceRule sequence_{};
+  proto::SequenceRule sequence_{};
   bool has_pending_ = false;
-  ArmCommand pending_{};
+  proto::ArmCommand pending_{};
   double last_valid_s_ = 0.0;
   double next_heartbeat_s_ = 0.0;
   std::uint8_t applied_ = 0;
   std::uint8_t tx_counter_ = 0;
   std::uint8_t fault_mask_ = 0;
-  std::array<CanFrame, kOutboxCapacity> outbox_{};
+  std::array<proto::CanFrame, kOutboxCapacity> outbox_{};
   int out_head_ = 0, out_count_ = 0;
   DriveCounters counters_{};
 };
 
-}  // namespace cfk::proto
+}  // namespace cfk::drive

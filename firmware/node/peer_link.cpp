@@ -1,8 +1,10 @@
-#include "proto/peer.hpp"
+#include "node/peer_link.hpp"
 
 #include <cmath>
 
-namespace cfk::proto {
+namespace cfk::node {
+
+using namespace proto;  // NOLINT(google-build-using-namespace): the codec this link speaks
 
 static_assert(kMaxBroadcastSpheres == kMaxSphereFragments * kSpheresPerFrame,
               "a robot's broadcast is at most kMaxSphereFragments frames of kSpheresPerFrame spheres");
@@ -174,4 +176,4 @@ int encode_broadcast(int robot, const control::WorldSphere* spheres, int n, std:
   return count;
 }
 
-}  // namespace cfk::proto
+}  // namespace cfk::node

@@ -1,6 +1,8 @@
-#include "proto/link.hpp"
+#include "node/arm_link.hpp"
 
-namespace cfk::proto {
+namespace cfk::node {
+
+using namespace proto;  // NOLINT(google-build-using-namespace): the codec this link speaks
 
 std::uint32_t LinkCounters::total_rejected() const noexcept {
   std::uint32_t n = 0;
@@ -68,4 +70,4 @@ EncodeStatus ArmLink::command(const JointVector& q_rad, const JointVector& qd_ra
   return encode_command(node_, c, frame);
 }
 
-}  // namespace cfk::proto
+}  // namespace cfk::node
