@@ -110,6 +110,7 @@ endfunction()
 
 cfk_gtest(test_kinematics LABEL unit SOURCES unit/test_kinematics.cpp)
 cfk_gtest(test_trig LABEL unit SOURCES unit/test_trig.cpp)
+cfk_gtest(test_fixed_vector LABEL unit SOURCES unit/test_fixed_vector.cpp)
 cfk_gtest(test_ik LABEL unit SOURCES unit/test_ik.cpp)
 cfk_gtest(test_rvo LABEL unit SOURCES unit/test_rvo.cpp)
 cfk_gtest(test_qp LABEL unit SOURCES unit/test_qp.cpp)

@@ -47,7 +47,7 @@ SetupStatus CellModel::build(const Setup& setup) noexcept {
   spheres_ = setup.parameters.spheres == SphereModel::kPaper ? &generated::kBaxterSpheresPaper
                                                              : &generated::kBaxterSpheresTight;
   const double dv = setup.parameters.acceleration_limit_radps2 * setup.parameters.period_s;
-  num_statics_ = 0;
+  statics_.clear();
   for (int r = 0; r < setup.num_robots; ++r) {
     const Pose& base = setup.robot_base[static_cast<unsigned>(r)];
     if (!base.R.allFinite() || !base.p.allFinite()) return SetupStatus::kBadParameters;
@@ -67,12 +67,11 @@ SetupStatus CellModel::build(const Setup& setup) noexcept {
     }
     for (int s = 0; s < spheres_->num_static_spheres; ++s) {
       const SphereTable& t = spheres_->static_spheres[static_cast<unsigned>(s)];
-      WorldSphere& w = statics_[static_cast<unsigned>(num_statics_)];
-      w.center_m = transform_point(base, vector_from_table(t.center_m));
-      w.radius_m = t.radius_m;
-      w.velocity_mps.setZero();
-      static_robot_[static_cast<unsigned>(num_statics_)] = r;
-      ++num_statics_;
+      if (!statics_.push_back(
+              WorldSphere{transform_point(base, vector_from_table(t.center_m)), t.radius_m, Eigen::Vector3d::Zero()})) {
+        return SetupStatus::kBadModel;  // codegen keeps each robot's set within kMaxStaticSpheres
+      }
+      static_robot_[static_cast<unsigned>(statics_.size() - 1)] = r;
     }
   }
   for (int side = 0; side < kArmsPerRobot; ++side) {
@@ -104,19 +103,17 @@ bool CellModel::masked(int arm, int sphere, int s) const noexcept {
 }
 
 int arm_spheres(const CellModel& model, int arm, const JointVector& q, ArmSpheres& out) noexcept {
+  out.clear();
   if (!model.built() || arm < 0 || arm >= model.num_arms()) return 0;
   ArmData data;
   forward_kinematics(model.arm(arm), data, q);
-  int n = model.num_arm_spheres(arm);
-  if (n > kMaxSpheresPerArm) n = kMaxSpheresPerArm;
-  for (int m = 0; m < n; ++m) {
+  for (int m = 0; m < model.num_arm_spheres(arm); ++m) {
     const SphereTable& t = model.arm_sphere(arm, m);
-    out[static_cast<unsigned>(m)].center_m =
-        transform_point(data.body[static_cast<unsigned>(t.body)], vector_from_table(t.center_m));
-    out[static_cast<unsigned>(m)].radius_m = t.radius_m;
-    out[static_cast<unsigned>(m)].velocity_mps.setZero();
+    const WorldSphere w{transform_point(data.body[static_cast<unsigned>(t.body)], vector_from_table(t.center_m)),
+                        t.radius_m, Eigen::Vector3d::Zero()};
+    if (!out.push_back(w)) break;  // codegen refuses a sphere set beyond kMaxSpheresPerArm
   }
-  return n;
+  return out.size();
 }
 
 }  // namespace cfk::control

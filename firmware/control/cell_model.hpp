@@ -11,6 +11,12 @@
 
 namespace cfk::control {
 
+/// Every robot's base-fixed spheres in the world frame.
+using StaticSpheres = FixedVector<WorldSphere, kMaxRobots * kMaxStaticSpheres>;
+
+/// One arm's spheres: the list's capacity is the model's largest sphere set.
+using ArmSpheres = FixedVector<WorldSphere, kMaxSpheresPerArm>;
+
 /// The constant part of the control cycle, built once from a Setup (Pinocchio's Model): every
 /// arm's kinematic model in the world frame, the sphere set, the base-fixed spheres of every
 /// robot, each arm's reach, and which arm sphere may meet which base-fixed one. Nothing in it
@@ -34,9 +40,7 @@ class CellModel {
   [[nodiscard]] const SphereTable& arm_sphere(int arm, int sphere) const noexcept;
 
   /// Every robot's base-fixed spheres in the world frame (velocity zero) and the robot of each.
-  [[nodiscard]] int num_statics() const noexcept { return num_statics_; }
-  [[nodiscard]] const WorldSphere& static_sphere(int s) const noexcept { return statics_[static_cast<unsigned>(s)]; }
-  [[nodiscard]] const WorldSphere* statics() const noexcept { return statics_.data(); }
+  [[nodiscard]] const StaticSpheres& statics() const noexcept { return statics_; }
   /// Whether sphere `sphere` of `arm` is never paired with base-fixed sphere `s`: it lies on the
   /// first joint's axis (it never moves, so it cannot start a collision, and its clearance to the
   /// torso it is mounted on is not the planner's to fix), or the pair overlaps in every
@@ -61,18 +65,14 @@ class CellModel {
   std::array<Eigen::Vector3d, kMaxArms> shoulder_{};
   std::array<double, kMaxArms> reach_m_{};
   std::array<double, kMaxArms> speed_margin_mps_{};
-  std::array<WorldSphere, kMaxRobots * kMaxStaticSpheres> statics_{};
-  std::array<int, kMaxRobots * kMaxStaticSpheres> static_robot_{};
-  int num_statics_ = 0;
+  StaticSpheres statics_{};
+  std::array<int, StaticSpheres::kCapacity> static_robot_{};  ///< the robot of each of statics_
   /// Per side and sphere: on the first joint's axis.
   std::array<std::array<bool, kMaxSpheresPerArm>, kArmsPerRobot> on_first_axis_{};
 };
 
-/// One arm's spheres: the list's capacity is the model's largest sphere set.
-using ArmSpheres = std::array<WorldSphere, kMaxSpheresPerArm>;
-
-/// Sphere centres of `arm` at joints q (world frame, velocities zero); returns the count (0 when
-/// the model is not built or the arm does not exist).
+/// Sphere centres of `arm` at joints q (world frame, velocities zero) into `out`; returns their
+/// count (0, and `out` empty, when the model is not built or the arm does not exist).
 int arm_spheres(const CellModel& model, int arm, const JointVector& q, ArmSpheres& out) noexcept;
 
 }  // namespace cfk::control

@@ -243,10 +243,9 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
   JointVector away = JointVector::Zero();   // the joint directions that separate what bound the step last cycle
   JointVector clear = JointVector::Zero();  // ... that separate the near pairs, weighed by how near
   int rows = 0;
-  for (int n = 0; n < neighbours.count; ++n) {
-    const Neighbour& nb = neighbours.items[static_cast<unsigned>(n)];
-    const Sphere& s = cycle.arm[ua][static_cast<unsigned>(nb.sphere)];
-    const OtherSphere& o = cycle.others[static_cast<unsigned>(nb.other)];
+  for (const Neighbour& nb : neighbours.items) {
+    const Sphere& s = cycle.arm[ua][nb.sphere];
+    const OtherSphere& o = cycle.others[nb.other];
     const Eigen::Vector3d v_rel = s.velocity_mps - o.sphere.velocity_mps;
     VelocityObstacle vo = velocity_obstacle(s.center_m, s.radius_m, o.sphere.center_m, o.sphere.radius_m + c.margin_m,
                                             v_rel, c.tau_s, dt);
@@ -372,7 +371,7 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
   diag.violation_mps = v_dq > unavoidable_mps ? v_dq : unavoidable_mps;
   diag.clearance_m = neighbours.clearance_min_m;
   if (neighbours.nearest_other >= 0) {
-    const OtherSphere& o = cycle.others[static_cast<unsigned>(neighbours.nearest_other)];
+    const OtherSphere& o = cycle.others[neighbours.nearest_other];
     diag.nearest_source = o.source;
     diag.nearest_index = o.source == SphereSource::kArm ? o.arm : o.index;
   }

@@ -21,7 +21,7 @@ SetupStatus Controller::configure(const Setup& setup) noexcept {
     holding_[ua] = false;
     memory_[ua] = CfkMemory{};
     planned_.planned[ua] = false;
-    spheres_.count[ua] = 0;
+    spheres_.arm[ua].clear();
   }
   cycle_ = 0;
   configured_ = true;
@@ -34,7 +34,7 @@ int Controller::planned_spheres(WorldSphere* out, int capacity) const noexcept {
   for (int a = 0; a < num_arms(); ++a) {
     const auto ua = static_cast<unsigned>(a);
     if (!planned_.planned[ua]) continue;
-    for (int m = 0; m < spheres_.count[ua] && n < capacity; ++m) {
+    for (int m = 0; m < spheres_.arm[ua].size() && n < capacity; ++m) {
       const Sphere& p = planned_.arm[ua][static_cast<unsigned>(m)];
       out[n] = p;
       out[n].center_m = p.center_m + p.velocity_mps * dt;  // the sphere at the commanded setpoint

@@ -80,10 +80,7 @@ class Controller {
   int arm_spheres(int arm, const JointVector& q, ArmSpheres& out) const noexcept {
     return control::arm_spheres(model_, arm, q, out);
   }
-  [[nodiscard]] int static_spheres(const WorldSphere** out) const noexcept {
-    *out = model_.statics();
-    return model_.num_statics();
-  }
+  [[nodiscard]] const StaticSpheres& static_spheres() const noexcept { return model_.statics(); }
   /// After step(): the spheres of every arm planned here at their commanded setpoints, with the
   /// velocities of the planned step — what this controller broadcasts to the others in a cell
   /// (where its arms will be when they read it, and how fast they go). Returns the count

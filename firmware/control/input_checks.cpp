@@ -22,8 +22,6 @@ const char* to_string(InputFault fault) noexcept {
       return "target_out_of_reach";
     case InputFault::kTargetInStaticBody:
       return "target_in_static_body";
-    case InputFault::kBadObstacleCount:
-      return "bad_obstacle_count";
     case InputFault::kObstacleNonFinite:
       return "obstacle_non_finite";
     case InputFault::kObstacleRadius:
@@ -46,15 +44,11 @@ InputFault sphere_fault(const Eigen::Vector3d& center, double radius, const Eige
 }
 
 InputFault world_fault(const Inputs& inputs) noexcept {
-  if (inputs.num_obstacles < 0 || inputs.num_obstacles > kMaxObstacles) return InputFault::kBadObstacleCount;
-  for (int o = 0; o < inputs.num_obstacles; ++o) {
-    const Obstacle& ob = inputs.obstacles[static_cast<unsigned>(o)];
+  for (const Obstacle& ob : inputs.obstacles) {
     const InputFault f = sphere_fault(ob.center_m, ob.radius_m, ob.velocity_mps);
     if (f != InputFault::kNone) return f;
   }
-  if (inputs.num_peer_spheres < 0 || inputs.num_peer_spheres > kMaxPeerSpheres) return InputFault::kBadPeerSphere;
-  for (int k = 0; k < inputs.num_peer_spheres; ++k) {
-    const PeerSphere& ps = inputs.peer_spheres[static_cast<unsigned>(k)];
+  for (const PeerSphere& ps : inputs.peer_spheres) {
     if (sphere_fault(ps.center_m, ps.radius_m, ps.velocity_mps) != InputFault::kNone) return InputFault::kBadPeerSphere;
   }
   return InputFault::kNone;
@@ -64,8 +58,7 @@ InputFault target_fault(const CellModel& model, int arm, const ik::Target& targe
   if (!ik::valid_target(target)) return InputFault::kBadTarget;
   if ((target.position_m - model.shoulder(arm)).norm() > model.reach(arm) + kReachMargin_m)
     return InputFault::kTargetOutOfReach;
-  for (int s = 0; s < model.num_statics(); ++s) {
-    const WorldSphere& w = model.static_sphere(s);
+  for (const WorldSphere& w : model.statics()) {
     if ((target.position_m - w.center_m).norm() < w.radius_m) return InputFault::kTargetInStaticBody;
   }
   return InputFault::kNone;

@@ -28,15 +28,13 @@ inline constexpr int kMaxOtherSpheres =
 /// the one flat list, in one order (obstacles, peers, base-fixed, arms), of every sphere an arm
 /// may meet. Built once per cycle; both planners read it.
 struct CycleSpheres {
-  std::array<ArmData, kMaxArms> kinematics{};  ///< FK at each arm's measured (clamped) joints
-  std::array<std::array<Sphere, kMaxSpheresPerArm>, kMaxArms> arm{};
-  std::array<int, kMaxArms> count{};  ///< 0 for an arm not planned here or without valid joints
-  std::array<OtherSphere, kMaxOtherSpheres> others{};
-  int num_others = 0;
+  std::array<ArmData, kMaxArms> kinematics{};                          ///< FK at each arm's measured (clamped) joints
+  std::array<FixedVector<Sphere, kMaxSpheresPerArm>, kMaxArms> arm{};  ///< empty for an arm without valid joints
+  FixedVector<OtherSphere, kMaxOtherSpheres> others{};
 };
 
-/// Fills `cycle.kinematics`, `cycle.arm` and `cycle.count` for `arm` at joints q (clamped) and
-/// velocities qd; `count` 0 when `valid` is false.
+/// Fills `cycle.kinematics` and `cycle.arm` for `arm` at joints q (clamped) and velocities qd;
+/// the arm's spheres are empty when `valid` is false.
 void set_arm_spheres(const CellModel& model, int arm, bool valid, const JointVector& q, const JointVector& qd,
                      CycleSpheres& cycle) noexcept;
 
@@ -58,8 +56,7 @@ struct Neighbour {
 /// (they could meet within tau at their speeds, the arm's grown by what one period's acceleration
 /// adds), the kMaxOrcaConstraints most critical kept, sorted by key.
 struct Neighbours {
-  std::array<Neighbour, kMaxOrcaConstraints> items{};
-  int count = 0;
+  FixedVector<Neighbour, kMaxOrcaConstraints> items{};
   int in_region = 0;             ///< pairs inside R_m, kept or not
   int tested = 0;                ///< pairs tested against R_m
   double clearance_min_m = 1e9;  ///< over every pair in R_m

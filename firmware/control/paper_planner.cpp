@@ -54,15 +54,14 @@ void evaluate(const CellModel& model, const CycleSpheres& cycle, const PlannedSp
     }
   };
 
-  for (int m = 0; m < cycle.count[ua]; ++m) {
+  for (int m = 0; m < cycle.arm[ua].size(); ++m) {
     const SphereTable& t = model.arm_sphere(arm, m);
-    const Sphere& now = cycle.arm[ua][static_cast<unsigned>(m)];
+    const Sphere& now = cycle.arm[ua][m];
     // DESIGN §2: a candidate's sphere velocity is its displacement over one period.
     const Eigen::Vector3d v_m =
         (transform_point(data.body[static_cast<unsigned>(t.body)], vector_from_table(t.center_m)) - now.center_m) /
         p.period_s;
-    for (int i = 0; i < cycle.num_others; ++i) {
-      const OtherSphere& o = cycle.others[static_cast<unsigned>(i)];
+    for (const OtherSphere& o : cycle.others) {
       switch (o.source) {
         case SphereSource::kStatic:
           if (!model.masked(arm, m, o.index)) pair(now.center_m, now.radius_m, v_m, o.sphere);

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 
 #include "config.hpp"
+#include "fixed_vector.hpp"
 #include "ik/ik.hpp"
 #include "model/model.hpp"
 #include "model/pose.hpp"
@@ -126,10 +127,8 @@ struct PeerSphere : Sphere {
 
 struct Inputs {
   std::array<ArmInput, kMaxArms> arms{};
-  int num_obstacles = 0;
-  std::array<Obstacle, kMaxObstacles> obstacles{};
-  int num_peer_spheres = 0;
-  std::array<PeerSphere, kMaxPeerSpheres> peer_spheres{};
+  FixedVector<Obstacle, kMaxObstacles> obstacles{};
+  FixedVector<PeerSphere, kMaxPeerSpheres> peer_spheres{};
 };
 
 enum class ArmStatus : std::uint8_t {
@@ -149,11 +148,10 @@ enum class InputFault : std::uint8_t {
   kBadTarget,           ///< NaN/Inf position, non-unit or non-finite orientation
   kTargetOutOfReach,    ///< further from the shoulder than the arm can reach
   kTargetInStaticBody,  ///< inside a sphere of a robot's torso, pedestal or head
-  kBadObstacleCount,    ///< num_obstacles outside 0..kMaxObstacles
   kObstacleNonFinite,   ///< an obstacle's centre, radius or velocity NaN/Inf
   kObstacleRadius,      ///< radius <= 0 or > kMaxObstacleRadius_m
   kObstacleSpeed,       ///< speed > kMaxObstacleSpeed_mps
-  kBadPeerSphere,       ///< peer sphere count out of range, or a peer sphere non-finite, too big or too fast
+  kBadPeerSphere,       ///< a peer sphere non-finite, too big or too fast
   kNonFiniteOutput,     ///< the planner produced a non-finite step (never observed): holds
 };
 

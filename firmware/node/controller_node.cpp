@@ -23,15 +23,16 @@ control::SetupStatus ControllerNode::configure(const control::Setup& setup, cons
                                                config.max_sequence_delta);
     link_use_[static_cast<unsigned>(a)] = commands_arm(a) ? LinkUse::kStale : LinkUse::kNotOurs;
   }
-  num_peers_ = 0;
+  peers_.clear();
   if (config.robot >= 0) {
     for (int r = 0; r < setup.num_robots; ++r) {
-      if (r == config.robot) continue;
-      const auto i = static_cast<unsigned>(num_peers_++);
-      peers_[i].configure(r, config.max_sequence_delta, config.peers);
-      peer_status_[i] = node::PeerStatus::kNeverHeard;
-      awaited_[i] = true;
-      sets_seen_[i] = 0;
+      // In place (a PeerLink is large for a stack); kMaxPeers is every other robot, so all fit.
+      if (r == config.robot || !peers_.resize(peers_.size() + 1)) continue;
+      Peer& p = peers_.back();
+      p.link.configure(r, config.max_sequence_delta, config.peers);
+      p.status = node::PeerStatus::kNeverHeard;
+      p.awaited = true;
+      p.sets_seen = 0;
     }
   }
   counters_ = NodeCounters{};
@@ -63,10 +64,9 @@ bool ControllerNode::on_frame(const hal::CanFrame& frame, std::uint64_t now_ns) 
     if (commands_arm(a))
       used = links_[static_cast<unsigned>(a)].on_frame(frame, now_ns) != proto::DecodeStatus::kWrongId || used;
   }
-  for (int i = 0; i < num_peers_; ++i) {
-    const auto ui = static_cast<unsigned>(i);
-    used = peers_[ui].on_frame(frame, now_ns) != proto::DecodeStatus::kWrongId || used;
-    if (!awaited_[ui] && peers_[ui].counters().sets != sets_seen_[ui]) awaited_[ui] = true;  // heard again
+  for (Peer& p : peers_) {
+    used = p.link.on_frame(frame, now_ns) != proto::DecodeStatus::kWrongId || used;
+    if (!p.awaited && p.link.counters().sets != p.sets_seen) p.awaited = true;  // heard again
   }
   counters_.other_frames += used ? 0U : 1U;
   return used;
@@ -115,18 +115,16 @@ void ControllerNode::cycle(std::uint64_t cycle, std::uint64_t now_ns, control::I
     in.qd_radps = l.state().velocity_radps;
     if (link_use_[ua] != LinkUse::kUsable) in.has_target = false;
   }
-  inputs.num_peer_spheres = 0;
+  inputs.peer_spheres.clear();
   bool peer_silent = false;
-  for (int i = 0; i < num_peers_; ++i) {
-    const auto ui = static_cast<unsigned>(i);
+  for (Peer& p : peers_) {
     // Lockstep: the broadcasts of the previous cycle (none before the first: the arms wait a cycle).
     const std::uint8_t previous = proto::sequence_of(cycle - 1);
-    peer_status_[ui] = config_.lockstep && cycle == 0
-                           ? node::PeerStatus::kNeverHeard
-                           : peers_[ui].add_spheres(now_ns, inputs, config_.lockstep ? &previous : nullptr);
-    counters_.stale_peer_cycles += peer_status_[ui] == node::PeerStatus::kStale ? 1U : 0U;
-    peer_silent = peer_silent || peer_status_[ui] == node::PeerStatus::kSilent ||
-                  peer_status_[ui] == node::PeerStatus::kNeverHeard;
+    p.status = config_.lockstep && cycle == 0
+                   ? node::PeerStatus::kNeverHeard
+                   : p.link.add_spheres(now_ns, inputs, config_.lockstep ? &previous : nullptr);
+    counters_.stale_peer_cycles += p.status == node::PeerStatus::kStale ? 1U : 0U;
+    peer_silent = peer_silent || p.status == node::PeerStatus::kSilent || p.status == node::PeerStatus::kNeverHeard;
   }
   if (peer_silent) {
     // Nobody knows where that robot is: slow to a stop rather than guess.
@@ -200,20 +198,17 @@ bool ControllerNode::states_arrived(std::uint64_t cycle) const noexcept {
 }
 
 bool ControllerNode::awaiting_peers(std::uint64_t cycle) const noexcept {
-  for (int i = 0; i < num_peers_; ++i) {
-    const node::PeerLink& p = peers_[static_cast<unsigned>(i)];
-    if (awaited_[static_cast<unsigned>(i)] && !broadcast_at_or_after(p, cycle)) return true;
+  for (const Peer& p : peers_) {
+    if (p.awaited && !broadcast_at_or_after(p.link, cycle)) return true;
   }
   return false;
 }
 
 void ControllerNode::give_up_on_peers(std::uint64_t cycle) noexcept {
-  for (int i = 0; i < num_peers_; ++i) {
-    const auto ui = static_cast<unsigned>(i);
-    const node::PeerLink& p = peers_[ui];
-    if (awaited_[ui] && !broadcast_at_or_after(p, cycle)) {
-      awaited_[ui] = false;
-      sets_seen_[ui] = p.counters().sets;
+  for (Peer& p : peers_) {
+    if (p.awaited && !broadcast_at_or_after(p.link, cycle)) {
+      p.awaited = false;
+      p.sets_seen = p.link.counters().sets;
     }
   }
 }

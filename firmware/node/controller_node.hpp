@@ -87,9 +87,9 @@ class ControllerNode {
   [[nodiscard]] bool commands_arm(int arm) const noexcept { return controller_.plans_arm(arm); }
   [[nodiscard]] const node::ArmLink& link(int arm) const noexcept { return links_[static_cast<unsigned>(arm)]; }
   [[nodiscard]] LinkUse link_use(int arm) const noexcept { return link_use_[static_cast<unsigned>(arm)]; }
-  [[nodiscard]] int num_peers() const noexcept { return num_peers_; }
-  [[nodiscard]] const node::PeerLink& peer(int i) const noexcept { return peers_[static_cast<unsigned>(i)]; }
-  [[nodiscard]] node::PeerStatus peer_status(int i) const noexcept { return peer_status_[static_cast<unsigned>(i)]; }
+  [[nodiscard]] int num_peers() const noexcept { return peers_.size(); }
+  [[nodiscard]] const node::PeerLink& peer(int i) const noexcept { return peers_[i].link; }
+  [[nodiscard]] node::PeerStatus peer_status(int i) const noexcept { return peers_[i].status; }
   [[nodiscard]] const NodeCounters& counters() const noexcept { return counters_; }
 
  private:
@@ -101,11 +101,14 @@ class ControllerNode {
   bool sync_seen_ = false;
   std::uint8_t sync_counter_ = 0;
   void note_sync(std::uint8_t counter) noexcept;
-  std::array<node::PeerLink, kMaxPeers> peers_{};
-  std::array<node::PeerStatus, kMaxPeers> peer_status_{};
-  std::array<bool, kMaxPeers> awaited_{};
-  std::array<std::uint32_t, kMaxPeers> sets_seen_{};
-  int num_peers_ = 0;
+  /// Another controller of the cell, as this one hears it.
+  struct Peer {
+    node::PeerLink link{};
+    node::PeerStatus status = node::PeerStatus::kNeverHeard;  ///< as of the last cycle
+    bool awaited = true;          ///< lockstep waits for its broadcast (false after it failed to come)
+    std::uint32_t sets_seen = 0;  ///< its complete sets when it was given up on: a new one means it is back
+  };
+  FixedVector<Peer, kMaxPeers> peers_{};
   std::array<control::WorldSphere, kMaxBroadcastSpheres> broadcast_{};
   NodeCounters counters_{};
 };

@@ -130,9 +130,11 @@ PeerStatus PeerLink::add_spheres(std::uint64_t now_ns, control::Inputs& in, cons
   const PeerStatus st = status_of(set, now_ns, timing_);
   if (st != PeerStatus::kFresh && st != PeerStatus::kStale) return st;
   const double age_s = 1e-9 * static_cast<double>(now_ns > set.ns ? now_ns - set.ns : 0);
-  for (int i = 0; i < set.size && in.num_peer_spheres < kMaxPeerSpheres; ++i) {
+  for (int i = 0; i < set.size; ++i) {
+    control::PeerSphere* slot = in.peer_spheres.append();
+    if (slot == nullptr) break;  // the inputs hold kMaxPeerSpheres; a cell's robots fit by construction
+    control::PeerSphere& p = *slot;
     const BroadcastSphere& b = set.spheres[static_cast<unsigned>(i)];
-    control::PeerSphere& p = in.peer_spheres[static_cast<unsigned>(in.num_peer_spheres++)];
     p.center_m = Eigen::Vector3d(b.center_m[0], b.center_m[1], b.center_m[2]);
     if (st == PeerStatus::kFresh) {
       p.radius_m = b.radius_m;

@@ -478,9 +478,11 @@ void set_task_inputs(const Scenario& sc, const control::Controller& controller, 
     in.has_target = controller.plans_arm(a) && !task.waypoints.empty();
     in.target = ik::Target{target.p, Eigen::Quaterniond(target.R).normalized()};
   }
-  inputs.num_obstacles = static_cast<int>(sc.obstacles.size());
-  for (std::size_t o = 0; o < sc.obstacles.size(); ++o)
-    inputs.obstacles[o] = measured_obstacle(sc.obstacles[o], t_s, dt_s);
+  inputs.obstacles.clear();
+  for (const ObstacleSpec& o : sc.obstacles) {
+    // The reader refuses more than kMaxObstacles.
+    if (!inputs.obstacles.push_back(measured_obstacle(o, t_s, dt_s))) throw ScenarioError("too many obstacles");
+  }
 }
 
 ArmModel world_arm_model(const Scenario& scenario, int arm) {

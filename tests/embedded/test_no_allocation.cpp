@@ -95,13 +95,12 @@ TEST(NoAllocation, ControlCycleAllocatesNothing) {
       in.arms[static_cast<unsigned>(a)].has_target = true;
       in.arms[static_cast<unsigned>(a)].target = {data.tool.p, Eigen::Quaterniond(data.tool.R)};
     }
-    in.num_obstacles = 3;
+    ASSERT_TRUE(in.obstacles.resize(3));
     control::Outputs out;
     test::CountingScope scope;
     for (int k = 0; k < 200; ++k) {
       for (int o = 0; o < 3; ++o) {
-        in.obstacles[static_cast<unsigned>(o)] = {Eigen::Vector3d(1.2 - 0.004 * k, (o - 1) * 0.6, 0.3), 0.1,
-                                                  Eigen::Vector3d(-0.4, 0.0, 0.0)};
+        in.obstacles[o] = {Eigen::Vector3d(1.2 - 0.004 * k, (o - 1) * 0.6, 0.3), 0.1, Eigen::Vector3d(-0.4, 0.0, 0.0)};
       }
       controller->step(in, out);
       for (int a = 0; a < 2; ++a) {

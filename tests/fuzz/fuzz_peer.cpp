@@ -63,9 +63,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     control::Inputs in;
     const PeerStatus st = link.add_spheres(now, in);
     require(st == link.status(now));
-    if (st == PeerStatus::kSilent || st == PeerStatus::kNeverHeard) require(in.num_peer_spheres == 0);
-    for (int i = 0; i < in.num_peer_spheres; ++i) {
-      const control::PeerSphere& p = in.peer_spheres[static_cast<std::size_t>(i)];
+    if (st == PeerStatus::kSilent || st == PeerStatus::kNeverHeard) require(in.peer_spheres.size() == 0);
+    for (int i = 0; i < in.peer_spheres.size(); ++i) {
+      const control::PeerSphere& p = in.peer_spheres[i];
       require(p.center_m.allFinite() && p.velocity_mps.allFinite() && std::isfinite(p.radius_m) && p.radius_m > 0.0);
       require(p.reciprocal == (st == PeerStatus::kFresh));
       if (!p.reciprocal) require(p.velocity_mps.isZero());

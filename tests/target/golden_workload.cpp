@@ -97,9 +97,9 @@ UnitCosts measure_units(const control::CellModel& model) {
     keep_max(u.vo, t1 - t0);
     // The neighbour pass with every pair inside R_m (each one kept or compared with the kept ones).
     control::set_arm_spheres(model, 0, true, q, JointVector::Constant(0.3), g_cycle);
-    g_cycle.num_others = 0;
+    g_cycle.others.clear();
     for (int k = 0; k < 24; ++k) {
-      control::OtherSphere& o = g_cycle.others[static_cast<unsigned>(g_cycle.num_others++)];
+      control::OtherSphere& o = *g_cycle.others.append();  // 24 of kMaxOtherSpheres
       o.sphere = control::Sphere{d.body[static_cast<unsigned>(k % kNumJoints)].p + Eigen::Vector3d(0.2, 0.01 * k, 0.1),
                                  0.1, Eigen::Vector3d(-0.3, 0, 0)};
       o.speed_mps = 0.3;

@@ -94,8 +94,7 @@ int main(int argc, char** argv) {
       w.f64(arm.target.orientation.z());
       w.f64(arm.target.orientation.w());
     }
-    for (int o = 0; o < in.num_obstacles; ++o) {
-      const auto& ob = in.obstacles[static_cast<std::size_t>(o)];
+    for (const control::Obstacle& ob : in.obstacles) {
       w.vec(ob.center_m, 3);
       w.f64(ob.radius_m);
       w.vec(ob.velocity_mps, 3);

@@ -153,9 +153,8 @@ inline bool read_cycle(Reader& r, const Header& h, control::Inputs& in) noexcept
     const double x = r.f64(), y = r.f64(), z = r.f64(), w = r.f64();
     arm.target.orientation = Eigen::Quaterniond(w, x, y, z);
   }
-  in.num_obstacles = static_cast<int>(h.obstacles);
-  for (std::uint32_t o = 0; o < h.obstacles; ++o) {
-    control::Obstacle& ob = in.obstacles[o];
+  if (!in.obstacles.resize(static_cast<int>(h.obstacles))) return false;  // the header check bounds it
+  for (control::Obstacle& ob : in.obstacles) {
     r.vec(ob.center_m, 3);
     ob.radius_m = r.f64();
     r.vec(ob.velocity_mps, 3);

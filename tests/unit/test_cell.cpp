@@ -62,7 +62,7 @@ TEST(Broadcast, FragmentsReassembleAndHoldTheTrueSpheres) {
   EXPECT_EQ(p.set_sequence(), 7);
   control::Inputs in;
   EXPECT_EQ(p.add_spheres(100, in), PeerStatus::kFresh);
-  ASSERT_EQ(in.num_peer_spheres, n);
+  ASSERT_EQ(in.peer_spheres.size(), n);
   const auto truth = some_spheres(n);
   for (int i = 0; i < n; ++i) {
     const control::PeerSphere& got = in.peer_spheres[static_cast<unsigned>(i)];
@@ -142,7 +142,7 @@ TEST(Broadcast, LockstepTakesThePreviousCyclesBroadcastEvenWhenTheNextHasCome) {
   EXPECT_NEAR(b.peer_spheres[0].center_m.x(), some_spheres(1)[0].center_m.x() + 0.1, 1e-3);
   EXPECT_EQ(c.peer_spheres[0].center_m, b.peer_spheres[0].center_m);
   EXPECT_EQ(p.add_spheres(0, d, &four), PeerStatus::kNeverHeard) << "nothing from before cycle 5";
-  EXPECT_EQ(d.num_peer_spheres, 0);
+  EXPECT_EQ(d.peer_spheres.size(), 0);
 }
 
 TEST(Broadcast, FreshThenStaleAndInflatedThenSilent) {
@@ -150,15 +150,15 @@ TEST(Broadcast, FreshThenStaleAndInflatedThenSilent) {
   PeerLink p = link_to(1);
   control::Inputs in;
   EXPECT_EQ(p.add_spheres(0, in), PeerStatus::kNeverHeard);
-  EXPECT_EQ(in.num_peer_spheres, 0);
+  EXPECT_EQ(in.peer_spheres.size(), 0);
   const Broadcast b = broadcast(1, 5, 3);
   const std::uint64_t heard = 1'000'000'000;
   for (int i = 0; i < b.count; ++i) ASSERT_EQ(p.on_frame(b.frames[static_cast<unsigned>(i)], heard), DecodeStatus::kOk);
   EXPECT_EQ(p.status(heard + t.stale_after_ns), PeerStatus::kFresh);
   const std::uint64_t age_ns = t.stale_after_ns + kPeriodNs;
-  in.num_peer_spheres = 0;
+  in.peer_spheres.clear();
   EXPECT_EQ(p.add_spheres(heard + age_ns, in), PeerStatus::kStale);
-  ASSERT_EQ(in.num_peer_spheres, 5);
+  ASSERT_EQ(in.peer_spheres.size(), 5);
   control::Inputs fresh;
   ASSERT_EQ(p.add_spheres(heard, fresh), PeerStatus::kFresh);
   for (int i = 0; i < 5; ++i) {
@@ -168,9 +168,9 @@ TEST(Broadcast, FreshThenStaleAndInflatedThenSilent) {
     EXPECT_NEAR(s.radius_m - fresh.peer_spheres[static_cast<unsigned>(i)].radius_m,
                 t.max_sphere_speed_mps * 1e-9 * static_cast<double>(age_ns), 1e-12);
   }
-  in.num_peer_spheres = 0;
+  in.peer_spheres.clear();
   EXPECT_EQ(p.add_spheres(heard + t.silent_after_ns + 1, in), PeerStatus::kSilent);
-  EXPECT_EQ(in.num_peer_spheres, 0);
+  EXPECT_EQ(in.peer_spheres.size(), 0);
   // A peer back after its silence (restarted: its cycles count from 0 again) is taken as it is.
   const Broadcast restarted = broadcast(1, 5, 0);
   const std::uint64_t later = heard + t.silent_after_ns + 2;
@@ -220,7 +220,7 @@ double swap_tools(bool talk, int cycles = 500) {
       arm.has_target = true;
       const Eigen::Vector3d from = r == 0 ? p0 : p1, to = r == 0 ? p1 : p0;
       arm.target = ik::Target{from + s * (to - from), down};
-      i.num_peer_spheres = 0;
+      i.peer_spheres.clear();
       if (talk) (void)heard[static_cast<unsigned>(r)].add_spheres(static_cast<std::uint64_t>(k) * kPeriodNs, i);
     }
     std::array<std::array<WorldSphere, kMaxBroadcastSpheres>, 2> planned{};
@@ -294,15 +294,13 @@ TEST(Cell, BadPeerSpheresAreAnInputFault) {
   auto run = [&](int count, double radius, const Eigen::Vector3d& v) {
     control::Inputs in;
     in.arms[1].q_rad = in.arms[0].q_rad = spread(0);
-    in.num_peer_spheres = count;
+    EXPECT_TRUE(in.peer_spheres.resize(count));
     if (count > 0) in.peer_spheres[0] = control::PeerSphere{Eigen::Vector3d(1, 0, 0), radius, v, true};
     control::Outputs out;
     c->step(in, out);
     return out.arms[1].diagnostics.input_fault;
   };
   EXPECT_EQ(run(1, 0.1, Eigen::Vector3d::Zero()), control::InputFault::kNone);
-  EXPECT_EQ(run(-1, 0.1, Eigen::Vector3d::Zero()), control::InputFault::kBadPeerSphere);
-  EXPECT_EQ(run(kMaxPeerSpheres + 1, 0.1, Eigen::Vector3d::Zero()), control::InputFault::kBadPeerSphere);
   EXPECT_EQ(run(1, std::nan(""), Eigen::Vector3d::Zero()), control::InputFault::kBadPeerSphere);
   EXPECT_EQ(run(1, 0.0, Eigen::Vector3d::Zero()), control::InputFault::kBadPeerSphere);
   EXPECT_EQ(run(1, 0.1, Eigen::Vector3d(20, 0, 0)), control::InputFault::kBadPeerSphere);

@@ -74,7 +74,7 @@ void pass_by(Plant& p, const Thrown& o, double& min_gap, double& max_excursion, 
   min_gap = 1e9;
   max_excursion = 0.0;
   for (int k = 0; k < cycles; ++k) {
-    p.in.num_obstacles = 1;
+    EXPECT_TRUE(p.in.obstacles.resize(1));
     p.in.obstacles[0] = Obstacle{o.at(k), o.radius, o.velocity};
     p.step();
     min_gap = std::min(min_gap, p.gap(1, o.at(k + 1), o.radius));
@@ -181,10 +181,10 @@ TEST(CfkPlanner, NeighboursAreTheMostCriticalPairsInTheRegionSortedAndCapped) {
   set_arm_spheres(model, 1, true, neutral(), JointVector::Constant(0.2), *cycle);
   // A cloud of spheres around the arm, moving every way: far more pairs in the region than kept.
   cfk::Random rng(11);
-  cycle->num_others = 0;
+  cycle->others.clear();
   for (int i = 0; i < 120; ++i) {
-    OtherSphere& o = cycle->others[static_cast<unsigned>(cycle->num_others++)];
-    const Sphere& near = cycle->arm[1][static_cast<unsigned>(i % cycle->count[1])];
+    OtherSphere& o = *cycle->others.append();  // 120 of kMaxOtherSpheres
+    const Sphere& near = cycle->arm[1][i % cycle->arm[1].size()];
     o.sphere =
         Sphere{near.center_m + Eigen::Vector3d(rng.uniform(-0.4, 0.4), rng.uniform(-0.4, 0.4), rng.uniform(-0.4, 0.4)),
                rng.uniform(0.02, 0.1), Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1))};
@@ -195,17 +195,14 @@ TEST(CfkPlanner, NeighboursAreTheMostCriticalPairsInTheRegionSortedAndCapped) {
   Neighbours nb;
   gather_neighbours(model, *cycle, 1, tau, margin, nb);
   ASSERT_GT(nb.in_region, kMaxOrcaConstraints);
-  EXPECT_EQ(nb.count, kMaxOrcaConstraints);
-  EXPECT_EQ(nb.tested, cycle->count[1] * cycle->num_others);
-  for (int k = 1; k < nb.count; ++k)
-    EXPECT_LE(nb.items[static_cast<unsigned>(k - 1)].key_m, nb.items[static_cast<unsigned>(k)].key_m);
+  EXPECT_EQ(nb.items.size(), kMaxOrcaConstraints);
+  EXPECT_EQ(nb.tested, cycle->arm[1].size() * cycle->others.size());
+  for (int k = 1; k < nb.items.size(); ++k) EXPECT_LE(nb.items[k - 1].key_m, nb.items[k].key_m);
   // Brute force: every pair in the region, by the same definitions.
   std::vector<double> keys;
   int in_region = 0;
-  for (int m = 0; m < cycle->count[1]; ++m) {
-    const Sphere& s = cycle->arm[1][static_cast<unsigned>(m)];
-    for (int i = 0; i < cycle->num_others; ++i) {
-      const OtherSphere& o = cycle->others[static_cast<unsigned>(i)];
+  for (const Sphere& s : cycle->arm[1]) {
+    for (const OtherSphere& o : cycle->others) {
       const Eigen::Vector3d p = o.sphere.center_m - s.center_m;
       const double d = p.norm();
       const double reach =
@@ -218,21 +215,18 @@ TEST(CfkPlanner, NeighboursAreTheMostCriticalPairsInTheRegionSortedAndCapped) {
   }
   std::sort(keys.begin(), keys.end());
   EXPECT_EQ(nb.in_region, in_region);
-  for (int k = 0; k < nb.count; ++k)
-    EXPECT_NEAR(nb.items[static_cast<unsigned>(k)].key_m, keys[static_cast<std::size_t>(k)], 1e-12);
+  for (int k = 0; k < nb.items.size(); ++k) EXPECT_NEAR(nb.items[k].key_m, keys[static_cast<std::size_t>(k)], 1e-12);
 }
 
 TEST(CfkPlanner, APairNoJointCanMoveIsCountedNotDropped) {
   // An obstacle driven into the right shoulder's sphere on the first joint's axis: no step of
   // the arm changes that pair; it is counted and the arm reports the violation.
   Plant p(one_baxter(Planner::kCfk));
-  const WorldSphere* statics = nullptr;
-  (void)p.c->static_spheres(&statics);
   control::ArmSpheres s;
   const int n = p.c->arm_spheres(1, neutral(), s);
   ASSERT_GT(n, 0);
   const Eigen::Vector3d shoulder = s[0].center_m;  // sphere 0 sits on the s0 axis
-  p.in.num_obstacles = 1;
+  EXPECT_TRUE(p.in.obstacles.resize(1));
   p.in.obstacles[0] = Obstacle{shoulder + Eigen::Vector3d(0.0, -0.16, 0.0), 0.05, Eigen::Vector3d(0.0, 0.5, 0.0)};
   p.in.arms[1].has_target = true;
   p.in.arms[1].target = target_of(p.c->arm_model(1), neutral());
@@ -252,7 +246,7 @@ TEST(CfkPlanner, ASphereInTheWayIsPassedAndAGoalItBlocksIsAStallThatIsEscaped) {
   p.in.arms[1].target = t;
   // A static sphere halfway along the tool's way: it is passed (ORCA slides along it).
   const Eigen::Vector3d middle = 0.5 * (start + t.position_m);
-  p.in.num_obstacles = 1;
+  EXPECT_TRUE(p.in.obstacles.resize(1));
   p.in.obstacles[0] = Obstacle{middle, 0.12, Eigen::Vector3d::Zero()};
   double min_gap = 1e9;
   for (int k = 0; k < 600; ++k) {
@@ -290,7 +284,7 @@ TEST(CfkPlanner, TheCycleStaysWithinItsWorkBound) {
   const Thrown o = at_the_elbow(p, 1.0);
   int most = 0;
   for (int k = 0; k < 300; ++k) {
-    p.in.num_obstacles = 1;
+    EXPECT_TRUE(p.in.obstacles.resize(1));
     p.in.obstacles[0] = Obstacle{o.at(k), o.radius, o.velocity};
     p.step();
     for (int a = 0; a < 2; ++a) {

@@ -51,7 +51,7 @@ CrossingResult crossing(const control::Setup& setup, double obstacle_speed_mps, 
   in.arms[1].q_rad = q_right;
   in.arms[1].has_target = true;
   in.arms[1].target = target_of(right, q_right);
-  in.num_obstacles = 1;
+  EXPECT_TRUE(in.obstacles.resize(1));
   CrossingResult run;
   Outputs out;
   JointVector qd_prev = JointVector::Zero();
@@ -230,7 +230,7 @@ TEST(Controller, BadInputHoldsAndSaysWhy) {
   EXPECT_EQ(out.arms[1].qd_cmd_radps, JointVector::Zero());
 
   in.arms[1].q_rad = neutral();
-  in.num_obstacles = 1;
+  EXPECT_TRUE(in.obstacles.resize(1));
   in.obstacles[0] = Obstacle{Eigen::Vector3d(1, 0, 0), 50.0, Eigen::Vector3d::Zero()};  // absurd radius
   in.arms[0].has_target = true;
   in.arms[0].target = target_of(c->arm_model(0), neutral());
@@ -272,14 +272,13 @@ TEST(Controller, EachKindOfBadInputHasItsOwnReasonAndTheArmHolds) {
             InputFault::kBadTarget);
   EXPECT_EQ(run([](Inputs& in) { in.arms[1].target.position_m = Eigen::Vector3d(3.0, -3.0, 0.3); }),
             InputFault::kTargetOutOfReach);
-  const WorldSphere* statics = nullptr;
-  ASSERT_GT(c->static_spheres(&statics), 0);
+  const control::StaticSpheres& statics = c->static_spheres();
+  ASSERT_GT(statics.size(), 0);
   const Eigen::Vector3d torso = statics[0].center_m;
   EXPECT_EQ(run([&](Inputs& in) { in.arms[1].target.position_m = torso; }), InputFault::kTargetInStaticBody);
-  EXPECT_EQ(run([](Inputs& in) { in.num_obstacles = kMaxObstacles + 1; }), InputFault::kBadObstacleCount);
   auto one_obstacle = [](double r, const Eigen::Vector3d& v) {
     return [r, v](Inputs& in) {
-      in.num_obstacles = 1;
+      EXPECT_TRUE(in.obstacles.resize(1));
       in.obstacles[0] = Obstacle{Eigen::Vector3d(1.0, -1.0, 0.5), r, v};
     };
   };
@@ -310,7 +309,7 @@ TEST(Controller, IdenticalInputsGiveIdenticalSetpoints) {
   in.arms[0].q_rad = in.arms[1].q_rad = neutral();
   in.arms[1].has_target = true;
   in.arms[1].target = target_of(a->arm_model(1), neutral());
-  in.num_obstacles = 1;
+  EXPECT_TRUE(in.obstacles.resize(1));
   for (int k = 0; k < 100; ++k) {
     in.obstacles[0] = Obstacle{Eigen::Vector3d(1.0 - 0.005 * k, -0.6, 0.3), 0.1, Eigen::Vector3d(-0.5, 0, 0)};
     Outputs oa, ob;
