@@ -15,8 +15,6 @@ class FixedVector {
   static_assert(N >= 1, "a bounded list holds at least one value");
 
  public:
-  static constexpr int kCapacity = N;
-
   [[nodiscard]] int size() const noexcept { return size_; }
   [[nodiscard]] bool empty() const noexcept { return size_ == 0; }
   [[nodiscard]] bool full() const noexcept { return size_ == N; }

@@ -1,4 +1,4 @@
-# Test groups (ctest labels): unit, oracle, codegen, embedded; every test also carries its
+# Test groups (ctest labels): unit, oracle, codegen, embedded, lint (clang-tidy), ...; every test also carries its
 # preset's name as a label and a name prefix ("host/unit.test_kinematics"). Run one group with
 #   ctest --preset host -L oracle
 
@@ -231,6 +231,18 @@ if(NOT CMAKE_CROSSCOMPILING)
   cfk_add_test(unit format_check_catches_a_finding
     COMMAND ${PROJECT_SOURCE_DIR}/tools/check-format ${CMAKE_CURRENT_BINARY_DIR}/format_canary.cpp)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "format_canary.cpp:.*clang-format-violations")
+  # clang-tidy over the firmware with .clang-tidy's short list (compile commands of this build); and
+  # the same check finds a known finding in a canary.
+  # (The host preset only: about four minutes of two cores, and the sources are the same in every preset.)
+  if(CFK_PRESET STREQUAL "host")
+    cfk_add_test(lint clang_tidy_firmware COMMAND ${PROJECT_SOURCE_DIR}/tools/check-tidy ${CMAKE_BINARY_DIR})
+    set_tests_properties(${CFK_LAST_TEST} PROPERTIES PROCESSORS 2)  # it runs nproc clang-tidy at once
+    file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/tidy_canary.cpp "int rounded(double x) { return static_cast<int>(x + 0.5); }\n")
+    cfk_add_test(unit tidy_check_catches_a_finding
+      COMMAND ${PROJECT_SOURCE_DIR}/tools/check-tidy ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/tidy_canary.cpp)
+    set_tests_properties(${CFK_LAST_TEST} PROPERTIES
+      PASS_REGULAR_EXPRESSION "tidy_canary.cpp:.*bugprone-incorrect-roundings")
+  endif()
   # The parity check skips without a host build, and fails instead when tools/test requires one.
   cfk_add_test(target parity_check_skips_without_a_host_build
     COMMAND ${CMAKE_COMMAND} -DHOST_PROGRAM=/nonexistent/cfk-ik-digest -DTARGET_COMMAND=true

@@ -66,7 +66,7 @@ class CellModel {
   std::array<double, kMaxArms> reach_m_{};
   std::array<double, kMaxArms> speed_margin_mps_{};
   StaticSpheres statics_{};
-  std::array<int, StaticSpheres::kCapacity> static_robot_{};  ///< the robot of each of statics_
+  std::array<int, StaticSpheres::capacity()> static_robot_{};  ///< the robot of each of statics_
   /// Per side and sphere: on the first joint's axis.
   std::array<std::array<bool, kMaxSpheresPerArm>, kArmsPerRobot> on_first_axis_{};
 };

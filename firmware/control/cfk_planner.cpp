@@ -185,7 +185,7 @@ bool escaping(const CfkParameters& c, double error_m, double dt, CfkMemory& memo
     memory.best_error_m = error_m;
     memory.stalled_cycles = 0;
   } else if (++memory.stalled_cycles * dt >= c.stall_time_s) {
-    memory.escape_cycles = static_cast<int>(c.escape_time_s / dt + 0.5);
+    memory.escape_cycles = static_cast<int>(std::lround(c.escape_time_s / dt));
     memory.stalled_cycles = 0;
   }
   return false;

@@ -25,7 +25,7 @@ struct Aim {
 struct CfkMemory {
   std::array<std::uint32_t, qp::kVariables> rows{};
   int num_rows = 0;
-  std::array<bool, 2 * qp::kVariables> bounds{};
+  std::array<bool, std::size_t{2} * qp::kVariables> bounds{};
   bool has_last_pose = false;  ///< the last cycle's target (for the target's own motion, the feed-forward)
   Pose last_pose{};
   Twist last_step = Twist::Zero();  ///< the tool step the task asked for last cycle

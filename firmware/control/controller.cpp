@@ -151,7 +151,7 @@ void Controller::step(const Inputs& inputs, Outputs& outputs) noexcept {
     const int n = arm_spheres(a, out.q_cmd_rad, at_setpoint);
     for (int m = 0; m < n; ++m) {
       Sphere& w = planned_.arm[ua][static_cast<unsigned>(m)];
-      w = spheres_.arm[ua][static_cast<unsigned>(m)];
+      w = spheres_.arm[ua][m];
       w.velocity_mps = (at_setpoint[m].center_m - w.center_m) / p.period_s;
     }
     planned_.planned[ua] = true;

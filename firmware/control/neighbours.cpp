@@ -36,7 +36,7 @@ void collect_others(const CellModel& model, const Inputs& inputs, CycleSpheres& 
     o.speed_mps = s.velocity_mps.norm();
     o.reciprocal = reciprocal;
     o.source = source;
-    o.arm = static_cast<std::int8_t>(arm);
+    o.arm = static_cast<std::int16_t>(arm);
     o.index = static_cast<std::int16_t>(index);
   };
   for (int i = 0; i < inputs.obstacles.size(); ++i) {

@@ -16,7 +16,7 @@ struct OtherSphere {
   double speed_mps = 0.0;   ///< |velocity|
   bool reciprocal = false;  ///< it avoids too (another arm of this controller, a fresh peer): the avoidance is shared
   SphereSource source = SphereSource::kObstacle;
-  std::int8_t arm = -1;    ///< kArm: the arm it belongs to
+  std::int16_t arm = -1;   ///< kArm: the arm it belongs to
   std::int16_t index = 0;  ///< kArm: its index in the arm; kStatic: the base-fixed sphere; else the input's index
 };
 

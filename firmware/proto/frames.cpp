@@ -285,7 +285,7 @@ DecodeStatus decode_sphere_frame(const CanFrame& f, int robot, const SequenceRul
   DecodeStatus s = check_frame(f, kSphereBase + static_cast<std::uint32_t>(robot), true, kSphereLen);
   if (s != DecodeStatus::kOk) return s;
   if (!crc_ok(f, kSphereCrc)) return DecodeStatus::kBadCrc;
-  const int fragment = f.data[kSphereFragment] >> 4U, count = f.data[kSphereFragment] & 0x0FU, n = f.data[kSphereCount];
+  const int fragment = f.data[kSphereFragment] >> 4U, count = f.data[kSphereFragment] & 0x0F, n = f.data[kSphereCount];
   if (count < 1 || count > kMaxSphereFragments || fragment >= count || n < 1 || n > kSpheresPerFrame ||
       f.data[kSphereCount + 1] != 0U) {
     return DecodeStatus::kBadField;
