@@ -8,7 +8,7 @@ namespace cfk {
 
 Eigen::Vector3d rotation_log(const Eigen::Matrix3d& R) noexcept {
   Eigen::Vector3d v(0.5 * (R(2, 1) - R(1, 2)), 0.5 * (R(0, 2) - R(2, 0)),
-                          0.5 * (R(1, 0) - R(0, 1)));  // sin(angle) * axis
+                    0.5 * (R(1, 0) - R(0, 1)));  // sin(angle) * axis
   double c = 0.5 * (R.trace() - 1.0);
   c = c > 1.0 ? 1.0 : (c < -1.0 ? -1.0 : c);
   const double s = v.norm();
