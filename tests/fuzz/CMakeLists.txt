@@ -22,6 +22,21 @@ endfunction()
 cfk_fuzz_target(frames SOURCES fuzz_frames.cpp LIBS cfk_firmware SEEDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/frames)
 cfk_fuzz_target(drive SOURCES fuzz_drive.cpp LIBS cfk_firmware SEEDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/drive)
 cfk_fuzz_target(peer SOURCES fuzz_peer.cpp LIBS cfk_firmware SEEDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/peer)
+# The controller target links its own build of the firmware, instrumented for edge coverage but
+# without comparison tracing: trace-cmp took 60 % of its time (perf: the neighbour loops' integer
+# compares), and at 10 executions/s no campaign reaches 10^6. Same sources, flags and sanitizers.
+get_target_property(cfk_fw_sources cfk_firmware SOURCES)
+get_target_property(cfk_fw_dir cfk_firmware SOURCE_DIR)
+list(TRANSFORM cfk_fw_sources PREPEND ${cfk_fw_dir}/)
+add_library(cfk_firmware_edges STATIC ${cfk_fw_sources})
+target_include_directories(cfk_firmware_edges PUBLIC ${cfk_fw_dir})
+target_link_libraries(cfk_firmware_edges PUBLIC Eigen3::Eigen)
+target_compile_options(cfk_firmware_edges PRIVATE -fno-exceptions -fno-rtti -fno-threadsafe-statics
+  -fno-sanitize-coverage=trace-cmp ${CFK_STRICT_WARNINGS})
+cfk_fuzz_target(controller SOURCES fuzz_controller.cpp LIBS cfk_firmware_edges
+  SEEDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/controller)
+# (the driver too: it instantiates the same Eigen templates, and the linker may keep its copies)
+target_compile_options(cfk-fuzz-controller PRIVATE -fno-sanitize-coverage=trace-cmp)
 cfk_fuzz_target(scenario SOURCES fuzz_scenario.cpp LIBS cfk_scenario
   SEEDS ${PROJECT_SOURCE_DIR}/host_sim/scenarios ${CMAKE_CURRENT_SOURCE_DIR}/corpus/scenario)
 # urdfdom 3.0 (Debian 12) leaks the model it built when a joint makes a loop (a link its own
