@@ -370,4 +370,7 @@ if(NOT CMAKE_CROSSCOMPILING)
   # A value that is not a number is a usage error naming the option (cli::Options), not 0.
   cfk_add_test(unit cli_bad_number COMMAND cfk-sim ${scenario} --rate abc)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "option '--rate': 'abc' is not a number")
+  # ... and an integer option too (cfk-bench-ik read --samples with atoi: 'abc' ran 0 samples).
+  cfk_add_test(unit cli_bad_integer COMMAND cfk-bench-ik --samples abc)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "option '--samples': 'abc' is not an integer")
 endif()

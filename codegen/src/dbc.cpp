@@ -58,17 +58,13 @@ int main(int argc, char** argv) {
       "usage: cfk-dbc --out FILE [--nodes 1.." + std::to_string(kMaxNodes) + "] [--help] [--version]\n";
   if (const int rc = cfk::cli::standard_options(argc, argv, "cfk-dbc", usage.c_str()); rc >= 0) return rc;
   std::string out;
-  int nodes = kMaxNodes;
-  for (int i = 1; i < argc; i += 2) {
-    const std::string a = argv[i];
-    if (a != "--out" && a != "--nodes") return cfk::cli::unknown_option("cfk-dbc", usage.c_str(), a);
-    if (i + 1 >= argc) return cfk::cli::usage_error("cfk-dbc", usage.c_str(), "'" + a + "' needs a value");
-    if (a == "--out")
-      out = argv[i + 1];
-    else if (a == "--nodes")
-      nodes = std::atoi(argv[i + 1]);
-    else
-      return cfk::cli::unknown_option("cfk-dbc", usage.c_str(), a);
+  long nodes = kMaxNodes;
+  if (const int rc = cfk::cli::Options(argc, argv, 1, "cfk-dbc", usage.c_str())
+                         .text("--out", out)
+                         .integer("--nodes", nodes)
+                         .parse();
+      rc >= 0) {
+    return rc;
   }
   if (out.empty()) return cfk::cli::usage_error("cfk-dbc", usage.c_str(), "--out is missing");
   if (nodes < 1 || nodes > kMaxNodes)

@@ -40,33 +40,20 @@ int fail(const std::string& message) {
 int main(int argc, char** argv) {
   if (const int rc = cfk::cli::standard_options(argc, argv, "cfk-codegen", kUsage); rc >= 0) return rc;
   std::string urdf_path, robot_name, out_path, spheres_path;
+  std::vector<std::string> arm_texts;
+  cfk::cli::Options options(argc, argv, 1, "cfk-codegen", kUsage);
+  options.text("--urdf", urdf_path).text("--robot", robot_name).text("--spheres", spheres_path);
+  options.text("--out", out_path).texts("--arm", arm_texts);
+  if (const int rc = options.parse(); rc >= 0) return rc;
   std::vector<cfk::codegen::ArmSpec> arms;
-  for (int i = 1; i < argc; ++i) {
-    const std::string flag = argv[i];
-    if (flag != "--urdf" && flag != "--robot" && flag != "--spheres" && flag != "--out" && flag != "--arm") {
-      return cfk::cli::unknown_option("cfk-codegen", kUsage, flag);
+  for (const std::string& value : arm_texts) {
+    const auto eq = value.find('=');
+    const auto colon = value.find(':', eq == std::string::npos ? 0 : eq);
+    if (eq == std::string::npos || colon == std::string::npos || eq == 0 || colon == eq + 1 ||
+        colon + 1 == value.size()) {
+      return cfk::cli::usage_error("cfk-codegen", kUsage, "--arm '" + value + "' is not NAME=BASE_LINK:TIP_LINK");
     }
-    if (i + 1 >= argc) return cfk::cli::usage_error("cfk-codegen", kUsage, "'" + flag + "' needs a value");
-    const std::string value = argv[++i];
-    if (flag == "--urdf") {
-      urdf_path = value;
-    } else if (flag == "--robot") {
-      robot_name = value;
-    } else if (flag == "--spheres") {
-      spheres_path = value;
-    } else if (flag == "--out") {
-      out_path = value;
-    } else if (flag == "--arm") {
-      const auto eq = value.find('=');
-      const auto colon = value.find(':', eq == std::string::npos ? 0 : eq);
-      if (eq == std::string::npos || colon == std::string::npos || eq == 0 || colon == eq + 1 ||
-          colon + 1 == value.size()) {
-        return cfk::cli::usage_error("cfk-codegen", kUsage, "--arm '" + value + "' is not NAME=BASE_LINK:TIP_LINK");
-      }
-      arms.push_back({value.substr(0, eq), value.substr(eq + 1, colon - eq - 1), value.substr(colon + 1)});
-    } else {
-      return cfk::cli::unknown_option("cfk-codegen", kUsage, flag);
-    }
+    arms.push_back({value.substr(0, eq), value.substr(eq + 1, colon - eq - 1), value.substr(colon + 1)});
   }
   if (urdf_path.empty() || robot_name.empty() || out_path.empty() || arms.empty()) {
     return cfk::cli::usage_error("cfk-codegen", kUsage, "missing --urdf, --robot, --arm or --out");

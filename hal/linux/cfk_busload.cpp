@@ -60,28 +60,19 @@ constexpr const char* kUsage =
 int main(int argc, char** argv) {
   if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
   double nominal = 1e6, data = 5e6;
-  std::vector<double> rates{100.0, 1000.0};
-  for (int i = 2; i < argc; i += 2) {
-    const std::string a = argv[i];
-    if (a != "--nominal" && a != "--data" && a != "--rates") return cli::unknown_option(kProgram, kUsage, a);
-    if (i + 1 >= argc) return cli::usage_error(kProgram, kUsage, "option '" + a + "' needs a value");
-    const std::string v = argv[i + 1];
-    try {
-      if (a == "--nominal")
-        nominal = std::stod(v);
-      else if (a == "--data")
-        data = std::stod(v);
-      else if (a == "--rates") {
-        rates.clear();
-        std::stringstream ss(v);
-        std::string r;
-        while (std::getline(ss, r, ',')) rates.push_back(std::stod(r));
-      } else {
-        return cli::unknown_option(kProgram, kUsage, a);
-      }
-    } catch (const std::exception&) {  // std::stod: not a number, or out of range
-      return cli::usage_error(kProgram, kUsage, "option '" + a + "': '" + v + "' is not a number");
+  std::string rates_text = "100,1000";
+  cli::Options options(argc, argv, 2, kProgram, kUsage);
+  options.number("--nominal", nominal).number("--data", data).text("--rates", rates_text);
+  if (const int rc = options.parse(); rc >= 0) return rc;
+  std::vector<double> rates;
+  std::stringstream ss(rates_text);
+  for (std::string r; std::getline(ss, r, ',');) {
+    char* end = nullptr;
+    const double hz = std::strtod(r.c_str(), &end);
+    if (r.empty() || *end != '\0' || !(hz > 0.0 && hz < 1e9)) {
+      return cli::usage_error(kProgram, kUsage, "option '--rates': '" + r + "' is not a rate in Hz");
     }
+    rates.push_back(hz);
   }
   std::ifstream in(argv[1]);
   if (!in) {

@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <vector>
 
 /// The command-line conventions every cfk program keeps (one place, header-only):
 ///   --help or -h anywhere   the usage on stdout, exit 0
@@ -54,7 +55,8 @@ inline int standard_options(int argc, char** argv, const char* program, const ch
 
 /// The options after a program's positional arguments, each bound to the variable it sets:
 ///   cli::Options o(argc, argv, 2, kProgram, kUsage);
-///   o.text("--iface", iface).number("--rate", rate).integer("--robot", robot).flag("--quiet", quiet);
+///   o.text("--iface", iface).number("--rate", rate).integer("--robot", robot).flag("--quiet", quiet)
+///    .texts("--arm", arms);  // repeatable
 ///   if (const int rc = o.parse(); rc >= 0) return rc;
 /// An unknown option, a missing value or a value that is not a (finite) number is a usage error.
 class Options {
@@ -66,6 +68,8 @@ class Options {
   Options& number(const char* name, double& out) { return add(name, Kind::kNumber, &out); }
   Options& integer(const char* name, long& out) { return add(name, Kind::kInteger, &out); }
   Options& flag(const char* name, bool& out) { return add(name, Kind::kFlag, &out); }
+  /// An option that may be given more than once: each value is appended.
+  Options& texts(const char* name, std::vector<std::string>& out) { return add(name, Kind::kTexts, &out); }
 
   /// -1 when every option was understood (the variables are set), otherwise the exit code.
   int parse() const {
@@ -80,6 +84,10 @@ class Options {
       const char* value = argv_[++i];
       if (o->kind == Kind::kText) {
         *static_cast<std::string*>(o->out) = value;
+        continue;
+      }
+      if (o->kind == Kind::kTexts) {
+        static_cast<std::vector<std::string>*>(o->out)->push_back(value);
         continue;
       }
       char* end = nullptr;
@@ -97,7 +105,7 @@ class Options {
   }
 
  private:
-  enum class Kind { kText, kNumber, kInteger, kFlag };
+  enum class Kind { kText, kTexts, kNumber, kInteger, kFlag };
   struct Option {
     const char* name;
     Kind kind;

@@ -30,12 +30,8 @@ constexpr const char* kUsage = "usage: cfk-bench-cell SCENARIO [--json FILE] [--
 int main(int argc, char** argv) {
   if (const int rc = cfk::cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
   std::string json_path;
-  for (int i = 2; i < argc; ++i) {
-    if (std::string(argv[i]) == "--json" && i + 1 < argc)
-      json_path = argv[++i];
-    else
-      return cfk::cli::unknown_option(kProgram, kUsage, argv[i]);
-  }
+  if (const int rc = cfk::cli::Options(argc, argv, 2, kProgram, kUsage).text("--json", json_path).parse(); rc >= 0)
+    return rc;
   cfk::sim::Scenario base;
   try {
     base = cfk::sim::load_scenario(argv[1]);

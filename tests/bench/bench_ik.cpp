@@ -194,25 +194,18 @@ constexpr const char* kBenchIkUsage =
 
 int main(int argc, char** argv) {
   if (const int rc = cfk::cli::standard_options(argc, argv, "cfk-bench-ik", kBenchIkUsage); rc >= 0) return rc;
-  int samples = 10000;
-  int paths = 20;
+  long samples = 10000, paths = 20, budget = g_budget;
   std::string json_path;
   bool speed_only = false;
-  for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--samples") && i + 1 < argc) {
-      samples = std::atoi(argv[++i]);
-    } else if (!std::strcmp(argv[i], "--paths") && i + 1 < argc) {
-      paths = std::atoi(argv[++i]);
-    } else if (!std::strcmp(argv[i], "--budget") && i + 1 < argc) {
-      g_budget = std::atoi(argv[++i]);
-    } else if (!std::strcmp(argv[i], "--speed-only")) {
-      speed_only = true;
-    } else if (!std::strcmp(argv[i], "--json") && i + 1 < argc) {
-      json_path = argv[++i];
-    } else {
-      return cfk::cli::unknown_option("cfk-bench-ik", kBenchIkUsage, argv[i]);
-    }
+  cfk::cli::Options options(argc, argv, 1, "cfk-bench-ik", kBenchIkUsage);
+  options.integer("--samples", samples).integer("--paths", paths).integer("--budget", budget);
+  options.flag("--speed-only", speed_only).text("--json", json_path);
+  if (const int rc = options.parse(); rc >= 0) return rc;
+  if (samples < 1 || samples > 10'000'000 || paths < 1 || paths > 100'000 || budget < 2 || budget > kMaxIkIterations) {
+    return cfk::cli::usage_error("cfk-bench-ik", kBenchIkUsage,
+                                 "--samples 1..1e7, --paths 1..1e5, --budget 2.." + std::to_string(kMaxIkIterations));
   }
+  g_budget = static_cast<int>(budget);
   const char* arm_names[2] = {"left", "right"};
   const char* tips[2] = {"left_gripper", "right_gripper"};
   const struct {
