@@ -141,6 +141,26 @@ enum class ArmStatus : std::uint8_t {
 };
 inline constexpr int kNumArmStatus = 5;
 
+/// "tracking", "avoiding", "unsafe", "holding", "invalid_input": the one spelling logs and summaries use.
+[[nodiscard]] constexpr const char* to_string(ArmStatus s) noexcept {
+  switch (s) {
+    case ArmStatus::kTracking:
+      return "tracking";
+    case ArmStatus::kAvoiding:
+      return "avoiding";
+    case ArmStatus::kUnsafe:
+      return "unsafe";
+    case ArmStatus::kHolding:
+      return "holding";
+    case ArmStatus::kInvalidInput:
+      return "invalid_input";
+  }
+  return "?";
+}
+
+/// Arm-cycles counted by status (indexed by ArmStatus).
+using ArmStatusCounts = std::array<std::uint64_t, kNumArmStatus>;
+
 /// Why an arm is kInvalidInput (kNone otherwise): one reason per kind of bad input.
 enum class InputFault : std::uint8_t {
   kNone,

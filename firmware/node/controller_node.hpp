@@ -51,7 +51,7 @@ struct NodeCounters {
   std::uint64_t stale_peer_cycles = 0;  ///< peer-cycles a peer's spheres were stale (static, inflated)
   std::uint64_t broadcast_frames = 0;
   std::uint64_t broadcast_failures = 0;       ///< cycles whose broadcast could not be encoded (nothing sent)
-  std::array<std::uint64_t, 5> arm_status{};  ///< arm-cycles per control::ArmStatus
+  control::ArmStatusCounts arm_status{};
 };
 
 class ControllerNode {

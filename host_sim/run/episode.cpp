@@ -9,6 +9,7 @@
 #include "generated/baxter_model.hpp"
 #include "ik/pose_error.hpp"
 #include "linux/record/cycle_log.hpp"
+#include "linux/record/json_summary.hpp"
 #include "run/exact_clearance.hpp"
 
 namespace cfk::sim {
@@ -46,12 +47,7 @@ nlohmann::json EpisodeSummary::to_json() const {
                         {"max_tracking_error_m", max_tracking_error_m},
                         {"goal_reached", goal_reached},
                         {"cycle_us", {{"mean", cycle_mean_us}, {"p99", cycle_p99_us}, {"max", cycle_max_us}}},
-                        {"arm_cycles",
-                         {{"tracking", arm_cycles[0]},
-                          {"avoiding", arm_cycles[1]},
-                          {"unsafe", arm_cycles[2]},
-                          {"holding", arm_cycles[3]},
-                          {"invalid_input", arm_cycles[4]}}},
+                        {"arm_cycles", arm_status_counts(arm_cycles)},
                         {"motion", motion.json()},
                         {"arms", arms_json}};
 }
@@ -127,7 +123,7 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
   int sphere_collisions = 0, exact_contact_cycles = 0;
   double min_clearance = 1e9, max_tracking = 0.0;
   std::vector<double> cycle_us;
-  std::vector<int> status_count(5, 0);
+  control::ArmStatusCounts status_count{};
   std::vector<int> tracking_run(static_cast<std::size_t>(arms), 0);
   for (int k = 0; k < steps; ++k) {
     const double t = k * dt;
@@ -225,7 +221,7 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
   out.cycle_mean_us = mean;
   out.cycle_p99_us = sorted[static_cast<std::size_t>(0.99 * static_cast<double>(sorted.size() - 1))];
   out.cycle_max_us = sorted.back();
-  for (int i = 0; i < 5; ++i) out.arm_cycles[static_cast<std::size_t>(i)] = status_count[static_cast<std::size_t>(i)];
+  out.arm_cycles = status_count;
   for (int a = 0; a < arms; ++a) {
     ArmReport& r = reports[static_cast<std::size_t>(a)];
     const ArmTask& task = *tasks[static_cast<std::size_t>(a)];

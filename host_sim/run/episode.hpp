@@ -41,7 +41,7 @@ struct EpisodeSummary {
   double max_tracking_error_m = 0.0;  ///< once an arm has tracked unobstructed for 1 s
   bool goal_reached = false;          ///< every tasked arm within 1 cm and 0.05 rad of its final target
   double cycle_mean_us = 0.0, cycle_p99_us = 0.0, cycle_max_us = 0.0;
-  std::array<int, 5> arm_cycles{};  ///< by control::ArmStatus
+  control::ArmStatusCounts arm_cycles{};
   MotionSummary motion;             ///< of the arms with a task (every arm when none has one)
   std::vector<ArmReport> arms;
   [[nodiscard]] nlohmann::json to_json() const;

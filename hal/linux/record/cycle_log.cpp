@@ -8,22 +8,6 @@
 namespace cfk::sim {
 namespace {
 
-const char* status_name(control::ArmStatus s) {
-  switch (s) {
-    case control::ArmStatus::kTracking:
-      return "tracking";
-    case control::ArmStatus::kAvoiding:
-      return "avoiding";
-    case control::ArmStatus::kUnsafe:
-      return "unsafe";
-    case control::ArmStatus::kHolding:
-      return "holding";
-    case control::ArmStatus::kInvalidInput:
-      return "invalid_input";
-  }
-  return "?";
-}
-
 /// The nearest neighbour's kind, as a prefix of its index ("obstacle0", "arm3").
 const char* source_name(control::SphereSource s) {
   switch (s) {
@@ -82,7 +66,7 @@ void CycleCsv::row(double t_s, const control::Controller& controller, const cont
     forward_kinematics(controller.arm_model(a), d, q[ua]);
     const auto& tgt = inputs.arms[ua].target.position_m;
     std::fprintf(file_, ",%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%s", tgt.x(), tgt.y(), tgt.z(), d.tool.p.x(), d.tool.p.y(),
-                 d.tool.p.z(), status_name(out.status));
+                 d.tool.p.z(), control::to_string(out.status));
     // psi_min over no pair is empty: there is nothing to be near.
     if (out.diagnostics.pairs > 0)
       std::fprintf(file_, ",%.5g", out.diagnostics.psi_min_mps);

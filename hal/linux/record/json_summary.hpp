@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "control/types.hpp"
 #include "proto/frames.hpp"
 
 /// The JSON summaries of cfk-sim, cfk-controller and cfk-bench-cell: rejection counts by decode
@@ -24,6 +25,14 @@ inline nlohmann::json status_counts(const std::array<std::uint32_t, proto::kNumD
     if (c[static_cast<std::size_t>(i)] != 0)
       j[proto::to_string(static_cast<proto::DecodeStatus>(i))] = c[static_cast<std::size_t>(i)];
   }
+  return j;
+}
+
+/// {"tracking": n, "avoiding": n, ...}: arm-cycles by status, every status present.
+inline nlohmann::json arm_status_counts(const control::ArmStatusCounts& c) {
+  nlohmann::json j = nlohmann::json::object();
+  for (int i = 0; i < control::kNumArmStatus; ++i)
+    j[control::to_string(static_cast<control::ArmStatus>(i))] = c[static_cast<std::size_t>(i)];
   return j;
 }
 
