@@ -1,5 +1,7 @@
 #include "linux/socketcan.hpp"
 
+#include "linux/clock.hpp"
+
 #include <cerrno>
 #include <cstring>
 #include <ctime>
@@ -16,11 +18,7 @@
 namespace cfk::hal {
 namespace {
 
-std::uint64_t clock_ns(clockid_t id) {
-  timespec ts{};
-  clock_gettime(id, &ts);
-  return static_cast<std::uint64_t>(ts.tv_sec) * 1000000000ULL + static_cast<std::uint64_t>(ts.tv_nsec);
-}
+using linux_clock::read;
 
 std::string errno_text(const char* what) { return std::string(what) + ": " + std::strerror(errno); }
 
@@ -129,7 +127,7 @@ BusStatus SocketCan::receive(CanFrame& frame) noexcept {
       // The kernel stamps with CLOCK_REALTIME; shift it onto the monotonic clock.
       const std::uint64_t real =
           static_cast<std::uint64_t>(ts.tv_sec) * 1000000000ULL + static_cast<std::uint64_t>(ts.tv_nsec);
-      stamp_ns = real + clock_ns(CLOCK_MONOTONIC) - clock_ns(CLOCK_REALTIME);
+      stamp_ns = real + read(CLOCK_MONOTONIC) - read(CLOCK_REALTIME);
     } else if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
       std::uint32_t dropped = 0;
       std::memcpy(&dropped, CMSG_DATA(c), sizeof dropped);
@@ -138,7 +136,7 @@ BusStatus SocketCan::receive(CanFrame& frame) noexcept {
     }
   }
   frame = CanFrame{};
-  frame.timestamp_ns = stamp_ns != 0 ? stamp_ns : clock_ns(CLOCK_MONOTONIC);
+  frame.timestamp_ns = stamp_ns != 0 ? stamp_ns : read(CLOCK_MONOTONIC);
   frame.len = f.len;
   std::memcpy(frame.data.data(), f.data, f.len <= CANFD_MAX_DLEN ? f.len : CANFD_MAX_DLEN);
   if (n == CANFD_MTU) {
@@ -173,7 +171,5 @@ bool SocketCan::wait(std::int64_t timeout_ns) noexcept {
   if (timeout_ns < 0) ts = timespec{0, 0};
   return ppoll(&p, 1, &ts, nullptr) > 0 && (p.revents & POLLIN) != 0;
 }
-
-std::uint64_t MonotonicClock::now_ns() const noexcept { return clock_ns(CLOCK_MONOTONIC); }
 
 }  // namespace cfk::hal

@@ -56,10 +56,4 @@ class SocketCan final : public CanBus {
   SocketCanCounters counters_{};
 };
 
-/// CLOCK_MONOTONIC.
-class MonotonicClock final : public Clock {
- public:
-  [[nodiscard]] std::uint64_t now_ns() const noexcept override;
-};
-
 }  // namespace cfk::hal

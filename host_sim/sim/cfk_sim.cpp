@@ -30,6 +30,7 @@
 #include "drive/drive_node.hpp"
 #include "kinematics/kinematics.hpp"
 #include "linux/cli.hpp"
+#include "linux/clock.hpp"
 #include "linux/record/json_summary.hpp"
 #include "linux/record/motion.hpp"
 #include "linux/socketcan.hpp"
@@ -48,11 +49,7 @@ constexpr const char* kUsage =
     "               [--sync-grace S] [--summary FILE] [--csv FILE] [--physics-dt S] [--start-timeout S] [--rate HZ]\n"
     "               [--help] [--version]\n";
 
-double wall_s() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
+double wall_s() { return 1e-9 * static_cast<double>(hal::MonotonicClock().now_ns()); }
 
 const char* drive_name(proto::DriveState s) {
   switch (s) {
