@@ -50,7 +50,7 @@ struct NodeCounters {
   std::uint64_t peer_stop_cycles = 0;   ///< cycles this controller's arms were stopping: a peer silent
   std::uint64_t stale_peer_cycles = 0;  ///< peer-cycles a peer's spheres were stale (static, inflated)
   std::uint64_t broadcast_frames = 0;
-  std::uint64_t broadcast_failures = 0;       ///< cycles whose broadcast could not be encoded (nothing sent)
+  std::uint64_t broadcast_failures = 0;  ///< cycles whose broadcast could not be encoded (nothing sent)
   control::ArmStatusCounts arm_status{};
 };
 
