@@ -243,6 +243,12 @@ if(NOT CMAKE_CROSSCOMPILING)
     set_tests_properties(${CFK_LAST_TEST} PROPERTIES
       PASS_REGULAR_EXPRESSION "tidy_canary.cpp:.*bugprone-incorrect-roundings")
   endif()
+  # The include order (tools/check-layers), and that it finds an include that points up.
+  cfk_add_test(lint layers COMMAND ${PROJECT_SOURCE_DIR}/tools/check-layers)
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/layers_canary/firmware/model/up.hpp "#include \"node/controller_node.hpp\"\n")
+  cfk_add_test(unit layers_check_catches_a_finding
+    COMMAND ${PROJECT_SOURCE_DIR}/tools/check-layers ${CMAKE_CURRENT_BINARY_DIR}/layers_canary)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "up.hpp:1: firmware/model/ includes node/")
   # The parity check skips without a host build, and fails instead when tools/test requires one.
   cfk_add_test(target parity_check_skips_without_a_host_build
     COMMAND ${CMAKE_COMMAND} -DHOST_PROGRAM=/nonexistent/cfk-ik-digest -DTARGET_COMMAND=true
