@@ -82,262 +82,314 @@ struct ArmRecord {
   sim::MotionMeter motion{0.01};                     ///< the measured joints, one sample a period
   Eigen::Vector3d tool_start = Eigen::Vector3d::Zero();
   double tool_excursion_m = 0.0;  ///< largest distance of the tool from where it started
+
+  /// One period ending at t: the joints went from `before` to `q` (measured speed `qd`) under the
+  /// drive's setpoint `sp`; `goal` whether the arm is at its task's goal.
+  void add_period(const ArmModel& model, const drive::DriveNode& d, double t, double period, const JointVector& before,
+                  const JointVector& q, const JointVector& qd, bool goal) {
+    const drive::Setpoint& sp = d.setpoint();
+    for (int j = 0; j < kNumJoints; ++j) {
+      step_ratio_max = std::max(step_ratio_max, std::fabs(q(j) - before(j)) / (model.velocity_limit_radps(j) * period));
+    }
+    if (sp.moving) {
+      last_command_s = t - period;
+      last_command_q = q;
+      motion_after_last_command_max_rad = 0.0;
+      speed_at_last_command_radps = qd.cwiseAbs().maxCoeff();
+      servo_error_max_rad = std::max(servo_error_max_rad, (q - sp.q_to).cwiseAbs().maxCoeff());
+      ArmData dm, ds;
+      forward_kinematics(model, dm, q);
+      forward_kinematics(model, ds, sp.q_to);
+      tool_error_max_m = std::max(tool_error_max_m, (dm.tool.p - ds.tool.p).norm());
+    }
+    if (last_command_s >= 0.0) {
+      motion_after_last_command_max_rad =
+          std::max(motion_after_last_command_max_rad, (q - last_command_q).cwiseAbs().maxCoeff());
+    }
+    if (hold_entered_s < 0.0 && last_command_s >= 0.0 && d.state() == proto::DriveState::kHold) {
+      hold_entered_s = t - period;  // the drive held from the start of this period
+      hold_q = before;
+    }
+    if (hold_entered_s >= 0.0)
+      motion_after_hold_max_rad = std::max(motion_after_hold_max_rad, (q - hold_q).cwiseAbs().maxCoeff());
+    motion.add(t, q, (q - before) / period, goal);
+    ArmData dq;
+    forward_kinematics(model, dq, q);
+    tool_excursion_m = std::max(tool_excursion_m, (dq.tool.p - tool_start).norm());
+  }
 };
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
-  std::string scenario_path = argv[1], iface = "vcan0", mode = "lockstep", summary_path, csv_path;
+struct Args {
+  std::string scenario, iface = "vcan0", mode = "lockstep", summary, csv;
   double duration = -1.0, timeout = 0.2, grace = 2.0, physics_dt = 0.001, start_timeout = 60.0, rate = 0.0;
+};
+
+/// -1 when main should go on, otherwise its exit code.
+int parse_args(int argc, char** argv, Args& a) {
+  if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
+  a.scenario = argv[1];
   cli::Options options(argc, argv, 2, kProgram, kUsage);
-  options.text("--iface", iface).text("--mode", mode).number("--duration", duration).number("--timeout", timeout);
-  options.number("--sync-grace", grace).number("--physics-dt", physics_dt).number("--start-timeout", start_timeout);
-  options.number("--rate", rate).text("--summary", summary_path).text("--csv", csv_path);
+  options.text("--iface", a.iface).text("--mode", a.mode).number("--duration", a.duration);
+  options.number("--timeout", a.timeout).number("--sync-grace", a.grace).number("--physics-dt", a.physics_dt);
+  options.number("--start-timeout", a.start_timeout).number("--rate", a.rate).text("--summary", a.summary);
+  options.text("--csv", a.csv);
   if (const int rc = options.parse(); rc >= 0) return rc;
-  if ((mode != "lockstep" && mode != "realtime") || !(timeout > 0.0) || !(grace > 0.0) || !(physics_dt > 0.0)) {
+  if ((a.mode != "lockstep" && a.mode != "realtime") || !(a.timeout > 0.0) || !(a.grace > 0.0) ||
+      !(a.physics_dt > 0.0)) {
     return cli::usage_error(kProgram, kUsage,
                             "--mode must be lockstep or realtime, --timeout, --sync-grace and --physics-dt positive");
   }
+  return -1;
+}
 
-  sim::Scenario sc;
-  try {
-    sc = sim::load_scenario(scenario_path);
-  } catch (const sim::ScenarioError& e) {
-    std::fprintf(stderr, "cfk-sim: error: %s\n", e.what());
-    return 1;
+/// The world of one run and its drives on the bus: the loop of passes (read the bus; at a SYNC,
+/// or when the controller is gone, one period of physics), the per-period record, the summary.
+class Sim {
+ public:
+  Sim(const Args& args, const sim::Scenario& sc, std::unique_ptr<sim::OdeWorld> world, std::vector<ArmModel> models,
+      hal::SocketCan& bus)
+      : args_(args),
+        sc_(sc),
+        world_(std::move(world)),
+        models_(std::move(models)),
+        bus_(bus),
+        lockstep_(args.mode == "lockstep"),
+        period_(sc.parameters.period_s),
+        arms_(world_->num_arms()),
+        drives_(static_cast<std::size_t>(arms_)),
+        records_(static_cast<std::size_t>(arms_)),
+        exact_(static_cast<int>(sc.robots.size()), bases(sc)) {}
+
+  /// Boots the drives at the world's start; false (said on stderr) when the CSV cannot be written.
+  bool start();
+  /// Runs to the end; false (said on stderr) when no SYNC came within the start timeout.
+  bool run();
+  [[nodiscard]] json summary() const;
+  ~Sim() {
+    if (csv_) std::fclose(csv_);
   }
-  if (rate > 0.0) sc.parameters.period_s = 1.0 / rate;  // as cfk-controller --rate
-  const double period = sc.parameters.period_s;
-  if (duration <= 0.0) duration = sc.duration_s + 1.0;
+  Sim(const Sim&) = delete;
+  Sim& operator=(const Sim&) = delete;
 
-  std::unique_ptr<sim::OdeWorld> world;
-  std::vector<ArmModel> models;
-  try {
-    world = std::make_unique<sim::OdeWorld>(sc, physics_dt);
-    for (int a = 0; a < world->num_arms(); ++a) models.push_back(sim::world_arm_model(sc, a));
-  } catch (const sim::ScenarioError& e) {
-    std::fprintf(stderr, "cfk-sim: error: %s\n", e.what());
-    return 1;
+ private:
+  static std::array<Pose, kMaxRobots> bases(const sim::Scenario& sc) {
+    std::array<Pose, kMaxRobots> b{};
+    for (std::size_t r = 0; r < sc.robots.size() && r < b.size(); ++r) b[r] = sc.robots[r].base;
+    return b;
   }
-  const int arms = world->num_arms();
-
-  std::vector<hal::IdFilter> filters{{proto::kNmtId, 0x7FF}, {proto::kSyncId, 0x7FF}};
-  for (int a = 0; a < arms; ++a)
-    filters.push_back({proto::kCommandBase + static_cast<std::uint32_t>(proto::node_of_arm(a)), 0x7FF});
-  std::string error;
-  auto bus = hal::SocketCan::open(iface, filters, error);
-  if (!bus) {
-    std::fprintf(stderr, "cfk-sim: error: %s\n", error.c_str());
-    return 1;
+  [[nodiscard]] bool at_goal(int a, const JointVector& q) const {
+    const sim::ArmTask& task = sim::arm_task(sc_, a);
+    return !task.waypoints.empty() && sim::goal_error(task, models_[static_cast<std::size_t>(a)], q).reached();
   }
+  void flush();
+  void report_all();
+  /// Reads what the bus holds (in lockstep up to the SYNC); whether a SYNC or an NMT came.
+  void receive(bool& sync, bool& nmt);
+  /// One period of physics from t, the drives' states at its end, the record.
+  void advance();
+  void record_csv(const sim::ClearanceReport& clearance);
 
-  std::vector<drive::DriveNode> drives(static_cast<std::size_t>(arms));
-  std::vector<ArmRecord> records(static_cast<std::size_t>(arms), ArmRecord{});
-  for (int a = 0; a < arms; ++a) {
-    ArmRecord& r = records[static_cast<std::size_t>(a)];
-    r.motion = sim::MotionMeter(period);
+  const Args& args_;
+  const sim::Scenario& sc_;
+  std::unique_ptr<sim::OdeWorld> world_;
+  std::vector<ArmModel> models_;
+  hal::SocketCan& bus_;
+  const bool lockstep_;
+  const double period_;
+  const int arms_;
+  std::vector<drive::DriveNode> drives_;
+  std::vector<ArmRecord> records_;
+  const sim::ExactClearance exact_;
+  std::FILE* csv_ = nullptr;
+  double t_ = 0.0;
+  int periods_ = 0, sync_periods_ = 0, free_run_periods_ = 0, exact_contact_periods_ = 0;
+  double exact_min_m_ = 1e9;
+  bool stopped_ = false;
+  std::uint64_t send_failures_ = 0, frames_in_ = 0, error_frames_ = 0;
+};
+
+void Sim::flush() {
+  for (auto& d : drives_) {
+    hal::CanFrame f;
+    while (d.pop(f)) send_failures_ += bus_.send(f) != hal::BusStatus::kOk;
+  }
+}
+
+void Sim::report_all() {
+  for (int a = 0; a < arms_; ++a)
+    drives_[static_cast<std::size_t>(a)].report(world_->q(a), world_->qd(a), world_->effort(a), t_);
+}
+
+bool Sim::start() {
+  for (int a = 0; a < arms_; ++a) {
+    const auto ua = static_cast<std::size_t>(a);
+    ArmRecord& r = records_[ua];
+    r.motion = sim::MotionMeter(period_);
     ArmData d0;
-    forward_kinematics(models[static_cast<std::size_t>(a)], d0, world->q(a));
+    forward_kinematics(models_[ua], d0, world_->q(a));
     r.tool_start = d0.tool.p;
-    r.motion.add(0.0, world->q(a), JointVector::Zero(),
-                 !sim::arm_task(sc, a).waypoints.empty() &&
-                     sim::goal_error(sim::arm_task(sc, a), models[static_cast<std::size_t>(a)], world->q(a)).reached());
-  }
-  for (int a = 0; a < arms; ++a) {
+    r.motion.add(0.0, world_->q(a), JointVector::Zero(), at_goal(a, world_->q(a)));
     drive::DriveConfig cfg;
     cfg.node = proto::node_of_arm(a);
-    cfg.period_s = period;
-    cfg.command_timeout_s = timeout;
-    drives[static_cast<std::size_t>(a)].configure(cfg, models[static_cast<std::size_t>(a)]);
-    drives[static_cast<std::size_t>(a)].boot(world->q(a), 0.0);
+    cfg.period_s = period_;
+    cfg.command_timeout_s = args_.timeout;
+    drives_[ua].configure(cfg, models_[ua]);
+    drives_[ua].boot(world_->q(a), 0.0);
   }
-  std::array<Pose, kMaxRobots> bases{};
-  for (std::size_t r = 0; r < sc.robots.size() && r < bases.size(); ++r) bases[r] = sc.robots[r].base;
-  const sim::ExactClearance exact(static_cast<int>(sc.robots.size()), bases);
-  double exact_min_m = 1e9;
-  int exact_contact_periods = 0;
-  std::FILE* csv = csv_path.empty() ? nullptr : std::fopen(csv_path.c_str(), "w");
-  if (csv) {
-    std::fprintf(csv, "t");
-    for (int a = 0; a < arms; ++a) {
-      for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",a%d_q%d", a, j);
-      for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",a%d_sp%d", a, j);
-      std::fprintf(csv, ",a%d_drive", a);
+  if (!args_.csv.empty()) {
+    csv_ = std::fopen(args_.csv.c_str(), "w");
+    if (!csv_) {
+      std::fprintf(stderr, "cfk-sim: error: cannot write %s\n", args_.csv.c_str());
+      return false;
     }
-    std::fprintf(csv, ",contact_steps,min_clearance\n");
+    std::fprintf(csv_, "t");
+    for (int a = 0; a < arms_; ++a) {
+      for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv_, ",a%d_q%d", a, j);
+      for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv_, ",a%d_sp%d", a, j);
+      std::fprintf(csv_, ",a%d_drive", a);
+    }
+    std::fprintf(csv_, ",contact_steps,min_clearance\n");
   }
-
-  std::uint64_t send_failures = 0, frames_in = 0, error_frames = 0;
-  auto flush = [&]() {
-    for (auto& d : drives) {
-      hal::CanFrame f;
-      while (d.pop(f)) send_failures += bus->send(f) != hal::BusStatus::kOk;
-    }
-  };
-  auto report_all = [&](double t) {
-    for (int a = 0; a < arms; ++a)
-      drives[static_cast<std::size_t>(a)].report(world->q(a), world->qd(a), world->effort(a), t);
-  };
   flush();  // boot-up heartbeats
+  return true;
+}
 
-  double t = 0.0;
-  int periods = 0, sync_periods = 0, free_run_periods = 0;
-  const double started_wall = wall_s();
-  double last_progress_wall = started_wall, next_tick_wall = started_wall + period;
-  bool stopped = false;
-  while (t < duration - 1e-9 && !stopped) {
-    bool sync = false;
-    // Before the first SYNC nothing runs: wait for frames (at most 0.1 s, to check the time-out).
-    const double deadline = sync_periods == 0    ? wall_s() + 0.1
-                            : mode == "lockstep" ? last_progress_wall + grace
-                                                 : next_tick_wall;
-    const double wait = deadline - wall_s();
-    if (wait > 0.0) bus->wait(static_cast<std::int64_t>(wait * 1e9));
-    hal::CanFrame f;
-    hal::BusStatus s;
-    bool nmt = false;
-    // At most 512 frames per pass: a flood cannot hold the loop (the next pass reads on).
-    for (int batch = 0; batch < 512 && (s = bus->receive(f)) != hal::BusStatus::kEmpty; ++batch) {
-      if (s == hal::BusStatus::kErrorFrame) {
-        ++error_frames;
-        continue;
-      }
-      if (s != hal::BusStatus::kOk) break;
-      ++frames_in;
-      for (auto& d : drives) {
-        const drive::FrameUse use = d.on_frame(f, t);
-        if (use == drive::FrameUse::kAccepted && (f.id & 0x7FFU) == proto::kSyncId) sync = true;
-        if (use == drive::FrameUse::kAccepted && (f.id & 0x7FFU) == proto::kNmtId) nmt = true;
-      }
-      // In lockstep the period is run at the SYNC itself: frames after it belong to the next.
-      if (sync && mode == "lockstep") break;
+void Sim::receive(bool& sync, bool& nmt) {
+  hal::CanFrame f;
+  hal::BusStatus s;
+  // At most 512 frames per pass: a flood cannot hold the loop (the next pass reads on).
+  for (int batch = 0; batch < 512 && (s = bus_.receive(f)) != hal::BusStatus::kEmpty; ++batch) {
+    if (s == hal::BusStatus::kErrorFrame) {
+      ++error_frames_;
+      continue;
     }
-    if (nmt) report_all(t);  // a state frame on every NMT change, so the controller sees the drives at once
+    if (s != hal::BusStatus::kOk) break;
+    ++frames_in_;
+    for (auto& d : drives_) {
+      const drive::FrameUse use = d.on_frame(f, t_);
+      if (use == drive::FrameUse::kAccepted && (f.id & 0x7FFU) == proto::kSyncId) sync = true;
+      if (use == drive::FrameUse::kAccepted && (f.id & 0x7FFU) == proto::kNmtId) nmt = true;
+    }
+    // In lockstep the period is run at the SYNC itself: frames after it belong to the next.
+    if (sync && lockstep_) break;
+  }
+}
+
+void Sim::advance() {
+  std::vector<JointVector> before(static_cast<std::size_t>(arms_));
+  for (int a = 0; a < arms_; ++a) {
+    before[static_cast<std::size_t>(a)] = world_->q(a);
+    world_->set_setpoint(a, drives_[static_cast<std::size_t>(a)].setpoint());
+  }
+  world_->advance(t_, period_);
+  t_ += period_;
+  ++periods_;
+  // A 100 Hz state carries the period's mean velocity (what a drive's filtered estimate gives;
+  // ODE's instantaneous hinge rate spikes when a joint meets its stop) and the motor's torque,
+  // which cannot exceed its effort limit (the stop's reaction is not the motor's).
+  for (int a = 0; a < arms_; ++a) {
+    const auto ua = static_cast<std::size_t>(a);
+    const JointVector effort =
+        world_->effort(a).cwiseMax(-models_[ua].effort_limit_nm).cwiseMin(models_[ua].effort_limit_nm);
+    drives_[ua].report(world_->q(a), (world_->q(a) - before[ua]) / period_, effort, t_);
+  }
+  for (int a = 0; a < arms_; ++a) {
+    const auto ua = static_cast<std::size_t>(a);
+    records_[ua].add_period(models_[ua], drives_[ua], t_, period_, before[ua], world_->q(a), world_->qd(a),
+                            at_goal(a, world_->q(a)));
+  }
+  flush();
+  // The exact clearance (FCL, URDF geometry) at the measured joints and the obstacles' true
+  // positions: what ODE's contacts cannot say (how near the run came), per period.
+  std::vector<JointVector> q_now(static_cast<std::size_t>(arms_));
+  for (int a = 0; a < arms_; ++a) q_now[static_cast<std::size_t>(a)] = world_->q(a);
+  std::vector<control::Obstacle> obstacles_now;
+  for (const sim::ObstacleSpec& o : sc_.obstacles) {
+    obstacles_now.push_back(control::Obstacle{o.trajectory.position(t_), o.radius_m, Eigen::Vector3d::Zero()});
+  }
+  const sim::ClearanceReport clearance = exact_.measure(models_, q_now, obstacles_now);
+  exact_min_m_ = std::min(exact_min_m_, clearance.min_distance_m);
+  exact_contact_periods_ += clearance.contacts > 0;
+  record_csv(clearance);
+  stopped_ = std::all_of(drives_.begin(), drives_.end(),
+                         [](const drive::DriveNode& d) { return d.nmt() == proto::NmtState::kStopped; });
+}
+
+void Sim::record_csv(const sim::ClearanceReport& clearance) {
+  if (!csv_) return;
+  std::fprintf(csv_, "%.4f", t_);
+  for (int a = 0; a < arms_; ++a) {
+    const JointVector q = world_->q(a);
+    for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv_, ",%.6f", q(j));
+    for (int j = 0; j < kNumJoints; ++j)
+      std::fprintf(csv_, ",%.6f", drives_[static_cast<std::size_t>(a)].setpoint().q_to(j));
+    std::fprintf(csv_, ",%s", drive_name(drives_[static_cast<std::size_t>(a)].state()));
+  }
+  std::fprintf(csv_, ",%d,%.5f\n", world_->contacts().contact_steps, clearance.min_distance_m);
+}
+
+bool Sim::run() {
+  double duration = args_.duration;
+  if (duration <= 0.0) duration = sc_.duration_s + 1.0;
+  const double started_wall = wall_s();
+  double last_progress_wall = started_wall, next_tick_wall = started_wall + period_;
+  while (t_ < duration - 1e-9 && !stopped_) {
+    // Before the first SYNC nothing runs: wait for frames (at most 0.1 s, to check the time-out).
+    const double deadline = sync_periods_ == 0 ? wall_s() + 0.1
+                            : lockstep_        ? last_progress_wall + args_.grace
+                                               : next_tick_wall;
+    const double wait = deadline - wall_s();
+    if (wait > 0.0) bus_.wait(static_cast<std::int64_t>(wait * 1e9));
+    bool sync = false, nmt = false;
+    receive(sync, nmt);
+    if (nmt) report_all();  // a state frame on every NMT change, so the controller sees the drives at once
     const double now = wall_s();
-    if (sync_periods == 0 && !sync && now - started_wall > start_timeout) {
+    if (sync_periods_ == 0 && !sync && now - started_wall > args_.start_timeout) {
       std::fprintf(stderr, "cfk-sim: error: no SYNC within %.0f s of starting (is cfk-controller running on %s?)\n",
-                   start_timeout, iface.c_str());
-      return 1;
+                   args_.start_timeout, args_.iface.c_str());
+      return false;
     }
     // Lockstep time starts with the first SYNC; only then do the drives' clocks run on alone.
     const bool free_run =
-        sync_periods > 0 && !sync && (mode == "lockstep" ? now >= last_progress_wall + grace : now >= next_tick_wall);
+        sync_periods_ > 0 && !sync && (lockstep_ ? now >= last_progress_wall + args_.grace : now >= next_tick_wall);
     if (!sync && !free_run) {
       flush();
       continue;
     }
-    if (mode == "lockstep" && !sync) {
-      for (auto& d : drives) d.idle(t);
-      ++free_run_periods;
-      last_progress_wall = now - grace + period;  // from now on one period per period of wall time
-    } else if (mode == "lockstep") {
+    if (lockstep_ && !sync) {
+      for (auto& d : drives_) d.idle(t_);
+      ++free_run_periods_;
+      last_progress_wall = now - args_.grace + period_;  // from now on one period per period of wall time
+    } else if (lockstep_) {
       last_progress_wall = now;
     }
-    if (mode == "realtime") {
-      if (sync_periods == 0) next_tick_wall = now;  // the first SYNC starts the world's clock
+    if (!lockstep_) {
+      if (sync_periods_ == 0) next_tick_wall = now;  // the first SYNC starts the world's clock
       if (!sync)
-        for (auto& d : drives) d.idle(t);
-      next_tick_wall += period;
+        for (auto& d : drives_) d.idle(t_);
+      next_tick_wall += period_;
     }
-    sync_periods += sync;
-    std::vector<JointVector> before(static_cast<std::size_t>(arms));
-    for (int a = 0; a < arms; ++a) {
-      before[static_cast<std::size_t>(a)] = world->q(a);
-      world->set_setpoint(a, drives[static_cast<std::size_t>(a)].setpoint());
-    }
-    world->advance(t, period);
-    t += period;
-    ++periods;
-    // A 100 Hz state carries the period's mean velocity (what a drive's filtered estimate gives;
-    // ODE's instantaneous hinge rate spikes when a joint meets its stop) and the motor's torque,
-    // which cannot exceed its effort limit (the stop's reaction is not the motor's).
-    for (int a = 0; a < arms; ++a) {
-      const auto ua = static_cast<std::size_t>(a);
-      const JointVector effort =
-          world->effort(a).cwiseMax(-models[ua].effort_limit_nm).cwiseMin(models[ua].effort_limit_nm);
-      drives[ua].report(world->q(a), (world->q(a) - before[ua]) / period, effort, t);
-    }
-    for (int a = 0; a < arms; ++a) {
-      const auto ua = static_cast<std::size_t>(a);
-      const drive::DriveNode& d = drives[ua];
-      ArmRecord& r = records[ua];
-      const JointVector q = world->q(a);
-      const drive::Setpoint& sp = d.setpoint();
-      for (int j = 0; j < kNumJoints; ++j) {
-        r.step_ratio_max =
-            std::max(r.step_ratio_max, std::fabs(q(j) - before[ua](j)) / (models[ua].velocity_limit_radps(j) * period));
-      }
-      if (sp.moving) {
-        r.last_command_s = t - period;
-        r.last_command_q = q;
-        r.motion_after_last_command_max_rad = 0.0;
-        r.speed_at_last_command_radps = world->qd(a).cwiseAbs().maxCoeff();
-        r.servo_error_max_rad = std::max(r.servo_error_max_rad, (q - sp.q_to).cwiseAbs().maxCoeff());
-        ArmData dm, ds;
-        forward_kinematics(models[ua], dm, q);
-        forward_kinematics(models[ua], ds, sp.q_to);
-        r.tool_error_max_m = std::max(r.tool_error_max_m, (dm.tool.p - ds.tool.p).norm());
-      }
-      if (r.last_command_s >= 0.0) {
-        r.motion_after_last_command_max_rad =
-            std::max(r.motion_after_last_command_max_rad, (q - r.last_command_q).cwiseAbs().maxCoeff());
-      }
-      if (r.hold_entered_s < 0.0 && r.last_command_s >= 0.0 && d.state() == proto::DriveState::kHold) {
-        r.hold_entered_s = t - period;  // the drive held from the start of this period
-        r.hold_q = before[ua];
-      }
-      if (r.hold_entered_s >= 0.0)
-        r.motion_after_hold_max_rad = std::max(r.motion_after_hold_max_rad, (q - r.hold_q).cwiseAbs().maxCoeff());
-      const sim::ArmTask& task = sim::arm_task(sc, a);
-      r.motion.add(t, q, (q - before[ua]) / period,
-                   !task.waypoints.empty() && sim::goal_error(task, models[ua], q).reached());
-      ArmData dq;
-      forward_kinematics(models[ua], dq, q);
-      r.tool_excursion_m = std::max(r.tool_excursion_m, (dq.tool.p - r.tool_start).norm());
-    }
-    flush();
-    // The exact clearance (FCL, URDF geometry) at the measured joints and the obstacles' true
-    // positions: what ODE's contacts cannot say (how near the run came), per period.
-    std::vector<JointVector> q_now(static_cast<std::size_t>(arms));
-    for (int a = 0; a < arms; ++a) q_now[static_cast<std::size_t>(a)] = world->q(a);
-    std::vector<control::Obstacle> obstacles_now;
-    for (const sim::ObstacleSpec& o : sc.obstacles) {
-      obstacles_now.push_back(control::Obstacle{o.trajectory.position(t), o.radius_m, Eigen::Vector3d::Zero()});
-    }
-    const sim::ClearanceReport clearance = exact.measure(models, q_now, obstacles_now);
-    exact_min_m = std::min(exact_min_m, clearance.min_distance_m);
-    exact_contact_periods += clearance.contacts > 0;
-    if (csv) {
-      std::fprintf(csv, "%.4f", t);
-      for (int a = 0; a < arms; ++a) {
-        const JointVector q = world->q(a);
-        for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv, ",%.6f", q(j));
-        for (int j = 0; j < kNumJoints; ++j)
-          std::fprintf(csv, ",%.6f", drives[static_cast<std::size_t>(a)].setpoint().q_to(j));
-        std::fprintf(csv, ",%s", drive_name(drives[static_cast<std::size_t>(a)].state()));
-      }
-      std::fprintf(csv, ",%d,%.5f\n", world->contacts().contact_steps, clearance.min_distance_m);
-    }
-    stopped = std::all_of(drives.begin(), drives.end(),
-                          [](const drive::DriveNode& d) { return d.nmt() == proto::NmtState::kStopped; });
+    sync_periods_ += sync;
+    advance();
   }
   flush();
-  if (csv) std::fclose(csv);
+  return true;
+}
 
-  const sim::ContactReport& contacts = world->contacts();
+json Sim::summary() const {
+  const sim::ContactReport& contacts = world_->contacts();
   json out;
-  out["scenario"] = sc.name;
-  out["mode"] = mode;
-  out["sim_time_s"] = t;
-  out["periods"] = periods;
-  out["sync_periods"] = sync_periods;
-  out["free_run_periods"] = free_run_periods;
-  out["stopped_by_nmt"] = stopped;
-  out["frames_in"] = frames_in;
-  out["error_frames"] = error_frames;
-  out["send_failures"] = send_failures;
-  out["rx_overflow"] = bus->counters().rx_overflow;
+  out["scenario"] = sc_.name;
+  out["mode"] = args_.mode;
+  out["sim_time_s"] = t_;
+  out["periods"] = periods_;
+  out["sync_periods"] = sync_periods_;
+  out["free_run_periods"] = free_run_periods_;
+  out["stopped_by_nmt"] = stopped_;
+  out["frames_in"] = frames_in_;
+  out["error_frames"] = error_frames_;
+  out["send_failures"] = send_failures_;
+  out["rx_overflow"] = bus_.counters().rx_overflow;
   out["contacts"] = {{"contact_steps", contacts.contact_steps},
                      {"arm_arm", contacts.pairs_by_kind[0]},
                      {"arm_obstacle", contacts.pairs_by_kind[1]},
@@ -355,16 +407,16 @@ int main(int argc, char** argv) {
                       {"depth_m", e.depth_m}});
   }
   out["contacts"]["first"] = events;
-  out["exact_clearance"] = {{"min_m", exact_min_m}, {"contact_periods", exact_contact_periods}};
+  out["exact_clearance"] = {{"min_m", exact_min_m_}, {"contact_periods", exact_contact_periods_}};
   bool goals = true;
   json arms_json = json::array();
   std::vector<sim::MotionSummary> tasked_motion, all_motion;
-  for (int a = 0; a < arms; ++a) {
+  for (int a = 0; a < arms_; ++a) {
     const auto ua = static_cast<std::size_t>(a);
-    const drive::DriveCounters& c = drives[ua].counters();
-    const ArmRecord& r = records[ua];
-    const sim::ArmTask& task = sim::arm_task(sc, a);
-    const sim::GoalError g = sim::goal_error(task, models[ua], world->q(a));
+    const drive::DriveCounters& c = drives_[ua].counters();
+    const ArmRecord& r = records_[ua];
+    const sim::ArmTask& task = sim::arm_task(sc_, a);
+    const sim::GoalError g = sim::goal_error(task, models_[ua], world_->q(a));
     const bool tasked = !task.waypoints.empty();
     goals = goals && (!tasked || g.reached());
     const sim::MotionSummary m = r.motion.summary();
@@ -379,12 +431,12 @@ int main(int argc, char** argv) {
     }
     const int contact_pairs = ua < contacts.pairs_by_arm.size() ? contacts.pairs_by_arm[ua] : 0;
     ArmData d_end;
-    forward_kinematics(models[ua], d_end, world->q(a));
+    forward_kinematics(models_[ua], d_end, world_->q(a));
     arms_json.push_back({{"node", proto::node_of_arm(a)},
                          {"contact_pairs", contact_pairs},
                          {"tool_excursion_m", r.tool_excursion_m},
                          {"tool_offset_end_m", (d_end.tool.p - r.tool_start).norm()},
-                         {"drive", drive_name(drives[ua].state())},
+                         {"drive", drive_name(drives_[ua].state())},
                          {"tasked", tasked},
                          {"goal_reached", !tasked || g.reached()},
                          {"goal_position_error_m", g.position_m},
@@ -397,8 +449,8 @@ int main(int argc, char** argv) {
                          {"motion_after_hold_max_rad", r.motion_after_hold_max_rad},
                          {"motion_after_last_command_max_rad", r.motion_after_last_command_max_rad},
                          {"speed_at_last_command_radps", r.speed_at_last_command_radps},
-                         {"final_speed_radps", world->qd(a).cwiseAbs().maxCoeff()},
-                         {"one_period_travel_max_rad", (models[ua].velocity_limit_radps * period).maxCoeff()},
+                         {"final_speed_radps", world_->qd(a).cwiseAbs().maxCoeff()},
+                         {"one_period_travel_max_rad", (models_[ua].velocity_limit_radps * period_).maxCoeff()},
                          {"commands_accepted", c.commands_accepted},
                          {"commands_applied", c.commands_applied},
                          {"commands_superseded", c.commands_superseded},
@@ -419,6 +471,37 @@ int main(int argc, char** argv) {
   out["goal_reached"] = goals;
   // Motion quality of the measured joints, of the arms with a task (every arm when none has one).
   out["motion"] = sim::MotionMeter::combine(tasked_motion.empty() ? all_motion : tasked_motion).json();
-  sim::write_summary(out, summary_path);
-  return 0;
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args args;
+  if (const int rc = parse_args(argc, argv, args); rc >= 0) return rc;
+  sim::Scenario sc;
+  std::unique_ptr<sim::OdeWorld> world;
+  std::vector<ArmModel> models;
+  try {
+    sc = sim::load_scenario(args.scenario);
+    if (args.rate > 0.0) sc.parameters.period_s = 1.0 / args.rate;  // as cfk-controller --rate
+    world = std::make_unique<sim::OdeWorld>(sc, args.physics_dt);
+    for (int a = 0; a < world->num_arms(); ++a) models.push_back(sim::world_arm_model(sc, a));
+  } catch (const sim::ScenarioError& e) {
+    std::fprintf(stderr, "cfk-sim: error: %s\n", e.what());
+    return cli::kExitInputError;
+  }
+  std::vector<hal::IdFilter> filters{{proto::kNmtId, 0x7FF}, {proto::kSyncId, 0x7FF}};
+  for (int a = 0; a < world->num_arms(); ++a)
+    filters.push_back({proto::kCommandBase + static_cast<std::uint32_t>(proto::node_of_arm(a)), 0x7FF});
+  std::string error;
+  auto bus = hal::SocketCan::open(args.iface, filters, error);
+  if (!bus) {
+    std::fprintf(stderr, "cfk-sim: error: %s\n", error.c_str());
+    return cli::kExitInputError;
+  }
+  Sim s(args, sc, std::move(world), std::move(models), *bus);
+  if (!s.start() || !s.run()) return cli::kExitInputError;
+  sim::write_summary(s.summary(), args.summary);
+  return cli::kExitOk;
 }
