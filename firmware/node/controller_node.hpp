@@ -106,7 +106,7 @@ class ControllerNode {
     node::PeerLink link{};
     node::PeerStatus status = node::PeerStatus::kNeverHeard;  ///< as of the last cycle
     bool awaited = true;          ///< lockstep waits for its broadcast (false after it failed to come)
-    std::uint32_t sets_seen = 0;  ///< its complete sets when it was given up on: a new one means it is back
+    std::uint32_t sets_seen = 0;  ///< its complete sets when it was given up on: a later set means it is back
   };
   FixedVector<Peer, kMaxPeers> peers_{};
   std::array<control::WorldSphere, kMaxBroadcastSpheres> broadcast_{};
