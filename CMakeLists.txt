@@ -69,6 +69,13 @@ if(NOT CFK_FIRMWARE_ONLY)
     target_link_libraries(cfk_json INTERFACE nlohmann_json::nlohmann_json)
   endif()
 
+  # Checked JSON reading (hal/linux/config): the controller's config file and the planner block,
+  # which the scenario reader uses too. Defined here: the fuzz preset builds host_sim without hal.
+  add_library(cfk_config STATIC hal/linux/config/json_field.cpp hal/linux/config/controller_config.cpp)
+  target_include_directories(cfk_config PUBLIC ${PROJECT_SOURCE_DIR}/hal)
+  target_link_libraries(cfk_config PUBLIC cfk_firmware cfk_json)
+  target_compile_options(cfk_config PRIVATE ${CFK_STRICT_WARNINGS})
+
   # Linux targets (host and aarch64): the scenario reader and cfk-controller; the simulator,
   # FCL and ODE only on the host (host_sim/CMakeLists.txt decides).
   add_subdirectory(host_sim)

@@ -22,6 +22,8 @@ add_library(cfk_firmware STATIC
   drive/drive_node.cpp
   node/arm_link.cpp
   node/peer_link.cpp
+  node/target_link.cpp
+  node/tracker_link.cpp
   node/controller_node.cpp
 )
 target_include_directories(cfk_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

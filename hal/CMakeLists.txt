@@ -18,7 +18,10 @@ target_link_libraries(cfk_socketcan PUBLIC cfk_firmware)
 target_compile_options(cfk_socketcan PRIVATE ${CFK_STRICT_WARNINGS})
 
 add_executable(cfk-controller linux/cfk_controller.cpp)
-target_link_libraries(cfk-controller PRIVATE cfk_socketcan cfk_scenario cfk_cycle_log cfk_json cfk_motion cfk_cli)
+target_link_libraries(cfk-controller PRIVATE cfk_socketcan cfk_config cfk_cycle_log cfk_json cfk_motion cfk_cli)
 
 add_executable(cfk-busload linux/cfk_busload.cpp)
 target_link_libraries(cfk-busload PRIVATE cfk_firmware cfk_json cfk_cli)
+
+add_executable(cfk-send linux/cfk_send.cpp)
+target_link_libraries(cfk-send PRIVATE cfk_socketcan cfk_cli)

@@ -1,7 +1,7 @@
 # Host-side simulation: scenario files, the kinematic runner, and cfk-sim (ODE arms as CAN nodes). Host code: STL, exceptions and nlohmann-json are fine here.
 add_library(cfk_scenario STATIC scenario/scenario.cpp)
 target_include_directories(cfk_scenario PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(cfk_scenario PUBLIC cfk_firmware PRIVATE cfk_json)
+target_link_libraries(cfk_scenario PUBLIC cfk_firmware cfk_config PRIVATE cfk_json)
 target_compile_options(cfk_scenario PRIVATE ${CFK_STRICT_WARNINGS})
 
 if(CMAKE_CROSSCOMPILING OR CFK_FUZZ)
@@ -32,3 +32,12 @@ target_link_libraries(cfk_ode_world PUBLIC cfk_scenario PkgConfig::ODE)
 
 add_executable(cfk-sim sim/cfk_sim.cpp)
 target_link_libraries(cfk-sim PRIVATE cfk_ode_world cfk_socketcan cfk_json cfk_motion cfk_exact_clearance cfk_cli)
+
+# The world's other side on the bus, as separate processes: the tracker (obstacles as measured),
+# the task source (the scenario's targets), and the controller config of a scenario's cell.
+add_executable(cfk-tracker sources/cfk_tracker.cpp)
+target_link_libraries(cfk-tracker PRIVATE cfk_scenario cfk_socketcan cfk_json cfk_cli)
+add_executable(cfk-task sources/cfk_task.cpp)
+target_link_libraries(cfk-task PRIVATE cfk_scenario cfk_socketcan cfk_json cfk_cli)
+add_executable(cfk-config sources/cfk_config.cpp)
+target_link_libraries(cfk-config PRIVATE cfk_scenario cfk_config cfk_json cfk_cli)

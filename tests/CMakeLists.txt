@@ -118,6 +118,7 @@ cfk_gtest(test_spheres LABEL unit SOURCES unit/test_spheres.cpp)
 cfk_gtest(test_controller LABEL unit SOURCES unit/test_controller.cpp)
 cfk_gtest(test_cfk_planner LABEL unit SOURCES unit/test_cfk_planner.cpp)
 cfk_gtest(test_proto LABEL unit SOURCES unit/test_proto.cpp)
+cfk_gtest(test_bus_inputs LABEL unit SOURCES unit/test_bus_inputs.cpp)
 cfk_gtest(test_cell LABEL unit SOURCES unit/test_cell.cpp)
 cfk_gtest(test_no_allocation LABEL embedded SOURCES embedded/test_no_allocation.cpp support/counting_allocator.cpp)
 cfk_gtest(test_fk_kdl LABEL oracle SOURCES oracle/test_fk_kdl.cpp)
@@ -264,12 +265,30 @@ endif()
 
 # --- cfk-controller's start-up errors (host and aarch64, the latter through qemu-aarch64) --------
 if(TARGET cfk-controller)
-  cfk_add_test(hal controller_rejects_a_missing_scenario COMMAND cfk-controller ${CMAKE_CURRENT_SOURCE_DIR}/scenario/does-not-exist.json)
+  set(example_config ${PROJECT_SOURCE_DIR}/hal/linux/config/one_baxter.json)
+  cfk_add_test(hal controller_rejects_a_missing_config COMMAND cfk-controller ${CMAKE_CURRENT_SOURCE_DIR}/scenario/does-not-exist.json)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "cfk-controller: error: .*cannot open file")
-  cfk_add_test(hal controller_names_a_missing_bus
-    COMMAND cfk-controller ${PROJECT_SOURCE_DIR}/host_sim/scenarios/pick_and_place_right.json --iface nosuchcan0)
+  # It knows no scenario: given one, it says what it is and how to make its config (exit 1).
+  cfk_add_test(hal controller_refuses_a_scenario
+    COMMAND cfk-controller ${PROJECT_SOURCE_DIR}/host_sim/scenarios/pick_and_place_right.json)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES
+    PASS_REGULAR_EXPRESSION "this is a scenario .*not a controller config.*cfk-config")
+  cfk_add_test(hal controller_names_a_missing_bus COMMAND cfk-controller ${example_config} --iface nosuchcan0)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES
     PASS_REGULAR_EXPRESSION "cfk-controller: error: (socket\\(PF_CAN\\): .*tools/vcan-run|no CAN interface 'nosuchcan0')")
+  cfk_gtest(test_controller_config LABEL unit SOURCES unit/test_controller_config.cpp LIBS cfk_config)
+  target_compile_definitions(test_controller_config PRIVATE CFK_EXAMPLE_CONFIG="${example_config}")
+endif()
+if(TARGET cfk-send)
+  # A bad pose is refused before the bus is even opened.
+  cfk_add_test(hal send_refuses_a_bad_number COMMAND cfk-send target left 0.5 abc 0.2 0 0 0)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "Y 'abc' is not a finite number")
+  cfk_add_test(hal send_refuses_a_pose_beyond_the_frame COMMAND cfk-send target right 12 0 0 0 0 0)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "X = 12 m is beyond the target frame's 10 m")
+  cfk_add_test(hal send_refuses_an_unknown_arm COMMAND cfk-send hold middle)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "the arm is 'left' or 'right', not 'middle'")
+  cfk_add_test(hal send_names_a_missing_bus COMMAND cfk-send hold left --iface nosuchcan0)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "cfk-send: error: .*nosuchcan0")
 endif()
 
 # --- The ODE simulator and hardware-in-the-loop over vcan (host only) ---------------------------
@@ -357,7 +376,8 @@ endif()
 if(NOT CMAKE_CROSSCOMPILING)
   set(scenario ${PROJECT_SOURCE_DIR}/host_sim/scenarios/pick_and_place_right.json)
   foreach(entry cfk-controller:scenario cfk-busload:log cfk-run:scenario cfk-suite: cfk-sim:scenario
-                cfk-codegen: cfk-dbc: cfk-bench-ik: cfk-bench-cell:scenario)
+                cfk-codegen: cfk-dbc: cfk-bench-ik: cfk-bench-cell:scenario cfk-tracker:scenario cfk-task:scenario
+                cfk-config:scenario cfk-send:)
     string(REPLACE ":" ";" parts "${entry}")
     list(GET parts 0 program)
     list(LENGTH parts n)

@@ -174,6 +174,7 @@ enum class InputFault : std::uint8_t {
   kBadPeerSphere,       ///< a peer sphere non-finite, too big or too fast
   kNonFiniteOutput,     ///< the planner produced a non-finite step (never observed): holds
 };
+inline constexpr int kNumInputFault = 10;
 
 /// Limits beyond which an obstacle report is taken for a sensor fault, not a body.
 inline constexpr double kMaxObstacleRadius_m = 2.0;

@@ -1,5 +1,9 @@
 #include "node/controller_node.hpp"
 
+#include <cmath>
+
+#include "kinematics/kinematics.hpp"
+
 namespace cfk::node {
 namespace {
 
@@ -8,6 +12,9 @@ namespace {
 bool broadcast_at_or_after(const node::PeerLink& p, std::uint64_t cycle) {
   return p.has_set() && static_cast<std::uint8_t>(p.set_sequence() - proto::sequence_of(cycle)) < 128U;
 }
+
+static_assert(proto::kStatusPlannerValues == control::kNumArmStatus, "the status frame's planner byte");
+static_assert(proto::kStatusFaultValues == control::kNumInputFault, "the status frame's fault byte");
 
 }  // namespace
 
@@ -22,7 +29,18 @@ control::SetupStatus ControllerNode::configure(const control::Setup& setup, cons
     links_[static_cast<unsigned>(a)].configure(proto::node_of_arm(a), controller_.arm_model(a),
                                                config.max_sequence_delta);
     link_use_[static_cast<unsigned>(a)] = commands_arm(a) ? LinkUse::kStale : LinkUse::kNotOurs;
+    targets_[static_cast<unsigned>(a)].configure(proto::node_of_arm(a), config.max_sequence_delta, config.targets);
+    target_state_[static_cast<unsigned>(a)] = node::TargetState::kNone;
+    status_counter_[static_cast<unsigned>(a)] = 0;
+    targets_at_sync_[static_cast<unsigned>(a)] = 0;
+    target_awaited_[static_cast<unsigned>(a)] = true;
   }
+  tracker_.configure(config.max_sequence_delta, config.tracker);
+  tracker_status_ = node::TrackerStatus::kNeverHeard;
+  stopping_ = false;
+  clock_ = node::SyncClock{};
+  producing_ = false;
+  clock_.period_ns = static_cast<std::uint64_t>(std::llround(setup.parameters.period_s * 1e9));
   peers_.clear();
   if (config.robot >= 0) {
     for (int r = 0; r < setup.num_robots; ++r) {
@@ -39,11 +57,15 @@ control::SetupStatus ControllerNode::configure(const control::Setup& setup, cons
   return control::SetupStatus::kOk;
 }
 
-void ControllerNode::note_sync(std::uint8_t counter) noexcept {
-  sync_seen_ = true;
-  sync_counter_ = counter;
+void ControllerNode::note_sync(std::uint8_t counter, std::uint64_t now_ns) noexcept {
+  clock_.seen = true;
+  clock_.counter = counter;
+  clock_.ns = now_ns;
   for (int a = 0; a < controller_.num_arms(); ++a) {
-    counter_at_sync_[static_cast<unsigned>(a)] = links_[static_cast<unsigned>(a)].state().counter;
+    const auto ua = static_cast<unsigned>(a);
+    counter_at_sync_[ua] = links_[ua].state().counter;
+    if (targets_[ua].counters().accepted != targets_at_sync_[ua]) target_awaited_[ua] = true;  // heard again
+    targets_at_sync_[ua] = targets_[ua].counters().accepted;
   }
 }
 
@@ -52,8 +74,10 @@ bool ControllerNode::on_frame(const hal::CanFrame& frame, std::uint64_t now_ns) 
   bool used = false;
   if ((frame.id & 0x7FFU) == proto::kSyncId && (frame.flags & hal::kFrameError) == 0U) {
     std::uint8_t counter = 0;
-    if (proto::decode_sync(frame, counter) == proto::DecodeStatus::kOk) {
-      note_sync(counter);
+    if (producing_) {
+      ++counters_.sync_rejected;  // this node produces the SYNC: another one is foreign (a fault)
+    } else if (proto::decode_sync(frame, counter) == proto::DecodeStatus::kOk) {
+      note_sync(counter, now_ns);
       ++counters_.syncs_seen;
     } else {
       ++counters_.sync_rejected;
@@ -61,9 +85,12 @@ bool ControllerNode::on_frame(const hal::CanFrame& frame, std::uint64_t now_ns) 
     return true;
   }
   for (int a = 0; a < controller_.num_arms(); ++a) {
-    if (commands_arm(a))
-      used = links_[static_cast<unsigned>(a)].on_frame(frame, now_ns) != proto::DecodeStatus::kWrongId || used;
+    if (!commands_arm(a)) continue;
+    used = links_[static_cast<unsigned>(a)].on_frame(frame, now_ns) != proto::DecodeStatus::kWrongId || used;
+    if (config_.inputs_from_bus)
+      used = targets_[static_cast<unsigned>(a)].on_frame(frame, now_ns) != proto::DecodeStatus::kWrongId || used;
   }
+  if (config_.inputs_from_bus) used = tracker_.on_frame(frame, now_ns, clock_) != proto::DecodeStatus::kWrongId || used;
   for (Peer& p : peers_) {
     used = p.link.on_frame(frame, now_ns) != proto::DecodeStatus::kWrongId || used;
     if (!p.awaited && p.link.counters().sets != p.sets_seen) p.awaited = true;  // heard again
@@ -95,9 +122,64 @@ int ControllerNode::send_nmt(proto::NmtCommand command, hal::CanBus& bus) noexce
   return sent;
 }
 
+bool ControllerNode::take_bus_inputs(std::uint64_t now_ns, control::Inputs& inputs) noexcept {
+  tracker_status_ = tracker_.set_obstacles(now_ns, inputs);
+  counters_.tracker_stale_cycles += tracker_status_ == node::TrackerStatus::kStale ? 1U : 0U;
+  for (int a = 0; a < controller_.num_arms(); ++a) {
+    const auto ua = static_cast<unsigned>(a);
+    if (!commands_arm(a)) continue;
+    target_state_[ua] = targets_[ua].apply(now_ns, inputs.arms[ua]);
+    counters_.untargeted_cycles += target_state_[ua] == node::TargetState::kLive ? 0U : 1U;
+  }
+  // Nobody knows where the obstacles are: slow to a stop rather than guess.
+  const bool stop =
+      tracker_status_ == node::TrackerStatus::kSilent || tracker_status_ == node::TrackerStatus::kNeverHeard;
+  counters_.tracker_stop_cycles += stop ? 1U : 0U;
+  return stop;
+}
+
+void ControllerNode::send_status(const control::Inputs& inputs, const control::Outputs& outputs,
+                                 hal::CanBus& bus) noexcept {
+  for (int a = 0; a < controller_.num_arms(); ++a) {
+    const auto ua = static_cast<unsigned>(a);
+    if (!commands_arm(a)) continue;
+    const control::ArmOutput& out = outputs.arms[ua];
+    const control::ArmInput& in = inputs.arms[ua];
+    proto::StatusFrame s;
+    s.planner = static_cast<std::uint8_t>(out.status);
+    s.fault = static_cast<std::uint8_t>(out.diagnostics.input_fault);
+    const node::TargetState ts = target_state_[ua];
+    s.flags =
+        static_cast<std::uint8_t>((ts == node::TargetState::kLive ? proto::kStatusTargetLive : 0U) |
+                                  (ts == node::TargetState::kHold ? proto::kStatusTargetHold : 0U) |
+                                  (tracker_status_ == node::TrackerStatus::kFresh ? proto::kStatusTrackerFresh : 0U) |
+                                  (tracker_status_ == node::TrackerStatus::kStale ? proto::kStatusTrackerStale : 0U) |
+                                  (stopping_ ? proto::kStatusStopping : 0U) |
+                                  (link_use_[ua] == LinkUse::kUsable ? proto::kStatusDriveUsable : 0U));
+    s.target_sequence = targets_[ua].last_sequence();
+    s.has_clearance = out.diagnostics.pairs > 0 && std::isfinite(out.diagnostics.clearance_m);
+    s.clearance_m = s.has_clearance ? out.diagnostics.clearance_m : 0.0;
+    if (ts == node::TargetState::kLive && in.q_rad.allFinite()) {
+      ArmData d;
+      forward_kinematics(controller_.arm_model(a), d, in.q_rad);
+      const Eigen::Quaterniond tool(d.tool.R);
+      s.has_goal = true;
+      s.goal_distance_m = (d.tool.p - in.target.position_m).norm();
+      s.goal_angle_rad = tool.angularDistance(in.target.orientation);
+    }
+    s.counter = status_counter_[ua]++;
+    hal::CanFrame f;
+    if (proto::encode_arm_status(proto::node_of_arm(a), s, f) != proto::EncodeStatus::kOk) continue;
+    const hal::BusStatus st = bus.send(f);
+    counters_.no_buffer += st == hal::BusStatus::kNoBuffer ? 1U : 0U;
+    counters_.status_frames += st == hal::BusStatus::kOk ? 1U : 0U;
+  }
+}
+
 void ControllerNode::cycle(std::uint64_t cycle, std::uint64_t now_ns, control::Inputs& inputs,
                            control::Outputs& outputs, hal::CanBus& bus) noexcept {
   const int arms = controller_.num_arms();
+  const bool tracker_silent = config_.inputs_from_bus && take_bus_inputs(now_ns, inputs);
   for (int a = 0; a < arms; ++a) {
     const auto ua = static_cast<unsigned>(a);
     if (!commands_arm(a)) {
@@ -126,10 +208,11 @@ void ControllerNode::cycle(std::uint64_t cycle, std::uint64_t now_ns, control::I
     counters_.stale_peer_cycles += p.status == node::PeerStatus::kStale ? 1U : 0U;
     peer_silent = peer_silent || p.status == node::PeerStatus::kSilent || p.status == node::PeerStatus::kNeverHeard;
   }
-  if (peer_silent) {
-    // Nobody knows where that robot is: slow to a stop rather than guess.
+  counters_.peer_stop_cycles += peer_silent ? 1U : 0U;
+  stopping_ = peer_silent || tracker_silent;
+  if (stopping_) {
+    // Nobody knows where that robot or those obstacles are: slow to a stop rather than guess.
     for (int a = 0; a < arms; ++a) inputs.arms[static_cast<unsigned>(a)].has_target = false;
-    ++counters_.peer_stop_cycles;
   }
 
   controller_.step(inputs, outputs);
@@ -158,6 +241,8 @@ void ControllerNode::cycle(std::uint64_t cycle, std::uint64_t now_ns, control::I
     counters_.commands_sent += s == hal::BusStatus::kOk ? 1U : 0U;
   }
 
+  if (cycle % proto::kStatusEveryCycles == 0) send_status(inputs, outputs, bus);
+
   if (config_.robot < 0) return;
   const int n = controller_.planned_spheres(broadcast_.data(), kMaxBroadcastSpheres);
   std::array<hal::CanFrame, proto::kMaxSphereFragments> frames;
@@ -173,21 +258,27 @@ void ControllerNode::cycle(std::uint64_t cycle, std::uint64_t now_ns, control::I
   }
 }
 
-hal::BusStatus ControllerNode::send_sync(std::uint64_t cycle, hal::CanBus& bus) noexcept {
-  hal::CanFrame sync;
-  proto::encode_sync(proto::sync_counter_of(cycle), sync);
-  const hal::BusStatus s = bus.send(sync);
+hal::BusStatus ControllerNode::send_sync(std::uint64_t cycle, std::uint64_t now_ns, hal::CanBus& bus) noexcept {
+  hal::CanFrame f;
+  if (cycle % proto::kTimeEveryCycles == 0 &&
+      proto::encode_time(proto::TimeFrame{static_cast<std::uint32_t>(cycle), controller_.model().parameters().period_s},
+                         f) == proto::EncodeStatus::kOk) {
+    counters_.no_buffer += bus.send(f) == hal::BusStatus::kNoBuffer ? 1U : 0U;
+  }
+  proto::encode_sync(proto::sync_counter_of(cycle), f);
+  const hal::BusStatus s = bus.send(f);
   counters_.no_buffer += s == hal::BusStatus::kNoBuffer ? 1U : 0U;
-  if (s == hal::BusStatus::kOk) note_sync(proto::sync_counter_of(cycle));
+  if (s == hal::BusStatus::kOk) note_sync(proto::sync_counter_of(cycle), now_ns);
+  producing_ = true;
   return s;
 }
 
 bool ControllerNode::states_arrived(std::uint64_t cycle) const noexcept {
   // The SYNC of this cycle or a later one: a controller that fell behind (the producer stopped
   // waiting for it) catches up instead of waiting for a SYNC that has gone by.
-  if (!sync_seen_) return false;
+  if (!clock_.seen) return false;
   const int ahead =
-      (static_cast<int>(sync_counter_) - static_cast<int>(proto::sync_counter_of(cycle)) + proto::kSyncCounterMax) %
+      (static_cast<int>(clock_.counter) - static_cast<int>(proto::sync_counter_of(cycle)) + proto::kSyncCounterMax) %
       proto::kSyncCounterMax;
   if (ahead >= proto::kSyncCounterMax / 2) return false;
   for (int a = 0; a < controller_.num_arms(); ++a) {
@@ -210,6 +301,25 @@ void ControllerNode::give_up_on_peers(std::uint64_t cycle) noexcept {
       p.awaited = false;
       p.sets_seen = p.link.counters().sets;
     }
+  }
+}
+
+bool ControllerNode::awaiting_targets() const noexcept {
+  if (!config_.inputs_from_bus || !clock_.seen) return false;
+  for (int a = 0; a < controller_.num_arms(); ++a) {
+    const auto ua = static_cast<unsigned>(a);
+    if (commands_arm(a) && target_awaited_[ua] && targets_[ua].streaming(clock_.ns) &&
+        targets_[ua].counters().accepted == targets_at_sync_[ua]) {
+      return true;
+    }
+  }
+  return false;
+}
+
+void ControllerNode::give_up_on_targets() noexcept {
+  for (int a = 0; a < controller_.num_arms(); ++a) {
+    const auto ua = static_cast<unsigned>(a);
+    if (targets_[ua].counters().accepted == targets_at_sync_[ua]) target_awaited_[ua] = false;
   }
 }
 

@@ -7,6 +7,8 @@
 #include "hal/can_bus.hpp"
 #include "node/arm_link.hpp"
 #include "node/peer_link.hpp"
+#include "node/target_link.hpp"
+#include "node/tracker_link.hpp"
 
 /// The controller as a CAN node: the control cycle (control::Controller) between the bus and the
 /// task. It owns one ArmLink per arm it commands and one PeerLink per other robot of the cell, and
@@ -16,11 +18,16 @@
 ///     and no command (the drive's own watchdog holds it);
 ///   - while any peer robot is silent (or was never heard), every arm of this controller is
 ///     brought to a stop (no target: it decelerates within the acceleration limit and holds);
-///   - fresh peers' spheres are reciprocal agents, stale ones static and inflated (PeerLink).
+///   - fresh peers' spheres are reciprocal agents, stale ones static and inflated (PeerLink);
+///   - each arm follows the latest valid target of its target stream (TargetLink; none or expired:
+///     it holds, and still yields), the obstacles are the tracker's latest list (TrackerLink: fresh
+///     ones extrapolated to the cycle, stale ones static and inflated); while the tracker is
+///     silent (or was never heard) every arm is brought to a stop.
 ///
 /// After the cycle it sends each usable arm's command and, in a cell, this robot's sphere
-/// broadcast. SYNC is sent by the caller (send_sync) when the cell's timing allows: in lockstep the
-/// SYNC producer waits for every peer's broadcast first, so every command of the cycle is on the bus
+/// broadcast, and every kStatusEveryCycles cycles each commanded arm's status (0x380 + n). SYNC
+/// (with TIME before it every kTimeEveryCycles cycles) is sent by the caller (send_sync) when the cell's timing allows:
+/// in lockstep the SYNC producer waits for every peer's broadcast first, so every command of the cycle is on the bus
 /// before the drives apply them. No heap, no OS: times are the caller's clock (ns).
 
 namespace cfk::node {
@@ -33,6 +40,11 @@ struct NodeConfig {
   /// Lockstep: cycle k plans with each peer's broadcast of cycle k - 1 (when it has it), whatever
   /// else has already arrived, so a cell run is deterministic.
   bool lockstep = false;
+  /// Targets and obstacles come from the bus (target frames, the tracker's list) and replace what
+  /// the caller put in Inputs. false: the caller's (in-process runs that give them directly).
+  bool inputs_from_bus = true;
+  node::TargetTiming targets{};
+  node::TrackerTiming tracker{};
 };
 
 enum class LinkUse : std::uint8_t { kUsable, kStale, kNotEnabled, kNotOurs };
@@ -40,15 +52,19 @@ enum class LinkUse : std::uint8_t { kUsable, kStale, kNotEnabled, kNotOurs };
 struct NodeCounters {
   std::uint64_t frames_in = 0;      ///< data frames handed to on_frame
   std::uint64_t syncs_seen = 0;     ///< valid SYNC frames from the cell's producer
-  std::uint64_t sync_rejected = 0;  ///< frames on the SYNC id that are no valid SYNC
+  std::uint64_t sync_rejected = 0;  ///< frames on the SYNC id that are no valid SYNC, or any once this node produces it
   std::uint64_t other_frames = 0;   ///< frames no link of this node reads
   std::uint64_t commands_sent = 0;
-  std::uint64_t no_buffer = 0;          ///< sends refused with ENOBUFS (dropped, never retried in a loop)
-  std::uint64_t encode_failures = 0;    ///< commands not sent: non-finite or unrepresentable
-  std::uint64_t stale_cycles = 0;       ///< arm-cycles without a command: the drive's state was stale
-  std::uint64_t fault_cycles = 0;       ///< arm-cycles without a command: the drive disabled or faulted
-  std::uint64_t peer_stop_cycles = 0;   ///< cycles this controller's arms were stopping: a peer silent
-  std::uint64_t stale_peer_cycles = 0;  ///< peer-cycles a peer's spheres were stale (static, inflated)
+  std::uint64_t no_buffer = 0;             ///< sends refused with ENOBUFS (dropped, never retried in a loop)
+  std::uint64_t encode_failures = 0;       ///< commands not sent: non-finite or unrepresentable
+  std::uint64_t stale_cycles = 0;          ///< arm-cycles without a command: the drive's state was stale
+  std::uint64_t fault_cycles = 0;          ///< arm-cycles without a command: the drive disabled or faulted
+  std::uint64_t peer_stop_cycles = 0;      ///< cycles this controller's arms were stopping: a peer silent
+  std::uint64_t stale_peer_cycles = 0;     ///< peer-cycles a peer's spheres were stale (static, inflated)
+  std::uint64_t tracker_stop_cycles = 0;   ///< cycles this controller's arms were stopping: the tracker silent
+  std::uint64_t tracker_stale_cycles = 0;  ///< cycles the obstacles were stale (static, inflated)
+  std::uint64_t untargeted_cycles = 0;     ///< arm-cycles without a live target (none, expired or hold)
+  std::uint64_t status_frames = 0;
   std::uint64_t broadcast_frames = 0;
   std::uint64_t broadcast_failures = 0;  ///< cycles whose broadcast could not be encoded (nothing sent)
   control::ArmStatusCounts arm_status{};
@@ -72,7 +88,8 @@ class ControllerNode {
   /// arms this node plans and the obstacles; peer spheres are the node's to fill.
   void cycle(std::uint64_t cycle, std::uint64_t now_ns, control::Inputs& inputs, control::Outputs& outputs,
              hal::CanBus& bus) noexcept;
-  hal::BusStatus send_sync(std::uint64_t cycle, hal::CanBus& bus) noexcept;
+  /// SYNC of `cycle` at `now_ns` (this node's clock), TIME before it every kTimeEveryCycles cycles.
+  hal::BusStatus send_sync(std::uint64_t cycle, std::uint64_t now_ns, hal::CanBus& bus) noexcept;
 
   /// Lockstep: the SYNC of `cycle` has been on the bus (sent here, or seen from the cell's SYNC
   /// producer) and every arm of this node has reported a state since.
@@ -81,6 +98,12 @@ class ControllerNode {
   [[nodiscard]] bool awaiting_peers(std::uint64_t cycle) const noexcept;
   /// Stop waiting for the peers that have not broadcast `cycle` (until they are heard again).
   void give_up_on_peers(std::uint64_t cycle) noexcept;
+  /// Lockstep: an arm's target stream is live and its next element (the one its source sends on
+  /// the last SYNC) has not come yet. A lockstep run then plans each cycle with the targets meant
+  /// for it, whenever the frames are read.
+  [[nodiscard]] bool awaiting_targets() const noexcept;
+  /// Stop waiting for the streams that have not sent since the SYNC (until they are heard again).
+  void give_up_on_targets() noexcept;
 
   [[nodiscard]] const control::Controller& controller() const noexcept { return controller_; }
   [[nodiscard]] int num_arms() const noexcept { return controller_.num_arms(); }
@@ -91,6 +114,15 @@ class ControllerNode {
   [[nodiscard]] const node::PeerLink& peer(int i) const noexcept { return peers_[i].link; }
   [[nodiscard]] node::PeerStatus peer_status(int i) const noexcept { return peers_[i].status; }
   [[nodiscard]] const NodeCounters& counters() const noexcept { return counters_; }
+  [[nodiscard]] const node::TargetLink& target_link(int arm) const noexcept {
+    return targets_[static_cast<unsigned>(arm)];
+  }
+  [[nodiscard]] node::TargetState target_state(int arm) const noexcept {
+    return target_state_[static_cast<unsigned>(arm)];
+  }
+  [[nodiscard]] const node::TrackerLink& tracker() const noexcept { return tracker_; }
+  [[nodiscard]] node::TrackerStatus tracker_status() const noexcept { return tracker_status_; }
+  [[nodiscard]] const node::SyncClock& sync_clock() const noexcept { return clock_; }
 
  private:
   NodeConfig config_{};
@@ -98,9 +130,20 @@ class ControllerNode {
   std::array<node::ArmLink, kMaxArms> links_{};
   std::array<LinkUse, kMaxArms> link_use_{};
   std::array<std::uint8_t, kMaxArms> counter_at_sync_{};  ///< each link's state counter when the SYNC went out
-  bool sync_seen_ = false;
-  std::uint8_t sync_counter_ = 0;
-  void note_sync(std::uint8_t counter) noexcept;
+  node::SyncClock clock_{};                               ///< the last SYNC seen or sent
+  bool producing_ = false;                                ///< this node has sent SYNC: it is the cell's time base
+  void note_sync(std::uint8_t counter, std::uint64_t now_ns) noexcept;
+  /// The targets and obstacles from the bus into `inputs`; true when the arms must stop.
+  bool take_bus_inputs(std::uint64_t now_ns, control::Inputs& inputs) noexcept;
+  void send_status(const control::Inputs& inputs, const control::Outputs& outputs, hal::CanBus& bus) noexcept;
+  std::array<node::TargetLink, kMaxArms> targets_{};
+  std::array<node::TargetState, kMaxArms> target_state_{};
+  std::array<std::uint8_t, kMaxArms> status_counter_{};
+  std::array<std::uint32_t, kMaxArms> targets_at_sync_{};  ///< each stream's accepted frames when the SYNC went out
+  std::array<bool, kMaxArms> target_awaited_{};            ///< false: gave up on the stream until it sends again
+  node::TrackerLink tracker_{};
+  node::TrackerStatus tracker_status_ = node::TrackerStatus::kNeverHeard;
+  bool stopping_ = false;
   /// Another controller of the cell, as this one hears it.
   struct Peer {
     node::PeerLink link{};

@@ -149,12 +149,22 @@ PeerStatus PeerLink::add_spheres(std::uint64_t now_ns, control::Inputs& in, cons
   return st;
 }
 
-int encode_broadcast(int robot, const control::WorldSphere* spheres, int n, std::uint64_t cycle,
-                     std::array<CanFrame, kMaxSphereFragments>& frames) noexcept {
-  if (n < 1 || n > kMaxBroadcastSpheres) return 0;
+BroadcastSphere broadcast_sphere_of(const control::Sphere& w) noexcept {
   // Each centre coordinate is rounded by up to half a step: the true centre lies within half the
   // step's diagonal of the sent one.
   const double grow = 0.5 * std::sqrt(3.0) * kSphereCenterLsb_m;
+  BroadcastSphere b;
+  for (int k = 0; k < 3; ++k) {
+    b.center_m[static_cast<unsigned>(k)] = w.center_m(k);
+    b.velocity_mps[static_cast<unsigned>(k)] = w.velocity_mps(k);
+  }
+  b.radius_m = std::ceil((w.radius_m + grow) / kSphereRadiusLsb_m) * kSphereRadiusLsb_m;
+  return b;
+}
+
+int encode_broadcast(int robot, const control::WorldSphere* spheres, int n, std::uint64_t cycle,
+                     std::array<CanFrame, kMaxSphereFragments>& frames) noexcept {
+  if (n < 1 || n > kMaxBroadcastSpheres) return 0;
   const int count = (n + kSpheresPerFrame - 1) / kSpheresPerFrame;
   std::array<CanFrame, kMaxSphereFragments> out;
   for (int f = 0; f < count; ++f) {
@@ -163,15 +173,8 @@ int encode_broadcast(int robot, const control::WorldSphere* spheres, int n, std:
     s.fragment = static_cast<std::uint8_t>(f);
     s.fragment_count = static_cast<std::uint8_t>(count);
     s.num_spheres = f + 1 < count ? kSpheresPerFrame : n - kSpheresPerFrame * f;
-    for (int i = 0; i < s.num_spheres; ++i) {
-      const control::WorldSphere& w = spheres[kSpheresPerFrame * f + i];
-      BroadcastSphere& b = s.spheres[static_cast<unsigned>(i)];
-      for (int k = 0; k < 3; ++k) {
-        b.center_m[static_cast<unsigned>(k)] = w.center_m(k);
-        b.velocity_mps[static_cast<unsigned>(k)] = w.velocity_mps(k);
-      }
-      b.radius_m = std::ceil((w.radius_m + grow) / kSphereRadiusLsb_m) * kSphereRadiusLsb_m;
-    }
+    for (int i = 0; i < s.num_spheres; ++i)
+      s.spheres[static_cast<unsigned>(i)] = broadcast_sphere_of(spheres[kSpheresPerFrame * f + i]);
     if (encode_sphere_frame(robot, s, out[static_cast<unsigned>(f)]) != EncodeStatus::kOk) return 0;
   }
   for (int f = 0; f < count; ++f) frames[static_cast<unsigned>(f)] = out[static_cast<unsigned>(f)];

@@ -87,6 +87,10 @@ class PeerLink {
   PeerCounters counters_{};
 };
 
+/// A sphere as the broadcast and the obstacle list carry it: the radius rounded up and grown by
+/// half a centre step's diagonal, so the quantised sphere still holds the true one.
+[[nodiscard]] proto::BroadcastSphere broadcast_sphere_of(const control::Sphere& sphere) noexcept;
+
 /// The frames of robot `robot`'s broadcast for control cycle `cycle` (sequence = cycle mod 256):
 /// `n` spheres (1..kMaxBroadcastSpheres) in ceil(n / kSpheresPerFrame) fragments written to
 /// `frames`. Radii are rounded up and grown by half a centre step's diagonal, so the quantised

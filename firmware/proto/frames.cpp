@@ -91,6 +91,62 @@ bool within(const std::array<std::int16_t, kNumJoints>& v, const std::array<std:
   return true;
 }
 
+/// One sphere (centre i16[3], velocity i16[3], radius u16: 14 bytes) at `p`, as the sphere
+/// broadcast and the obstacle list carry it.
+EncodeStatus pack_sphere(const BroadcastSphere& b, std::uint8_t* p) noexcept {
+  for (int k = 0; k < 3; ++k) {
+    std::int16_t c = 0, v = 0;
+    EncodeStatus st = quantise(b.center_m[static_cast<unsigned>(k)], kSphereCenterLsb_m, c);
+    if (st == EncodeStatus::kOk) st = quantise(b.velocity_mps[static_cast<unsigned>(k)], kSphereVelocityLsb_mps, v);
+    if (st != EncodeStatus::kOk) return st;
+    put_i16(p + 2 * k, c);
+    put_i16(p + 6 + 2 * k, v);
+  }
+  if (!std::isfinite(b.radius_m)) return EncodeStatus::kNonFinite;
+  const double r = std::nearbyint(b.radius_m / kSphereRadiusLsb_m);
+  if (!(r >= 1.0 && r < 65535.0)) return EncodeStatus::kOutOfRange;
+  put_u16(p + 12, static_cast<std::uint16_t>(r));
+  return EncodeStatus::kOk;
+}
+
+/// False when a value is reserved (a zero radius is one).
+bool unpack_sphere(const std::uint8_t* p, BroadcastSphere& b) noexcept {
+  for (int k = 0; k < 3; ++k) {
+    const std::int16_t c = get_i16(p + 2 * k), v = get_i16(p + 6 + 2 * k);
+    if (reserved(c) || reserved(v)) return false;
+    b.center_m[static_cast<unsigned>(k)] = c * kSphereCenterLsb_m;
+    b.velocity_mps[static_cast<unsigned>(k)] = v * kSphereVelocityLsb_mps;
+  }
+  const std::uint16_t r = get_u16(p + 12);
+  if (r == 0U || r == 0xFFFFU) return false;
+  b.radius_m = r * kSphereRadiusLsb_m;
+  return true;
+}
+
+/// Bytes [from, to) are all zero.
+bool zero(const CanFrame& f, int from, int to) noexcept {
+  for (int i = from; i < to; ++i) {
+    if (f.data[static_cast<unsigned>(i)] != 0U) return false;
+  }
+  return true;
+}
+
+void put_i32(std::uint8_t* p, std::int32_t v) noexcept {
+  const auto u = static_cast<std::uint32_t>(v);
+  put_u16(p, static_cast<std::uint16_t>(u & 0xFFFFU));
+  put_u16(p + 2, static_cast<std::uint16_t>(u >> 16U));
+}
+std::uint32_t get_u32(const std::uint8_t* p) noexcept {
+  return static_cast<std::uint32_t>(get_u16(p)) | (static_cast<std::uint32_t>(get_u16(p + 2)) << 16U);
+}
+std::int32_t get_i32(const std::uint8_t* p) noexcept { return static_cast<std::int32_t>(get_u32(p)); }
+
+/// A value in [0, max_counts] of `lsb` as u16, saturated; the caller has checked it is finite.
+std::uint16_t saturate_u16(double v, double lsb, double max_counts) noexcept {
+  const double c = std::nearbyint(v / lsb);
+  return static_cast<std::uint16_t>(c < 0.0 ? 0.0 : (c > max_counts ? max_counts : c));
+}
+
 }  // namespace
 
 const char* to_string(DecodeStatus s) noexcept {
@@ -260,20 +316,9 @@ EncodeStatus encode_sphere_frame(int robot, const SphereFrame& s, CanFrame& fram
   f.data[kSphereFragment] = static_cast<std::uint8_t>((s.fragment << 4U) | s.fragment_count);
   f.data[kSphereCount] = static_cast<std::uint8_t>(s.num_spheres);
   for (int i = 0; i < s.num_spheres; ++i) {
-    const BroadcastSphere& b = s.spheres[static_cast<unsigned>(i)];
-    std::uint8_t* p = &f.data[static_cast<unsigned>(kSphereFirst + kSphereStride * i)];
-    for (int k = 0; k < 3; ++k) {
-      std::int16_t c = 0, v = 0;
-      EncodeStatus st = quantise(b.center_m[static_cast<unsigned>(k)], kSphereCenterLsb_m, c);
-      if (st == EncodeStatus::kOk) st = quantise(b.velocity_mps[static_cast<unsigned>(k)], kSphereVelocityLsb_mps, v);
-      if (st != EncodeStatus::kOk) return st;
-      put_i16(p + 2 * k, c);
-      put_i16(p + 6 + 2 * k, v);
-    }
-    if (!std::isfinite(b.radius_m)) return EncodeStatus::kNonFinite;
-    const double r = std::nearbyint(b.radius_m / kSphereRadiusLsb_m);
-    if (!(r >= 1.0 && r < 65535.0)) return EncodeStatus::kOutOfRange;
-    put_u16(p + 12, static_cast<std::uint16_t>(r));
+    const EncodeStatus st = pack_sphere(s.spheres[static_cast<unsigned>(i)],
+                                        &f.data[static_cast<unsigned>(kSphereFirst + kSphereStride * i)]);
+    if (st != EncodeStatus::kOk) return st;
   }
   seal(f, kSphereCrc);
   frame = f;
@@ -292,17 +337,10 @@ DecodeStatus decode_sphere_frame(const CanFrame& f, int robot, const SequenceRul
   }
   SphereFrame tmp;
   for (int i = 0; i < n; ++i) {
-    const std::uint8_t* p = &f.data[static_cast<unsigned>(kSphereFirst + kSphereStride * i)];
-    BroadcastSphere& b = tmp.spheres[static_cast<unsigned>(i)];
-    for (int k = 0; k < 3; ++k) {
-      const std::int16_t c = get_i16(p + 2 * k), v = get_i16(p + 6 + 2 * k);
-      if (reserved(c) || reserved(v)) return DecodeStatus::kReservedValue;
-      b.center_m[static_cast<unsigned>(k)] = c * kSphereCenterLsb_m;
-      b.velocity_mps[static_cast<unsigned>(k)] = v * kSphereVelocityLsb_mps;
+    if (!unpack_sphere(&f.data[static_cast<unsigned>(kSphereFirst + kSphereStride * i)],
+                       tmp.spheres[static_cast<unsigned>(i)])) {
+      return DecodeStatus::kReservedValue;
     }
-    const std::uint16_t r = get_u16(p + 12);
-    if (r == 0U || r == 0xFFFFU) return DecodeStatus::kReservedValue;
-    b.radius_m = r * kSphereRadiusLsb_m;
   }
   // Only the first fragment of a cycle advances the sequence; the others repeat it.
   SequenceRule rule = sequence;
@@ -313,6 +351,219 @@ DecodeStatus decode_sphere_frame(const CanFrame& f, int robot, const SequenceRul
   tmp.fragment = static_cast<std::uint8_t>(fragment);
   tmp.fragment_count = static_cast<std::uint8_t>(count);
   tmp.num_spheres = n;
+  out = tmp;
+  return DecodeStatus::kOk;
+}
+
+EncodeStatus encode_time(const TimeFrame& t, CanFrame& frame) noexcept {
+  if (!std::isfinite(t.period_s)) return EncodeStatus::kNonFinite;
+  const double period = std::nearbyint(t.period_s / kTimePeriodLsb_s);
+  if (!(period >= 1.0 && period <= 65535.0)) return EncodeStatus::kOutOfRange;
+  start_frame(frame, kTimeId, false, kTimeLen);
+  put_i32(&frame.data[kTimeCycle], static_cast<std::int32_t>(t.cycle));
+  frame.data[kTimeSyncCounter] = sync_counter_of(t.cycle);
+  put_u16(&frame.data[kTimePeriod], static_cast<std::uint16_t>(period));
+  return EncodeStatus::kOk;
+}
+
+DecodeStatus decode_time(const CanFrame& f, TimeFrame& out) noexcept {
+  const DecodeStatus s = check_frame(f, kTimeId, false, kTimeLen);
+  if (s != DecodeStatus::kOk) return s;
+  const std::uint32_t cycle = get_u32(&f.data[kTimeCycle]);
+  const std::uint16_t period = get_u16(&f.data[kTimePeriod]);
+  if (f.data[kTimeSyncCounter] != sync_counter_of(cycle) || period == 0U || f.data[7] != 0U)
+    return DecodeStatus::kBadField;
+  out.cycle = cycle;
+  out.period_s = period * kTimePeriodLsb_s;
+  return DecodeStatus::kOk;
+}
+
+EncodeStatus encode_obstacle_frame(const ObstacleFrame& o, CanFrame& frame) noexcept {
+  if (o.fragment_count < 1 || o.fragment_count > kMaxObstacleFragments || o.fragment >= o.fragment_count ||
+      o.num_obstacles < 0 || o.num_obstacles > kObstaclesPerFrame || (o.num_obstacles == 0 && o.fragment_count != 1) ||
+      o.sync_counter < 1 || o.sync_counter > kSyncCounterMax) {
+    return EncodeStatus::kOutOfRange;
+  }
+  std::int16_t offset = 0;
+  const EncodeStatus os = quantise(o.offset_s, kObstacleOffsetLsb_s, offset);
+  if (os != EncodeStatus::kOk) return os;
+  CanFrame f;
+  start_frame(f, kObstacleId, true, kObstacleLen);
+  f.data[kObstacleSequence] = o.sequence;
+  f.data[kObstacleFragment] = static_cast<std::uint8_t>((o.fragment << 4U) | o.fragment_count);
+  f.data[kObstacleCount] = static_cast<std::uint8_t>(o.num_obstacles);
+  f.data[kObstacleSync] = o.sync_counter;
+  put_i16(&f.data[kObstacleOffset], offset);
+  for (int i = 0; i < o.num_obstacles; ++i) {
+    const EncodeStatus st = pack_sphere(o.obstacles[static_cast<unsigned>(i)],
+                                        &f.data[static_cast<unsigned>(kObstacleFirst + kObstacleStride * i)]);
+    if (st != EncodeStatus::kOk) return st;
+  }
+  seal(f, kObstacleCrc);
+  frame = f;
+  return EncodeStatus::kOk;
+}
+
+DecodeStatus decode_obstacle_frame(const CanFrame& f, const SequenceRule& sequence, ObstacleFrame& out) noexcept {
+  DecodeStatus s = check_frame(f, kObstacleId, true, kObstacleLen);
+  if (s != DecodeStatus::kOk) return s;
+  if (!crc_ok(f, kObstacleCrc)) return DecodeStatus::kBadCrc;
+  const int fragment = f.data[kObstacleFragment] >> 4U, count = f.data[kObstacleFragment] & 0x0F;
+  const int n = f.data[kObstacleCount];
+  const std::uint8_t sync = f.data[kObstacleSync];
+  if (count < 1 || count > kMaxObstacleFragments || fragment >= count || n > kObstaclesPerFrame ||
+      (n == 0 && count != 1) || sync < 1U || sync > kSyncCounterMax ||
+      !zero(f, kObstacleFirst + kObstacleStride * n, kObstacleCrc)) {
+    return DecodeStatus::kBadField;
+  }
+  const std::int16_t offset = get_i16(&f.data[kObstacleOffset]);
+  if (reserved(offset)) return DecodeStatus::kReservedValue;
+  ObstacleFrame tmp;
+  for (int i = 0; i < n; ++i) {
+    if (!unpack_sphere(&f.data[static_cast<unsigned>(kObstacleFirst + kObstacleStride * i)],
+                       tmp.obstacles[static_cast<unsigned>(i)])) {
+      return DecodeStatus::kReservedValue;
+    }
+  }
+  // Only the first fragment of a list advances the sequence; the others repeat it.
+  SequenceRule rule = sequence;
+  if (fragment > 0 && rule.has_last && f.data[kObstacleSequence] == rule.last) rule.has_last = false;
+  s = check_sequence(rule, f.data[kObstacleSequence]);
+  if (s != DecodeStatus::kOk) return s;
+  tmp.sequence = f.data[kObstacleSequence];
+  tmp.fragment = static_cast<std::uint8_t>(fragment);
+  tmp.fragment_count = static_cast<std::uint8_t>(count);
+  tmp.num_obstacles = n;
+  tmp.sync_counter = sync;
+  tmp.offset_s = offset * kObstacleOffsetLsb_s;
+  out = tmp;
+  return DecodeStatus::kOk;
+}
+
+EncodeStatus encode_target(int node, const TargetFrame& t, CanFrame& frame) noexcept {
+  if (!node_ok(node)) return EncodeStatus::kOutOfRange;
+  if (!std::isfinite(t.valid_for_s)) return EncodeStatus::kNonFinite;
+  const double validity = std::nearbyint(t.valid_for_s / kTargetValidityLsb_s);
+  if (!(validity >= 0.0 && validity <= 65535.0)) return EncodeStatus::kOutOfRange;
+  std::array<std::int32_t, 3> p{};
+  std::array<std::int32_t, 4> q{0, 0, 0, 0};
+  if (!t.hold) {
+    double norm2 = 0.0;
+    for (int k = 0; k < 4; ++k) {
+      const double v = t.quaternion[static_cast<unsigned>(k)];
+      if (!std::isfinite(v)) return EncodeStatus::kNonFinite;
+      norm2 += v * v;
+    }
+    if (!(std::fabs(std::sqrt(norm2) - 1.0) <= kTargetUnitTolerance)) return EncodeStatus::kOutOfRange;
+    for (int k = 0; k < 4; ++k) {
+      q[static_cast<unsigned>(k)] = static_cast<std::int32_t>(
+          std::nearbyint(t.quaternion[static_cast<unsigned>(k)] / std::sqrt(norm2) / kTargetQuaternionLsb));
+    }
+    for (int k = 0; k < 3; ++k) {
+      const double v = t.position_m[static_cast<unsigned>(k)];
+      if (!std::isfinite(v)) return EncodeStatus::kNonFinite;
+      if (!(std::fabs(v) <= kMaxTargetDistance_m)) return EncodeStatus::kOutOfRange;
+      p[static_cast<unsigned>(k)] = static_cast<std::int32_t>(std::nearbyint(v / kTargetPositionLsb_m));
+    }
+  }
+  CanFrame f;
+  start_frame(f, kTargetBase + static_cast<std::uint32_t>(node), true, kTargetLen);
+  for (int k = 0; k < 3; ++k)
+    put_i32(&f.data[static_cast<unsigned>(kTargetPosition + 4 * k)], p[static_cast<unsigned>(k)]);
+  for (int k = 0; k < 4; ++k)
+    put_i32(&f.data[static_cast<unsigned>(kTargetQuaternion + 4 * k)], q[static_cast<unsigned>(k)]);
+  f.data[kTargetFlags] = t.hold ? static_cast<std::uint8_t>(kTargetHold) : std::uint8_t{0};
+  f.data[kTargetSequence] = t.sequence;
+  put_u16(&f.data[kTargetValidity], static_cast<std::uint16_t>(validity));
+  seal(f, kTargetCrc);
+  frame = f;
+  return EncodeStatus::kOk;
+}
+
+DecodeStatus decode_target(const CanFrame& f, int node, const SequenceRule& sequence, TargetFrame& out) noexcept {
+  DecodeStatus s = check_frame(f, kTargetBase + static_cast<std::uint32_t>(node), true, kTargetLen);
+  if (s != DecodeStatus::kOk) return s;
+  if (!crc_ok(f, kTargetCrc)) return DecodeStatus::kBadCrc;
+  const std::uint8_t flags = f.data[kTargetFlags];
+  if ((flags & ~kTargetHold) != 0U || !zero(f, kTargetValidity + 2, kTargetCrc)) return DecodeStatus::kBadField;
+  TargetFrame tmp;
+  tmp.hold = (flags & kTargetHold) != 0U;
+  if (tmp.hold) {
+    if (!zero(f, kTargetPosition, kTargetFlags)) return DecodeStatus::kBadField;  // a hold carries no pose
+  } else {
+    double norm2 = 0.0;
+    for (int k = 0; k < 4; ++k) {
+      const std::int32_t c = get_i32(&f.data[static_cast<unsigned>(kTargetQuaternion + 4 * k)]);
+      tmp.quaternion[static_cast<unsigned>(k)] = c * kTargetQuaternionLsb;
+      norm2 += tmp.quaternion[static_cast<unsigned>(k)] * tmp.quaternion[static_cast<unsigned>(k)];
+    }
+    if (!(std::fabs(std::sqrt(norm2) - 1.0) <= kTargetUnitTolerance)) return DecodeStatus::kOutOfLimits;
+    for (int k = 0; k < 4; ++k) tmp.quaternion[static_cast<unsigned>(k)] /= std::sqrt(norm2);
+    for (int k = 0; k < 3; ++k) {
+      const double v = get_i32(&f.data[static_cast<unsigned>(kTargetPosition + 4 * k)]) * kTargetPositionLsb_m;
+      if (!(std::fabs(v) <= kMaxTargetDistance_m)) return DecodeStatus::kOutOfLimits;
+      tmp.position_m[static_cast<unsigned>(k)] = v;
+    }
+  }
+  s = check_sequence(sequence, f.data[kTargetSequence]);
+  if (s != DecodeStatus::kOk) return s;
+  tmp.sequence = f.data[kTargetSequence];
+  tmp.valid_for_s = get_u16(&f.data[kTargetValidity]) * kTargetValidityLsb_s;
+  out = tmp;
+  return DecodeStatus::kOk;
+}
+
+EncodeStatus encode_arm_status(int node, const StatusFrame& st, CanFrame& frame) noexcept {
+  if (!node_ok(node) || (st.flags & ~static_cast<unsigned>(kStatusFlagsMask)) != 0U) return EncodeStatus::kOutOfRange;
+  if ((st.has_clearance && !std::isfinite(st.clearance_m)) ||
+      (st.has_goal && !(std::isfinite(st.goal_distance_m) && std::isfinite(st.goal_angle_rad)))) {
+    return EncodeStatus::kNonFinite;
+  }
+  CanFrame f;
+  start_frame(f, kArmStatusBase + static_cast<std::uint32_t>(node), true, kArmStatusLen);
+  f.data[kStatusPlanner] = st.planner;
+  f.data[kStatusFault] = st.fault;
+  f.data[kStatusFlags] = st.flags;
+  f.data[kStatusTargetSequence] = st.target_sequence;
+  std::int16_t clearance = kInvalidHigh;
+  if (st.has_clearance) {
+    const double c = std::nearbyint(st.clearance_m / kStatusClearanceLsb_m);
+    clearance = static_cast<std::int16_t>(c < -32767.0 ? -32767.0 : (c > 32766.0 ? 32766.0 : c));
+  }
+  put_i16(&f.data[kStatusClearance], clearance);
+  put_u16(&f.data[kStatusGoalDistance],
+          st.has_goal ? saturate_u16(st.goal_distance_m, kStatusGoalDistanceLsb_m, 65534.0) : kStatusNone);
+  put_u16(&f.data[kStatusGoalAngle],
+          st.has_goal ? saturate_u16(st.goal_angle_rad, kStatusGoalAngleLsb_rad, 65534.0) : kStatusNone);
+  f.data[kStatusCounter] = st.counter;
+  seal(f, kStatusCrc);
+  frame = f;
+  return EncodeStatus::kOk;
+}
+
+DecodeStatus decode_arm_status(const CanFrame& f, int node, StatusFrame& out) noexcept {
+  const DecodeStatus s = check_frame(f, kArmStatusBase + static_cast<std::uint32_t>(node), true, kArmStatusLen);
+  if (s != DecodeStatus::kOk) return s;
+  if (!crc_ok(f, kStatusCrc)) return DecodeStatus::kBadCrc;
+  const std::uint16_t distance = get_u16(&f.data[kStatusGoalDistance]), angle = get_u16(&f.data[kStatusGoalAngle]);
+  if (f.data[kStatusPlanner] >= kStatusPlannerValues || f.data[kStatusFault] >= kStatusFaultValues ||
+      (f.data[kStatusFlags] & ~static_cast<unsigned>(kStatusFlagsMask)) != 0U ||
+      (distance == kStatusNone) != (angle == kStatusNone) || !zero(f, kStatusCounter + 1, kStatusCrc)) {
+    return DecodeStatus::kBadField;
+  }
+  const std::int16_t clearance = get_i16(&f.data[kStatusClearance]);
+  if (clearance == kInvalidLow) return DecodeStatus::kReservedValue;
+  StatusFrame tmp;
+  tmp.planner = f.data[kStatusPlanner];
+  tmp.fault = f.data[kStatusFault];
+  tmp.flags = f.data[kStatusFlags];
+  tmp.target_sequence = f.data[kStatusTargetSequence];
+  tmp.has_clearance = clearance != kInvalidHigh;
+  tmp.clearance_m = tmp.has_clearance ? clearance * kStatusClearanceLsb_m : 0.0;
+  tmp.has_goal = distance != kStatusNone;
+  tmp.goal_distance_m = tmp.has_goal ? distance * kStatusGoalDistanceLsb_m : 0.0;
+  tmp.goal_angle_rad = tmp.has_goal ? angle * kStatusGoalAngleLsb_rad : 0.0;
+  tmp.counter = f.data[kStatusCounter];
   out = tmp;
   return DecodeStatus::kOk;
 }

@@ -108,11 +108,55 @@ struct SphereFrame {
   std::array<BroadcastSphere, kSpheresPerFrame> spheres{};
 };
 
+/// TIME (0x100): the SYNC that follows is control cycle `cycle`.
+struct TimeFrame {
+  std::uint32_t cycle = 0;
+  double period_s = 0.01;
+};
+
+/// One frame of the tracker's obstacle list (world frame; the broadcast's sphere layout).
+struct ObstacleFrame {
+  std::uint8_t sequence = 0;
+  std::uint8_t fragment = 0;        ///< 0..count-1
+  std::uint8_t fragment_count = 1;  ///< 1..kMaxObstacleFragments
+  int num_obstacles = 0;            ///< 0..kObstaclesPerFrame (0: the one frame of an empty list)
+  std::uint8_t sync_counter = 1;    ///< the SYNC the measurement time refers to (1..kSyncCounterMax)
+  double offset_s = 0.0;            ///< measurement time minus that SYNC's time (|offset| < 3.2 s)
+  std::array<BroadcastSphere, kObstaclesPerFrame> obstacles{};
+};
+
+/// A tool target for one arm (world frame), or hold.
+struct TargetFrame {
+  std::array<double, 3> position_m{};
+  std::array<double, 4> quaternion{1.0, 0.0, 0.0, 0.0};  ///< w, x, y, z; unit length
+  bool hold = false;
+  std::uint8_t sequence = 0;
+  double valid_for_s = 0.0;  ///< 0: a stream element (the controller's stale timeout applies)
+};
+
+/// What a controller reports about one arm.
+struct StatusFrame {
+  std::uint8_t planner = 0;          ///< control::ArmStatus
+  std::uint8_t fault = 0;            ///< control::InputFault
+  std::uint8_t flags = 0;            ///< kStatus* bits
+  std::uint8_t target_sequence = 0;  ///< the last target accepted
+  bool has_clearance = false;
+  double clearance_m = 0.0;  ///< smallest gap to a neighbour, the planner's margin included (saturates at +-3.2 m)
+  bool has_goal = false;
+  double goal_distance_m = 0.0;  ///< saturates at 6.5 m
+  double goal_angle_rad = 0.0;
+  std::uint8_t counter = 0;
+};
+
 // Encoders: fill `frame` completely (id, format, length, payload, CRC) or return an error and
 // leave it untouched.
 [[nodiscard]] EncodeStatus encode_command(int node, const ArmCommand& c, CanFrame& frame) noexcept;
 [[nodiscard]] EncodeStatus encode_state(int node, const ArmState& s, CanFrame& frame) noexcept;
 [[nodiscard]] EncodeStatus encode_sphere_frame(int robot, const SphereFrame& s, CanFrame& frame) noexcept;
+[[nodiscard]] EncodeStatus encode_time(const TimeFrame& t, CanFrame& frame) noexcept;
+[[nodiscard]] EncodeStatus encode_obstacle_frame(const ObstacleFrame& o, CanFrame& frame) noexcept;
+[[nodiscard]] EncodeStatus encode_target(int node, const TargetFrame& t, CanFrame& frame) noexcept;
+[[nodiscard]] EncodeStatus encode_arm_status(int node, const StatusFrame& s, CanFrame& frame) noexcept;
 void encode_emcy(int node, const Emcy& e, CanFrame& frame) noexcept;
 void encode_heartbeat(int node, NmtState state, CanFrame& frame) noexcept;
 void encode_nmt(const Nmt& n, CanFrame& frame) noexcept;
@@ -125,6 +169,14 @@ void encode_sync(std::uint8_t counter, CanFrame& frame) noexcept;
                                         const SequenceRule& counter, ArmState& out) noexcept;
 [[nodiscard]] DecodeStatus decode_sphere_frame(const CanFrame& frame, int robot, const SequenceRule& sequence,
                                                SphereFrame& out) noexcept;
+[[nodiscard]] DecodeStatus decode_time(const CanFrame& frame, TimeFrame& out) noexcept;
+[[nodiscard]] DecodeStatus decode_obstacle_frame(const CanFrame& frame, const SequenceRule& sequence,
+                                                 ObstacleFrame& out) noexcept;
+/// Refuses (kOutOfLimits) a coordinate beyond kMaxTargetDistance_m and a quaternion off unit length
+/// by more than kTargetUnitTolerance; a hold frame's pose must be zero.
+[[nodiscard]] DecodeStatus decode_target(const CanFrame& frame, int node, const SequenceRule& sequence,
+                                         TargetFrame& out) noexcept;
+[[nodiscard]] DecodeStatus decode_arm_status(const CanFrame& frame, int node, StatusFrame& out) noexcept;
 [[nodiscard]] DecodeStatus decode_emcy(const CanFrame& frame, int node, Emcy& out) noexcept;
 [[nodiscard]] DecodeStatus decode_heartbeat(const CanFrame& frame, int node, NmtState& out) noexcept;
 [[nodiscard]] DecodeStatus decode_nmt(const CanFrame& frame, Nmt& out) noexcept;

@@ -17,19 +17,27 @@ inline constexpr std::uint32_t kEmcyBase = 0x080;       ///< + node
 inline constexpr std::uint32_t kStateBase = 0x180;      ///< + node
 inline constexpr std::uint32_t kCommandBase = 0x200;    ///< + node
 inline constexpr std::uint32_t kSphereBase = 0x280;     ///< + robot index k
+inline constexpr std::uint32_t kTimeId = 0x100;         ///< the SYNC producer's cycle number
+inline constexpr std::uint32_t kObstacleId = 0x2C0;     ///< the tracker's obstacle list
+inline constexpr std::uint32_t kTargetBase = 0x300;     ///< + node: the arm's task target
+inline constexpr std::uint32_t kArmStatusBase = 0x380;  ///< + node: what the controller makes of the arm
 inline constexpr std::uint32_t kHeartbeatBase = 0x700;  ///< + node
 
 inline constexpr int kMaxNodes = kMaxArms;  ///< nodes 1..kMaxNodes
 [[nodiscard]] constexpr int node_of_arm(int arm) noexcept { return arm + 1; }
 
 // Lengths (bytes) and formats.
-inline constexpr int kNmtLen = 2;        // classic
-inline constexpr int kSyncLen = 1;       // classic
-inline constexpr int kCommandLen = 32;   // FD
-inline constexpr int kStateLen = 48;     // FD
-inline constexpr int kEmcyLen = 8;       // classic
-inline constexpr int kHeartbeatLen = 1;  // classic
-inline constexpr int kSphereLen = 64;    // FD
+inline constexpr int kNmtLen = 2;         // classic
+inline constexpr int kSyncLen = 1;        // classic
+inline constexpr int kCommandLen = 32;    // FD
+inline constexpr int kStateLen = 48;      // FD
+inline constexpr int kEmcyLen = 8;        // classic
+inline constexpr int kHeartbeatLen = 1;   // classic
+inline constexpr int kSphereLen = 64;     // FD
+inline constexpr int kTimeLen = 8;        // classic
+inline constexpr int kObstacleLen = 64;   // FD
+inline constexpr int kTargetLen = 48;     // FD
+inline constexpr int kArmStatusLen = 16;  // FD
 
 // Scales of the 16-bit signals; 0x7FFF and -0x8000 are reserved as invalid in every one of them.
 inline constexpr double kPositionLsb_rad = 1e-4;
@@ -88,6 +96,88 @@ inline constexpr int kSphereStride = 14;
 inline constexpr int kSpheresPerFrame = 4;
 inline constexpr int kSphereCrc = 62;
 inline constexpr int kMaxSphereFragments = 15;  ///< up to 60 spheres per robot and cycle
+
+// TIME (0x100), classic 8, sent by the SYNC producer right before the SYNC of every
+// kTimeEveryCycles-th cycle: cycle number u32 (the cycle whose SYNC follows), that cycle's SYNC
+// counter, the period in units of 10 us (u16), reserved 0. Programs that act at scenario time (the
+// tracker, the task source) take the cycle from it, however late they join.
+inline constexpr int kTimeCycle = 0;
+inline constexpr int kTimeSyncCounter = 4;
+inline constexpr int kTimePeriod = 5;
+inline constexpr double kTimePeriodLsb_s = 1e-5;
+inline constexpr int kTimeEveryCycles = 10;
+
+// Obstacle list (0x2C0), FD 64, from the tracker, fragmented as the sphere broadcast: sequence,
+// fragment (index << 4 | count), obstacles in this frame (0..4; 0 only in the one frame of an empty
+// list: "nothing seen"), the reference SYNC counter, the measurement's time relative to that SYNC
+// (i16, 0.1 ms; negative: before it), then kObstaclesPerFrame x (centre i16[3], velocity i16[3],
+// radius u16) at the sphere broadcast's scales, reserved 0 to byte 61, CRC over the identifier and
+// bytes 0..61.
+inline constexpr int kObstacleSequence = 0;
+inline constexpr int kObstacleFragment = 1;
+inline constexpr int kObstacleCount = 2;
+inline constexpr int kObstacleSync = 3;
+inline constexpr int kObstacleOffset = 4;
+inline constexpr int kObstacleFirst = 6;
+inline constexpr int kObstacleStride = 14;
+inline constexpr int kObstaclesPerFrame = 4;
+inline constexpr int kObstacleCrc = 62;
+inline constexpr int kMaxObstacleFragments = 15;  ///< up to 60 obstacles per list
+inline constexpr double kObstacleOffsetLsb_s = 1e-4;
+
+// Target (0x300 + n), FD 48: tool position i32[3] (1 um), orientation as a unit quaternion
+// (w, x, y, z) i32[4] (2^-30), flags, sequence, validity u16 (10 ms; 0: a stream, valid until the
+// controller's stale timeout), reserved 0 to byte 45, CRC over the identifier and bytes 0..45.
+// (The quaternion has 30 fractional bits: at 16 bits its rounding, 6e-5 rad, moved a held tool by
+// more than the 1 mrad/s the motion metrics count as a reversal.)
+inline constexpr int kTargetPosition = 0;
+inline constexpr int kTargetQuaternion = 12;
+inline constexpr int kTargetFlags = 28;
+inline constexpr int kTargetSequence = 29;
+inline constexpr int kTargetValidity = 30;
+inline constexpr int kTargetCrc = 46;
+inline constexpr double kTargetPositionLsb_m = 1e-6;
+inline constexpr double kTargetQuaternionLsb = 1.0 / 1073741824.0;
+inline constexpr double kTargetValidityLsb_s = 0.01;
+inline constexpr double kMaxTargetDistance_m = 10.0;  ///< a coordinate beyond this is refused (out of limits)
+/// A quaternion whose length after dequantisation is further than this from 1 is refused; the
+/// quantisation itself moves it by at most 2 x half an LSB (1e-9).
+inline constexpr double kTargetUnitTolerance = 1e-6;
+/// The target's flags byte: bit 0 hold (no target: the arm holds and still avoids; the pose is
+/// zero), the others 0.
+inline constexpr unsigned kTargetHold = 1U << 0;
+
+// Arm status (0x380 + n), FD 16, from the controller at a low rate: planner status (ArmStatus),
+// input fault (InputFault), link flags (kStatus* bits), last accepted target sequence, smallest
+// clearance margin i16 (0.1 mm; reserved 0x7FFF: no pair examined), distance to the target u16
+// (0.1 mm; 0xFFFF: none), its angle u16 (1 mrad; 0xFFFF: none), a counter, reserved 0 to byte
+// 13, CRC over the identifier and bytes 0..13.
+inline constexpr int kStatusPlanner = 0;
+inline constexpr int kStatusFault = 1;
+inline constexpr int kStatusFlags = 2;
+inline constexpr int kStatusTargetSequence = 3;
+inline constexpr int kStatusClearance = 4;
+inline constexpr int kStatusGoalDistance = 6;
+inline constexpr int kStatusGoalAngle = 8;
+inline constexpr int kStatusCounter = 10;
+inline constexpr int kStatusCrc = 14;
+inline constexpr double kStatusClearanceLsb_m = 1e-4;
+inline constexpr double kStatusGoalDistanceLsb_m = 1e-4;
+inline constexpr double kStatusGoalAngleLsb_rad = 1e-3;
+inline constexpr std::uint16_t kStatusNone = 0xFFFF;
+// Bits of the arm status's flags byte.
+inline constexpr unsigned kStatusTargetLive = 1U << 0;    ///< a valid target is being followed
+inline constexpr unsigned kStatusTargetHold = 1U << 1;    ///< the target source asked to hold
+inline constexpr unsigned kStatusTrackerFresh = 1U << 2;  ///< obstacles as measured
+inline constexpr unsigned kStatusTrackerStale = 1U << 3;  ///< obstacles static and inflated
+inline constexpr unsigned kStatusStopping = 1U << 4;      ///< brought to a stop: the tracker or a peer is silent
+inline constexpr unsigned kStatusDriveUsable = 1U << 5;   ///< the drive is enabled and its state fresh
+inline constexpr std::uint8_t kStatusFlagsMask = 0x3F;
+inline constexpr int kStatusEveryCycles = 10;  ///< 10 Hz at 100 Hz
+/// Values the planner status and input fault bytes may take (control::ArmStatus, InputFault; the
+/// node checks they agree).
+inline constexpr std::uint8_t kStatusPlannerValues = 5;
+inline constexpr std::uint8_t kStatusFaultValues = 10;
 
 /// Drive states reported in the state frame (CiA 402-like).
 enum class DriveState : std::uint8_t {

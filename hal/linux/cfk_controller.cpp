@@ -1,24 +1,33 @@
-// cfk-controller: the Linux controller. Reads a scenario for the tasks, obstacles and planner
-// parameters, runs cfk::control::Controller at the scenario's rate, commands the arms over
-// SocketCAN (DESIGN §4) and reads their states; writes a JSON summary of the run (cycle times,
-// period jitter, overruns, frames sent and rejected).
+// cfk-controller: the Linux controller. Reads its configuration (the cell's robots, the planner,
+// the timings: hal/linux/config/controller_config.hpp), runs cfk::control::Controller at the
+// configured rate, takes each arm's target (0x300 + n) and the tracker's obstacle list (0x2C0)
+// from the bus, commands the arms over SocketCAN (DESIGN §4), reads their states and reports each
+// arm's status (0x380 + n, 10 Hz); writes a JSON summary of the run (cycle times, period jitter,
+// overruns, frames sent and rejected by reason, what the target and tracker links saw).
 //
-//   cfk-controller SCENARIO [--iface vcan0] [--mode lockstep|realtime] [--rate HZ] [--duration S]
+//   cfk-controller CONFIG [--iface vcan0] [--mode lockstep|realtime] [--rate HZ] [--duration S]
 //                  [--planner cfk|paper|none] [--summary FILE] [--csv FILE] [--geometry FILE]
 //                  [--start-timeout S] [--die-at-cycle N] [--robot K]
 //
+// It knows no scenario: a scenario file given as CONFIG is refused (cfk-config SCENARIO writes the
+// config of a scenario's cell). Without --duration it runs until SIGINT or SIGTERM.
 // --csv and --geometry write what tools/plot reads (the same files as cfk-run's; the clearance
-// column stays empty: the exact clearance is the simulator's to know).
+// column stays empty: the exact clearance is the simulator's to know; the obstacles are those the
+// controller used: the tracker's, extrapolated or inflated).
 //
 // lockstep: after each SYNC, wait for every arm's next state (the simulator runs one period per
-//   SYNC), so a run is deterministic and as fast as the machine allows.
+//   SYNC) and for the next element of every live target stream (the task source sends one per
+//   SYNC; a source silent for kPeerWaitS of wall time is no longer waited for until it sends
+//   again), so a run is as fast as the machine allows and each cycle plans with the targets meant
+//   for it. The tracker's lists are not waited for (it has its own rate): each is used from the
+//   cycle it arrives in, placed in time by its stamp.
 // --robot K (a cell of several controllers on one bus, DESIGN §4): plan and command robot K of the
-//   scenario only, broadcast its spheres every cycle (0x280+K) and take the other robots' from
-//   their broadcasts (node::ControllerNode). The controller of robot 0 produces SYNC; in lockstep
-//   it sends it only once every live peer's broadcast of the cycle is on the bus (a peer that has
-//   not broadcast for kPeerWaitS = 3 s of wall time is no longer waited for, until it is heard
-//   again; 3 s rides out a stalled guest under User-Mode Linux), so every
-//   controller's commands precede the SYNC and a cell run is as deterministic as a single one.
+//   config only, broadcast its spheres every cycle (0x280+K) and take the other robots' from
+//   their broadcasts (node::ControllerNode). The controller of robot 0 produces SYNC and TIME; in
+//   lockstep it sends SYNC only once every live peer's broadcast of the cycle is on the bus (a peer
+//   that has not broadcast for kPeerWaitS = 3 s of wall time is no longer waited for, until it is
+//   heard again; 3 s rides out a stalled guest under User-Mode Linux), so every controller's
+//   commands precede the SYNC.
 // --die-at-cycle N (fault injection for the HIL tests): SIGKILL itself right after commanding
 //   cycle N, mid-motion, with no NMT stop and no summary; the drives must hold on their own.
 // realtime: wake at absolute deadlines (clock_nanosleep, CLOCK_MONOTONIC), use the states that
@@ -42,12 +51,12 @@
 #include "kinematics/kinematics.hpp"
 #include "linux/cli.hpp"
 #include "linux/clock.hpp"
+#include "linux/config/controller_config.hpp"
 #include "linux/record/cycle_log.hpp"
 #include "linux/record/json_summary.hpp"
 #include "linux/record/motion.hpp"
 #include "linux/socketcan.hpp"
 #include "node/controller_node.hpp"
-#include "scenario/scenario.hpp"
 
 namespace {
 
@@ -56,9 +65,9 @@ using nlohmann::json;
 
 constexpr const char* kProgram = "cfk-controller";
 constexpr const char* kUsage =
-    "usage: cfk-controller SCENARIO [--iface vcan0] [--mode lockstep|realtime] [--rate HZ] [--duration S]\n"
-    "                      [--planner cfk|paper|none] [--summary FILE] [--csv FILE] [--geometry FILE]\n"
-    "                      [--start-timeout S] [--die-at-cycle N] [--robot K] [--help] [--version]\n";
+    "usage: cfk-controller CONFIG [--iface vcan0] [--mode lockstep|realtime] [--rate HZ] [--duration S]\n"
+    "                    [--planner cfk|paper|none] [--summary FILE] [--csv FILE] [--geometry FILE]\n"
+    "                    [--start-timeout S] [--die-at-cycle N] [--robot K] [--help] [--version]\n";
 
 /// Lockstep cell: how long a peer's broadcast is waited for before the cycle goes on without it.
 constexpr double kPeerWaitS = 3.0;
@@ -74,7 +83,7 @@ volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
 struct Args {
-  std::string scenario, iface = "vcan0", mode = "lockstep", planner, summary, csv, geometry;
+  std::string config, iface = "vcan0", mode = "lockstep", planner, summary, csv, geometry;
   double rate = 0.0, duration = -1.0, start_timeout = 10.0;
   long die_at_cycle = -1, robot = -1;
 };
@@ -82,7 +91,7 @@ struct Args {
 /// -1 when main should go on, otherwise its exit code.
 int parse_args(int argc, char** argv, Args& a) {
   if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
-  a.scenario = argv[1];
+  a.config = argv[1];
   cli::Options options(argc, argv, 2, kProgram, kUsage);
   options.text("--iface", a.iface).text("--mode", a.mode).number("--rate", a.rate).number("--duration", a.duration);
   options.text("--planner", a.planner).text("--summary", a.summary).text("--csv", a.csv);
@@ -94,34 +103,34 @@ int parse_args(int argc, char** argv, Args& a) {
   return -1;
 }
 
-/// The scenario with the command line's planner, rate and duration; false (said on stderr) when
-/// it cannot be read or the options do not fit it.
-bool load(Args& a, sim::Scenario& sc) {
+/// The config with the command line's planner and rate; false (said on stderr) when it cannot be
+/// read or the options do not fit it.
+bool load(Args& a, config::ControllerConfig& c) {
   try {
-    sc = sim::load_scenario(a.scenario);
-  } catch (const sim::ScenarioError& e) {
+    c = config::load_controller_config(a.config);
+  } catch (const config::FieldError& e) {
     std::fprintf(stderr, "cfk-controller: error: %s\n", e.what());
     return false;
   }
   if (!a.planner.empty()) {
-    sc.planner_name = a.planner;
-    if (!sim::apply_planner(a.planner, sc.parameters)) {
+    c.planner_name = a.planner;
+    if (!config::apply_planner(a.planner, c.parameters)) {
       std::fprintf(stderr, "cfk-controller: error: --planner must be cfk, paper or none\n");
       return false;
     }
   }
-  if (a.rate > 0.0) sc.parameters.period_s = 1.0 / a.rate;
-  if (a.duration <= 0.0) a.duration = sc.duration_s;
-  if (a.robot < -1 || a.robot >= static_cast<long>(sc.robots.size())) {
-    std::fprintf(stderr, "cfk-controller: error: --robot %ld: the scenario has robots 0..%zu\n", a.robot,
-                 sc.robots.size() - 1);
+  if (a.rate > 0.0) c.parameters.period_s = 1.0 / a.rate;
+  if (a.robot < -1 || a.robot >= static_cast<long>(c.robots.size())) {
+    std::fprintf(stderr, "cfk-controller: error: --robot %ld: the config has robots 0..%zu\n", a.robot,
+                 c.robots.size() - 1);
     return false;
   }
   return true;
 }
 
-/// The identifiers this node reads: its drives' states, EMCY and heartbeats, the SYNC when another
-/// controller produces it (lockstep: this cycle's SYNC, then the states), the peers' broadcasts.
+/// The identifiers this node reads: its drives' states, EMCY and heartbeats, its arms' targets, the
+/// tracker's list, the SYNC when another controller produces it (lockstep: this cycle's SYNC, then
+/// the states), the peers' broadcasts.
 std::vector<hal::IdFilter> bus_filters(const node::ControllerNode& cn, bool sync_producer) {
   std::vector<hal::IdFilter> filters;
   for (int a = 0; a < cn.num_arms(); ++a) {
@@ -130,7 +139,9 @@ std::vector<hal::IdFilter> bus_filters(const node::ControllerNode& cn, bool sync
     filters.push_back({proto::kStateBase + n, 0x7FF});
     filters.push_back({proto::kEmcyBase + n, 0x7FF});
     filters.push_back({proto::kHeartbeatBase + n, 0x7FF});
+    filters.push_back({proto::kTargetBase + n, 0x7FF});
   }
+  filters.push_back({proto::kObstacleId, 0x7FF});
   if (!sync_producer) filters.push_back({proto::kSyncId, 0x7FF});
   for (int i = 0; i < cn.num_peers(); ++i) {
     filters.push_back({proto::kSphereBase + static_cast<std::uint32_t>(cn.peer(i).robot()), 0x7FF});
@@ -138,22 +149,23 @@ std::vector<hal::IdFilter> bus_filters(const node::ControllerNode& cn, bool sync
   return filters;
 }
 
-/// One run of the node on the bus: start-up, the cycles at the scenario's rate, the summary.
-/// Lockstep runs on the cycle's clock (scenario time), realtime on the kernel's receive stamps.
+/// One run of the node on the bus: start-up, the cycles at the configured rate, the summary.
+/// Lockstep runs on the cycle's clock (k periods), realtime on the kernel's receive stamps.
 class Run {
  public:
-  Run(const Args& args, const sim::Scenario& sc, node::ControllerNode& cn, hal::SocketCan& bus)
+  Run(const Args& args, const config::ControllerConfig& cfg, node::ControllerNode& cn, hal::SocketCan& bus)
       : args_(args),
-        sc_(sc),
+        cfg_(cfg),
         cn_(cn),
         bus_(bus),
         lockstep_(args.mode == "lockstep"),
         sync_producer_(args.robot <= 0),
-        dt_(sc.parameters.period_s),
+        dt_(cfg.parameters.period_s),
         period_ns_(static_cast<std::uint64_t>(std::llround(dt_ * 1e9))),
         arms_(cn.num_arms()),
         motion_(static_cast<std::size_t>(arms_), sim::MotionMeter(dt_)),
-        refused_cycles_(static_cast<std::size_t>(arms_), 0) {}
+        refused_cycles_(static_cast<std::size_t>(arms_), 0),
+        targeted_(static_cast<std::size_t>(arms_), false) {}
 
   /// NMT start until every drive reports itself ready (the simulator may start later); false
   /// (said on stderr) after the start timeout.
@@ -187,7 +199,7 @@ class Run {
   }
 
   const Args& args_;
-  const sim::Scenario& sc_;
+  const config::ControllerConfig& cfg_;
   node::ControllerNode& cn_;
   hal::SocketCan& bus_;
   const hal::MonotonicClock clock_{};
@@ -207,10 +219,11 @@ class Run {
   // Motion quality of the measured joints (the drives' states) of the arms this node commands.
   std::vector<sim::MotionMeter> motion_;
   std::vector<int> refused_cycles_;
+  std::vector<bool> targeted_;  ///< the arm has followed a target from the bus
   std::vector<double> cycle_us_, cycle_cpu_us_, period_error_us_, wake_latency_us_;
   std::uint64_t deadline_ns_ = 0, last_wake_ns_ = 0;
   std::uint64_t error_frames_ = 0, overruns_ = 0, lockstep_timeouts_ = 0, peer_waits_given_up_ = 0,
-                skipped_periods_ = 0;
+                skipped_periods_ = 0, target_waits_given_up_ = 0;
   std::vector<int> give_up_cycles_;  // the first few cycles that went on without a peer's broadcast
 };
 
@@ -255,7 +268,7 @@ bool Run::open_logs() {
                  !csv_file_ ? args_.csv.c_str() : args_.geometry.c_str());
     return false;
   }
-  csv_ = std::make_unique<sim::CycleCsv>(csv_file_, arms_, static_cast<int>(sc_.obstacles.size()));
+  csv_ = std::make_unique<sim::CycleCsv>(csv_file_, arms_, kMaxObstacles);
   geometry_ = std::make_unique<sim::GeometryCsv>(geometry_file_);
   return true;
 }
@@ -279,17 +292,25 @@ void Run::lockstep_exchange() {
   const std::uint64_t peers_give_up =
       clock_.now_ns() + static_cast<std::uint64_t>((k_ == 0 ? args_.start_timeout : kPeerWaitS) * 1e9);
   std::uint64_t states_give_up = clock_.now_ns() + kStatesWaitNs;
+  std::uint64_t targets_give_up = states_give_up;
   for (;;) {
     drain();
     const bool peers_pending = cn_.awaiting_peers(cycle);
     if (!sync_sent && !peers_pending) {
-      (void)cn_.send_sync(cycle, bus_);
+      (void)cn_.send_sync(cycle, cycle * period_ns_, bus_);
       if (k_ == args_.die_at_cycle) std::raise(SIGKILL);
       sync_sent = true;
       states_give_up = clock_.now_ns() + kStatesWaitNs;
+      targets_give_up = clock_.now_ns() + static_cast<std::uint64_t>(kPeerWaitS * 1e9);
     }
-    if (sync_sent && !peers_pending && cn_.states_arrived(cycle)) return;
+    const bool targets_pending = sync_sent && cn_.awaiting_targets();
+    if (sync_sent && !peers_pending && !targets_pending && cn_.states_arrived(cycle)) return;
     const std::uint64_t n = clock_.now_ns();
+    if (targets_pending && n >= targets_give_up) {
+      ++target_waits_given_up_;  // a task source that stopped: its targets expire and the arm holds
+      cn_.give_up_on_targets();
+      continue;
+    }
     if (peers_pending && n >= peers_give_up) {
       ++peer_waits_given_up_;
       if (give_up_cycles_.size() < 16) give_up_cycles_.push_back(k_);
@@ -302,7 +323,8 @@ void Run::lockstep_exchange() {
     }
     if (g_stop) return;
     const std::uint64_t until =
-        std::min(peers_pending ? peers_give_up : states_give_up, sync_sent ? states_give_up : peers_give_up);
+        std::min({peers_pending ? peers_give_up : states_give_up, sync_sent ? states_give_up : peers_give_up,
+                  targets_pending ? targets_give_up : states_give_up});
     bus_.wait(static_cast<std::int64_t>(until > n ? until - n : 0));
   }
 }
@@ -342,12 +364,18 @@ void Run::record(double t) {
     const auto ua = static_cast<std::size_t>(a);
     measured[ua] = inputs_.arms[ua].q_rad;
     measured_qd[ua] = inputs_.arms[ua].qd_radps;
-    const sim::ArmTask& task = sim::arm_task(sc_, a);
-    if (cn_.commands_arm(a) && measured[ua].allFinite() && measured_qd[ua].allFinite()) {
-      motion_[ua].add(
-          t, measured[ua], measured_qd[ua],
-          !task.waypoints.empty() && sim::goal_error(task, controller.arm_model(a), measured[ua]).reached());
+    if (!cn_.commands_arm(a) || !measured[ua].allFinite() || !measured_qd[ua].allFinite()) continue;
+    // "At the goal": within the goal criterion (1 cm, 0.05 rad) of the target it follows now.
+    const control::ArmInput& in = inputs_.arms[ua];
+    bool at_target = false;
+    if (in.has_target) {
+      targeted_[ua] = true;
+      ArmData d;
+      forward_kinematics(controller.arm_model(a), d, measured[ua]);
+      at_target = (d.tool.p - in.target.position_m).norm() < 0.01 &&
+                  Eigen::Quaterniond(d.tool.R).angularDistance(in.target.orientation) < 0.05;
     }
+    motion_[ua].add(t, measured[ua], measured_qd[ua], at_target);
   }
   const std::vector<control::Obstacle> obstacles_now(inputs_.obstacles.begin(), inputs_.obstacles.end());
   csv_->row(t, controller, inputs_, outputs_, measured, measured_qd, obstacles_now, std::nan(""), cycle_us_.back());
@@ -356,15 +384,15 @@ void Run::record(double t) {
 }
 
 void Run::cycles() {
-  const int cycles = static_cast<int>(std::lround(args_.duration / dt_));
+  const int cycles =
+      args_.duration > 0.0 ? static_cast<int>(std::lround(args_.duration / dt_)) : std::numeric_limits<int>::max();
   for (auto* v : {&cycle_us_, &cycle_cpu_us_, &period_error_us_, &wake_latency_us_})
-    v->reserve(static_cast<std::size_t>(cycles));
+    v->reserve(static_cast<std::size_t>(std::min(cycles, 360'000)));
   give_up_cycles_.reserve(16);
   deadline_ns_ = clock_.now_ns() + period_ns_;
   for (; k_ < cycles && !g_stop; ++k_) {
     const double t = k_ * dt_;
     if (!lockstep_) wait_for_period();
-    sim::set_task_inputs(sc_, cn_.controller(), t, dt_, inputs_);
     const std::uint64_t c0 = clock_.now_ns(), cpu0 = cpu_clock_.now_ns();
     cn_.cycle(static_cast<std::uint64_t>(k_), lockstep_ ? static_cast<std::uint64_t>(k_) * period_ns_ : c0, inputs_,
               outputs_, bus_);
@@ -374,7 +402,7 @@ void Run::cycles() {
     if (lockstep_) {
       lockstep_exchange();
     } else if (sync_producer_) {
-      (void)cn_.send_sync(static_cast<std::uint64_t>(k_), bus_);
+      (void)cn_.send_sync(static_cast<std::uint64_t>(k_), clock_.now_ns(), bus_);
     }
     if (k_ == args_.die_at_cycle) std::raise(SIGKILL);
     record(t);
@@ -386,8 +414,8 @@ void Run::cycles() {
 json Run::summary() const {
   const node::NodeCounters& nc = cn_.counters();
   json out;
-  out["scenario"] = sc_.name;
-  out["planner"] = sc_.planner_name;
+  out["config"] = cfg_.name;
+  out["planner"] = cfg_.planner_name;
   out["mode"] = args_.mode;
   out["robot"] = args_.robot;
   out["sync_producer"] = sync_producer_;
@@ -408,6 +436,7 @@ json Run::summary() const {
   out["stale_state_cycles"] = nc.stale_cycles;
   out["fault_cycles"] = nc.fault_cycles;
   out["lockstep_timeouts"] = lockstep_timeouts_;
+  if (lockstep_) out["target_waits_given_up"] = target_waits_given_up_;
   out["frames_in"] = nc.frames_in;
   out["error_frames"] = error_frames_;
   out["other_frames"] = nc.other_frames;
@@ -425,10 +454,30 @@ json Run::summary() const {
                          {"emcy", l.counters().emcy},
                          {"heartbeats", l.counters().heartbeats},
                          {"rejected", sim::status_counts(l.counters().rejected)}});
+    const node::TargetLink& tl = cn_.target_link(a);
+    rejected += tl.counters().total_rejected();
+    arms_json.back()["targets"] = {{"accepted", tl.counters().accepted},
+                                   {"expired", tl.counters().expired},
+                                   {"state_at_end", node::to_string(cn_.target_state(a))},
+                                   {"rejected", sim::status_counts(tl.counters().rejected)}};
     all_motion.push_back(motion_[static_cast<std::size_t>(a)].summary());
-    if (!sim::arm_task(sc_, a).waypoints.empty()) tasked_motion.push_back(all_motion.back());
+    if (targeted_[static_cast<std::size_t>(a)]) tasked_motion.push_back(all_motion.back());
   }
   out["arms"] = arms_json;
+  const node::TrackerLink& tr = cn_.tracker();
+  rejected += tr.counters().total_rejected();
+  out["tracker"] = {{"lists", tr.counters().lists},
+                    {"empty_lists", tr.counters().empty_lists},
+                    {"fragments", tr.counters().fragments},
+                    {"incomplete_lists", tr.counters().incomplete_lists},
+                    {"too_long", tr.counters().too_long},
+                    {"unplaced", tr.counters().unplaced},
+                    {"status_at_end", node::to_string(cn_.tracker_status())},
+                    {"stale_cycles", nc.tracker_stale_cycles},
+                    {"stop_cycles", nc.tracker_stop_cycles},
+                    {"rejected", sim::status_counts(tr.counters().rejected)}};
+  out["untargeted_arm_cycles"] = nc.untargeted_cycles;
+  out["status_frames"] = nc.status_frames;
   out["motion"] = sim::MotionMeter::combine(tasked_motion.empty() ? all_motion : tasked_motion).json();
   if (args_.robot >= 0) {
     json peers_json = json::array();
@@ -465,20 +514,21 @@ json Run::summary() const {
 int main(int argc, char** argv) {
   Args args;
   if (const int rc = parse_args(argc, argv, args); rc >= 0) return rc;
-  sim::Scenario sc;
-  if (!load(args, sc)) return cli::kExitInputError;
+  config::ControllerConfig cfg;
+  if (!load(args, cfg)) return cli::kExitInputError;
 
-  // Lockstep waits for every state, so a state is never stale there; realtime allows two periods.
-  const auto period_ns = static_cast<std::uint64_t>(std::llround(sc.parameters.period_s * 1e9));
-  node::NodeConfig config;
+  // Lockstep waits for every state, so a state is never stale there; realtime allows two periods
+  // at least (the config's timeouts.state otherwise).
+  const auto period_ns = static_cast<std::uint64_t>(std::llround(cfg.parameters.period_s * 1e9));
+  node::NodeConfig config = cfg.node;
   config.robot = static_cast<int>(args.robot);
   config.lockstep = args.mode == "lockstep";
   config.state_fresh_ns = config.lockstep ? std::numeric_limits<std::uint64_t>::max() / 2
-                                          : std::max<std::uint64_t>(2 * period_ns, 50'000'000ULL);
+                                          : std::max<std::uint64_t>(2 * period_ns, cfg.node.state_fresh_ns);
   auto cn = std::make_unique<node::ControllerNode>();
-  if (cn->configure(sim::controller_setup(sc), config) != control::SetupStatus::kOk) {
-    std::fprintf(stderr, "cfk-controller: error: %s: the controller refused the scenario's robots or parameters\n",
-                 sc.name.c_str());
+  if (cn->configure(config::controller_setup(cfg), config) != control::SetupStatus::kOk) {
+    std::fprintf(stderr, "cfk-controller: error: %s: the controller refused the config's robots or parameters\n",
+                 args.config.c_str());
     return cli::kExitInputError;
   }
   std::string error;
@@ -490,7 +540,7 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
 
-  auto run = std::make_unique<Run>(args, sc, *cn, *bus);  // large (the inputs): on the heap
+  auto run = std::make_unique<Run>(args, cfg, *cn, *bus);  // large (the inputs): on the heap
   if (!run->start_drives() || !run->open_logs()) return cli::kExitInputError;
   run->cycles();
   sim::write_summary(run->summary(), args.summary);

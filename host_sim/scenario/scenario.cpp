@@ -9,6 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "linux/config/json_field.hpp"
+
 #include "generated/baxter_model.hpp"
 #include "ik/pose_error.hpp"
 #include "kinematics/kinematics.hpp"
@@ -16,89 +18,10 @@
 namespace cfk::sim {
 namespace {
 
-using Json = nlohmann::json;
-
-/// A JSON value with the path that leads to it, for messages that name the field.
-class Field {
- public:
-  Field(const Json& j, std::string path, const std::string& file) : j_(j), path_(std::move(path)), file_(file) {}
-
-  [[noreturn]] void fail(const std::string& what) const {
-    throw ScenarioError(file_ + ": field '" + path_ + "': " + what);
-  }
-  const Json& json() const { return j_; }
-  const std::string& path() const { return path_; }
-
-  /// Only these keys may appear (catches misspelt fields).
-  void keys(std::initializer_list<const char*> allowed) const {
-    if (!j_.is_object()) fail("must be an object");
-    const std::set<std::string> ok(allowed.begin(), allowed.end());
-    for (auto it = j_.begin(); it != j_.end(); ++it) {
-      if (!ok.count(it.key())) Field(*it, path_ + "." + it.key(), file_).fail("unknown field");
-    }
-  }
-  bool has(const char* key) const { return j_.is_object() && j_.contains(key); }
-  Field at(const char* key) const {
-    if (!has(key)) Field(Json(), path_.empty() ? key : path_ + "." + key, file_).fail("is missing");
-    return Field(j_.at(key), path_.empty() ? key : path_ + "." + key, file_);
-  }
-  Field at(std::size_t i) const { return Field(j_.at(i), path_ + "[" + std::to_string(i) + "]", file_); }
-  std::size_t size() const {
-    if (!j_.is_array()) fail("must be an array");
-    return j_.size();
-  }
-
-  double number() const {
-    if (!j_.is_number()) fail("must be a number");
-    const double v = j_.get<double>();
-    if (!std::isfinite(v)) fail("must be finite");
-    return v;
-  }
-  double positive() const {
-    const double v = number();
-    if (!(v > 0.0)) fail("must be positive");
-    return v;
-  }
-  double non_negative() const {
-    const double v = number();
-    if (!(v >= 0.0)) fail("must not be negative");
-    return v;
-  }
-  int integer(int lo, int hi) const {
-    if (!j_.is_number_integer()) fail("must be an integer");
-    const long long v = j_.get<long long>();
-    if (v < lo || v > hi) fail("must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-    return static_cast<int>(v);
-  }
-  std::string text() const {
-    if (!j_.is_string()) fail("must be a string");
-    return j_.get<std::string>();
-  }
-  template <int N>
-  Eigen::Matrix<double, N, 1> vector() const {
-    if (!j_.is_array() || j_.size() != static_cast<std::size_t>(N))
-      fail("must be an array of " + std::to_string(N) + " numbers");
-    Eigen::Matrix<double, N, 1> v;
-    for (int i = 0; i < N; ++i) v(i) = at(static_cast<std::size_t>(i)).number();
-    return v;
-  }
-
- private:
-  const Json& j_;
-  std::string path_;
-  const std::string& file_;
-};
-
-Pose parse_pose(const Field& f) {
-  f.keys({"xyz", "rpy"});
-  const Eigen::Vector3d xyz = f.at("xyz").vector<3>();
-  const Eigen::Vector3d rpy = f.has("rpy") ? f.at("rpy").vector<3>() : Eigen::Vector3d::Zero();
-  const Eigen::Matrix3d R =
-      (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
-       Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
-          .toRotationMatrix();
-  return Pose{R, xyz};
-}
+using config::Field;
+using config::Json;
+using config::parse_json;
+using config::parse_pose;
 
 /// Joints within the URDF limits of arm side `side` (a joint configuration the arm cannot take is
 /// known to be unreachable before the run: refused, naming the joint).
@@ -186,82 +109,6 @@ Trajectory parse_trajectory(const Field& f) {
   return t;
 }
 
-/// The planner block ("planner": {...}) onto the scenario's planner name and parameters.
-void parse_planner(const Field& pl, Scenario& s) {
-  control::Parameters& p = s.parameters;
-  pl.keys({"type", "rate", "tau", "particles", "iterations", "alpha", "beta", "lambda", "spheres", "margin",
-           "acceleration_limit", "ik_iterations", "seed", "cfk"});
-  if (pl.has("type")) s.planner_name = pl.at("type").text();
-  if (pl.has("rate")) p.period_s = 1.0 / pl.at("rate").positive();
-  if (pl.has("tau")) p.tau_s = pl.at("tau").positive();
-  if (pl.has("particles")) p.particles = pl.at("particles").integer(1, kMaxParticles);
-  if (pl.has("iterations")) p.pso_iterations = pl.at("iterations").integer(0, kMaxPsoIterations);
-  if (pl.has("alpha")) p.alpha = pl.at("alpha").number();
-  if (pl.has("beta")) p.beta = pl.at("beta").number();
-  if (pl.has("lambda")) p.lambda = pl.at("lambda").vector<kNumJoints>();
-  if (pl.has("margin")) p.margin_m = pl.at("margin").number();
-  if (pl.has("acceleration_limit")) p.acceleration_limit_radps2 = pl.at("acceleration_limit").positive();
-  if (pl.has("ik_iterations")) p.ik_iterations = pl.at("ik_iterations").integer(2, kMaxIkIterations);
-  if (pl.has("seed")) p.random_seed = static_cast<std::uint64_t>(pl.at("seed").integer(0, 1 << 30));
-  if (pl.has("spheres")) {
-    const std::string set = pl.at("spheres").text();
-    if (set != "paper" && set != "tight") pl.at("spheres").fail("must be 'paper' or 'tight'");
-    p.spheres = set == "paper" ? control::SphereModel::kPaper : control::SphereModel::kTight;
-  }
-  if (pl.has("cfk")) {
-    // The cfk planner's own parameters (control::CfkParameters); the others above are the paper planner's.
-    const Field cf = pl.at("cfk");
-    cf.keys({"tau",
-             "margin",
-             "orca_rate",
-             "orientation_weight",
-             "smoothness",
-             "jerk_limit",
-             "acceleration_margin",
-             "deviation",
-             "reference_damping",
-             "slack_weight",
-             "slack_linear",
-             "convergence_time",
-             "task_speed",
-             "task_acceleration",
-             "task_rate",
-             "task_angular_acceleration",
-             "stall_time",
-             "escape_rate",
-             "escape_time",
-             "clearance_distance",
-             "clearance_rate"});
-    control::CfkParameters& c = p.cfk;
-    if (cf.has("tau")) c.tau_s = cf.at("tau").positive();
-    if (cf.has("margin")) c.margin_m = cf.at("margin").non_negative();
-    if (cf.has("orca_rate")) {
-      c.orca_rate = cf.at("orca_rate").positive();
-      if (c.orca_rate > 1.0) cf.at("orca_rate").fail("must be in (0, 1]");
-    }
-    if (cf.has("orientation_weight")) c.orientation_weight_m = cf.at("orientation_weight").non_negative();
-    if (cf.has("smoothness")) c.smoothness_weight = cf.at("smoothness").non_negative();
-    if (cf.has("jerk_limit")) c.jerk_limit_radps3 = cf.at("jerk_limit").positive();
-    if (cf.has("acceleration_margin")) c.acceleration_margin_radps2 = cf.at("acceleration_margin").non_negative();
-    if (cf.has("deviation")) c.deviation_weight = cf.at("deviation").positive();
-    if (cf.has("reference_damping")) c.reference_damping = cf.at("reference_damping").positive();
-    if (cf.has("slack_weight")) c.slack_weight = cf.at("slack_weight").positive();
-    if (cf.has("slack_linear")) c.slack_linear = cf.at("slack_linear").non_negative();
-    if (cf.has("convergence_time")) c.convergence_time_s = cf.at("convergence_time").positive();
-    if (cf.has("task_speed")) c.task_speed_mps = cf.at("task_speed").positive();
-    if (cf.has("task_acceleration")) c.task_acceleration_mps2 = cf.at("task_acceleration").positive();
-    if (cf.has("task_angular_acceleration"))
-      c.task_angular_acceleration_radps2 = cf.at("task_angular_acceleration").positive();
-    if (cf.has("task_rate")) c.task_rate_radps = cf.at("task_rate").positive();
-    if (cf.has("stall_time")) c.stall_time_s = cf.at("stall_time").positive();
-    if (cf.has("escape_rate")) c.escape_rate_radps = cf.at("escape_rate").non_negative();
-    if (cf.has("clearance_distance")) c.clearance_distance_m = cf.at("clearance_distance").positive();
-    if (cf.has("clearance_rate")) c.clearance_rate_radps = cf.at("clearance_rate").non_negative();
-    if (cf.has("escape_time")) c.escape_time_s = cf.at("escape_time").non_negative();
-  }
-  if (!apply_planner(s.planner_name, p)) pl.at("type").fail("must be 'cfk', 'paper' or 'none'");
-}
-
 }  // namespace
 
 Eigen::Vector3d Trajectory::position(double t_s) const {
@@ -291,95 +138,6 @@ Eigen::Vector3d Trajectory::position(double t_s) const {
   return start_m;
 }
 
-bool apply_planner(const std::string& name, control::Parameters& p) {
-  if (name == "cfk") {
-    p.planner = control::Planner::kCfk;
-  } else if (name == "paper") {
-    p.planner = control::Planner::kPaper;
-  } else if (name == "none") {
-    p.planner = control::Planner::kPaper;
-    p.alpha = 0.0;  // IK only: no collision term
-    p.pso_iterations = 0;
-    p.particles = 1;
-  } else {
-    return false;
-  }
-  return true;
-}
-
-/// Follows the path (in Field's notation: `robots[0].base.xyz[2]`) of the value a SAX parse is
-/// reading, so that a parse error can name the field it happened in.
-class PathTracker : public nlohmann::json_sax<Json> {
- public:
-  bool null() override { return value(); }
-  bool boolean(bool) override { return value(); }
-  bool number_integer(number_integer_t) override { return value(); }
-  bool number_unsigned(number_unsigned_t) override { return value(); }
-  bool number_float(number_float_t, const string_t&) override { return value(); }
-  bool string(string_t&) override { return value(); }
-  bool binary(binary_t&) override { return value(); }
-  bool start_object(std::size_t) override { return open(false); }
-  bool key(string_t& k) override {
-    frames_.back().key = k;
-    return true;
-  }
-  bool end_object() override { return close(); }
-  bool start_array(std::size_t) override { return open(true); }
-  bool end_array() override { return close(); }
-  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) override { return false; }
-
-  /// The path of the value being read when the parse stopped.
-  std::string path() const {
-    std::string p;
-    for (const Frame& f : frames_) {
-      if (f.array)
-        p += "[" + std::to_string(f.index) + "]";
-      else if (!f.key.empty())
-        p += (p.empty() ? "" : ".") + f.key;
-    }
-    return p;
-  }
-
- private:
-  struct Frame {
-    bool array;
-    std::size_t index;
-    std::string key;
-  };
-  bool value() {
-    if (!frames_.empty() && frames_.back().array) ++frames_.back().index;
-    return true;
-  }
-  bool open(bool array) {
-    frames_.push_back({array, 0, {}});
-    return true;
-  }
-  bool close() {
-    frames_.pop_back();
-    return value();
-  }
-  std::vector<Frame> frames_;
-};
-
-Json parse_json(const std::string& text, const std::string& file) {
-  try {
-    return Json::parse(text);
-  } catch (const Json::out_of_range& e) {  // a number beyond double (found by fuzzing): name its field
-    PathTracker tracker;
-    std::string path;
-    try {
-      (void)Json::sax_parse(text, &tracker);
-      path = tracker.path();
-    } catch (const Json::exception&) {  // the second pass only names the field; the error is the first's
-    }
-    const std::string what = "a number beyond the range of a double (" + std::string(e.what()) + ")";
-    if (path.empty()) throw ScenarioError(file + ": not valid JSON: " + what);
-    throw ScenarioError(file + ": field '" + path + "': " + what);
-  } catch (const Json::exception& e) {
-    throw ScenarioError(file + ": not valid JSON: " + e.what());
-  }
-}
-
 Scenario parse_scenario(const std::string& text, const std::string& file) {
   const Json root = parse_json(text, file);
   const Field f(root, "", file);
@@ -389,7 +147,7 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
   s.description = f.has("description") ? f.at("description").text() : "";
   s.duration_s = f.at("duration").positive();
 
-  if (f.has("planner")) parse_planner(f.at("planner"), s);
+  if (f.has("planner")) config::parse_planner(f.at("planner"), s.planner_name, s.parameters);
 
   const Field robots = f.at("robots");
   if (robots.size() < 1 || robots.size() > static_cast<std::size_t>(kMaxRobots)) {
@@ -430,7 +188,7 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
 void apply_planner_settings(const std::string& text, Scenario& scenario) {
   const std::string name = "planner settings";
   const Json root = parse_json(text, name);
-  parse_planner(Field(root, "planner", name), scenario);
+  config::parse_planner(Field(root, "planner", name), scenario.planner_name, scenario.parameters);
 }
 
 Scenario load_scenario(const std::string& path) {
@@ -468,21 +226,23 @@ void set_task_inputs(const Scenario& sc, const control::Controller& controller, 
                      control::Inputs& inputs) {
   for (int a = 0; a < controller.num_arms(); ++a) {
     control::ArmInput& in = inputs.arms[static_cast<std::size_t>(a)];
-    const ArmTask& task = arm_task(sc, a);
-    const ArmModel& model = controller.arm_model(a);
-    const Pose target = task_target(task, t_s + dt_s, [&model](const JointVector& q) {
-      ArmData d;
-      forward_kinematics(model, d, q);
-      return d.tool;
-    });
-    in.has_target = controller.plans_arm(a) && !task.waypoints.empty();
-    in.target = ik::Target{target.p, Eigen::Quaterniond(target.R).normalized()};
+    in.has_target = controller.plans_arm(a) && !arm_task(sc, a).waypoints.empty();
+    in.target = task_target_at(sc, controller.arm_model(a), a, t_s + dt_s);
   }
   inputs.obstacles.clear();
   for (const ObstacleSpec& o : sc.obstacles) {
     // The reader refuses more than kMaxObstacles.
     if (!inputs.obstacles.push_back(measured_obstacle(o, t_s, dt_s))) throw ScenarioError("too many obstacles");
   }
+}
+
+ik::Target task_target_at(const Scenario& sc, const ArmModel& model, int arm, double t_s) {
+  const Pose target = task_target(arm_task(sc, arm), t_s, [&model](const JointVector& q) {
+    ArmData d;
+    forward_kinematics(model, d, q);
+    return d.tool;
+  });
+  return ik::Target{target.p, Eigen::Quaterniond(target.R).normalized()};
 }
 
 ArmModel world_arm_model(const Scenario& scenario, int arm) {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "control/controller.hpp"
+#include "linux/config/json_field.hpp"
 
 /// Scenario files (JSON): robots with base poses, arm tasks as timed end-effector waypoints,
 /// obstacles as spheres with trajectories, the planner and its parameters. Host code: it may
@@ -15,9 +16,7 @@
 namespace cfk::sim {
 
 /// A bad scenario: the message names the file and the field ("robots[0].arms.right.waypoints[2].t").
-struct ScenarioError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
+using ScenarioError = config::FieldError;
 
 /// A timed target: either a tool pose (position m, roll-pitch-yaw rad, world frame) or a joint
 /// configuration whose tool pose is the target (convenient for reachable tasks).
@@ -80,8 +79,7 @@ Scenario parse_scenario(const std::string& text, const std::string& name);
 /// of the scenario's planner (the programs' --planner-settings). Throws ScenarioError naming the field.
 void apply_planner_settings(const std::string& json_text, Scenario& scenario);
 
-/// Planner parameters for "cfk", "paper" or "none" on top of `p`; false for another name.
-bool apply_planner(const std::string& name, control::Parameters& p);
+using config::apply_planner;
 
 /// The controller setup the scenario describes (every robot planned).
 control::Setup controller_setup(const Scenario& scenario);
@@ -115,6 +113,11 @@ GoalError goal_error(const ArmTask& task, const ArmModel& world_model, const Joi
 /// cfk-run, cfk-controller and the fault suite's in-memory cell.
 void set_task_inputs(const Scenario& scenario, const control::Controller& controller, double t_s, double dt_s,
                      control::Inputs& inputs);
+
+/// Arm `arm`'s task target at time t as the controller takes it (world frame, unit quaternion);
+/// `world_model` is world_arm_model(scenario, arm). One place for set_task_inputs, cfk-task and the
+/// fault suite's task source.
+ik::Target task_target_at(const Scenario& scenario, const ArmModel& world_model, int arm, double t_s);
 
 /// The target pose of an arm's task at time t (smoothstep between waypoints, slerp for the
 /// orientation); `fk_tool` gives the tool pose of a joint configuration (world frame).

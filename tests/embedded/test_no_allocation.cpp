@@ -158,18 +158,37 @@ TEST(NoAllocation, CellNodeCycleAllocatesNothing) {
         node::encode_broadcast(1, spheres.data(), peer->planned_spheres(spheres.data(), kMaxBroadcastSpheres),
                                static_cast<std::uint64_t>(k), frames);
     for (int i = 0; i < count; ++i) (void)n->on_frame(frames[static_cast<unsigned>(i)], now);
+    // The targets and the tracker's list (three obstacles, measured 5 ms after the last SYNC) from the bus.
     for (int a = 0; a < 2; ++a) {
       ArmData data;
       forward_kinematics(n->controller().arm_model(a), data, neutral);
-      in->arms[static_cast<unsigned>(a)].has_target = true;
-      in->arms[static_cast<unsigned>(a)].target = {data.tool.p, Eigen::Quaterniond(data.tool.R)};
+      const Eigen::Quaterniond q(data.tool.R);
+      proto::TargetFrame t;
+      t.position_m = {data.tool.p.x(), data.tool.p.y(), data.tool.p.z()};
+      t.quaternion = {q.w(), q.x(), q.y(), q.z()};
+      t.sequence = static_cast<std::uint8_t>(k);
+      hal::CanFrame f;
+      ASSERT_EQ(proto::encode_target(proto::node_of_arm(a), t, f), proto::EncodeStatus::kOk);
+      (void)n->on_frame(f, now);
     }
+    std::array<control::Obstacle, 3> obstacles{};
+    for (int o = 0; o < 3; ++o)
+      obstacles[static_cast<unsigned>(o)] = {Eigen::Vector3d(1.2 - 0.004 * k, (o - 1) * 0.6, 0.3), 0.1,
+                                             Eigen::Vector3d(-0.4, 0.0, 0.0)};
+    std::array<hal::CanFrame, proto::kMaxObstacleFragments> lists{};
+    const int list_frames = node::encode_obstacle_list(obstacles.data(), 3, static_cast<std::uint8_t>(k),
+                                                       proto::sync_counter_of(k > 0 ? k - 1 : 0), 0.005, lists);
+    for (int i = 0; i < list_frames; ++i) (void)n->on_frame(lists[static_cast<unsigned>(i)], now);
     n->cycle(static_cast<std::uint64_t>(k), now, *in, out, bus);
-    (void)n->send_sync(static_cast<std::uint64_t>(k), bus);
+    (void)n->send_sync(static_cast<std::uint64_t>(k), now, bus);
   }
   EXPECT_EQ(test::allocations_counted(), 0u);
   EXPECT_GT(n->counters().commands_sent, 300u);
+  EXPECT_GT(n->counters().status_frames, 30u);
   EXPECT_EQ(n->peer_status(0), node::PeerStatus::kFresh);
+  EXPECT_EQ(n->tracker_status(), node::TrackerStatus::kFresh);
+  EXPECT_EQ(n->target_state(0), node::TargetState::kLive);
+  EXPECT_EQ(in->obstacles.size(), 3);
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <functional>
 #include <random>
 #include <string>
@@ -14,6 +15,7 @@
 #include <gtest/gtest.h>
 
 #include "faults/virtual_cell.hpp"
+#include "kinematics/kinematics.hpp"
 
 namespace cfk::test {
 namespace {
@@ -40,6 +42,8 @@ struct Tally {
   std::vector<std::uint32_t> commands, syncs, nmts;  // per drive: frames on its command id, SYNC, NMT
   std::vector<std::uint32_t> link_frames;            // per arm: state/EMCY/heartbeat frames of its node
   std::vector<std::uint32_t> sphere_frames;          // per robot: its broadcast frames
+  std::vector<std::uint32_t> target_frames;          // per arm: frames on its target id
+  std::uint32_t tracker_frames = 0;                  // frames on the tracker's id
 };
 
 /// Wraps a hook so that whatever it delivers is tallied.
@@ -50,6 +54,8 @@ FaultHook tallying(VirtualCell& cell, Tally& t, FaultHook inner) {
   t.nmts.assign(static_cast<std::size_t>(arms), 0);
   t.link_frames.assign(static_cast<std::size_t>(arms), 0);
   t.sphere_frames.assign(static_cast<std::size_t>(arms / kArmsPerRobot), 0);
+  t.target_frames.assign(static_cast<std::size_t>(arms), 0);
+  t.tracker_frames = 0;
   return [&t, inner, arms](std::uint64_t tick, const Sender& from, const hal::CanFrame& f, std::vector<Delivery>& out) {
     const std::size_t before = out.size();
     if (inner) {
@@ -69,7 +75,9 @@ FaultHook tallying(VirtualCell& cell, Tally& t, FaultHook inner) {
         if (id == proto::kStateBase + n || id == proto::kEmcyBase + n || id == proto::kHeartbeatBase + n) {
           ++t.link_frames[static_cast<std::size_t>(a)];
         }
+        if (id == proto::kTargetBase + n) ++t.target_frames[static_cast<std::size_t>(a)];
       }
+      if (id == proto::kObstacleId) ++t.tracker_frames;
       for (std::size_t r = 0; r < t.sphere_frames.size(); ++r) {
         if (id == proto::kSphereBase + r) ++t.sphere_frames[r];
       }
@@ -109,7 +117,13 @@ void expect_sound(VirtualCell& cell, const Tally& t, double step_bound = 1.0) {
       const node::LinkCounters& l = n.link(a).counters();
       EXPECT_EQ(l.states + l.emcy + l.heartbeats + l.total_rejected(), t.link_frames[static_cast<std::size_t>(a)])
           << "controller " << i << ", arm " << a << ": every state, EMCY and heartbeat frame used or rejected";
+      const node::TargetCounters& tc = n.target_link(a).counters();
+      EXPECT_EQ(tc.accepted + tc.total_rejected(), t.target_frames[static_cast<std::size_t>(a)])
+          << "controller " << i << ", arm " << a << ": every target frame used or rejected";
     }
+    const node::TrackerCounters& tr = n.tracker().counters();
+    EXPECT_EQ(tr.fragments + tr.total_rejected(), t.tracker_frames)
+        << "controller " << i << ": every obstacle-list frame used or rejected";
     if (i > 0) {  // controller 0 sends the SYNC; the others hear every SYNC frame the drives hear
       EXPECT_EQ(n.counters().syncs_seen + n.counters().sync_rejected, t.syncs[0])
           << "controller " << i << ": SYNC frames";
@@ -395,8 +409,8 @@ TEST(Faults, AFloodOfRandomFramesChangesNothing) {
           std::uniform_int_distribution<int> kind(0, 3), byte(0, 255);
           const int k = kind(*rng);
           // Half of them on the ids the controller and the drive read, so that they are tested.
-          static const std::uint32_t ours[] = {0x000, 0x080, 0x082, 0x182, 0x202, 0x702};
-          g.id = (i % 2 == 0) ? ours[std::uniform_int_distribution<int>(0, 5)(*rng)]
+          static const std::uint32_t ours[] = {0x000, 0x080, 0x082, 0x182, 0x202, 0x702, 0x100, 0x2C0, 0x302};
+          g.id = (i % 2 == 0) ? ours[std::uniform_int_distribution<int>(0, 8)(*rng)]
                               : static_cast<std::uint32_t>(std::uniform_int_distribution<int>(0, 0x7FF)(*rng));
           g.flags = k == 0   ? std::uint8_t{0}
                     : k == 1 ? static_cast<std::uint8_t>(hal::kFrameFd | hal::kFrameBrs)
@@ -566,7 +580,12 @@ TEST(Faults, CellWithoutFaultsReachesEveryGoalWithoutContact) {
   cell.hook = tallying(cell, t, nullptr);
   ASSERT_TRUE(cell.start());
   cell.run(cell_cycles(cell));
-  for (int a = 0; a < cell.num_arms(); ++a) EXPECT_TRUE(cell.goal_reached(a)) << "arm " << a;
+  for (int a = 0; a < cell.num_arms(); ++a) {
+    const auto g =
+        sim::goal_error(sim::arm_task(cell.scenario(), a), sim::world_arm_model(cell.scenario(), a), cell.q(a));
+    EXPECT_TRUE(cell.goal_reached(a)) << "arm " << a << ": " << 1000 * g.position_m << " mm, " << g.orientation_rad
+                                      << " rad";
+  }
   EXPECT_GT(cell.min_robot_gap(), 0.0);
   for (int i = 0; i < 3; ++i)
     EXPECT_LE(cell.node(i).counters().peer_stop_cycles, 1U) << "only the first cycle: peers not yet heard";
@@ -649,6 +668,233 @@ TEST(Faults, CellCorruptedAndLostBroadcastsAreCountedAndSafe) {
     EXPECT_GT(p.counters().incomplete_sets, 0U);
   }
   expect_sound(cell, t);
+}
+
+// --- targets and obstacles from the bus (issue 14) ---------------------------------------------
+
+bool right_target(const hal::CanFrame& f) { return id_of(f) == proto::kTargetBase + 2; }
+bool obstacle_frame(const hal::CanFrame& f) { return id_of(f) == proto::kObstacleId; }
+void reseal(hal::CanFrame& f, int crc_at) {
+  const std::uint16_t crc = proto::frame_crc(f.id, f.data.data(), crc_at);
+  f.data[static_cast<std::size_t>(crc_at)] = static_cast<std::uint8_t>(crc & 0xFFU);
+  f.data[static_cast<std::size_t>(crc_at) + 1] = static_cast<std::uint8_t>(crc >> 8U);
+}
+std::uint32_t rejected(const std::array<std::uint32_t, proto::kNumDecodeStatus>& r, DecodeStatus s) {
+  return r[static_cast<std::size_t>(s)];
+}
+
+/// Every fourth frame `which` selects in [from, to): corrupted (one bit), delayed 1.5 periods (it
+/// arrives after a newer one: reordered), duplicated; the others as they are.
+FaultHook mangle(int from, int to, std::function<bool(const hal::CanFrame&)> which) {
+  auto n = std::make_shared<int>(0);
+  return during(from, to, [n, which](const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
+    if (!which(f)) {
+      out.push_back(Delivery{f, 0});
+      return;
+    }
+    const int i = (*n)++;
+    if (i % 4 == 1) {
+      hal::CanFrame g = f;
+      g.data[static_cast<std::size_t>(i % (f.len - 2))] ^= static_cast<std::uint8_t>(1U << (i % 8));
+      out.push_back(Delivery{g, 0});
+      return;
+    }
+    out.push_back(Delivery{f, i % 4 == 2 ? 3 : 0});
+    if (i % 4 == 3) out.push_back(Delivery{f, 0});
+  });
+}
+
+TEST(Faults, TargetFramesCorruptedReorderedDuplicatedAreCountedAndTheTaskGoesOn) {
+  OneArm r(mangle(kFaultAt - 100, kFaultAt + 100, right_target));
+  r.run_to_end();
+  const node::TargetCounters& c = r.cell.node(0).target_link(kRightArm).counters();
+  EXPECT_GE(rejected(c.rejected, DecodeStatus::kBadCrc), 45U);
+  EXPECT_GE(rejected(c.rejected, DecodeStatus::kStale), 45U);
+  EXPECT_GE(rejected(c.rejected, DecodeStatus::kDuplicate), 45U);
+  EXPECT_EQ(c.expired, 0U) << "a lost element is bridged by the one before (valid for 0.2 s)";
+  EXPECT_TRUE(r.cell.goal_reached(kRightArm));
+  EXPECT_GT(r.cell.min_obstacle_gap(), 0.0);
+  expect_sound(r.cell, r.tally);
+}
+
+TEST(Faults, OutOfRangeTargetsAreRefusedAndNeverFollowed) {
+  // Four of the right arm's target frames replaced, each with a valid CRC and the stream's own
+  // sequence: 20 m away (beyond the frame's range), a quaternion of length 1.1, a hold that
+  // carries a pose, and a pose 3 m from the shoulder (a valid frame the controller refuses: out
+  // of reach). The first three are rejected by the decoder; the fourth is taken and refused.
+  auto k = std::make_shared<int>(0);
+  // Every other frame is forged, so that a lost one is bridged by the sequence rule (max_delta 3).
+  OneArm r(during(kFaultAt, kFaultAt + 8, [k](const Sender&, const hal::CanFrame& f, std::vector<Delivery>& out) {
+    hal::CanFrame g = f;
+    if (right_target(f) && (*k)++ % 2 == 0) {
+      const int i = *k / 2;
+      if (i == 0) {
+        const std::int32_t far = 20'000'000;  // um
+        std::memcpy(&g.data[proto::kTargetPosition], &far, sizeof far);
+      } else if (i == 1) {
+        for (int c = 0; c < 4; ++c) {
+          std::int32_t q = 0;
+          std::memcpy(&q, &g.data[static_cast<std::size_t>(proto::kTargetQuaternion + 4 * c)], sizeof q);
+          q = static_cast<std::int32_t>(1.1 * q);
+          std::memcpy(&g.data[static_cast<std::size_t>(proto::kTargetQuaternion + 4 * c)], &q, sizeof q);
+        }
+      } else if (i == 2) {
+        g.data[proto::kTargetFlags] = static_cast<std::uint8_t>(proto::kTargetHold);
+      } else {
+        const std::int32_t x = 3'000'000;
+        std::memcpy(&g.data[proto::kTargetPosition], &x, sizeof x);
+      }
+      reseal(g, proto::kTargetCrc);
+    }
+    out.push_back(Delivery{g, 0});
+  }));
+  r.cell.run(kFaultAt);
+  int refused = 0;
+  for (int i = 0; i < 12; ++i) {
+    r.cell.run(1);
+    const control::ArmInput& in = r.cell.inputs(0).arms[kRightArm];
+    const control::ArmOutput& out = r.cell.outputs().arms[kRightArm];
+    if (out.diagnostics.input_fault == control::InputFault::kTargetOutOfReach) {
+      ++refused;
+      EXPECT_EQ(out.status, control::ArmStatus::kInvalidInput) << "refused: the arm holds";
+      continue;
+    }
+    EXPECT_TRUE(in.has_target);
+    EXPECT_LT(in.target.position_m.norm(), 2.0) << "cycle " << r.cell.cycle() << ": only valid targets are followed";
+    EXPECT_NE(out.status, control::ArmStatus::kInvalidInput);
+  }
+  EXPECT_EQ(refused, 1) << "the out-of-reach target, for the one cycle it was the latest";
+  r.run_to_end();
+  const node::TargetCounters& c = r.cell.node(0).target_link(kRightArm).counters();
+  EXPECT_EQ(rejected(c.rejected, DecodeStatus::kOutOfLimits), 2U) << "20 m, and |q| = 1.1";
+  EXPECT_EQ(rejected(c.rejected, DecodeStatus::kBadField), 1U) << "a hold with a pose";
+  EXPECT_EQ(c.total_rejected(), 3U);
+  EXPECT_TRUE(r.cell.goal_reached(kRightArm));
+  expect_sound(r.cell, r.tally);
+}
+
+TEST(Faults, TargetStreamStopsTheArmHoldsAfterTheStaleTimeAndResumes) {
+  OneArm r;
+  r.cell.run(kFaultAt);
+  r.cell.task_alive = false;
+  r.cell.run(15);
+  EXPECT_EQ(r.cell.node(0).target_state(kRightArm), node::TargetState::kLive) << "0.15 s: the last target still holds";
+  r.cell.run(10);
+  EXPECT_EQ(r.cell.node(0).target_state(kRightArm), node::TargetState::kNone) << "0.25 s: stale";
+  EXPECT_EQ(r.cell.outputs().arms[kRightArm].status, control::ArmStatus::kHolding);
+  r.cell.run(40);
+  const JointVector held = r.cell.q(kRightArm);
+  r.cell.run(10);
+  EXPECT_LT((r.cell.q(kRightArm) - held).cwiseAbs().maxCoeff(), 1e-3) << "stopped (within the acceleration limit)";
+  EXPECT_EQ(r.cell.node(0).target_link(kRightArm).counters().expired, 1U);
+  r.cell.task_alive = true;
+  r.run_to_end();
+  EXPECT_TRUE(r.cell.goal_reached(kRightArm));
+  expect_sound(r.cell, r.tally);
+}
+
+TEST(Faults, ObstacleFramesCorruptedReorderedDuplicatedAreCounted) {
+  OneArm r(mangle(kFaultAt - 100, kFaultAt + 100, obstacle_frame));
+  r.run_to_end();
+  const node::TrackerCounters& c = r.cell.node(0).tracker().counters();
+  EXPECT_GE(rejected(c.rejected, DecodeStatus::kBadCrc), 45U);
+  EXPECT_GE(rejected(c.rejected, DecodeStatus::kStale), 45U);
+  EXPECT_GE(rejected(c.rejected, DecodeStatus::kDuplicate), 45U);
+  EXPECT_EQ(r.cell.node(0).counters().tracker_stop_cycles, 1U) << "only the first cycle (nothing heard yet)";
+  EXPECT_TRUE(r.cell.goal_reached(kRightArm));
+  EXPECT_GT(r.cell.min_obstacle_gap(), 0.0);
+  expect_sound(r.cell, r.tally);
+}
+
+TEST(Faults, TrackerSilentStopsTheArmsThenTheyResume) {
+  OneArm r;
+  r.cell.run(kFaultAt);
+  r.cell.tracker_alive = false;
+  r.cell.run(30);
+  EXPECT_EQ(r.cell.node(0).tracker_status(), node::TrackerStatus::kStale) << "0.3 s: static, inflated";
+  r.cell.run(30);
+  EXPECT_EQ(r.cell.node(0).tracker_status(), node::TrackerStatus::kSilent) << "0.6 s: silent";
+  r.cell.run(30);
+  const JointVector held = r.cell.q(kRightArm);
+  r.cell.run(10);
+  EXPECT_LT((r.cell.q(kRightArm) - held).cwiseAbs().maxCoeff(), 1e-3) << "stopped";
+  const node::NodeCounters& n = r.cell.node(0).counters();
+  EXPECT_GT(n.tracker_stale_cycles, 30U);
+  EXPECT_GT(n.tracker_stop_cycles, 40U);
+  r.cell.tracker_alive = true;
+  r.run_to_end();
+  EXPECT_EQ(r.cell.node(0).tracker_status(), node::TrackerStatus::kFresh);
+  EXPECT_TRUE(r.cell.goal_reached(kRightArm));
+  EXPECT_GT(r.cell.min_obstacle_gap(), 0.0);
+  expect_sound(r.cell, r.tally);
+}
+
+TEST(Faults, LateObstacleListsAreUsedStaleAndInflated) {
+  OneArm r;
+  r.cell.tracker_latency_s = 0.2;  // every list older than the 0.15 s a fresh one may be
+  r.cell.tracker_every = 3;
+  r.run_to_end();
+  const node::NodeCounters& n = r.cell.node(0).counters();
+  EXPECT_GT(n.tracker_stale_cycles, 1000U);
+  // The first 0.2 s: lists measured before the run's first SYNC cannot be placed (unplaced): stopped.
+  EXPECT_LE(n.tracker_stop_cycles, 22U);
+  EXPECT_GT(r.cell.node(0).tracker().counters().unplaced, 0U);
+  EXPECT_GT(r.cell.min_obstacle_gap(), 0.0);
+  expect_sound(r.cell, r.tally);
+  std::printf("  lists 0.2 s late: stale for %lu cycles; smallest gap to the true obstacle %.1f mm; goal %s\n",
+              static_cast<unsigned long>(n.tracker_stale_cycles), 1000 * r.cell.min_obstacle_gap(),
+              r.cell.goal_reached(kRightArm) ? "reached" : "missed");
+}
+
+TEST(Faults, AFalseTrackIsAvoidedLikeARealOne) {
+  // A sphere that is not there, 10 cm across, on the right arm's way (where its tool is at 3 s in
+  // the clean run, 15 cm higher): the controller cannot tell it from a real one and keeps clear.
+  OneArm clean;
+  clean.cell.run(kFaultAt);
+  ArmData d;
+  forward_kinematics(clean.cell.node(0).controller().arm_model(kRightArm), d, clean.cell.q(kRightArm));
+  const control::Obstacle phantom{d.tool.p + Eigen::Vector3d(0.0, 0.0, 0.15), 0.1, Eigen::Vector3d::Zero()};
+  OneArm r;
+  r.cell.false_tracks.push_back(phantom);
+  double gap = 1e9;
+  bool nearest = false;
+  const int cycles =
+      static_cast<int>(std::lround(r.cell.scenario().duration_s / r.cell.scenario().parameters.period_s));
+  while (r.cell.cycle() < cycles) {
+    r.cell.run(1);
+    control::ArmSpheres s;
+    const int n = r.cell.node(0).controller().arm_spheres(kRightArm, r.cell.q(kRightArm), s);
+    for (int i = 0; i < n; ++i) {
+      const auto& x = s[static_cast<std::size_t>(i)];
+      gap = std::min(gap, (x.center_m - phantom.center_m).norm() - x.radius_m - phantom.radius_m);
+    }
+    const control::ArmDiagnostics& dg = r.cell.outputs().arms[kRightArm].diagnostics;
+    nearest = nearest || (dg.pairs > 0 && dg.nearest_source == control::SphereSource::kObstacle &&
+                          dg.nearest_index == static_cast<int>(r.cell.scenario().obstacles.size()));
+  }
+  EXPECT_TRUE(nearest) << "the false track shaped the arm's step";
+  EXPECT_GT(gap, 0.0) << "the arm never entered it";
+  expect_sound(r.cell, r.tally);
+  std::printf("  false track: smallest gap %.1f mm; goal %s\n", 1000 * gap,
+              r.cell.goal_reached(kRightArm) ? "reached" : "missed");
+}
+
+TEST(Faults, AnObstacleListLongerThanTheCapacityIsRefusedWhole) {
+  OneArm r;
+  r.cell.run(kFaultAt);
+  for (int i = 0; i < kMaxObstacles; ++i)  // with the scenario's one: kMaxObstacles + 1
+    r.cell.false_tracks.push_back({Eigen::Vector3d(3.0, i, 2.0), 0.1, Eigen::Vector3d::Zero()});
+  r.cell.run(80);
+  const node::TrackerCounters& c = r.cell.node(0).tracker().counters();
+  EXPECT_GT(c.too_long, 70U);
+  EXPECT_EQ(c.too_long, rejected(c.rejected, DecodeStatus::kOutOfLimits));
+  EXPECT_EQ(r.cell.node(0).tracker_status(), node::TrackerStatus::kSilent) << "no list it can take: as silence";
+  EXPECT_GT(r.cell.node(0).counters().tracker_stop_cycles, 20U);
+  r.cell.false_tracks.clear();
+  r.run_to_end();
+  EXPECT_TRUE(r.cell.goal_reached(kRightArm));
+  EXPECT_GT(r.cell.min_obstacle_gap(), 0.0);
+  expect_sound(r.cell, r.tally);
 }
 
 }  // namespace

@@ -6,6 +6,8 @@
 #include <deque>
 
 #include "kinematics/kinematics.hpp"
+#include "node/target_link.hpp"
+#include "node/tracker_link.hpp"
 
 namespace cfk::test {
 
@@ -55,6 +57,7 @@ VirtualCell::VirtualCell(const sim::Scenario& scenario, bool per_robot)
   outputs_ = std::make_unique<control::Outputs>();
   last_outputs_ = std::make_unique<control::Outputs>();
   drives_.resize(static_cast<std::size_t>(arms));
+  target_sequence_.resize(static_cast<std::size_t>(arms), 0);
   sent_commands_.resize(static_cast<std::size_t>(arms));
   for (int a = 0; a < arms; ++a) {
     models_.push_back(sim::world_arm_model(sc_, a));
@@ -162,7 +165,6 @@ void VirtualCell::reboot_drive(int arm) {
 
 void VirtualCell::run_cycle() {
   const int k = cycle_;
-  const double t = k * dt_;
   tick_ = 2 * static_cast<std::uint64_t>(k) + 100;  // after the start-up ticks
   const std::uint64_t now_ns = static_cast<std::uint64_t>(k) * period_ns_;
   for (std::size_t i = 0; i < nodes_.size(); ++i) {
@@ -173,8 +175,7 @@ void VirtualCell::run_cycle() {
     node::ControllerNode& n = *nodes_[i];
     hal::CanFrame f;
     while (ports_[i]->receive(f) == hal::BusStatus::kOk) (void)n.on_frame(f, f.timestamp_ns);
-    control::Inputs& in = *inputs_[i];
-    sim::set_task_inputs(sc_, n.controller(), t, dt_, in);
+    control::Inputs& in = *inputs_[i];  // targets and obstacles: the node takes them from the bus
     const auto t0 = std::chrono::steady_clock::now();
     n.cycle(static_cast<std::uint64_t>(k), now_ns, in, *outputs_, *ports_[i]);
     for (int a = 0; a < n.num_arms(); ++a) {
@@ -188,7 +189,7 @@ void VirtualCell::run_cycle() {
   std::vector<std::uint32_t> syncs(drives_.size());
   for (std::size_t a = 0; a < drives_.size(); ++a) syncs[a] = drives_[a].counters().syncs;
   if (sync_enabled && controller_alive[0]) {
-    (void)nodes_[0]->send_sync(static_cast<std::uint64_t>(k), *ports_[0]);
+    (void)nodes_[0]->send_sync(static_cast<std::uint64_t>(k), now_ns, *ports_[0]);
     deliver_due();
   }
   // The plant: an ideal servo ends each period on its setpoint.
@@ -210,9 +211,38 @@ void VirtualCell::run_cycle() {
     hal::CanFrame out;
     while (drives_[a].pop(out)) post(Sender{false, static_cast<int>(a)}, out);
   }
+  send_sources();
   deliver_due();
   measure();
   ++cycle_;
+}
+
+void VirtualCell::send_sources() {
+  // After SYNC k, as cfk-task and cfk-tracker: the targets for cycle k + 1 (its step ends at
+  // (k + 2) dt), the obstacles as measured at (k + 1) dt - latency.
+  const int k = cycle_;
+  if (task_alive) {
+    for (int a = 0; a < num_arms(); ++a) {
+      if (sim::arm_task(sc_, a).waypoints.empty()) continue;
+      const auto ua = static_cast<std::size_t>(a);
+      const proto::TargetFrame t =
+          node::target_frame_of(sim::task_target_at(sc_, models_[ua], a, (k + 2) * dt_), target_sequence_[ua]++);
+      hal::CanFrame f;
+      if (proto::encode_target(proto::node_of_arm(a), t, f) == proto::EncodeStatus::kOk)
+        post(Sender{false, -1, Sender::Source::kTask}, f);
+    }
+  }
+  if (!tracker_alive || (k + 1) % std::max(1, tracker_every) != 0) return;
+  const double measured_s = (k + 1) * dt_ - tracker_latency_s;
+  std::vector<control::Obstacle> seen;
+  for (const sim::ObstacleSpec& o : sc_.obstacles)
+    seen.push_back(sim::measured_obstacle(o, std::max(0.0, measured_s), std::max(1, tracker_every) * dt_));
+  seen.insert(seen.end(), false_tracks.begin(), false_tracks.end());
+  std::array<hal::CanFrame, proto::kMaxObstacleFragments> frames;
+  const int n =
+      node::encode_obstacle_list(seen.data(), static_cast<int>(seen.size()), list_sequence_++,
+                                 proto::sync_counter_of(static_cast<std::uint64_t>(k)), measured_s - k * dt_, frames);
+  for (int i = 0; i < n; ++i) post(Sender{false, -1, Sender::Source::kTracker}, frames[static_cast<std::size_t>(i)]);
 }
 
 void VirtualCell::measure() {
@@ -220,6 +250,15 @@ void VirtualCell::measure() {
   std::vector<control::ArmSpheres> s(drives_.size());
   std::vector<int> n(drives_.size());
   for (std::size_t a = 0; a < drives_.size(); ++a) n[a] = c.arm_spheres(static_cast<int>(a), q_[a], s[a]);
+  for (const sim::ObstacleSpec& o : sc_.obstacles) {
+    const Eigen::Vector3d p = o.trajectory.position((cycle_ + 1) * dt_);
+    for (std::size_t a = 0; a < drives_.size(); ++a) {
+      for (int i = 0; i < n[a]; ++i) {
+        const auto& x = s[a][static_cast<std::size_t>(i)];
+        min_obstacle_gap_ = std::min(min_obstacle_gap_, (x.center_m - p).norm() - x.radius_m - o.radius_m);
+      }
+    }
+  }
   for (std::size_t a = 0; a < drives_.size(); ++a) {
     for (std::size_t b = a + 1; b < drives_.size(); ++b) {
       if (a / kArmsPerRobot == b / kArmsPerRobot) continue;

@@ -6,10 +6,12 @@
 // period) on an in-memory CAN bus whose every frame passes a fault hook that may drop, delay,
 // duplicate, reorder or corrupt it. Deterministic and in lockstep, like the HIL runs, with the
 // same frames; what it replaces is only the wire and the physics (cfk-sim and vcan are the HIL
-// tests' part).
+// tests' part). A task source and a tracker are on the bus too, as cfk-task and cfk-tracker are:
+// the controllers take their targets and obstacles from the frames, never from the scenario.
 //
 // One cycle k is two bus ticks: tick 2k carries the controllers' commands and broadcasts (then
-// the SYNC), tick 2k+1 the drives' states, heartbeats and EMCY. A frame delayed by d ticks is
+// the SYNC), tick 2k+1 the drives' states, heartbeats and EMCY, the task source's targets for
+// cycle k+1 and (every tracker_every cycles) the tracker's list. A frame delayed by d ticks is
 // delivered d ticks later, before that tick's new frames.
 
 #include <cstdint>
@@ -23,10 +25,11 @@
 
 namespace cfk::test {
 
-/// Who sent a frame: controller `index` or the drive of arm `index`.
+/// Who sent a frame: controller `index`, the drive of arm `index`, or a source (index -1).
 struct Sender {
   bool controller = false;
   int index = 0;
+  enum class Source : std::uint8_t { kNone, kTask, kTracker } source = Source::kNone;
 };
 
 /// What the hook makes of one frame: any number of deliveries (none: dropped), each with its own
@@ -61,6 +64,11 @@ class VirtualCell {
   SendRefusal refuse_send;             ///< default: every send succeeds
   std::vector<bool> controller_alive;  ///< a dead controller does nothing (killed)
   bool sync_enabled = true;            ///< false: no SYNC at all (the drives' clocks run on)
+  bool task_alive = true;              ///< the task source sends each tasked arm's target every cycle
+  bool tracker_alive = true;           ///< the tracker sends its list every tracker_every cycles
+  int tracker_every = 1;
+  double tracker_latency_s = 0.0;               ///< its lists are measured this long before they are sent
+  std::vector<control::Obstacle> false_tracks;  ///< reported as if they were there
 
   /// Start-up: NMT start, until every drive is ready (bounded). False if they never were.
   bool start();
@@ -90,6 +98,10 @@ class VirtualCell {
   [[nodiscard]] double step_ratio_max() const { return step_ratio_max_; }
   /// Smallest distance between spheres of different robots' arms over the run (m).
   [[nodiscard]] double min_robot_gap() const { return min_robot_gap_; }
+  /// Smallest distance between any arm's spheres and the scenario's true obstacles over the run (m).
+  [[nodiscard]] double min_obstacle_gap() const { return min_obstacle_gap_; }
+  /// Controller i's inputs of the last cycle (the targets and obstacles it took from the bus).
+  [[nodiscard]] const control::Inputs& inputs(int i) const { return *inputs_[static_cast<std::size_t>(i)]; }
   [[nodiscard]] bool goal_reached(int arm) const;
   [[nodiscard]] const sim::Scenario& scenario() const { return sc_; }
   [[nodiscard]] std::uint64_t frames_on_bus() const { return frames_on_bus_; }
@@ -102,6 +114,7 @@ class VirtualCell {
   void deliver_due();
   void deliver(const Sender& from, const hal::CanFrame& f);
   void measure();
+  void send_sources();
 
   sim::Scenario sc_;
   double dt_;
@@ -117,6 +130,8 @@ class VirtualCell {
   std::vector<drive::DriveNode> drives_;
   std::vector<ArmModel> models_;
   std::vector<JointVector> q_, qd_;
+  std::vector<std::uint8_t> target_sequence_;
+  std::uint8_t list_sequence_ = 0;
   struct InFlight {
     Sender from;
     hal::CanFrame frame;
@@ -126,6 +141,7 @@ class VirtualCell {
   std::vector<Applied> applied_;
   std::vector<std::vector<hal::CanFrame>> sent_commands_;
   double step_ratio_max_ = 0.0;
+  double min_obstacle_gap_ = 1e9;
   double min_robot_gap_ = 1e9;
   std::uint64_t frames_on_bus_ = 0;
   std::vector<std::vector<double>> cycle_ns_;

@@ -1,12 +1,15 @@
 #!/usr/bin/python3
-"""Hardware-in-the-loop cases: cfk-controller and cfk-sim as separate processes on vcan0, in
-lockstep. Run inside tools/vcan-run (which provides vcan0, through User-Mode Linux where the
+"""Hardware-in-the-loop cases: cfk-controller, cfk-sim, cfk-tracker and cfk-task as separate
+processes on vcan0, in lockstep. The controller reads only its config (cfk-config of the
+scenario) and the bus; the simulator (the world), the tracker (its obstacles as measured) and the
+task source (its targets) read the scenario. Run inside tools/vcan-run (which provides vcan0, through User-Mode Linux where the
 kernel has no CAN). Each case checks what the simulator (ODE) and the controller report, prints a
 table of the figures and exits non-zero on the first failed expectation.
 
     hil.py CASE --build DIR --scenarios DIR --out DIR
     CASE: one_arm | two_arms | kill | flood | flood_full_speed | baseline_collides | busload | cell |
-          cell_peer_killed | hold
+          cell_peer_killed | hold | realtime_late_start | tracker_latency | tracker_killed |
+          task_killed | cfk_send
 """
 import argparse
 import json
@@ -52,25 +55,76 @@ def expect(ok, what):
         failures.append(what)
 
 
-def run_pair(args, scenario, tag, sim_extra=(), ctl_extra=(), during=None, controller_delay_s=0.0):
-    """Starts cfk-sim, then (after controller_delay_s) cfk-controller; `during(ctl)` runs while they
-    work. Returns summaries."""
+def controller_command(args, scenario, tag):
+    """cfk-controller on the config of the scenario's cell (written by cfk-config), for as long as
+    the scenario lasts: the controller itself knows nothing of the scenario."""
+    config = f"{args.out}/{tag}_config.json"
+    subprocess.run([f"{args.build}/host_sim/cfk-config", scenario, "--out", config], check=True)
+    duration = json.load(open(scenario))["duration"]
+    return [f"{args.build}/hal/cfk-controller", config, "--duration", str(duration)]
+
+
+class Sources:
+    """cfk-tracker and cfk-task for a scenario: started before the controller, stopped (SIGINT,
+    so they write their summaries) after it."""
+
+    def __init__(self, args, scenario, tag, tracker_extra=(), task=True):
+        self.args, self.scenario, self.tag = args, scenario, tag
+        self.tracker_json, self.task_json = f"{args.out}/{tag}_tracker.json", f"{args.out}/{tag}_task.json"
+        for p in (self.tracker_json, self.task_json):
+            if os.path.exists(p):
+                os.remove(p)
+        self.tracker_extra = tuple(tracker_extra)
+        self.tracker = self.start_tracker()
+        self.task = subprocess.Popen([f"{args.build}/host_sim/cfk-task", scenario, "--summary", self.task_json]) if task else None
+
+    def start_tracker(self):
+        return subprocess.Popen([f"{self.args.build}/host_sim/cfk-tracker", self.scenario, "--summary", self.tracker_json,
+                                 *self.tracker_extra])
+
+    def stop(self):
+        """Exit codes (None for one not running) and summaries of the tracker and the task source."""
+        rcs = []
+        for p in (self.tracker, self.task):
+            if p is None:
+                rcs.append(None)
+                continue
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+            rcs.append(p.wait(timeout=60))
+        load = lambda path: json.load(open(path)) if os.path.exists(path) else None
+        return rcs, load(self.tracker_json), load(self.task_json)
+
+
+def run_pair(args, scenario, tag, sim_extra=(), ctl_extra=(), during=None, controller_delay_s=0.0,
+             tracker_extra=(), task=True):
+    """Starts cfk-sim, cfk-tracker and cfk-task, then (after controller_delay_s) cfk-controller;
+    `during(ctl, sources)` runs while they work. Returns the simulator's and controller's exit codes
+    and summaries, and what `during` returned (the sources' are in `last_sources`)."""
+    global last_sources
     out = args.out
     sim_json, ctl_json = f"{out}/{tag}_sim.json", f"{out}/{tag}_controller.json"
     for p in (sim_json, ctl_json):
         if os.path.exists(p):
             os.remove(p)
+    command = controller_command(args, scenario, tag)
     sim = subprocess.Popen([f"{args.build}/host_sim/cfk-sim", scenario, "--summary", sim_json,
                             "--csv", f"{out}/{tag}_sim.csv", *sim_extra])
+    sources = Sources(args, scenario, tag, tracker_extra, task)
     time.sleep(controller_delay_s)
-    ctl = subprocess.Popen([f"{args.build}/hal/cfk-controller", scenario, "--summary", ctl_json,
-                            "--csv", f"{out}/{tag}_controller.csv", *ctl_extra])
-    extra = during(ctl) if during else None
+    ctl = subprocess.Popen([*command, "--summary", ctl_json, "--csv", f"{out}/{tag}_controller.csv", *ctl_extra])
+    extra = during(ctl, sources) if during else None
     ctl_rc = ctl.wait(timeout=600)
     sim_rc = sim.wait(timeout=600)
+    last_sources = sources.stop()
+    rcs = last_sources[0]
+    expect(all(rc in (None, 0, -signal.SIGKILL) for rc in rcs), f"the tracker and the task source exit 0 ({rcs})")
     sim_s = json.load(open(sim_json)) if os.path.exists(sim_json) else None
     ctl_s = json.load(open(ctl_json)) if os.path.exists(ctl_json) else None
     return sim_rc, ctl_rc, sim_s, ctl_s, extra
+
+
+last_sources = None
 
 
 def check_motion(sim_s, ctl_s, expect_rejections=False):
@@ -281,7 +335,7 @@ def case_flood(args):
     time.sleep(0.3)
     result = {}
 
-    def during(ctl):
+    def during(ctl, sources):
         result["flipped"], result["seen"] = flood_and_flip(2, 3)
 
     sim_rc, ctl_rc, sim_s, ctl_s, _ = run_pair(args, scenario, "flood", during=during)
@@ -329,7 +383,7 @@ def case_flood_full_speed(args):
     scenario = f"{args.scenarios}/pick_and_place_right.json"
     floods = []
 
-    def during(ctl):
+    def during(ctl, sources):
         time.sleep(1.0)
         floods.append(subprocess.Popen(["cangen", "vcan0", "-f", "-b", "-I", "r", "-L", "r", "-D", "r", "-g", "0", "-i"],
                                        stderr=subprocess.DEVNULL))
@@ -394,13 +448,17 @@ def run_cell(args, tag, ctl_extra=None, sim_extra=()):
     # writing the whole run through hostfs would take CPU from the four programs.
     dump = subprocess.Popen(["candump", "-L", "-n", "20000", "-r", "8000000", "vcan0"], stdout=open(log, "w"))
     time.sleep(0.3)
+    command = controller_command(args, scenario, tag)
     sim = subprocess.Popen([f"{args.build}/host_sim/cfk-sim", scenario, "--summary", sim_json,
                             "--csv", f"{out}/{tag}_sim.csv", "--sync-grace", "10", *sim_extra])
-    ctls = [subprocess.Popen([f"{args.build}/hal/cfk-controller", scenario, "--robot", str(k), "--summary", ctl_json[k],
+    sources = Sources(args, scenario, tag)
+    ctls = [subprocess.Popen([*command, "--robot", str(k), "--summary", ctl_json[k],
                               "--csv", f"{out}/{tag}_controller{k}.csv", "--start-timeout", "60",
                               *((ctl_extra or {}).get(k, ()))]) for k in range(robots)]
     ctl_rc = [c.wait(timeout=900) for c in ctls]
     sim_rc = sim.wait(timeout=900)
+    rcs = sources.stop()[0]
+    expect(all(rc == 0 for rc in rcs), f"the tracker and the task source exit 0 ({rcs})")
     time.sleep(0.3)
     if dump.poll() is None:
         dump.terminate()

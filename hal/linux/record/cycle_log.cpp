@@ -25,7 +25,7 @@ const char* source_name(control::SphereSource s) {
 
 }  // namespace
 
-CycleCsv::CycleCsv(std::FILE* file, int arms, int obstacles) : file_(file), arms_(arms) {
+CycleCsv::CycleCsv(std::FILE* file, int arms, int obstacles) : file_(file), arms_(arms), obstacles_(obstacles) {
   if (!file_) return;
   std::fprintf(file_, "t");
   for (int a = 0; a < arms; ++a) {
@@ -81,8 +81,14 @@ void CycleCsv::row(double t_s, const control::Controller& controller, const cont
       }
     }
   }
-  for (const auto& o : obstacles)
+  for (int i = 0; i < obstacles_; ++i) {
+    if (i >= static_cast<int>(obstacles.size())) {
+      std::fprintf(file_, ",,,,");  // fewer than the columns this run: what the tracker did not report
+      continue;
+    }
+    const control::Obstacle& o = obstacles[static_cast<std::size_t>(i)];
     std::fprintf(file_, ",%.5f,%.5f,%.5f,%.4f", o.center_m.x(), o.center_m.y(), o.center_m.z(), o.radius_m);
+  }
   if (std::isfinite(min_clearance_m)) {
     std::fprintf(file_, ",%.5f,%.2f\n", min_clearance_m, cycle_us);
   } else {

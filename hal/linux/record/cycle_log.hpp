@@ -16,6 +16,7 @@ namespace cfk::sim {
 /// know it) and the cycle's time.
 class CycleCsv {
  public:
+  /// `obstacles` columns: a row with fewer obstacles leaves the rest empty, one with more drops them.
   CycleCsv(std::FILE* file, int arms, int obstacles);
   /// `q`, `qd`: the joints and velocities the row reports (after the step for cfk-run, measured for the controller).
   void row(double t_s, const control::Controller& controller, const control::Inputs& inputs,
@@ -25,6 +26,7 @@ class CycleCsv {
  private:
   std::FILE* file_;
   int arms_;
+  int obstacles_;
 };
 
 /// Snapshots of every arm's collision cylinders and spheres and of the obstacles at time t.

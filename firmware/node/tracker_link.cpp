@@ -1,0 +1,183 @@
+#include "node/tracker_link.hpp"
+
+#include "node/peer_link.hpp"
+
+namespace cfk::node {
+
+using namespace proto;  // NOLINT(google-build-using-namespace): the codec this link speaks
+
+static_assert(kMaxObstacleFragments * kObstaclesPerFrame >= kMaxObstacles,
+              "the controller's obstacle capacity fits one list");
+
+bool SyncClock::time_of(std::uint8_t c, std::uint64_t& out_ns) const noexcept {
+  if (!seen || c < 1U || c > kSyncCounterMax) return false;
+  int d = (static_cast<int>(c) - static_cast<int>(counter) + kSyncCounterMax) % kSyncCounterMax;
+  if (d >= kSyncCounterMax / 2) d -= kSyncCounterMax;
+  const std::int64_t t =
+      static_cast<std::int64_t>(ns) + static_cast<std::int64_t>(d) * static_cast<std::int64_t>(period_ns);
+  if (t < 0) return false;
+  out_ns = static_cast<std::uint64_t>(t);
+  return true;
+}
+
+const char* to_string(TrackerStatus s) noexcept {
+  switch (s) {
+    case TrackerStatus::kNeverHeard:
+      return "never_heard";
+    case TrackerStatus::kFresh:
+      return "fresh";
+    case TrackerStatus::kStale:
+      return "stale";
+    case TrackerStatus::kSilent:
+      return "silent";
+  }
+  return "?";
+}
+
+std::uint32_t TrackerCounters::total_rejected() const noexcept {
+  std::uint32_t n = 0;
+  for (int i = 1; i < kNumDecodeStatus; ++i) n += rejected[static_cast<unsigned>(i)];
+  return n;
+}
+
+void TrackerLink::configure(std::uint8_t max_sequence_delta, const TrackerTiming& timing) noexcept {
+  timing_ = timing;
+  sequence_ = SequenceRule{false, 0, max_sequence_delta};
+  assembling_ = false;
+  list_ = List{};
+  counters_ = TrackerCounters{};
+}
+
+DecodeStatus TrackerLink::on_frame(const CanFrame& frame, std::uint64_t now_ns, const SyncClock& clock) noexcept {
+  if ((frame.flags & hal::kFrameError) != 0U || (frame.id & 0x7FFU) != kObstacleId) return DecodeStatus::kWrongId;
+  // A tracker silent for longer than silent_after may have restarted: its sequence counts from anew.
+  if (sequence_.has_last && now_ns - last_accepted_ns_ > timing_.silent_after_ns) {
+    sequence_.has_last = false;
+    assembling_ = false;
+  }
+  SequenceRule rule = sequence_;
+  if (assembling_ && frame.len > kObstacleSequence && frame.data[kObstacleSequence] == assembly_sequence_)
+    rule.has_last = false;
+  ObstacleFrame o;
+  DecodeStatus st = decode_obstacle_frame(frame, rule, o);
+  if (st == DecodeStatus::kOk) {
+    if (assembling_ && o.sequence != assembly_sequence_) {
+      ++counters_.incomplete_lists;  // a newer list began: the older one can never complete
+      assembling_ = false;
+    }
+    if (!assembling_ && list_.valid && o.sequence == list_.sequence) {
+      ++counters_.rejected[static_cast<unsigned>(DecodeStatus::kDuplicate)];
+      return DecodeStatus::kDuplicate;  // a fragment of the list already complete
+    }
+    if (!assembling_) {
+      assembling_ = true;
+      assembly_sequence_ = o.sequence;
+      assembly_mask_ = 0;
+      assembly_count_ = o.fragment_count;
+      assembly_last_size_ = 0;
+      assembly_sync_ = o.sync_counter;
+      assembly_offset_s_ = o.offset_s;
+    }
+    const int before = kObstaclesPerFrame * o.fragment;
+    if ((assembly_mask_ & (1U << o.fragment)) != 0U) {
+      st = DecodeStatus::kDuplicate;
+    } else if (o.fragment_count != assembly_count_ ||
+               (o.fragment + 1 < o.fragment_count && o.num_obstacles != kObstaclesPerFrame) ||
+               o.sync_counter != assembly_sync_ || o.offset_s != assembly_offset_s_) {
+      st = DecodeStatus::kBadField;  // fragments of one list disagree, or a short middle fragment
+    } else if (kObstaclesPerFrame * (o.fragment_count - 1) + 1 > kMaxObstacles ||
+               before + o.num_obstacles > kMaxObstacles) {
+      st = DecodeStatus::kOutOfLimits;  // longer than the capacity: the whole list is refused
+      ++counters_.too_long;
+      assembling_ = false;
+    }
+  }
+  if (st != DecodeStatus::kOk) {
+    ++counters_.rejected[static_cast<unsigned>(st)];
+    return st;
+  }
+  ++counters_.fragments;
+  sequence_.has_last = true;
+  sequence_.last = o.sequence;
+  last_accepted_ns_ = now_ns;
+  for (int i = 0; i < o.num_obstacles; ++i)
+    assembly_[static_cast<unsigned>(kObstaclesPerFrame * o.fragment + i)] = o.obstacles[static_cast<unsigned>(i)];
+  assembly_mask_ = static_cast<std::uint16_t>(assembly_mask_ | (1U << o.fragment));
+  if (o.fragment + 1 == o.fragment_count) assembly_last_size_ = o.num_obstacles;
+  if (assembly_mask_ != static_cast<std::uint16_t>((1U << assembly_count_) - 1U)) return DecodeStatus::kOk;
+  assembling_ = false;
+  // Complete: place the measurement on this node's clock.
+  std::uint64_t sync_ns = 0;
+  const auto offset_ns = static_cast<std::int64_t>(assembly_offset_s_ * 1e9);
+  const std::int64_t measured =
+      clock.time_of(assembly_sync_, sync_ns) ? static_cast<std::int64_t>(sync_ns) + offset_ns : -1;
+  if (measured < 0 || measured > static_cast<std::int64_t>(now_ns + clock.period_ns)) {
+    ++counters_.unplaced;  // its SYNC unknown here, or a time more than a period ahead (the frame counts as a fragment)
+    return DecodeStatus::kStale;
+  }
+  list_.obstacles = assembly_;
+  list_.size = kObstaclesPerFrame * (assembly_count_ - 1) + assembly_last_size_;
+  list_.sequence = assembly_sequence_;
+  list_.measured_ns = static_cast<std::uint64_t>(measured);
+  list_.valid = true;
+  ++counters_.lists;
+  counters_.empty_lists += list_.size == 0 ? 1U : 0U;
+  return DecodeStatus::kOk;
+}
+
+std::uint64_t TrackerLink::age_ns(std::uint64_t now_ns) const noexcept {
+  return list_.valid && now_ns > list_.measured_ns ? now_ns - list_.measured_ns : 0;
+}
+
+TrackerStatus TrackerLink::status(std::uint64_t now_ns) const noexcept {
+  if (!list_.valid) return TrackerStatus::kNeverHeard;
+  const std::uint64_t age = age_ns(now_ns);
+  if (age > timing_.silent_after_ns) return TrackerStatus::kSilent;
+  return age > timing_.stale_after_ns ? TrackerStatus::kStale : TrackerStatus::kFresh;
+}
+
+TrackerStatus TrackerLink::set_obstacles(std::uint64_t now_ns, control::Inputs& in) const noexcept {
+  in.obstacles.clear();
+  const TrackerStatus st = status(now_ns);
+  if (st != TrackerStatus::kFresh && st != TrackerStatus::kStale) return st;
+  const double age_s = 1e-9 * static_cast<double>(age_ns(now_ns));
+  for (int i = 0; i < list_.size; ++i) {
+    const BroadcastSphere& b = list_.obstacles[static_cast<unsigned>(i)];
+    control::Obstacle o;
+    const Eigen::Vector3d c(b.center_m[0], b.center_m[1], b.center_m[2]);
+    const Eigen::Vector3d v(b.velocity_mps[0], b.velocity_mps[1], b.velocity_mps[2]);
+    if (st == TrackerStatus::kFresh) {
+      o.center_m = c + v * age_s;
+      o.velocity_mps = v;
+      o.radius_m = b.radius_m + timing_.inflation_m;
+    } else {
+      o.center_m = c;
+      o.radius_m = b.radius_m + timing_.inflation_m + timing_.max_speed_mps * age_s;
+    }
+    (void)in.obstacles.push_back(o);  // list_ holds at most kMaxObstacles
+  }
+  return st;
+}
+
+int encode_obstacle_list(const control::Obstacle* obstacles, int n, std::uint8_t sequence, std::uint8_t sync_counter,
+                         double offset_s, std::array<CanFrame, kMaxObstacleFragments>& frames) noexcept {
+  if (n < 0 || n > kMaxObstacleFragments * kObstaclesPerFrame) return 0;
+  const int count = n == 0 ? 1 : (n + kObstaclesPerFrame - 1) / kObstaclesPerFrame;
+  std::array<CanFrame, kMaxObstacleFragments> out;
+  for (int f = 0; f < count; ++f) {
+    ObstacleFrame o;
+    o.sequence = sequence;
+    o.fragment = static_cast<std::uint8_t>(f);
+    o.fragment_count = static_cast<std::uint8_t>(count);
+    o.num_obstacles = f + 1 < count ? kObstaclesPerFrame : n - kObstaclesPerFrame * f;
+    o.sync_counter = sync_counter;
+    o.offset_s = offset_s;
+    for (int i = 0; i < o.num_obstacles; ++i)
+      o.obstacles[static_cast<unsigned>(i)] = broadcast_sphere_of(obstacles[kObstaclesPerFrame * f + i]);
+    if (encode_obstacle_frame(o, out[static_cast<unsigned>(f)]) != EncodeStatus::kOk) return 0;
+  }
+  for (int f = 0; f < count; ++f) frames[static_cast<unsigned>(f)] = out[static_cast<unsigned>(f)];
+  return count;
+}
+
+}  // namespace cfk::node

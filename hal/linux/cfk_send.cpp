@@ -1,0 +1,162 @@
+// cfk-send: one target or hold for one arm, typed by a person (DESIGN §4, target 0x300 + n), in
+// place of a task source. It prints what it sent and what the controller made of it.
+//
+//   cfk-send target left|right X Y Z ROLL PITCH YAW [--robot K] [--for S] [--iface vcan0]
+//   cfk-send hold left|right [--robot K] [--for S] [--iface vcan0]
+//
+// X Y Z in m, roll-pitch-yaw in rad, world frame (the tool pose as in a scenario's waypoints).
+// The target stands for --for seconds (default 30, at most 655) unless a newer one comes: the
+// controller holds the arm after it. Before sending, cfk-send listens for the arm's status
+// (0x380 + n, 10 Hz) to continue its target sequence; it refuses to send when no controller reports
+// the arm within 1 s, and exits 1 when the controller refuses the target (out of reach, inside a
+// body: the status says which). A bad pose (not a number, not finite, beyond 10 m) is refused
+// before anything is sent.
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include <Eigen/Geometry>
+
+#include "control/input_checks.hpp"
+#include "linux/cli.hpp"
+#include "linux/clock.hpp"
+#include "linux/socketcan.hpp"
+#include "proto/frames.hpp"
+
+namespace {
+
+using namespace cfk;
+
+constexpr const char* kProgram = "cfk-send";
+constexpr const char* kUsage =
+    "usage: cfk-send target left|right X Y Z ROLL PITCH YAW [--robot K] [--for S] [--iface vcan0]\n"
+    "       cfk-send hold left|right [--robot K] [--for S] [--iface vcan0]\n"
+    "       (metres and radians, world frame; the target stands for --for S seconds, default 30)\n";
+constexpr std::uint64_t kListenNs = 1'000'000'000ULL;
+
+/// The next status of `node` within `wait_ns`; false if none came.
+bool next_status(hal::SocketCan& bus, int node, std::uint64_t wait_ns, proto::StatusFrame& out) {
+  const hal::MonotonicClock clock;
+  const std::uint64_t until = clock.now_ns() + wait_ns;
+  for (std::uint64_t now = clock.now_ns(); now < until; now = clock.now_ns()) {
+    bus.wait(static_cast<std::int64_t>(until - now));
+    hal::CanFrame f;
+    while (bus.receive(f) == hal::BusStatus::kOk) {
+      if (proto::decode_arm_status(f, node, out) == proto::DecodeStatus::kOk) return true;
+    }
+  }
+  return false;
+}
+
+const char* flags_text(std::uint8_t flags) {
+  if ((flags & proto::kStatusStopping) != 0U) return "stopping (the tracker or a peer is silent)";
+  if ((flags & proto::kStatusTargetLive) != 0U) return "following its target";
+  if ((flags & proto::kStatusTargetHold) != 0U) return "holding (asked to)";
+  return "holding (no target)";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, 2); rc >= 0) return rc;
+  const std::string command = argv[1], side = argv[2];
+  if (command != "target" && command != "hold")
+    return cli::usage_error(kProgram, kUsage, "the command is 'target' or 'hold', not '" + command + "'");
+  if (side != "left" && side != "right")
+    return cli::usage_error(kProgram, kUsage, "the arm is 'left' or 'right', not '" + side + "'");
+  const bool hold = command == "hold";
+  const int positional = hold ? 2 : 8;
+  if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, positional); rc >= 0) return rc;
+  double pose[6] = {};
+  static const char* const kNames[6] = {"X", "Y", "Z", "ROLL", "PITCH", "YAW"};
+  for (int i = 0; i < (hold ? 0 : 6); ++i) {
+    char* end = nullptr;
+    pose[i] = std::strtod(argv[3 + i], &end);
+    if (end == argv[3 + i] || *end != '\0' || !std::isfinite(pose[i]))
+      return cli::usage_error(kProgram, kUsage,
+                              std::string(kNames[i]) + " '" + argv[3 + i] + "' is not a finite number");
+    if (i < 3 && std::fabs(pose[i]) > proto::kMaxTargetDistance_m) {
+      std::fprintf(stderr, "cfk-send: error: %s = %g m is beyond the target frame's %.0f m\n", kNames[i], pose[i],
+                   proto::kMaxTargetDistance_m);
+      return cli::kExitInputError;
+    }
+  }
+  std::string iface = "vcan0";
+  long robot = 0;
+  double valid_for = 30.0;
+  cli::Options o(argc, argv, positional + 1, kProgram, kUsage);
+  o.text("--iface", iface).integer("--robot", robot).number("--for", valid_for);
+  if (const int rc = o.parse(); rc >= 0) return rc;
+  if (robot < 0 || robot >= kMaxRobots)
+    return cli::usage_error(kProgram, kUsage, "--robot must be 0.." + std::to_string(kMaxRobots - 1));
+  if (!(valid_for >= 0.01 && valid_for <= 655.0))
+    return cli::usage_error(kProgram, kUsage, "--for must be in [0.01, 655] s");
+  const int node = proto::node_of_arm(kArmsPerRobot * static_cast<int>(robot) + (side == "left" ? 0 : 1));
+
+  std::string error;
+  auto bus = hal::SocketCan::open(iface, {{proto::kArmStatusBase + static_cast<std::uint32_t>(node), 0x7FF}}, error);
+  if (!bus) {
+    std::fprintf(stderr, "cfk-send: error: %s\n", error.c_str());
+    return cli::kExitInputError;
+  }
+  proto::StatusFrame before;
+  if (!next_status(*bus, node, kListenNs, before)) {
+    std::fprintf(stderr,
+                 "cfk-send: error: no controller reports node %d (robot %ld %s) on %s within 1 s; nothing sent\n", node,
+                 robot, side.c_str(), iface.c_str());
+    return cli::kExitInputError;
+  }
+  proto::TargetFrame t;
+  t.hold = hold;
+  t.valid_for_s = valid_for;
+  // A live stream or standing order: continue its sequence; nothing live: any sequence is taken.
+  t.sequence = static_cast<std::uint8_t>(before.target_sequence + 1U);
+  const Eigen::Quaterniond q(Eigen::AngleAxisd(pose[5], Eigen::Vector3d::UnitZ()) *
+                             Eigen::AngleAxisd(pose[4], Eigen::Vector3d::UnitY()) *
+                             Eigen::AngleAxisd(pose[3], Eigen::Vector3d::UnitX()));
+  if (!hold) {
+    t.position_m = {pose[0], pose[1], pose[2]};
+    t.quaternion = {q.w(), q.x(), q.y(), q.z()};
+  }
+  hal::CanFrame f;
+  if (proto::encode_target(node, t, f) != proto::EncodeStatus::kOk || bus->send(f) != hal::BusStatus::kOk) {
+    std::fprintf(stderr, "cfk-send: error: the target frame could not be %s\n",
+                 proto::encode_target(node, t, f) != proto::EncodeStatus::kOk ? "encoded" : "sent");
+    return cli::kExitInputError;
+  }
+  if (hold) {
+    std::printf("cfk-send: node %d (robot %ld %s): hold for %.2f s, sequence %u\n", node, robot, side.c_str(),
+                valid_for, t.sequence);
+  } else {
+    std::printf(
+        "cfk-send: node %d (robot %ld %s): target xyz (%.4f, %.4f, %.4f) m rpy (%.4f, %.4f, %.4f) rad "
+        "for %.2f s, sequence %u\n",
+        node, robot, side.c_str(), pose[0], pose[1], pose[2], pose[3], pose[4], pose[5], valid_for, t.sequence);
+  }
+  // What the controller made of it: the first status that has seen this sequence.
+  proto::StatusFrame after;
+  const hal::MonotonicClock clock;
+  const std::uint64_t until = clock.now_ns() + kListenNs;
+  while (clock.now_ns() < until && next_status(*bus, node, until - clock.now_ns(), after)) {
+    if (after.target_sequence != t.sequence) continue;
+    const auto fault = static_cast<control::InputFault>(after.fault);
+    if (control::is_target_fault(fault)) {
+      std::printf("cfk-send: the controller refused it: %s; the arm holds\n", control::to_string(fault));
+      return cli::kExitInputError;
+    }
+    if (after.has_goal) {
+      std::printf("cfk-send: the controller: %s, %.3f m and %.3f rad to go\n", flags_text(after.flags),
+                  after.goal_distance_m, after.goal_angle_rad);
+    } else {
+      std::printf("cfk-send: the controller: %s\n", flags_text(after.flags));
+    }
+    return cli::kExitOk;
+  }
+  std::fprintf(stderr,
+               "cfk-send: error: the controller's status did not show sequence %u within 1 s (was the frame "
+               "rejected? see its summary)\n",
+               t.sequence);
+  return cli::kExitInputError;
+}

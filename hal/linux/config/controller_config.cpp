@@ -1,0 +1,141 @@
+#include "linux/config/controller_config.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace cfk::config {
+namespace {
+
+std::uint64_t ns_of(double s) { return static_cast<std::uint64_t>(std::llround(s * 1e9)); }
+double s_of(std::uint64_t ns) { return 1e-9 * static_cast<double>(ns); }
+
+Json pose_json(const Pose& p) {
+  const Eigen::Vector3d rpy = p.R.eulerAngles(2, 1, 0);  // yaw, pitch, roll
+  return Json{{"xyz", {p.p.x(), p.p.y(), p.p.z()}}, {"rpy", {rpy(2), rpy(1), rpy(0)}}};
+}
+
+void parse_timeouts(const Field& f, node::NodeConfig& n) {
+  f.keys(
+      {"state", "target_stale", "target_max_validity", "tracker_stale", "tracker_silent", "peer_stale", "peer_silent"});
+  if (f.has("state")) n.state_fresh_ns = ns_of(f.at("state").positive());
+  if (f.has("target_stale")) n.targets.stale_after_ns = ns_of(f.at("target_stale").positive());
+  if (f.has("target_max_validity")) n.targets.max_validity_ns = ns_of(f.at("target_max_validity").positive());
+  if (f.has("tracker_stale")) n.tracker.stale_after_ns = ns_of(f.at("tracker_stale").positive());
+  if (f.has("tracker_silent")) n.tracker.silent_after_ns = ns_of(f.at("tracker_silent").positive());
+  if (f.has("peer_stale")) n.peers.stale_after_ns = ns_of(f.at("peer_stale").positive());
+  if (f.has("peer_silent")) n.peers.silent_after_ns = ns_of(f.at("peer_silent").positive());
+  if (n.tracker.silent_after_ns <= n.tracker.stale_after_ns)
+    f.at("tracker_silent").fail("must be longer than tracker_stale");
+  if (n.peers.silent_after_ns <= n.peers.stale_after_ns) f.at("peer_silent").fail("must be longer than peer_stale");
+  if (n.targets.max_validity_ns > ns_of(65535 * proto::kTargetValidityLsb_s))
+    f.at("target_max_validity").fail("must be at most 655.35 s (the target frame's validity field)");
+}
+
+}  // namespace
+
+ControllerConfig parse_controller_config(const std::string& text, const std::string& file) {
+  const Json root = parse_json(text, file);
+  const Field f(root, "", file);
+  if (!root.is_object()) f.fail("must be an object");
+  if (!f.has("cfk_controller_config")) {
+    if (f.has("obstacles") || f.has("duration") || f.has("description"))
+      throw FieldError(file +
+                       ": this is a scenario (it has tasks or obstacles), not a controller config: "
+                       "cfk-controller takes its targets and obstacles from the bus; write its config "
+                       "with `cfk-config " +
+                       file + "`");
+    f.at("cfk_controller_config").fail("is missing (a controller config begins with \"cfk_controller_config\": 1)");
+  }
+  f.keys({"cfk_controller_config", "name", "robots", "planner", "timeouts", "tracker", "peers", "max_sequence_delta"});
+  if (f.at("cfk_controller_config").integer(kConfigFormat, kConfigFormat) != kConfigFormat) f.fail("unknown format");
+  ControllerConfig c;
+  c.name = f.has("name") ? f.at("name").text() : file;
+  const Field robots = f.at("robots");
+  if (robots.size() < 1 || robots.size() > static_cast<std::size_t>(kMaxRobots))
+    robots.fail("needs 1 to " + std::to_string(kMaxRobots) + " robots");
+  for (std::size_t i = 0; i < robots.size(); ++i) {
+    const Field r = robots.at(i);
+    r.keys({"name", "base", "nodes"});
+    RobotEntry e;
+    e.name = r.has("name") ? r.at("name").text() : "baxter" + std::to_string(i);
+    e.base = r.has("base") ? parse_pose(r.at("base")) : Pose{};
+    if (r.has("nodes")) {
+      const Field nodes = r.at("nodes");
+      const int left = proto::node_of_arm(kArmsPerRobot * static_cast<int>(i));
+      if (nodes.size() != 2 || nodes.at(std::size_t{0}).integer(1, proto::kMaxNodes) != left ||
+          nodes.at(std::size_t{1}).integer(1, proto::kMaxNodes) != left + 1) {
+        nodes.fail("robot " + std::to_string(i) + "'s arms are nodes [" + std::to_string(left) + ", " +
+                   std::to_string(left + 1) + "] (DESIGN §4: robot k has 2k+1 and 2k+2)");
+      }
+    }
+    c.robots.push_back(e);
+  }
+  if (f.has("planner")) parse_planner(f.at("planner"), c.planner_name, c.parameters);
+  if (f.has("timeouts")) parse_timeouts(f.at("timeouts"), c.node);
+  if (f.has("tracker")) {
+    const Field t = f.at("tracker");
+    t.keys({"max_speed", "inflation"});
+    if (t.has("max_speed")) c.node.tracker.max_speed_mps = t.at("max_speed").positive();
+    if (t.has("inflation")) c.node.tracker.inflation_m = t.at("inflation").non_negative();
+  }
+  // A stale obstacle grows by max_speed x age until the tracker counts as silent; it must stay a
+  // body the controller accepts (kMaxObstacleRadius_m) for obstacles up to 0.5 m.
+  if (0.5 + c.node.tracker.inflation_m + c.node.tracker.max_speed_mps * s_of(c.node.tracker.silent_after_ns) >=
+      control::kMaxObstacleRadius_m) {
+    (f.has("tracker") ? f.at("tracker") : f)
+        .fail(
+            "max_speed x timeouts.tracker_silent + inflation must stay below 1.5 m (a stale obstacle would grow beyond "
+            "the largest radius the controller accepts)");
+  }
+  if (f.has("peers")) {
+    const Field p = f.at("peers");
+    p.keys({"max_sphere_speed"});
+    if (p.has("max_sphere_speed")) c.node.peers.max_sphere_speed_mps = p.at("max_sphere_speed").positive();
+  }
+  if (f.has("max_sequence_delta"))
+    c.node.max_sequence_delta = static_cast<std::uint8_t>(f.at("max_sequence_delta").integer(1, 127));
+  return c;
+}
+
+ControllerConfig load_controller_config(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw FieldError(path + ": cannot open file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_controller_config(text.str(), path);
+}
+
+Json config_json(const ControllerConfig& c) {
+  Json robots = Json::array();
+  for (std::size_t i = 0; i < c.robots.size(); ++i) {
+    const int left = proto::node_of_arm(kArmsPerRobot * static_cast<int>(i));
+    robots.push_back({{"name", c.robots[i].name}, {"base", pose_json(c.robots[i].base)}, {"nodes", {left, left + 1}}});
+  }
+  const node::NodeConfig& n = c.node;
+  return Json{{"cfk_controller_config", kConfigFormat},
+              {"name", c.name},
+              {"robots", robots},
+              {"planner", planner_json(c.planner_name, c.parameters)},
+              {"timeouts",
+               {{"state", s_of(n.state_fresh_ns)},
+                {"target_stale", s_of(n.targets.stale_after_ns)},
+                {"target_max_validity", s_of(n.targets.max_validity_ns)},
+                {"tracker_stale", s_of(n.tracker.stale_after_ns)},
+                {"tracker_silent", s_of(n.tracker.silent_after_ns)},
+                {"peer_stale", s_of(n.peers.stale_after_ns)},
+                {"peer_silent", s_of(n.peers.silent_after_ns)}}},
+              {"tracker", {{"max_speed", n.tracker.max_speed_mps}, {"inflation", n.tracker.inflation_m}}},
+              {"peers", {{"max_sphere_speed", n.peers.max_sphere_speed_mps}}},
+              {"max_sequence_delta", n.max_sequence_delta}};
+}
+
+control::Setup controller_setup(const ControllerConfig& c) {
+  control::Setup setup;
+  setup.num_robots = static_cast<int>(c.robots.size());
+  for (std::size_t r = 0; r < c.robots.size() && r < kMaxRobots; ++r) setup.robot_base[r] = c.robots[r].base;
+  setup.parameters = c.parameters;
+  return setup;
+}
+
+}  // namespace cfk::config

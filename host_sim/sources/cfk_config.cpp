@@ -1,0 +1,59 @@
+// cfk-config: the controller config of a scenario's cell — its robots and bases, its planner and
+// parameters, the default timings (hal/linux/config/controller_config.hpp). What an integrator
+// writes once for a cell; here derived from the scenario so the simulated world and the
+// controller agree on where the robots stand. Nothing of the tasks or obstacles goes into it.
+//
+//   cfk-config SCENARIO [--planner cfk|paper|none] [--rate HZ] [--out FILE]   (stdout without --out)
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <string>
+
+#include "linux/cli.hpp"
+#include "linux/config/controller_config.hpp"
+#include "scenario/scenario.hpp"
+
+namespace {
+constexpr const char* kProgram = "cfk-config";
+constexpr const char* kUsage =
+    "usage: cfk-config SCENARIO [--planner cfk|paper|none] [--rate HZ] [--out FILE] [--help] [--version]\n";
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace cfk;
+  if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
+  std::string planner, out;
+  double rate = 0.0;
+  cli::Options o(argc, argv, 2, kProgram, kUsage);
+  o.text("--planner", planner).number("--rate", rate).text("--out", out);
+  if (const int rc = o.parse(); rc >= 0) return rc;
+  config::ControllerConfig c;
+  try {
+    const sim::Scenario sc = sim::load_scenario(argv[1]);
+    c.name = sc.name;
+    for (const sim::RobotSpec& r : sc.robots) c.robots.push_back({r.name, r.base});
+    c.planner_name = sc.planner_name;
+    c.parameters = sc.parameters;
+  } catch (const sim::ScenarioError& e) {
+    std::fprintf(stderr, "cfk-config: error: %s\n", e.what());
+    return cli::kExitInputError;
+  }
+  if (!planner.empty()) {
+    c.planner_name = planner;
+    if (!config::apply_planner(planner, c.parameters))
+      return cli::usage_error(kProgram, kUsage, "--planner must be cfk, paper or none");
+  }
+  if (rate > 0.0) c.parameters.period_s = 1.0 / rate;
+  const std::string text = config::config_json(c).dump(2) + "\n";
+  if (out.empty()) {
+    std::cout << text;
+    return cli::kExitOk;
+  }
+  std::ofstream file(out);
+  if (!(file << text)) {
+    std::fprintf(stderr, "cfk-config: error: cannot write %s\n", out.c_str());
+    return cli::kExitInputError;
+  }
+  return cli::kExitOk;
+}

@@ -1,0 +1,114 @@
+// The controller's config file (issue 14): it reads back what it writes, every field is checked
+// and an error names it, and a scenario is refused with a message that says what it is.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "linux/config/controller_config.hpp"
+
+namespace cfk::config {
+namespace {
+
+ControllerConfig sample() {
+  ControllerConfig c;
+  c.name = "two Baxters";
+  c.robots.push_back({"left one", Pose{}});
+  Pose b;
+  b.p = Eigen::Vector3d(1.5, 0.2, 0.0);
+  b.R = Eigen::AngleAxisd(3.14159, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  c.robots.push_back({"right one", b});
+  c.planner_name = "paper";
+  c.parameters.particles = 5;
+  c.parameters.cfk.tau_s = 0.4;
+  c.node.tracker.inflation_m = 0.02;
+  c.node.targets.stale_after_ns = 300'000'000;
+  return c;
+}
+
+/// The error parse_controller_config gives for `text` ("" when it is accepted).
+std::string error_of(const std::string& text) {
+  try {
+    (void)parse_controller_config(text, "cfg.json");
+  } catch (const FieldError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+/// The sample config's JSON with one change.
+std::string with(const std::function<void(Json&)>& change) {
+  Json j = config_json(sample());
+  change(j);
+  return j.dump();
+}
+
+TEST(ControllerConfig, ReadsBackWhatItWrites) {
+  const ControllerConfig c = parse_controller_config(config_json(sample()).dump(), "cfg.json");
+  EXPECT_EQ(c.name, "two Baxters");
+  ASSERT_EQ(c.robots.size(), 2U);
+  EXPECT_EQ(c.robots[1].name, "right one");
+  EXPECT_TRUE(c.robots[1].base.p.isApprox(Eigen::Vector3d(1.5, 0.2, 0.0)));
+  EXPECT_TRUE(c.robots[1].base.R.isApprox(sample().robots[1].base.R, 1e-12));
+  EXPECT_EQ(c.planner_name, "paper");
+  EXPECT_EQ(c.parameters.planner, control::Planner::kPaper);
+  EXPECT_EQ(c.parameters.particles, 5);
+  EXPECT_DOUBLE_EQ(c.parameters.cfk.tau_s, 0.4);
+  EXPECT_DOUBLE_EQ(c.parameters.period_s, 0.01);
+  EXPECT_DOUBLE_EQ(c.node.tracker.inflation_m, 0.02);
+  EXPECT_EQ(c.node.targets.stale_after_ns, 300'000'000U);
+  EXPECT_EQ(config_json(c), config_json(sample()));
+  const control::Setup s = controller_setup(c);
+  EXPECT_EQ(s.num_robots, 2);
+}
+
+TEST(ControllerConfig, TheExampleFileLoads) {
+  const ControllerConfig c = load_controller_config(CFK_EXAMPLE_CONFIG);
+  EXPECT_EQ(c.robots.size(), 1U);
+  EXPECT_EQ(c.parameters.planner, control::Planner::kCfk);
+}
+
+TEST(ControllerConfig, AScenarioIsRefusedForWhatItIs) {
+  const std::string e = error_of(R"({"name": "x", "duration": 5, "robots": [], "obstacles": []})");
+  EXPECT_NE(e.find("this is a scenario"), std::string::npos) << e;
+  EXPECT_NE(e.find("cfk-config cfg.json"), std::string::npos) << e;
+  EXPECT_NE(error_of(R"({"robots": []})").find("'cfk_controller_config': is missing"), std::string::npos);
+}
+
+TEST(ControllerConfig, EveryFieldIsCheckedAndNamed) {
+  struct Case {
+    std::function<void(Json&)> change;
+    const char* message;
+  };
+  const Case cases[] = {
+      {[](Json& j) { j["cfk_controller_config"] = 2; }, "'cfk_controller_config': must be in [1, 1]"},
+      {[](Json& j) { j["colour"] = "red"; }, "'colour': unknown field"},
+      {[](Json& j) { j["robots"] = Json::array(); }, "'robots': needs 1 to 3 robots"},
+      {[](Json& j) {
+         j["robots"][1]["nodes"] = {1, 2};
+       },
+       "'robots[1].nodes': robot 1's arms are nodes [3, 4]"},
+      {[](Json& j) { j["robots"][0]["base"]["xyz"][2] = "up"; }, "'robots[0].base.xyz[2]': must be a number"},
+      {[](Json& j) { j["planner"]["type"] = "fast"; }, "'planner.type': must be 'cfk', 'paper' or 'none'"},
+      {[](Json& j) { j["planner"]["cfk"]["orca_rate"] = 2.0; }, "'planner.cfk.orca_rate': must be in (0, 1]"},
+      {[](Json& j) { j["timeouts"]["target_stale"] = -1.0; }, "'timeouts.target_stale': must be positive"},
+      {[](Json& j) { j["timeouts"]["tracker_silent"] = 0.1; },
+       "'timeouts.tracker_silent': must be longer than tracker_stale"},
+      {[](Json& j) { j["timeouts"]["peer_silent"] = 0.01; }, "'timeouts.peer_silent': must be longer than peer_stale"},
+      {[](Json& j) { j["timeouts"]["target_max_validity"] = 1000.0; },
+       "'timeouts.target_max_validity': must be at most 655.35 s"},
+      {[](Json& j) { j["tracker"]["max_speed"] = 5.0; },
+       "'tracker': max_speed x timeouts.tracker_silent + inflation must stay below 1.5 m"},
+      {[](Json& j) { j["tracker"]["inflation"] = -0.1; }, "'tracker.inflation': must not be negative"},
+      {[](Json& j) { j["peers"]["max_sphere_speed"] = 0; }, "'peers.max_sphere_speed': must be positive"},
+      {[](Json& j) { j["max_sequence_delta"] = 0; }, "'max_sequence_delta': must be in [1, 127]"},
+  };
+  for (const Case& c : cases) {
+    const std::string e = error_of(with(c.change));
+    EXPECT_NE(e.find(c.message), std::string::npos) << "want \"" << c.message << "\", got \"" << e << "\"";
+    EXPECT_EQ(e.rfind("cfg.json: ", 0), 0U) << e;
+  }
+  EXPECT_NE(error_of("{\"cfk_controller_config\": 1,").find("not valid JSON"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace cfk::config
