@@ -17,7 +17,7 @@
 //
 // lockstep: after each SYNC, wait for every arm's next state (the simulator runs one period per
 //   SYNC) and for the next element of every live target stream (the task source sends one per
-//   SYNC; a source silent for kPeerWaitS of wall time is no longer waited for until it sends
+//   SYNC; a source silent for kTargetWaitS = 1 s of wall time is no longer waited for until it sends
 //   again), so a run is as fast as the machine allows and each cycle plans with the targets meant
 //   for it. The tracker's lists are not waited for (it has its own rate): each is used from the
 //   cycle it arrives in, placed in time by its stamp.
@@ -71,6 +71,9 @@ constexpr const char* kUsage =
 
 /// Lockstep cell: how long a peer's broadcast is waited for before the cycle goes on without it.
 constexpr double kPeerWaitS = 3.0;
+/// Lockstep: how long a live target stream's next element is waited for (the task source answers
+/// each SYNC within milliseconds; less than cfk-sim's 2 s SYNC grace, so the world does not run on).
+constexpr double kTargetWaitS = 1.0;
 /// Lockstep: how long the states of a cycle are waited for (a failure detector, not a deadline).
 constexpr std::uint64_t kStatesWaitNs = 5'000'000'000ULL;
 /// Start-up: how often NMT start is repeated until every drive reports ready.
@@ -301,7 +304,7 @@ void Run::lockstep_exchange() {
       if (k_ == args_.die_at_cycle) std::raise(SIGKILL);
       sync_sent = true;
       states_give_up = clock_.now_ns() + kStatesWaitNs;
-      targets_give_up = clock_.now_ns() + static_cast<std::uint64_t>(kPeerWaitS * 1e9);
+      targets_give_up = clock_.now_ns() + static_cast<std::uint64_t>(kTargetWaitS * 1e9);
     }
     const bool targets_pending = sync_sent && cn_.awaiting_targets();
     if (sync_sent && !peers_pending && !targets_pending && cn_.states_arrived(cycle)) return;
@@ -456,6 +459,14 @@ json Run::summary() const {
                          {"rejected", sim::status_counts(l.counters().rejected)}});
     const node::TargetLink& tl = cn_.target_link(a);
     rejected += tl.counters().total_rejected();
+    const control::ArmInput& in = inputs_.arms[static_cast<std::size_t>(a)];
+    if (in.has_target && in.q_rad.allFinite()) {
+      ArmData d;
+      forward_kinematics(cn_.controller().arm_model(a), d, in.q_rad);
+      arms_json.back()["target_error_at_end"] = {
+          {"position_m", (d.tool.p - in.target.position_m).norm()},
+          {"orientation_rad", Eigen::Quaterniond(d.tool.R).angularDistance(in.target.orientation)}};
+    }
     arms_json.back()["targets"] = {{"accepted", tl.counters().accepted},
                                    {"expired", tl.counters().expired},
                                    {"state_at_end", node::to_string(cn_.target_state(a))},

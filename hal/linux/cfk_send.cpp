@@ -67,8 +67,8 @@ int main(int argc, char** argv) {
   if (side != "left" && side != "right")
     return cli::usage_error(kProgram, kUsage, "the arm is 'left' or 'right', not '" + side + "'");
   const bool hold = command == "hold";
-  const int positional = hold ? 2 : 8;
-  if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, positional); rc >= 0) return rc;
+  const int positional = hold ? 2 : 8;  // (not standard_options' check: a negative coordinate starts with '-')
+  if (argc <= positional) return cli::usage_error(kProgram, kUsage, "missing argument");
   double pose[6] = {};
   static const char* const kNames[6] = {"X", "Y", "Z", "ROLL", "PITCH", "YAW"};
   for (int i = 0; i < (hold ? 0 : 6); ++i) {

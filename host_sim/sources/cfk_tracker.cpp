@@ -125,7 +125,8 @@ int main(int argc, char** argv) {
       // The world reaches the end of this SYNC's period: (cycle + 1) x period.
       const double dt = clock.period_s();
       const double world_s = (clock.cycle() + 1) * dt;
-      if (next_instant < 0) next_instant = static_cast<long>(std::ceil(world_s * a.rate - 1e-9));
+      // The first instant is the latest one the world has reached: the first list goes out now.
+      if (next_instant < 0) next_instant = static_cast<long>(std::floor(world_s * a.rate + 1e-9));
       for (; next_instant * tracker_period <= world_s + 1e-9; ++next_instant) {
         const double instant = next_instant * tracker_period;
         if (a.dropout > 0.0 && instant >= dropout_until && uniform(rng) < a.dropout * tracker_period)
@@ -135,6 +136,7 @@ int main(int argc, char** argv) {
           continue;
         }
         const double measured_s = instant - a.latency;
+        if (measured_s < 0.0) continue;  // the world before its first SYNC was never seen
         std::vector<control::Obstacle> seen;
         for (const sim::ObstacleSpec& o : sc.obstacles) {
           control::Obstacle m = sim::measured_obstacle(o, measured_s > 0.0 ? measured_s : 0.0, tracker_period);
