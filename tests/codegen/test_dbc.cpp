@@ -152,10 +152,52 @@ TEST(Dbc, SmallFramesAndSpheres) {
   }
 }
 
+TEST(Dbc, TimeObstaclesTargetsAndStatus) {
+  const auto dbc = load_dbc();
+  CanFrame f;
+  ASSERT_EQ(encode_time(TimeFrame{123456, 0.01}, f), EncodeStatus::kOk);
+  expect_message(dbc, f);
+  EXPECT_EQ(read(f, dbc.at(f.id).signals.at("cycle")), 123456);
+  EXPECT_NEAR(read(f, dbc.at(f.id).signals.at("period")), 0.01, 1e-9);
+  ObstacleFrame o;
+  o.num_obstacles = 2;
+  o.sync_counter = 33;
+  o.offset_s = -0.0312;
+  o.obstacles[0] = BroadcastSphere{{0.0, 0.0, 1.0}, {0.0, 0.0, 0.0}, 0.1};
+  o.obstacles[1] = BroadcastSphere{{0.4, -1.2, 0.9}, {0.0, 0.3, 0.0}, 0.15};
+  ASSERT_EQ(encode_obstacle_frame(o, f), EncodeStatus::kOk);
+  expect_message(dbc, f);
+  EXPECT_NEAR(read(f, dbc.at(f.id).signals.at("offset")), -0.0312, 1e-9);
+  EXPECT_NEAR(read(f, dbc.at(f.id).signals.at("o1_y")), -1.2, 0.5e-3);
+  EXPECT_NEAR(read(f, dbc.at(f.id).signals.at("o1_radius")), 0.15, 0.5e-4);
+  TargetFrame t;
+  t.position_m = {0.7, -0.3, 0.25};
+  t.quaternion = {0.0, 0.6, 0.8, 0.0};
+  t.sequence = 44;
+  t.valid_for_s = 30.0;
+  ASSERT_EQ(encode_target(4, t, f), EncodeStatus::kOk);
+  expect_message(dbc, f);
+  EXPECT_NEAR(read(f, dbc.at(f.id).signals.at("position_y")), -0.3, 1e-6);
+  EXPECT_NEAR(read(f, dbc.at(f.id).signals.at("qy")), 0.8, 1e-9);
+  EXPECT_NEAR(read(f, dbc.at(f.id).signals.at("validity")), 30.0, 1e-9);
+  StatusFrame st;
+  st.planner = 1;
+  st.has_clearance = true;
+  st.clearance_m = 0.0123;
+  st.has_goal = true;
+  st.goal_distance_m = 0.25;
+  st.goal_angle_rad = 0.1;
+  ASSERT_EQ(encode_arm_status(4, st, f), EncodeStatus::kOk);
+  expect_message(dbc, f);
+  EXPECT_NEAR(read(f, dbc.at(f.id).signals.at("clearance")), 0.0123, 1e-9);
+  EXPECT_NEAR(read(f, dbc.at(f.id).signals.at("goal_distance")), 0.25, 1e-9);
+}
+
 TEST(Dbc, DescribesNoMessageTheCodecDoesNotKnow) {
   const auto dbc = load_dbc();
-  // 2 shared + 4 per node + one sphere broadcast per robot
-  EXPECT_EQ(dbc.size(), static_cast<std::size_t>(2 + 4 * kMaxNodes + kMaxRobots));
+  // NMT, SYNC, TIME, the obstacle list + 6 per node (command, state, EMCY, heartbeat, target,
+  // status) + one sphere broadcast per robot
+  EXPECT_EQ(dbc.size(), static_cast<std::size_t>(4 + 6 * kMaxNodes + kMaxRobots));
 }
 
 }  // namespace

@@ -22,6 +22,7 @@ endfunction()
 cfk_fuzz_target(frames SOURCES fuzz_frames.cpp LIBS cfk_firmware SEEDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/frames)
 cfk_fuzz_target(drive SOURCES fuzz_drive.cpp LIBS cfk_firmware SEEDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/drive)
 cfk_fuzz_target(peer SOURCES fuzz_peer.cpp LIBS cfk_firmware SEEDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/peer)
+cfk_fuzz_target(tracker SOURCES fuzz_tracker.cpp LIBS cfk_firmware SEEDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/tracker)
 # The controller target links its own build of the firmware, instrumented for edge coverage but
 # without comparison tracing: trace-cmp took 60 % of its time (perf: the neighbour loops' integer
 # compares), and at 10 executions/s no campaign reaches 10^6. Same sources, flags and sanitizers.

@@ -1,6 +1,7 @@
 // libFuzzer target: any bytes as a CAN frame through every decoder. Invariants: no crash or UB
 // (ASan/UBSan), a decoder that accepts leaves values within the signal's limits, and an accepted
-// command or state re-encodes to exactly the same bytes.
+// command, state, TIME or obstacle frame re-encodes to exactly the same bytes; an accepted target
+// is finite, within range and of unit length.
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -32,8 +33,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // Bytes 0-1: identifier (a few ids of ours are made likely), 2: flags, 3: length, 4: sequence rule.
   const std::uint16_t raw_id = static_cast<std::uint16_t>(data[0] | (data[1] << 8));
   static const std::uint32_t kOurs[] = {
-      kNmtId, kSyncId, kCommandBase + 2, kStateBase + 2, kEmcyBase + 2, kHeartbeatBase + 2, kSphereBase + 1};
-  f.id = (raw_id & 0x8000U) != 0U ? kOurs[raw_id % 7] : (raw_id & 0x7FFU);
+      kNmtId,          kSyncId, kCommandBase + 2, kStateBase + 2,  kEmcyBase + 2,     kHeartbeatBase + 2,
+      kSphereBase + 1, kTimeId, kObstacleId,      kTargetBase + 2, kArmStatusBase + 2};
+  f.id = (raw_id & 0x8000U) != 0U ? kOurs[raw_id % 11] : (raw_id & 0x7FFU);
   f.flags = static_cast<std::uint8_t>(data[2] & 0x1FU);
   f.len = static_cast<std::uint8_t>(data[3] % (hal::kMaxCanPayload + 1));
   SequenceRule rule{(data[4] & 1U) != 0U, static_cast<std::uint8_t>(data[4] >> 1U), 3};
@@ -68,6 +70,34 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (decode_sphere_frame(f, 1, rule, sp) == DecodeStatus::kOk) {
     require(sp.num_spheres >= 1 && sp.num_spheres <= kSpheresPerFrame && sp.fragment < sp.fragment_count);
     for (int i = 0; i < sp.num_spheres; ++i) require(sp.spheres[static_cast<std::size_t>(i)].radius_m > 0.0);
+  }
+  TimeFrame tf;
+  if (decode_time(f, tf) == DecodeStatus::kOk) {
+    CanFrame again;
+    require(tf.period_s > 0.0 && encode_time(tf, again) == EncodeStatus::kOk);
+    require(std::memcmp(again.data.data(), f.data.data(), kTimeLen) == 0);
+  }
+  ObstacleFrame of;
+  if (decode_obstacle_frame(f, rule, of) == DecodeStatus::kOk) {
+    require(of.num_obstacles >= 0 && of.num_obstacles <= kObstaclesPerFrame && of.fragment < of.fragment_count);
+    require(of.sync_counter >= 1 && of.sync_counter <= kSyncCounterMax && std::isfinite(of.offset_s));
+    for (int i = 0; i < of.num_obstacles; ++i) require(of.obstacles[static_cast<std::size_t>(i)].radius_m > 0.0);
+    CanFrame again;
+    require(encode_obstacle_frame(of, again) == EncodeStatus::kOk);
+    require(std::memcmp(again.data.data(), f.data.data(), kObstacleLen) == 0);
+  }
+  TargetFrame tg;
+  if (decode_target(f, 2, rule, tg) == DecodeStatus::kOk && !tg.hold) {
+    // Accepted: a finite position within the frame's range and a unit quaternion.
+    double norm2 = 0.0;
+    for (double q : tg.quaternion) norm2 += q * q;
+    require(std::fabs(norm2 - 1.0) < 1e-12);
+    for (double p : tg.position_m) require(std::isfinite(p) && std::fabs(p) <= kMaxTargetDistance_m);
+  }
+  StatusFrame st;
+  if (decode_arm_status(f, 2, st) == DecodeStatus::kOk) {
+    require(st.planner < kStatusPlannerValues && st.fault < kStatusFaultValues);
+    require(!st.has_goal || (st.goal_distance_m >= 0.0 && st.goal_angle_rad >= 0.0));
   }
   Emcy e;
   (void)decode_emcy(f, 2, e);
