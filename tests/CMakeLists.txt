@@ -299,7 +299,7 @@ if(TARGET cfk-sim)
   # the one that meets the bus in lockstep, and ASan's shadow memory does not fit a UML guest.
   if(NOT CFK_SANITIZE)
     foreach(hil_case one_arm two_arms kill flood flood_full_speed baseline_collides busload cell cell_peer_killed hold
-                     tracker_latency tracker_killed task_killed cfk_send
+                     tracker_latency tracker_killed task_killed cfk_send busload_tracker
                      realtime_late_start)
       cfk_add_test(hil ${hil_case}
         COMMAND ${PROJECT_SOURCE_DIR}/tools/vcan-run /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/hil/hil.py ${hil_case}

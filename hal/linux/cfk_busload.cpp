@@ -11,6 +11,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -51,6 +52,23 @@ bool parse_line(const std::string& line, hal::CanFrame& f) {
   return true;
 }
 
+/// The kind of a frame by its identifier (DESIGN §4).
+std::string kind_of(std::uint32_t id) {
+  const auto in = [id](std::uint32_t base, int n) { return id > base && id <= base + static_cast<std::uint32_t>(n); };
+  if (id == proto::kNmtId) return "nmt";
+  if (id == proto::kSyncId) return "sync";
+  if (id == proto::kTimeId) return "time";
+  if (id == proto::kObstacleId) return "obstacles";
+  if (in(proto::kEmcyBase, proto::kMaxNodes)) return "emcy";
+  if (in(proto::kStateBase, proto::kMaxNodes)) return "state";
+  if (in(proto::kCommandBase, proto::kMaxNodes)) return "command";
+  if (id >= proto::kSphereBase && id < proto::kSphereBase + kMaxRobots) return "spheres";
+  if (in(proto::kTargetBase, proto::kMaxNodes)) return "target";
+  if (in(proto::kArmStatusBase, proto::kMaxNodes)) return "status";
+  if (in(proto::kHeartbeatBase, proto::kMaxNodes)) return "heartbeat";
+  return "other";
+}
+
 }  // namespace
 
 constexpr const char* kProgram = "cfk-busload";
@@ -83,6 +101,7 @@ int main(int argc, char** argv) {
   double cycle_ns[2] = {0, 0}, periodic_ns[2] = {0, 0};
   double classic_bits[2] = {0, 0};  // nominal-rate bits of the classic frames: no stuffing, worst case
   std::vector<int> nodes_seen(proto::kMaxNodes + 1, 0);
+  std::map<std::string, double> kind_ns;  // bus time by kind of frame, no stuffing
   std::string line;
   while (std::getline(in, line)) {
     hal::CanFrame f;
@@ -92,8 +111,11 @@ int main(int argc, char** argv) {
     }
     ++frames;
     const std::uint32_t id = f.id & 0x7FFU;
-    const bool periodic = id == proto::kNmtId || (id > proto::kEmcyBase && id <= proto::kEmcyBase + proto::kMaxNodes) ||
+    // Periodic: at a rate of its own, not the control rate (the tracker's lists, heartbeats, EMCY, NMT).
+    const bool periodic = id == proto::kNmtId || id == proto::kObstacleId ||
+                          (id > proto::kEmcyBase && id <= proto::kEmcyBase + proto::kMaxNodes) ||
                           (id > proto::kHeartbeatBase && id <= proto::kHeartbeatBase + proto::kMaxNodes);
+    kind_ns[kind_of(id)] += proto::frame_time_ns(f, nominal, data, false);
     if (id == proto::kSyncId) ++syncs;
     if (id > proto::kHeartbeatBase && id <= proto::kHeartbeatBase + proto::kMaxNodes) {
       ++heartbeats;
@@ -123,6 +145,9 @@ int main(int argc, char** argv) {
   out["cycles"] = syncs;
   out["classic_frames"] = classic;
   out["classic_bits"] = {{"no_stuffing", classic_bits[0]}, {"worst_case", classic_bits[1]}};
+  nlohmann::json kinds = nlohmann::json::object();
+  for (const auto& [kind, ns] : kind_ns) kinds[kind] = ns / static_cast<double>(syncs) / 1e3;
+  out["us_per_cycle_by_kind"] = kinds;  // no stuffing, averaged over the log's cycles
   const char* names[2] = {"no_stuffing", "worst_case"};
   for (int w = 0; w < 2; ++w) {
     const double per_cycle = cycle_ns[w] / static_cast<double>(syncs);

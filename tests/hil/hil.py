@@ -438,10 +438,10 @@ def case_baseline_collides(args):
 CELL = "cell_three_baxters"
 
 
-def run_cell(args, tag, ctl_extra=None, sim_extra=()):
+def run_cell(args, tag, ctl_extra=None, sim_extra=(), cell=CELL, tracker_extra=()):
     """Starts cfk-sim for the whole cell and one cfk-controller --robot k per robot. Returns the
     exit codes and summaries (controllers in robot order)."""
-    scenario = f"{args.scenarios}/{CELL}.json"
+    scenario = f"{args.scenarios}/{cell}.json"
     robots = len(json.load(open(scenario))["robots"])
     out = args.out
     sim_json = f"{out}/{tag}_sim.json"
@@ -457,7 +457,7 @@ def run_cell(args, tag, ctl_extra=None, sim_extra=()):
     command = controller_command(args, scenario, tag)
     sim = subprocess.Popen([f"{args.build}/host_sim/cfk-sim", scenario, "--summary", sim_json,
                             "--csv", f"{out}/{tag}_sim.csv", "--sync-grace", "10", *sim_extra])
-    sources = Sources(args, scenario, tag)
+    sources = Sources(args, scenario, tag, tracker_extra)
     ctls = [subprocess.Popen([*command, "--robot", str(k), "--summary", ctl_json[k],
                               "--csv", f"{out}/{tag}_controller{k}.csv", "--start-timeout", "60",
                               *((ctl_extra or {}).get(k, ()))]) for k in range(robots)]
@@ -760,11 +760,44 @@ def case_cfk_send(args):
            f"the right arm reached the sent target: {end}")
 
 
+def case_busload_tracker(args):
+    """Bus load with the runtime interfaces at 100 Hz: the tracker at 30 Hz reporting eight
+    obstacles, the targets (100 Hz per arm), the arm status (10 Hz per arm), TIME; one robot
+    (one controller) and three robots (one controller each, with the sphere broadcasts)."""
+    results = []
+    log = f"{args.out}/busload_tracker_one_bus.log"
+    dump = subprocess.Popen(["candump", "-L", "-r", "4000000", "vcan0"], stdout=open(log, "w"))
+    time.sleep(0.3)
+    sim_rc, ctl_rc, sim_s, ctl_s, _ = run_pair(args, f"{args.scenarios}/busy_eight_obstacles.json", "busload_tracker_one",
+                                                tracker_extra=TRACKER_30HZ)
+    time.sleep(0.3)
+    dump.send_signal(signal.SIGINT)
+    dump.wait()
+    expect(sim_rc == 0 and ctl_rc == 0, f"one robot: both programs exit 0 (sim {sim_rc}, controller {ctl_rc})")
+    if sim_s:
+        expect(sim_s["contacts"]["contact_steps"] == 0, "one robot, eight obstacles: ODE reports no contact")
+    results.append(("one robot, one controller", log))
+    sim_rc, ctl_rc, sim_s, ctl_s = run_cell(args, "busload_tracker_cell", cell="cell_eight_obstacles",
+                                            tracker_extra=TRACKER_30HZ)
+    expect(sim_rc == 0 and all(rc == 0 for rc in ctl_rc), f"three robots: every program exits 0 (sim {sim_rc}, {ctl_rc})")
+    results.append(("three robots, three controllers", f"{args.out}/busload_tracker_cell_bus.log"))
+    print("        setup | no stuffing: us/cycle, load at 100 Hz | worst case: load at 100 Hz | by kind (us per cycle, no stuffing)")
+    for what, path in results:
+        load = json.loads(subprocess.run([f"{args.build}/hal/cfk-busload", path, "--rates", "100"], check=True,
+                                         capture_output=True, text=True).stdout)
+        kinds = ", ".join(f"{k} {v:.0f}" for k, v in sorted(load["us_per_cycle_by_kind"].items(), key=lambda x: -x[1]))
+        ns, wc = load["no_stuffing"], load["worst_case"]
+        print(f"        {what} | {ns['cycle_us'] + ns['periodic_us_per_s'] / 100:.0f} us, {100 * ns['load']['100_hz']:.1f} % | "
+              f"{100 * wc['load']['100_hz']:.1f} % | {kinds}")
+        expect(ns["load"]["100_hz"] < 1.0, f"{what}: the traffic fits the bus at 100 Hz ({100 * ns['load']['100_hz']:.1f} %)")
+        json.dump(load, open(path.replace("_bus.log", "_busload.json"), "w"), indent=2)
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("case", choices=["one_arm", "two_arms", "kill", "flood", "flood_full_speed", "baseline_collides",
                                     "busload", "cell", "cell_peer_killed", "hold", "realtime_late_start",
-                                    "tracker_latency", "tracker_killed", "task_killed", "cfk_send"])
+                                    "tracker_latency", "tracker_killed", "task_killed", "cfk_send", "busload_tracker"])
     p.add_argument("--build", required=True)
     p.add_argument("--scenarios", required=True)
     p.add_argument("--out", required=True)
@@ -801,6 +834,8 @@ def main():
         case_task_killed(args)
     elif args.case == "cfk_send":
         case_cfk_send(args)
+    elif args.case == "busload_tracker":
+        case_busload_tracker(args)
     print(f"HIL case {args.case}: {'FAILED (' + str(len(failures)) + ')' if failures else 'passed'}")
     return 1 if failures else 0
 
