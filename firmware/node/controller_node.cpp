@@ -73,10 +73,9 @@ bool ControllerNode::on_frame(const hal::CanFrame& frame, std::uint64_t now_ns) 
   ++counters_.frames_in;
   bool used = false;
   if ((frame.id & 0x7FFU) == proto::kSyncId && (frame.flags & hal::kFrameError) == 0U) {
+    // Once this node produces the SYNC, another one is foreign (a fault): rejected like a bad one.
     std::uint8_t counter = 0;
-    if (producing_) {
-      ++counters_.sync_rejected;  // this node produces the SYNC: another one is foreign (a fault)
-    } else if (proto::decode_sync(frame, counter) == proto::DecodeStatus::kOk) {
+    if (!producing_ && proto::decode_sync(frame, counter) == proto::DecodeStatus::kOk) {
       note_sync(counter, now_ns);
       ++counters_.syncs_seen;
     } else {

@@ -149,16 +149,16 @@ PeerStatus PeerLink::add_spheres(std::uint64_t now_ns, control::Inputs& in, cons
   return st;
 }
 
-BroadcastSphere broadcast_sphere_of(const control::Sphere& w) noexcept {
+BroadcastSphere broadcast_sphere_of(const control::Sphere& sphere) noexcept {
   // Each centre coordinate is rounded by up to half a step: the true centre lies within half the
   // step's diagonal of the sent one.
   const double grow = 0.5 * std::sqrt(3.0) * kSphereCenterLsb_m;
   BroadcastSphere b;
   for (int k = 0; k < 3; ++k) {
-    b.center_m[static_cast<unsigned>(k)] = w.center_m(k);
-    b.velocity_mps[static_cast<unsigned>(k)] = w.velocity_mps(k);
+    b.center_m[static_cast<unsigned>(k)] = sphere.center_m(k);
+    b.velocity_mps[static_cast<unsigned>(k)] = sphere.velocity_mps(k);
   }
-  b.radius_m = std::ceil((w.radius_m + grow) / kSphereRadiusLsb_m) * kSphereRadiusLsb_m;
+  b.radius_m = std::ceil((sphere.radius_m + grow) / kSphereRadiusLsb_m) * kSphereRadiusLsb_m;
   return b;
 }
 

@@ -12,7 +12,7 @@
 /// expires after min(v, max_validity), e.g. one typed by a person with cfk-send). Hold is a target
 /// too: the arm holds where it is (and the cfk planner still yields). An expired target means hold.
 ///
-/// Once nothing is live the sequence rule starts afresh (a new source, or the old one restarted);
+/// Once nothing is live the sequence rule starts afresh (another source, or the old one restarted);
 /// while a target is live a frame must follow the last accepted sequence as commands do. Every
 /// frame on the node's id that is not used is counted by reason. No OS: times are the caller's
 /// clock (ns).
