@@ -288,7 +288,8 @@ if(TARGET cfk-send)
   cfk_add_test(hal send_refuses_an_unknown_arm COMMAND cfk-send hold middle)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "the arm is 'left' or 'right', not 'middle'")
   cfk_add_test(hal send_names_a_missing_bus COMMAND cfk-send hold left --iface nosuchcan0)
-  set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "cfk-send: error: .*nosuchcan0")
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES
+    PASS_REGULAR_EXPRESSION "cfk-send: error: (socket\\(PF_CAN\\): .*tools/vcan-run|no CAN interface 'nosuchcan0')")
 endif()
 
 # --- The ODE simulator and hardware-in-the-loop over vcan (host only) ---------------------------

@@ -13,6 +13,7 @@ table of the figures and exits non-zero on the first failed expectation.
 """
 import argparse
 import json
+import math
 import os
 import random
 import select
@@ -653,8 +654,9 @@ def case_tracker_latency(args):
         check_motion(sim_s, ctl_s, reversals_bound=False)
         check_exact_clearance(sim_s)
         tr = ctl_s["tracker"]
-        # At start-up the arms wait for the first list: it was measured at t = 0 and arrives `latency` later.
-        startup = 2 + round(100 * float(latency))
+        # At start-up the arms wait for the first list: the tracker's first instant at or after t = latency
+        # (one tracker period, 1/30 s, at most), measured at t >= 0 and sent `latency` later; two cycles to hear it.
+        startup = 2 + math.ceil(100 * (float(latency) + 1 / 30))
         expect(tr["stale_cycles"] == 0 and tr["stop_cycles"] <= startup,
                f"latency {latency} s: the lists were fresh (stale {tr['stale_cycles']} cycles), the arms waited for the first "
                f"{tr['stop_cycles']} cycles <= {startup}")
