@@ -33,7 +33,7 @@ void PeerLink::configure(int robot, std::uint8_t max_sequence_delta, const PeerT
   robot_ = robot;
   timing_ = timing;
   sequence_ = SequenceRule{false, 0, max_sequence_delta};
-  assembling_ = false;
+  assembly_.clear();
   sets_[0].valid = sets_[1].valid = false;
   latest_ = 0;
   counters_ = PeerCounters{};
@@ -47,37 +47,16 @@ DecodeStatus PeerLink::on_frame(const CanFrame& frame, std::uint64_t now_ns) noe
   // A peer silent for longer than silent_after may have restarted: its sequence counts from anew.
   if (sequence_.has_last && now_ns - last_accepted_ns_ > timing_.silent_after_ns) {
     sequence_.has_last = false;
-    assembling_ = false;
+    assembly_.clear();
   }
-  // The fragments of the broadcast being reassembled share its sequence, in whatever order they come.
-  SequenceRule rule = sequence_;
-  if (assembling_ && frame.len > kSphereSequence && frame.data[kSphereSequence] == assembly_sequence_)
-    rule.has_last = false;
   SphereFrame s;
-  DecodeStatus st = decode_sphere_frame(frame, robot_, rule, s);
+  DecodeStatus st = decode_sphere_frame(frame, robot_, assembly_.rule_for(sequence_, frame, kSphereSequence), s);
   if (st == DecodeStatus::kOk) {
-    if (assembling_ && s.sequence != assembly_sequence_) {
-      ++counters_.incomplete_sets;  // a newer broadcast began: the older one can never complete
-      assembling_ = false;
-    }
-    const auto bit = static_cast<std::uint16_t>(1U << s.fragment);
-    if (!assembling_ && has_set() && s.sequence == set_sequence()) {
-      ++counters_.rejected[static_cast<unsigned>(DecodeStatus::kDuplicate)];  // a fragment of the set already complete
-      return DecodeStatus::kDuplicate;
-    }
-    if (!assembling_) {
-      assembling_ = true;
-      assembly_sequence_ = s.sequence;
-      assembly_mask_ = 0;
-      assembly_count_ = s.fragment_count;
-      assembly_last_size_ = 0;
-    }
-    if ((assembly_mask_ & bit) != 0U) {
-      st = DecodeStatus::kDuplicate;  // the same fragment of the same broadcast again
-    } else if (s.fragment_count != assembly_count_ ||
-               (s.fragment + 1 < s.fragment_count && s.num_spheres != kSpheresPerFrame)) {
-      st = DecodeStatus::kBadField;  // fragments of one broadcast disagree, or a short middle fragment
-    }
+    bool gave_up = false;
+    const std::uint8_t completed = set_sequence();
+    st = assembly_.add({s.sequence, s.fragment, s.fragment_count, s.num_spheres, s.spheres.data()},
+                       has_set() ? &completed : nullptr, gave_up);
+    counters_.incomplete_sets += gave_up ? 1U : 0U;  // a newer broadcast began: the older one can never complete
   }
   if (st != DecodeStatus::kOk) {
     ++counters_.rejected[static_cast<unsigned>(st)];
@@ -87,20 +66,15 @@ DecodeStatus PeerLink::on_frame(const CanFrame& frame, std::uint64_t now_ns) noe
   sequence_.has_last = true;
   sequence_.last = s.sequence;
   last_accepted_ns_ = now_ns;
-  for (int i = 0; i < s.num_spheres; ++i) {
-    assembly_[static_cast<unsigned>(kSpheresPerFrame * s.fragment + i)] = s.spheres[static_cast<unsigned>(i)];
-  }
-  assembly_mask_ = static_cast<std::uint16_t>(assembly_mask_ | (1U << s.fragment));
-  if (s.fragment + 1 == s.fragment_count) assembly_last_size_ = s.num_spheres;
-  if (assembly_mask_ == static_cast<std::uint16_t>((1U << assembly_count_) - 1U)) {
+  if (assembly_.complete()) {
     latest_ ^= 1U;  // the older of the two is overwritten
     Set& set = sets_[latest_];
-    set.spheres = assembly_;
-    set.size = kSpheresPerFrame * (assembly_count_ - 1) + assembly_last_size_;
-    set.sequence = assembly_sequence_;
+    set.spheres = assembly_.items();
+    set.size = assembly_.size();
+    set.sequence = assembly_.sequence();
     set.ns = now_ns;
     set.valid = true;
-    assembling_ = false;
+    assembly_.clear();
     ++counters_.sets;
   }
   return DecodeStatus::kOk;

@@ -4,6 +4,7 @@
 #include <cstdint>
 
 #include "control/controller.hpp"
+#include "node/fragment_assembly.hpp"
 #include "proto/frames.hpp"
 
 /// The sphere broadcast of a cell of several controllers (DESIGN §4, 0x280 + robot k): each
@@ -66,13 +67,7 @@ class PeerLink {
   PeerTiming timing_{};
   proto::SequenceRule sequence_{};
   std::uint64_t last_accepted_ns_ = 0;
-  // The broadcast being reassembled.
-  bool assembling_ = false;
-  std::uint8_t assembly_sequence_ = 0;
-  std::uint16_t assembly_mask_ = 0;
-  std::uint8_t assembly_count_ = 0;
-  int assembly_last_size_ = 0;
-  std::array<proto::BroadcastSphere, kMaxBroadcastSpheres> assembly_{};
+  FragmentAssembly<proto::BroadcastSphere, kMaxBroadcastSpheres, proto::kSpheresPerFrame> assembly_{};
   // The last two complete ones.
   struct Set {
     bool valid = false;

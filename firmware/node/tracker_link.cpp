@@ -43,7 +43,7 @@ std::uint32_t TrackerCounters::total_rejected() const noexcept {
 void TrackerLink::configure(std::uint8_t max_sequence_delta, const TrackerTiming& timing) noexcept {
   timing_ = timing;
   sequence_ = SequenceRule{false, 0, max_sequence_delta};
-  assembling_ = false;
+  assembly_.clear();
   list_ = List{};
   counters_ = TrackerCounters{};
 }
@@ -53,44 +53,24 @@ DecodeStatus TrackerLink::on_frame(const CanFrame& frame, std::uint64_t now_ns, 
   // A tracker silent for longer than silent_after may have restarted: its sequence counts from anew.
   if (sequence_.has_last && now_ns - last_accepted_ns_ > timing_.silent_after_ns) {
     sequence_.has_last = false;
-    assembling_ = false;
+    assembly_.clear();
   }
-  SequenceRule rule = sequence_;
-  if (assembling_ && frame.len > kObstacleSequence && frame.data[kObstacleSequence] == assembly_sequence_)
-    rule.has_last = false;
   ObstacleFrame o;
-  DecodeStatus st = decode_obstacle_frame(frame, rule, o);
+  DecodeStatus st = decode_obstacle_frame(frame, assembly_.rule_for(sequence_, frame, kObstacleSequence), o);
+  if (st == DecodeStatus::kOk && !assembly_.begins(o.sequence) &&
+      (o.sync_counter != assembly_sync_ || o.offset_s != assembly_offset_s_)) {
+    st = DecodeStatus::kBadField;  // fragments of one list disagree on when it was measured
+  }
   if (st == DecodeStatus::kOk) {
-    if (assembling_ && o.sequence != assembly_sequence_) {
-      ++counters_.incomplete_lists;  // a newer list began: the older one can never complete
-      assembling_ = false;
-    }
-    if (!assembling_ && list_.valid && o.sequence == list_.sequence) {
-      ++counters_.rejected[static_cast<unsigned>(DecodeStatus::kDuplicate)];
-      return DecodeStatus::kDuplicate;  // a fragment of the list already complete
-    }
-    if (!assembling_) {
-      assembling_ = true;
-      assembly_sequence_ = o.sequence;
-      assembly_mask_ = 0;
-      assembly_count_ = o.fragment_count;
-      assembly_last_size_ = 0;
+    if (assembly_.begins(o.sequence)) {
       assembly_sync_ = o.sync_counter;
       assembly_offset_s_ = o.offset_s;
     }
-    const int before = kObstaclesPerFrame * o.fragment;
-    if ((assembly_mask_ & (1U << o.fragment)) != 0U) {
-      st = DecodeStatus::kDuplicate;
-    } else if (o.fragment_count != assembly_count_ ||
-               (o.fragment + 1 < o.fragment_count && o.num_obstacles != kObstaclesPerFrame) ||
-               o.sync_counter != assembly_sync_ || o.offset_s != assembly_offset_s_) {
-      st = DecodeStatus::kBadField;  // fragments of one list disagree, or a short middle fragment
-    } else if (kObstaclesPerFrame * (o.fragment_count - 1) + 1 > kMaxObstacles ||
-               before + o.num_obstacles > kMaxObstacles) {
-      st = DecodeStatus::kOutOfLimits;  // longer than the capacity: the whole list is refused
-      ++counters_.too_long;
-      assembling_ = false;
-    }
+    bool gave_up = false;
+    st = assembly_.add({o.sequence, o.fragment, o.fragment_count, o.num_obstacles, o.obstacles.data()},
+                       list_.valid ? &list_.sequence : nullptr, gave_up);
+    counters_.incomplete_lists += gave_up ? 1U : 0U;  // a newer list began: the older one can never complete
+    counters_.too_long += st == DecodeStatus::kOutOfLimits ? 1U : 0U;  // the whole list is refused
   }
   if (st != DecodeStatus::kOk) {
     ++counters_.rejected[static_cast<unsigned>(st)];
@@ -100,12 +80,8 @@ DecodeStatus TrackerLink::on_frame(const CanFrame& frame, std::uint64_t now_ns, 
   sequence_.has_last = true;
   sequence_.last = o.sequence;
   last_accepted_ns_ = now_ns;
-  for (int i = 0; i < o.num_obstacles; ++i)
-    assembly_[static_cast<unsigned>(kObstaclesPerFrame * o.fragment + i)] = o.obstacles[static_cast<unsigned>(i)];
-  assembly_mask_ = static_cast<std::uint16_t>(assembly_mask_ | (1U << o.fragment));
-  if (o.fragment + 1 == o.fragment_count) assembly_last_size_ = o.num_obstacles;
-  if (assembly_mask_ != static_cast<std::uint16_t>((1U << assembly_count_) - 1U)) return DecodeStatus::kOk;
-  assembling_ = false;
+  if (!assembly_.complete()) return DecodeStatus::kOk;
+  assembly_.clear();
   // Complete: place the measurement on this node's clock.
   std::uint64_t sync_ns = 0;
   const auto offset_ns = static_cast<std::int64_t>(assembly_offset_s_ * 1e9);
@@ -115,9 +91,9 @@ DecodeStatus TrackerLink::on_frame(const CanFrame& frame, std::uint64_t now_ns, 
     ++counters_.unplaced;  // its SYNC unknown here, or a time more than a period ahead (the frame counts as a fragment)
     return DecodeStatus::kStale;
   }
-  list_.obstacles = assembly_;
-  list_.size = kObstaclesPerFrame * (assembly_count_ - 1) + assembly_last_size_;
-  list_.sequence = assembly_sequence_;
+  list_.obstacles = assembly_.items();
+  list_.size = assembly_.size();
+  list_.sequence = assembly_.sequence();
   list_.measured_ns = static_cast<std::uint64_t>(measured);
   list_.valid = true;
   ++counters_.lists;

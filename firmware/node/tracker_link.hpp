@@ -4,6 +4,7 @@
 #include <cstdint>
 
 #include "control/types.hpp"
+#include "node/fragment_assembly.hpp"
 #include "proto/frames.hpp"
 
 /// The tracker's obstacle list (DESIGN §4, 0x2C0) as a controller hears it. A list comes in
@@ -76,14 +77,9 @@ class TrackerLink {
   TrackerTiming timing_{};
   proto::SequenceRule sequence_{};
   std::uint64_t last_accepted_ns_ = 0;
-  bool assembling_ = false;
-  std::uint8_t assembly_sequence_ = 0;
-  std::uint16_t assembly_mask_ = 0;
-  std::uint8_t assembly_count_ = 0;
-  int assembly_last_size_ = 0;
-  std::uint8_t assembly_sync_ = 0;
+  FragmentAssembly<proto::BroadcastSphere, kMaxObstacles, proto::kObstaclesPerFrame> assembly_{};
+  std::uint8_t assembly_sync_ = 0;  ///< when the list being assembled was measured (its first fragment's)
   double assembly_offset_s_ = 0.0;
-  std::array<proto::BroadcastSphere, kMaxObstacles> assembly_{};
   struct List {
     bool valid = false;
     std::uint8_t sequence = 0;
