@@ -99,6 +99,13 @@ int main(int argc, char** argv) {
   const bool has_phantom = !a.false_track.empty();
   if (has_phantom && !parse_false_track(a.false_track, phantom))
     return cli::usage_error(kProgram, kUsage, "--false-track must be X,Y,Z,R (metres, R > 0)");
+  const std::size_t reported = sc.obstacles.size() + (has_phantom ? 1U : 0U);
+  if (reported > static_cast<std::size_t>(kMaxObstacles)) {
+    std::fprintf(stderr,
+                 "cfk-tracker: warning: %zu obstacles to report, more than a controller takes (%d): it will refuse "
+                 "every list and stop its arms\n",
+                 reported, kMaxObstacles);
+  }
   std::string error;
   auto bus = hal::SocketCan::open(a.iface, {{proto::kSyncId, 0x7FF}, {proto::kTimeId, 0x7FF}}, error);
   if (!bus) {
@@ -125,7 +132,9 @@ int main(int argc, char** argv) {
       // The world reaches the end of this SYNC's period: (cycle + 1) x period.
       const double dt = clock.period_s();
       const double world_s = (clock.cycle() + 1) * dt;
-      // The first instant is the latest one the world has reached: the first list goes out now.
+      // The first instant is the latest one the world has reached: the first list goes out now. A
+      // cell whose time went back (its SYNC producer restarted) starts the instants again.
+      if (next_instant >= 0 && world_s + tracker_period < next_instant * tracker_period) next_instant = -1;
       if (next_instant < 0) next_instant = static_cast<long>(std::floor(world_s * a.rate + 1e-9));
       for (; next_instant * tracker_period <= world_s + 1e-9; ++next_instant) {
         const double instant = next_instant * tracker_period;

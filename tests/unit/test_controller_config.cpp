@@ -101,6 +101,14 @@ TEST(ControllerConfig, EveryFieldIsCheckedAndNamed) {
       {[](Json& j) { j["tracker"]["inflation"] = -0.1; }, "'tracker.inflation': must not be negative"},
       {[](Json& j) { j["peers"]["max_sphere_speed"] = 0; }, "'peers.max_sphere_speed': must be positive"},
       {[](Json& j) { j["max_sequence_delta"] = 0; }, "'max_sequence_delta': must be in [1, 127]"},
+      {[](Json& j) { j["timeouts"]["state"] = 50; },
+       "'timeouts.state': must be at most 1 s (seconds, not milliseconds?)"},
+      {[](Json& j) { j["timeouts"]["target_stale"] = 200; }, "'timeouts.target_stale': must be at most 10 s"},
+      {[](Json& j) {
+         j["planner"]["rate"] = 1000;
+         j["timeouts"]["tracker_silent"] = 0.2;
+       },
+       "'timeouts.tracker_silent': must be shorter than 120 control periods"},
   };
   for (const Case& c : cases) {
     const std::string e = error_of(with(c.change));
@@ -108,6 +116,10 @@ TEST(ControllerConfig, EveryFieldIsCheckedAndNamed) {
     EXPECT_EQ(e.rfind("cfg.json: ", 0), 0U) << e;
   }
   EXPECT_NE(error_of("{\"cfk_controller_config\": 1,").find("not valid JSON"), std::string::npos);
+  // The default tracker_silent (0.5 s) does not fit 120 periods at 1 kHz: the error says so.
+  EXPECT_NE(error_of(R"({"cfk_controller_config": 1, "robots": [{}], "planner": {"rate": 1000}})")
+                .find("'timeouts.tracker_silent' (default 0.5 s): must be shorter than 120 control periods"),
+            std::string::npos);
 }
 
 }  // namespace

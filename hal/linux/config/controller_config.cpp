@@ -15,16 +15,25 @@ Json pose_json(const Pose& p) {
   return Json{{"xyz", {p.p.x(), p.p.y(), p.p.z()}}, {"rpy", {rpy(2), rpy(1), rpy(0)}}};
 }
 
+/// A timeout in seconds, positive and at most `max_s` (a value typed in milliseconds is refused,
+/// not trusted for minutes).
+std::uint64_t timeout_ns(const Field& f, double max_s) {
+  const double v = f.positive();
+  if (v > max_s)
+    f.fail("must be at most " + std::to_string(static_cast<int>(max_s)) + " s (seconds, not milliseconds?)");
+  return ns_of(v);
+}
+
 void parse_timeouts(const Field& f, node::NodeConfig& n) {
   f.keys(
       {"state", "target_stale", "target_max_validity", "tracker_stale", "tracker_silent", "peer_stale", "peer_silent"});
-  if (f.has("state")) n.state_fresh_ns = ns_of(f.at("state").positive());
-  if (f.has("target_stale")) n.targets.stale_after_ns = ns_of(f.at("target_stale").positive());
-  if (f.has("target_max_validity")) n.targets.max_validity_ns = ns_of(f.at("target_max_validity").positive());
-  if (f.has("tracker_stale")) n.tracker.stale_after_ns = ns_of(f.at("tracker_stale").positive());
-  if (f.has("tracker_silent")) n.tracker.silent_after_ns = ns_of(f.at("tracker_silent").positive());
-  if (f.has("peer_stale")) n.peers.stale_after_ns = ns_of(f.at("peer_stale").positive());
-  if (f.has("peer_silent")) n.peers.silent_after_ns = ns_of(f.at("peer_silent").positive());
+  if (f.has("state")) n.state_fresh_ns = timeout_ns(f.at("state"), 1.0);
+  if (f.has("target_stale")) n.targets.stale_after_ns = timeout_ns(f.at("target_stale"), 10.0);
+  if (f.has("target_max_validity")) n.targets.max_validity_ns = timeout_ns(f.at("target_max_validity"), 1000.0);
+  if (f.has("tracker_stale")) n.tracker.stale_after_ns = timeout_ns(f.at("tracker_stale"), 10.0);
+  if (f.has("tracker_silent")) n.tracker.silent_after_ns = timeout_ns(f.at("tracker_silent"), 10.0);
+  if (f.has("peer_stale")) n.peers.stale_after_ns = timeout_ns(f.at("peer_stale"), 10.0);
+  if (f.has("peer_silent")) n.peers.silent_after_ns = timeout_ns(f.at("peer_silent"), 10.0);
   if (n.tracker.silent_after_ns <= n.tracker.stale_after_ns)
     f.at("tracker_silent").fail("must be longer than tracker_stale");
   if (n.peers.silent_after_ns <= n.peers.stale_after_ns) f.at("peer_silent").fail("must be longer than peer_stale");
@@ -73,6 +82,15 @@ ControllerConfig parse_controller_config(const std::string& text, const std::str
   }
   if (f.has("planner")) parse_planner(f.at("planner"), c.planner_name, c.parameters);
   if (f.has("timeouts")) parse_timeouts(f.at("timeouts"), c.node);
+  // A list's measurement time is a SYNC counter (1..240) placed within half its range of the last
+  // SYNC: a list older than 120 periods would be placed wrongly, so it must count as silent before.
+  if (s_of(c.node.tracker.silent_after_ns) >= 0.5 * proto::kSyncCounterMax * c.parameters.period_s) {
+    const std::string why = "must be shorter than 120 control periods (" +
+                            std::to_string(0.5 * proto::kSyncCounterMax * c.parameters.period_s) +
+                            " s at this rate): the obstacle list's SYNC counter wraps at 240";
+    if (f.has("timeouts") && f.at("timeouts").has("tracker_silent")) f.at("timeouts").at("tracker_silent").fail(why);
+    throw FieldError(file + ": field 'timeouts.tracker_silent' (default 0.5 s): " + why);
+  }
   if (f.has("tracker")) {
     const Field t = f.at("tracker");
     t.keys({"max_speed", "inflation"});
