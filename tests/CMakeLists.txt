@@ -276,6 +276,9 @@ if(TARGET cfk-controller)
   cfk_add_test(hal controller_names_a_missing_bus COMMAND cfk-controller ${example_config} --iface nosuchcan0)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES
     PASS_REGULAR_EXPRESSION "cfk-controller: error: (socket\\(PF_CAN\\): .*tools/vcan-run|no CAN interface 'nosuchcan0')")
+  # --rate changes the period: the config's timings are checked again at the new rate.
+  cfk_add_test(hal controller_checks_its_timings_at_the_rate_given COMMAND cfk-controller ${example_config} --rate 1000)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "tracker_silent': must be shorter than 120 control periods")
   cfk_gtest(test_controller_config LABEL unit SOURCES unit/test_controller_config.cpp LIBS cfk_config)
   target_compile_definitions(test_controller_config PRIVATE CFK_EXAMPLE_CONFIG="${example_config}")
 endif()

@@ -122,7 +122,15 @@ bool load(Args& a, config::ControllerConfig& c) {
       return false;
     }
   }
-  if (a.rate > 0.0) c.parameters.period_s = 1.0 / a.rate;
+  if (a.rate > 0.0) {
+    c.parameters.period_s = 1.0 / a.rate;
+    try {  // the config's timings must still hold at this rate (the reader's checks, once more)
+      (void)config::parse_controller_config(config::config_json(c).dump(), a.config + " at --rate");
+    } catch (const config::FieldError& e) {
+      std::fprintf(stderr, "cfk-controller: error: %s\n", e.what());
+      return false;
+    }
+  }
   if (a.robot < -1 || a.robot >= static_cast<long>(c.robots.size())) {
     std::fprintf(stderr, "cfk-controller: error: --robot %ld: the config has robots 0..%zu\n", a.robot,
                  c.robots.size() - 1);

@@ -3,7 +3,11 @@
 // writes once for a cell; here derived from the scenario so the simulated world and the
 // controller agree on where the robots stand. Nothing of the tasks or obstacles goes into it.
 //
-//   cfk-config SCENARIO [--planner cfk|paper|none] [--rate HZ] [--out FILE]   (stdout without --out)
+//   cfk-config SCENARIO [--planner cfk|paper|none] [--rate HZ] [--tracker-stale S] [--tracker-silent S]
+//              [--out FILE]   (stdout without --out)
+//
+// The tracker timeouts default to 0.15 s and 0.5 s; at a control rate above 240 Hz the silent one
+// must be set below 120 periods (the controller refuses the config otherwise and says so).
 
 #include <cstdio>
 #include <fstream>
@@ -17,16 +21,18 @@
 namespace {
 constexpr const char* kProgram = "cfk-config";
 constexpr const char* kUsage =
-    "usage: cfk-config SCENARIO [--planner cfk|paper|none] [--rate HZ] [--out FILE] [--help] [--version]\n";
+    "usage: cfk-config SCENARIO [--planner cfk|paper|none] [--rate HZ] [--tracker-stale S] [--tracker-silent S]\n"
+    "                  [--out FILE] [--help] [--version]\n";
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace cfk;
   if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
   std::string planner, out;
-  double rate = 0.0;
+  double rate = 0.0, tracker_stale = 0.0, tracker_silent = 0.0;
   cli::Options o(argc, argv, 2, kProgram, kUsage);
   o.text("--planner", planner).number("--rate", rate).text("--out", out);
+  o.number("--tracker-stale", tracker_stale).number("--tracker-silent", tracker_silent);
   if (const int rc = o.parse(); rc >= 0) return rc;
   config::ControllerConfig c;
   try {
@@ -45,7 +51,15 @@ int main(int argc, char** argv) {
       return cli::usage_error(kProgram, kUsage, "--planner must be cfk, paper or none");
   }
   if (rate > 0.0) c.parameters.period_s = 1.0 / rate;
+  if (tracker_stale > 0.0) c.node.tracker.stale_after_ns = static_cast<std::uint64_t>(tracker_stale * 1e9);
+  if (tracker_silent > 0.0) c.node.tracker.silent_after_ns = static_cast<std::uint64_t>(tracker_silent * 1e9);
   const std::string text = config::config_json(c).dump(2) + "\n";
+  try {
+    (void)config::parse_controller_config(text, out.empty() ? "the config" : out);  // what the controller will say
+  } catch (const config::FieldError& e) {
+    std::fprintf(stderr, "cfk-config: error: %s\n", e.what());
+    return cli::kExitInputError;
+  }
   if (out.empty()) {
     std::cout << text;
     return cli::kExitOk;

@@ -9,7 +9,8 @@ mkdir -p "$work/build/host_sim" "$work/build/hal" "$work/out"
 run_with() {  # run_with SIM_RC CTL_RC -> the script's exit status
   printf '#!/bin/sh\nexit %s\n' "$1" > "$work/build/host_sim/cfk-sim"
   printf '#!/bin/sh\nexit %s\n' "$2" > "$work/build/hal/cfk-controller"
-  chmod +x "$work/build/host_sim/cfk-sim" "$work/build/hal/cfk-controller"
+  for p in cfk-config cfk-tracker cfk-task; do printf '#!/bin/sh\nexit 0\n' > "$work/build/host_sim/$p"; done
+  chmod +x "$work/build/host_sim/"* "$work/build/hal/cfk-controller"
   (cd "$root" && tools/bench_realtime.sh "$work/build" "$work/out" 2> "$work/err")
 }
 fail=0
