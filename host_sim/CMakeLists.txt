@@ -13,7 +13,7 @@ find_package(fcl REQUIRED)
 add_library(cfk_exact_clearance STATIC run/exact_clearance.cpp)
 target_include_directories(cfk_exact_clearance PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cfk_exact_clearance PUBLIC cfk_scenario PRIVATE fcl)
-add_library(cfk_episode STATIC run/episode.cpp)
+add_library(cfk_episode STATIC run/episode.cpp run/families.cpp)
 target_include_directories(cfk_episode PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cfk_episode PUBLIC cfk_scenario cfk_motion cfk_exact_clearance PRIVATE cfk_cycle_log)
 
@@ -21,9 +21,18 @@ add_executable(cfk-run run/cfk_run.cpp)
 target_link_libraries(cfk-run PRIVATE cfk_episode cfk_cli)
 
 add_executable(cfk-suite run/cfk_suite.cpp)
-target_link_libraries(cfk-suite PRIVATE cfk_episode cfk_json cfk_cli)
+target_link_libraries(cfk-suite PRIVATE cfk_episode cfk_oracle cfk_json cfk_cli)
 
 find_package(PkgConfig REQUIRED)
+# The avoidability oracle: trajectory optimisation over the sphere model with IPOPT (coinor-libipopt-dev).
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+add_library(cfk_oracle STATIC oracle/sphere_world.cpp oracle/collocation.cpp oracle/avoidability.cpp)
+target_include_directories(cfk_oracle PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cfk_oracle PUBLIC cfk_scenario cfk_json PRIVATE PkgConfig::IPOPT)
+target_compile_options(cfk_oracle PRIVATE ${CFK_STRICT_WARNINGS})
+add_executable(cfk-oracle oracle/cfk_oracle.cpp)
+target_link_libraries(cfk-oracle PRIVATE cfk_oracle cfk_episode cfk_cli)
+
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
 add_library(cfk_ode_world STATIC ode/world.cpp)
 target_include_directories(cfk_ode_world PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -220,6 +220,8 @@ if(TARGET cfk-run)
       COMMAND ${CMAKE_COMMAND} -DSUITE=$<TARGET_FILE:cfk-suite> -DEPISODES=50 -DJSON=${CMAKE_CURRENT_BINARY_DIR}/suite50.json
               -P ${CMAKE_CURRENT_SOURCE_DIR}/scenario/check_suite.cmake)
   endif()
+  # The avoidability oracle on cases whose answer is known (issue 19).
+  cfk_gtest(test_avoidability LABEL oracle SOURCES oracle/test_avoidability.cpp LIBS cfk_oracle cfk_exact_clearance)
   cfk_add_test(scenario cfk_run_rejects_a_bad_file COMMAND cfk-run ${CMAKE_CURRENT_SOURCE_DIR}/scenario/does-not-exist.json)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "cfk-run: error: .*cannot open file")
 endif()

@@ -1,10 +1,15 @@
-// cfk-suite: randomised avoidance episodes (fixed seed): one Baxter, both arms reaching from the
-// neutral pose to a random configuration and back, 1-3 spheres on random crossing paths through
-// the workspace. Each episode runs through the same kinematic runner as cfk-run, once per planner
-// (cfk, paper, and the baseline without any collision term). Prints a table and writes JSON.
+// cfk-suite: randomised avoidance episodes (fixed seed) of one or every scenario family
+// (run/families.hpp): one Baxter, both arms reaching from the neutral pose to a random
+// configuration and back; `crossing` (the default) has 1-3 spheres on random crossing paths
+// through the workspace, the others throw, run head-on, pass one arm to the other, come at an
+// arm near the torso, or walk in. Each episode runs through the same kinematic runner as cfk-run,
+// once per planner (cfk, paper, and the baseline without any collision term). Prints tables per
+// family and writes JSON.
 //
-//   cfk-suite [--episodes N] [--seed S] [--planners cfk,paper,none] [--planner-settings JSON] [--json FILE] [--quiet]
-//   cfk-suite --replay K --csv FILE [--geometry FILE] [--planners cfk]   one episode, for tools/plot
+//   cfk-suite [--family F|all] [--episodes N] [--seed S] [--planners cfk,paper,none] [--planner-settings JSON]
+//             [--json FILE] [--quiet]
+//   cfk-suite [--family F] --replay K [--csv FILE] [--geometry FILE] [--scenario FILE] [--planners cfk]
+//             one episode, for tools/plot (--scenario writes it as a scenario file)
 //
 // Exit status 0; the numbers are the result (the ctest of the same name asserts on them).
 
@@ -22,119 +27,15 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
-#include "generated/baxter_model.hpp"
-#include "kinematics/kinematics.hpp"
 #include "linux/cli.hpp"
 
+#include "oracle/avoidability.hpp"
 #include "run/episode.hpp"
+#include "run/families.hpp"
 
 namespace {
 
 using namespace cfk;
-
-JointVector neutral() {
-  JointVector q;
-  q << 0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0;
-  return q;
-}
-
-/// Spheres of the robot that no joint moves: the base-fixed ones and each shoulder's spheres on
-/// the first joint's axis. An obstacle driven into them cannot be avoided by any planner, so the
-/// suite's crossing paths keep clear of them (world frame, robot at the origin).
-std::vector<std::pair<Eigen::Vector3d, double>> immovable_spheres() {
-  std::vector<std::pair<Eigen::Vector3d, double>> out;
-  const SphereSetTable& set = generated::kBaxterSpheresTight;
-  for (int i = 0; i < set.num_static_spheres; ++i) {
-    const SphereTable& t = set.static_spheres[static_cast<std::size_t>(i)];
-    out.emplace_back(Eigen::Vector3d(t.center_m[0], t.center_m[1], t.center_m[2]), t.radius_m);
-  }
-  for (int a = 0; a < kArmsPerRobot; ++a) {
-    ArmModel model;
-    if (make_arm_model(generated::kBaxter.arms[static_cast<std::size_t>(a)], model) != ModelStatus::kOk) continue;
-    ArmData data;
-    forward_kinematics(model, data, JointVector::Zero());
-    for (int i = 0; i < set.num_arm_spheres[static_cast<std::size_t>(a)]; ++i) {
-      const SphereTable& t = set.arm_spheres[static_cast<std::size_t>(a)][static_cast<std::size_t>(i)];
-      const Eigen::Vector3d c(t.center_m[0], t.center_m[1], t.center_m[2]);
-      if (t.body == 0 && model.axis[0].cross(c).norm() < 1e-12)
-        out.emplace_back(transform_point(data.body[0], c), t.radius_m);
-    }
-  }
-  return out;
-}
-
-/// Whether the obstacle's path over [0, duration] keeps `margin` from every immovable sphere.
-bool clear_of_robot(const sim::ObstacleSpec& o, double duration_s,
-                    const std::vector<std::pair<Eigen::Vector3d, double>>& fixed) {
-  constexpr double kMargin_m = 0.05;
-  for (double t = 0.0; t <= duration_s; t += 0.05) {
-    const Eigen::Vector3d x = o.trajectory.position(t);
-    for (const auto& [c, r] : fixed) {
-      if ((x - c).norm() < r + o.radius_m + kMargin_m) return false;
-    }
-  }
-  return true;
-}
-
-sim::Scenario episode(std::mt19937_64& rng, int index) {
-  static const std::vector<std::pair<Eigen::Vector3d, double>> fixed = immovable_spheres();
-  std::uniform_real_distribution<double> u(-1.0, 1.0), unit(0.0, 1.0);
-  sim::Scenario s;
-  s.name = "suite_" + std::to_string(index);
-  s.duration_s = 10.0;  // back at neutral by 7 s, then 3 s to finish what avoidance delayed
-  sim::RobotSpec robot;
-  robot.name = "baxter";
-  const JointVector spread = (JointVector() << 0.6, 0.4, 0.6, 0.5, 0.6, 0.5, 0.6).finished();
-  for (int a = 0; a < kArmsPerRobot; ++a) {
-    sim::ArmTask& task = robot.arms[static_cast<std::size_t>(a)];
-    task.initial_rad = neutral();
-    JointVector reach = neutral();
-    for (int j = 0; j < kNumJoints; ++j) reach(j) += spread(j) * u(rng);
-    sim::Waypoint go, back;
-    go.t_s = 3.0 + 0.5 * u(rng);
-    go.is_joints = true;
-    go.q_rad = reach;
-    back.t_s = 7.0;
-    back.is_joints = true;
-    back.q_rad = neutral();
-    task.waypoints = {go, back};
-  }
-  s.robots.push_back(robot);
-  const int obstacles = 1 + static_cast<int>(unit(rng) * 3.0);
-  for (int o = 0; o < obstacles; ++o) {
-    sim::ObstacleSpec spec;
-    do {  // a crossing path through the arms' workspace that does not run into the robot's body
-      spec.radius_m = 0.05 + 0.05 * unit(rng);
-      const double side = unit(rng) < 0.5 ? -1.0 : 1.0;
-      spec.trajectory.kind = sim::Trajectory::Kind::kLinear;
-      spec.trajectory.start_m = Eigen::Vector3d(0.45 + 0.5 * unit(rng), 1.5 * side, -0.2 + 0.55 * unit(rng));
-      spec.trajectory.velocity_mps = Eigen::Vector3d(0.05 * u(rng), -side * (0.15 + 0.2 * unit(rng)), 0.03 * u(rng));
-      spec.trajectory.t0_s = 2.0 * unit(rng);
-    } while (!clear_of_robot(spec, s.duration_s, fixed));
-    s.obstacles.push_back(spec);
-  }
-  return s;
-}
-
-/// Whether some obstacle still overlaps an arm at its final target at the end of the episode (the
-/// sphere model, no margin): then no planner can reach that goal without contact, and the episode
-/// says nothing about the planner's liveness.
-bool goal_blocked(const sim::Scenario& s) {
-  const auto controller = sim::make_controller(s);
-  for (int a = 0; a < controller->num_arms(); ++a) {
-    const sim::ArmTask& task = sim::arm_task(s, a);
-    if (task.waypoints.empty() || !task.waypoints.back().is_joints) continue;
-    control::ArmSpheres spheres;
-    const int n = controller->arm_spheres(a, task.waypoints.back().q_rad, spheres);
-    for (const sim::ObstacleSpec& o : s.obstacles) {
-      const Eigen::Vector3d c = o.trajectory.position(s.duration_s);
-      for (int m = 0; m < n; ++m) {
-        if ((spheres[m].center_m - c).norm() < spheres[m].radius_m + o.radius_m) return true;
-      }
-    }
-  }
-  return false;
-}
 
 struct Tally {
   std::string planner;
@@ -145,6 +46,17 @@ struct Tally {
   std::vector<double> time_to_goal_s;      ///< episodes that reached the goal
   std::vector<double> time_to_goal_ratio;  ///< against the reference planner, episodes where both reached it
   std::vector<double> travel_ratio, jerk_ratio;
+  // The avoidability oracle on this planner's exact-contact episodes (when asked for).
+  bool judged = false;
+  int avoidable_contacts = 0, unavoidable_contacts = 0;
+  double oracle_seconds = 0.0;
+  struct Verdict {
+    int episode;
+    std::string what;
+    sim::OracleResult result;
+    double exact_clearance_m;
+  };
+  std::vector<Verdict> verdicts;  ///< one per exact-contact episode judged
 
   void add(const sim::EpisodeSummary& r, bool blocked) {
     ++episodes;
@@ -213,93 +125,25 @@ class Progress {
 
 constexpr const char* kProgram = "cfk-suite";
 constexpr const char* kUsage =
-    "usage: cfk-suite [--episodes N] [--seed S] [--planners cfk,paper,none] [--planner-settings JSON] [--json FILE] "
-    "[--quiet]\n"
-    "       cfk-suite --replay K [--csv FILE] [--geometry FILE] [--planners PLANNER]\n"
-    "       cfk-suite --help | --version\n";
+    "usage: cfk-suite [--family F|all] [--episodes N] [--seed S] [--planners cfk,paper,none] [--planner-settings "
+    "JSON]\n"
+    "                 [--oracle PLANNERS] [--json FILE] [--quiet]\n"
+    "       cfk-suite [--family F] --replay K [--csv FILE] [--geometry FILE] [--scenario FILE] [--planners PLANNER]\n"
+    "       cfk-suite --help | --version\n"
+    "  F: crossing (the default), thrown, head_on, pass_on, near_torso, person\n"
+    "  --oracle cfk,none: the avoidability oracle judges every exact-contact episode of these planners\n";
 
-int main(int argc, char** argv) {
-  if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage); rc >= 0) return rc;
-  long episodes_option = 1000, seed_option = 2026, replay_option = -1;
-  std::string planners = "cfk,paper,none", json_path, settings;
-  bool quiet = false;
-  std::string csv_path, geometry_path;
-  cli::Options options(argc, argv, 1, kProgram, kUsage);
-  options.integer("--episodes", episodes_option).integer("--seed", seed_option).text("--planners", planners);
-  options.text("--planner-settings", settings).text("--json", json_path).flag("--quiet", quiet);
-  options.integer("--replay", replay_option).text("--csv", csv_path).text("--geometry", geometry_path);
-  if (const int rc = options.parse(); rc >= 0) return rc;
-  if (episodes_option < 1 || seed_option < 0)
-    return cli::usage_error(kProgram, kUsage, "--episodes must be >= 1, --seed >= 0");
-  const int episodes = static_cast<int>(episodes_option);
-  const auto seed = static_cast<std::uint64_t>(seed_option);
-  const int replay = static_cast<int>(replay_option);
+namespace {
+
+/// One family's run: every planner's tally.
+struct FamilyRun {
+  sim::Family family;
   std::vector<Tally> tallies;
-  std::stringstream list(planners);
-  for (std::string p; std::getline(list, p, ',');) tallies.push_back(Tally{p});
+};
 
-  // Every run of a planner: its name, then the --planner-settings over it.
-  auto set_planner = [&settings](sim::Scenario& s, const std::string& planner) {
-    s.planner_name = planner;
-    if (!sim::apply_planner(planner, s.parameters)) {
-      std::fprintf(stderr, "cfk-suite: unknown planner '%s'\n", planner.c_str());
-      return false;
-    }
-    if (!settings.empty()) sim::apply_planner_settings(settings, s);
-    return true;
-  };
-  try {
-    sim::Scenario check;
-    if (!settings.empty()) sim::apply_planner_settings(settings, check);
-  } catch (const sim::ScenarioError& e) {
-    std::fprintf(stderr, "cfk-suite: error: %s\n", e.what());
-    return 2;
-  }
-  std::mt19937_64 rng(seed);
-  if (replay >= 0) {
-    sim::Scenario s;
-    for (int e = 0; e <= replay; ++e) s = episode(rng, e);
-    if (!set_planner(s, tallies.front().planner)) return 2;
-    std::FILE* csv = csv_path.empty() ? nullptr : std::fopen(csv_path.c_str(), "w");
-    std::FILE* geometry = geometry_path.empty() ? nullptr : std::fopen(geometry_path.c_str(), "w");
-    const sim::EpisodeSummary r = sim::run_episode(s, sim::EpisodeFiles{csv, geometry});
-    std::printf("%s\n", r.json().c_str());
-    if (csv) std::fclose(csv);
-    if (geometry) std::fclose(geometry);
-    const std::vector<std::string> refused = sim::refusal_messages(r);
-    for (const std::string& line : refused) std::fprintf(stderr, "cfk-suite: episode %d: %s\n", replay, line.c_str());
-    return refused.empty() ? 0 : 1;
-  }
-  // The reference of the motion ratios: the baseline without avoidance when it runs.
-  int reference = -1;
-  for (std::size_t i = 0; i < tallies.size(); ++i) {
-    if (tallies[i].planner == "none") reference = static_cast<int>(i);
-  }
-  Progress progress(episodes, !quiet);
-  for (int e = 0; e < episodes; ++e) {
-    const sim::Scenario base = episode(rng, e);
-    const bool blocked = goal_blocked(base);
-    std::vector<sim::EpisodeSummary> results;
-    for (Tally& t : tallies) {
-      sim::Scenario s = base;
-      if (!set_planner(s, t.planner)) return 2;
-      results.push_back(sim::run_episode(s));
-      const sim::EpisodeSummary& r = results.back();
-      t.add(r, blocked);
-      if (!quiet && (r.exact_contact_cycles > 0 || !r.goal_reached) && t.planner == "cfk") {
-        std::fprintf(
-            stderr, "episode %d (%s): %d contact cycles, min clearance %.4f m, goal %s\n", e, t.planner.c_str(),
-            r.exact_contact_cycles, r.min_clearance_m,
-            r.goal_reached ? "reached" : (blocked ? "not reached (an obstacle is on it at the end)" : "not reached"));
-      }
-    }
-    if (reference >= 0) {
-      for (std::size_t i = 0; i < tallies.size(); ++i)
-        tallies[i].compare(results[i], results[static_cast<std::size_t>(reference)]);
-    }
-    progress.update(e + 1);
-  }
-  std::printf("Randomised suite: %d episodes (seed %llu), one Baxter, both arms reaching, 1-3 crossing spheres\n\n",
+void print_tables(const FamilyRun& run, int episodes, std::uint64_t seed) {
+  const std::vector<Tally>& tallies = run.tallies;
+  std::printf("Family '%s': %d episodes (seed %llu), one Baxter, both arms reaching\n\n", sim::to_string(run.family),
               episodes, static_cast<unsigned long long>(seed));
   std::printf(
       "| planner | episodes | with sphere-model collision | with exact contact | goals reached | of goals not blocked "
@@ -325,27 +169,232 @@ int main(int argc, char** argv) {
                 t.travel_sum / t.episodes, median(t.time_to_goal_s), median(t.time_to_goal_ratio),
                 median(t.travel_ratio), median(t.jerk_ratio));
   }
+  std::printf("\n");
+  for (const Tally& t : tallies) {
+    if (!t.judged) continue;
+    std::printf("Avoidability oracle, %s: %d exact-contact episodes, %d avoidable, %d not found (%.0f s)\n\n",
+                t.planner.c_str(), t.contact_episodes, t.avoidable_contacts, t.unavoidable_contacts, t.oracle_seconds);
+    if (t.verdicts.empty()) continue;
+    std::printf("| episode | what | exact clearance m | verdict | best clearance m | found from | window s |\n");
+    std::printf("|---:|---|---:|---|---:|---|---|\n");
+    for (const Tally::Verdict& v : t.verdicts) {
+      std::printf("| %d | %s | %.4f | %s | %.4f | %s | %.2f-%.2f |\n", v.episode, v.what.c_str(), v.exact_clearance_m,
+                  sim::to_string(v.result.verdict), v.result.best_clearance_m,
+                  v.result.found_from.empty() ? "-" : v.result.found_from.c_str(), v.result.window_start_s,
+                  v.result.window_end_s);
+    }
+    std::printf("\n");
+  }
+}
+
+/// Every family side by side, one row per family and planner.
+void print_overview(const std::vector<FamilyRun>& runs) {
+  std::printf("Families side by side\n\n");
+  std::printf(
+      "| family | planner | episodes | with exact contact | of which the oracle avoids | goals reached | of goals not "
+      "blocked | worst exact clearance m | reversals / joint / s | median travel / none |\n");
+  std::printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  for (const FamilyRun& run : runs) {
+    for (const Tally& t : run.tallies) {
+      const std::string avoidable = t.judged ? std::to_string(t.avoidable_contacts) : "-";
+      std::printf("| %s | %s | %d | %d | %s | %d | %d / %d | %.4f | %.3f | %.3f |\n", sim::to_string(run.family),
+                  t.planner.c_str(), t.episodes, t.contact_episodes, avoidable.c_str(), t.goals, t.open_goals_reached,
+                  t.open_goals, t.worst_clearance, t.reversals_sum / t.episodes, median(t.travel_ratio));
+    }
+  }
+  std::printf("\n");
+}
+
+nlohmann::json tally_json(const Tally& t) {
+  nlohmann::json oracle = nullptr;
+  if (t.judged) {
+    oracle = {{"avoidable_contact_episodes", t.avoidable_contacts},
+              {"not_found_contact_episodes", t.unavoidable_contacts},
+              {"seconds", t.oracle_seconds},
+              {"episodes", nlohmann::json::array()}};
+    for (const Tally::Verdict& v : t.verdicts) {
+      nlohmann::json e = v.result.to_json();
+      e["episode"] = v.episode;
+      e["what"] = v.what;
+      e["exact_clearance_m"] = v.exact_clearance_m;
+      oracle["episodes"].push_back(e);
+    }
+  }
+  return {{"planner", t.planner},
+          {"oracle", oracle},
+          {"episodes", t.episodes},
+          {"sphere_collision_episodes", t.sphere_collision_episodes},
+          {"contact_episodes", t.contact_episodes},
+          {"goals_reached", t.goals},
+          {"goals_not_blocked", t.open_goals},
+          {"goals_not_blocked_reached", t.open_goals_reached},
+          {"worst_clearance_m", t.worst_clearance},
+          {"mean_max_tracking_error_m", t.tracking_sum / t.episodes},
+          {"mean_cycle_us", t.cycle_sum / t.episodes},
+          {"motion",
+           {{"mean_reversals_per_joint_s", t.reversals_sum / t.episodes},
+            {"mean_acceleration_rms_radps2", t.acceleration_sum / t.episodes},
+            {"mean_jerk_rms_radps3", t.jerk_sum / t.episodes},
+            {"mean_travel_rad", t.travel_sum / t.episodes},
+            {"median_time_to_goal_s", number_or_null(median(t.time_to_goal_s))},
+            {"median_time_to_goal_ratio", number_or_null(median(t.time_to_goal_ratio))},
+            {"median_travel_ratio", number_or_null(median(t.travel_ratio))},
+            {"median_jerk_ratio", number_or_null(median(t.jerk_ratio))}}}};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage); rc >= 0) return rc;
+  long episodes_option = 1000, seed_option = 2026, replay_option = -1;
+  std::string planners = "cfk,paper,none", json_path, settings, family_option = "crossing";
+  bool quiet = false;
+  std::string csv_path, geometry_path, scenario_path, oracle_option;
+  cli::Options options(argc, argv, 1, kProgram, kUsage);
+  options.integer("--episodes", episodes_option).integer("--seed", seed_option).text("--planners", planners);
+  options.text("--planner-settings", settings).text("--json", json_path).flag("--quiet", quiet);
+  options.integer("--replay", replay_option).text("--csv", csv_path).text("--geometry", geometry_path);
+  options.text("--scenario", scenario_path).text("--family", family_option).text("--oracle", oracle_option);
+  if (const int rc = options.parse(); rc >= 0) return rc;
+  if (episodes_option < 1 || seed_option < 0)
+    return cli::usage_error(kProgram, kUsage, "--episodes must be >= 1, --seed >= 0");
+  std::vector<sim::Family> families;
+  if (family_option == "all") {
+    for (int f = 0; f < sim::kNumFamilies; ++f) families.push_back(static_cast<sim::Family>(f));
+  } else {
+    sim::Family f{};
+    if (!sim::parse_family(family_option, f))
+      return cli::usage_error(kProgram, kUsage, "--family '" + family_option + "' is not a family");
+    families.push_back(f);
+  }
+  const int episodes = static_cast<int>(episodes_option);
+  const auto seed = static_cast<std::uint64_t>(seed_option);
+  const int replay = static_cast<int>(replay_option);
+  auto split = [](const std::string& text) {
+    std::vector<std::string> out;
+    std::stringstream list(text);
+    for (std::string p; std::getline(list, p, ',');) out.push_back(p);
+    return out;
+  };
+  const std::vector<std::string> planner_names = split(planners), judged = split(oracle_option);
+  for (const std::string& p : judged) {
+    if (std::find(planner_names.begin(), planner_names.end(), p) == planner_names.end())
+      return cli::usage_error(kProgram, kUsage, "--oracle: planner '" + p + "' is not among --planners");
+  }
+
+  // Every run of a planner: its name, then the --planner-settings over it.
+  auto set_planner = [&settings](sim::Scenario& s, const std::string& planner) {
+    s.planner_name = planner;
+    if (!sim::apply_planner(planner, s.parameters)) {
+      std::fprintf(stderr, "cfk-suite: unknown planner '%s'\n", planner.c_str());
+      return false;
+    }
+    if (!settings.empty()) sim::apply_planner_settings(settings, s);
+    return true;
+  };
+  try {
+    sim::Scenario check;
+    if (!settings.empty()) sim::apply_planner_settings(settings, check);
+    for (const std::string& p : planner_names) {
+      if (!set_planner(check, p)) return cli::kExitUsageError;
+    }
+  } catch (const sim::ScenarioError& e) {
+    std::fprintf(stderr, "cfk-suite: error: %s\n", e.what());
+    return cli::kExitUsageError;
+  }
+  if (replay >= 0) {
+    if (families.size() != 1) return cli::usage_error(kProgram, kUsage, "--replay needs one --family");
+    sim::FamilySource source(families.front(), seed);
+    sim::Scenario s;
+    for (int e = 0; e <= replay; ++e) s = source.next();
+    (void)set_planner(s, planner_names.front());
+    if (!scenario_path.empty()) {
+      std::ofstream out(scenario_path);
+      out << sim::scenario_json(s);
+      if (!out) {
+        std::fprintf(stderr, "cfk-suite: error: cannot write '%s'\n", scenario_path.c_str());
+        return cli::kExitInputError;
+      }
+    }
+    std::FILE* csv = csv_path.empty() ? nullptr : std::fopen(csv_path.c_str(), "w");
+    std::FILE* geometry = geometry_path.empty() ? nullptr : std::fopen(geometry_path.c_str(), "w");
+    if ((!csv_path.empty() && csv == nullptr) || (!geometry_path.empty() && geometry == nullptr)) {
+      std::fprintf(stderr, "cfk-suite: error: cannot write the CSV or geometry file\n");
+      return cli::kExitInputError;
+    }
+    std::fprintf(stderr, "cfk-suite: %s\n", s.description.c_str());
+    const sim::EpisodeSummary r = sim::run_episode(s, sim::EpisodeFiles{csv, geometry, {}, nullptr});
+    std::printf("%s\n", r.json().c_str());
+    if (csv) std::fclose(csv);
+    if (geometry) std::fclose(geometry);
+    const std::vector<std::string> refused = sim::refusal_messages(r);
+    for (const std::string& line : refused) std::fprintf(stderr, "cfk-suite: episode %d: %s\n", replay, line.c_str());
+    return refused.empty() ? 0 : 1;
+  }
+  // The reference of the motion ratios: the baseline without avoidance when it runs.
+  int reference = -1;
+  for (std::size_t i = 0; i < planner_names.size(); ++i) {
+    if (planner_names[i] == "none") reference = static_cast<int>(i);
+  }
+  Progress progress(episodes * static_cast<int>(families.size()), !quiet);
+  std::vector<FamilyRun> runs;
+  for (const sim::Family family : families) {
+    FamilyRun run{family, {}};
+    for (const std::string& p : planner_names) {
+      run.tallies.push_back(Tally{p});
+      run.tallies.back().judged = std::find(judged.begin(), judged.end(), p) != judged.end();
+    }
+    sim::FamilySource source(family, seed);
+    for (int e = 0; e < episodes; ++e) {
+      std::string what;
+      const sim::Scenario base = source.next(&what);
+      const bool blocked = sim::goal_blocked(base);
+      std::vector<sim::EpisodeSummary> results;
+      for (Tally& t : run.tallies) {
+        sim::Scenario s = base;
+        (void)set_planner(s, t.planner);
+        std::vector<std::vector<JointVector>> joints;
+        sim::EpisodeFiles files;
+        files.joints = t.judged ? &joints : nullptr;
+        results.push_back(sim::run_episode(s, files));
+        const sim::EpisodeSummary& r = results.back();
+        t.add(r, blocked);
+        if (t.judged && r.exact_contact_cycles > 0) {
+          Tally::Verdict v{e, what, sim::decide_avoidability(s, joints), r.min_clearance_m};
+          v.result.trajectory.clear();  // not kept: the table and the JSON say what it found
+          t.oracle_seconds += v.result.seconds;
+          // Exact contact implies sphere-model contact (the spheres enclose the cylinders), so the
+          // oracle always has a window to decide; what it cannot avoid is counted as not found.
+          if (v.result.verdict == sim::Avoidability::kAvoidable) {
+            ++t.avoidable_contacts;
+          } else {
+            ++t.unavoidable_contacts;
+          }
+          t.verdicts.push_back(v);
+        }
+        if (!quiet && (r.exact_contact_cycles > 0 || !r.goal_reached) && t.planner == "cfk") {
+          std::fprintf(
+              stderr, "%s episode %d (%s; %s): %d contact cycles, min clearance %.4f m, goal %s\n",
+              sim::to_string(family), e, t.planner.c_str(), what.c_str(), r.exact_contact_cycles, r.min_clearance_m,
+              r.goal_reached ? "reached" : (blocked ? "not reached (an obstacle is on it at the end)" : "not reached"));
+        }
+      }
+      if (reference >= 0) {
+        for (std::size_t i = 0; i < run.tallies.size(); ++i)
+          run.tallies[i].compare(results[i], results[static_cast<std::size_t>(reference)]);
+      }
+      progress.update(static_cast<int>(runs.size()) * episodes + e + 1);
+    }
+    runs.push_back(run);
+  }
+  for (const FamilyRun& run : runs) print_tables(run, episodes, seed);
+  if (runs.size() > 1) print_overview(runs);
   if (!json_path.empty()) {
-    nlohmann::json j{{"episodes", episodes}, {"seed", seed}, {"planners", nlohmann::json::array()}};
-    for (const Tally& t : tallies) {
-      j["planners"].push_back({{"planner", t.planner},
-                               {"sphere_collision_episodes", t.sphere_collision_episodes},
-                               {"contact_episodes", t.contact_episodes},
-                               {"goals_reached", t.goals},
-                               {"goals_not_blocked", t.open_goals},
-                               {"goals_not_blocked_reached", t.open_goals_reached},
-                               {"worst_clearance_m", t.worst_clearance},
-                               {"mean_max_tracking_error_m", t.tracking_sum / t.episodes},
-                               {"mean_cycle_us", t.cycle_sum / t.episodes},
-                               {"motion",
-                                {{"mean_reversals_per_joint_s", t.reversals_sum / t.episodes},
-                                 {"mean_acceleration_rms_radps2", t.acceleration_sum / t.episodes},
-                                 {"mean_jerk_rms_radps3", t.jerk_sum / t.episodes},
-                                 {"mean_travel_rad", t.travel_sum / t.episodes},
-                                 {"median_time_to_goal_s", number_or_null(median(t.time_to_goal_s))},
-                                 {"median_time_to_goal_ratio", number_or_null(median(t.time_to_goal_ratio))},
-                                 {"median_travel_ratio", number_or_null(median(t.travel_ratio))},
-                                 {"median_jerk_ratio", number_or_null(median(t.jerk_ratio))}}}});
+    nlohmann::json j{{"episodes", episodes}, {"seed", seed}, {"families", nlohmann::json::array()}};
+    for (const FamilyRun& run : runs) {
+      nlohmann::json f{{"family", sim::to_string(run.family)}, {"planners", nlohmann::json::array()}};
+      for (const Tally& t : run.tallies) f["planners"].push_back(tally_json(t));
+      j["families"].push_back(f);
     }
     std::ofstream(json_path) << j.dump(2) << "\n";
   }

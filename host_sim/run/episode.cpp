@@ -104,6 +104,7 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
     }
   };
   measure_motion(0.0);
+  if (files.joints != nullptr) files.joints->assign(1, q);
 
   // Each arm's tool, from where it started; its refused targets.
   std::vector<ArmReport> reports(static_cast<std::size_t>(arms));
@@ -184,6 +185,7 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
     if (files.geometry && (k + 1) % geometry_every == 0) geometry.snapshot(t + dt, *controller, q, truth);
     csv.row(t + dt, *controller, *inputs, *outputs, q, qd, truth, report.min_distance_m, cycle_us.back());
     measure_motion(t + dt);
+    if (files.joints != nullptr) files.joints->push_back(q);
     for (int a = 0; a < arms; ++a) {
       ArmReport& r = reports[static_cast<std::size_t>(a)];
       const control::InputFault fault = outputs->arms[static_cast<std::size_t>(a)].diagnostics.input_fault;

@@ -17,6 +17,9 @@ struct EpisodeFiles {
   std::FILE* geometry = nullptr;  ///< every 0.5 s: cylinders, spheres, obstacles (3-D snapshots)
   /// Called with every cycle's controller inputs just before the step (recording workloads).
   std::function<void(int cycle, const control::Inputs& inputs)> on_inputs;
+  /// Every arm's joints at every cycle, [cycle][arm], cycle 0 the initial joints (the
+  /// avoidability oracle starts from the run).
+  std::vector<std::vector<JointVector>>* joints = nullptr;
 };
 
 /// One arm over an episode.

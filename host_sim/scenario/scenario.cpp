@@ -185,6 +185,75 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
   return s;
 }
 
+namespace {
+
+template <int N>
+Json vector_json(const Eigen::Matrix<double, N, 1>& v) {
+  Json out = Json::array();
+  for (int i = 0; i < N; ++i) out.push_back(v(i));
+  return out;
+}
+
+Json trajectory_json(const Trajectory& t) {
+  switch (t.kind) {
+    case Trajectory::Kind::kStatic:
+      return Json{{"type", "static"}, {"position", vector_json<3>(t.start_m)}};
+    case Trajectory::Kind::kLinear:
+      return Json{{"type", "linear"},
+                  {"start", vector_json<3>(t.start_m)},
+                  {"velocity", vector_json<3>(t.velocity_mps)},
+                  {"t0", t.t0_s}};
+    case Trajectory::Kind::kWaypoints: {
+      Json points = Json::array();
+      for (const auto& [time, xyz] : t.points) points.push_back(Json{{"t", time}, {"xyz", vector_json<3>(xyz)}});
+      return Json{{"type", "waypoints"}, {"points", points}};
+    }
+    case Trajectory::Kind::kCircle:
+      return Json{{"type", "circle"},     {"center", vector_json<3>(t.center_m)},
+                  {"radius", t.radius_m}, {"axis", vector_json<3>(t.axis)},
+                  {"period", t.period_s}, {"phase", t.phase_rad}};
+  }
+  return Json{};
+}
+
+}  // namespace
+
+std::string scenario_json(const Scenario& s) {
+  Json robots = Json::array();
+  for (const RobotSpec& r : s.robots) {
+    const Eigen::Vector3d ypr = r.base.R.eulerAngles(2, 1, 0);  // parse_pose: R = Rz(yaw) Ry(pitch) Rx(roll)
+    Json arms = Json::object();
+    const char* sides[kArmsPerRobot] = {"left", "right"};
+    for (int a = 0; a < kArmsPerRobot; ++a) {
+      const ArmTask& task = r.arms[static_cast<std::size_t>(a)];
+      Json arm{{"initial_joints", vector_json<kNumJoints>(task.initial_rad)}};
+      if (!task.waypoints.empty()) {
+        Json waypoints = Json::array();
+        for (const Waypoint& w : task.waypoints) {
+          if (w.is_joints) {
+            waypoints.push_back(Json{{"t", w.t_s}, {"joints", vector_json<kNumJoints>(w.q_rad)}});
+          } else {
+            waypoints.push_back(
+                Json{{"t", w.t_s}, {"xyz", vector_json<3>(w.xyz_m)}, {"rpy", vector_json<3>(w.rpy_rad)}});
+          }
+        }
+        arm["waypoints"] = waypoints;
+      }
+      arms[sides[a]] = arm;
+    }
+    robots.push_back(Json{{"name", r.name},
+                          {"base", {{"xyz", vector_json<3>(r.base.p)}, {"rpy", {ypr.z(), ypr.y(), ypr.x()}}}},
+                          {"arms", arms}});
+  }
+  Json obstacles = Json::array();
+  for (const ObstacleSpec& o : s.obstacles)
+    obstacles.push_back(Json{{"radius", o.radius_m}, {"trajectory", trajectory_json(o.trajectory)}});
+  const Json root{{"name", s.name},           {"description", s.description},
+                  {"duration", s.duration_s}, {"planner", config::planner_json(s.planner_name, s.parameters)},
+                  {"robots", robots},         {"obstacles", obstacles}};
+  return root.dump(2) + "\n";
+}
+
 void apply_planner_settings(const std::string& text, Scenario& scenario) {
   const std::string name = "planner settings";
   const Json root = parse_json(text, name);

@@ -75,6 +75,10 @@ Scenario load_scenario(const std::string& path);
 /// Parses scenario text (the file's content); `name` is used in messages.
 Scenario parse_scenario(const std::string& text, const std::string& name);
 
+/// The scenario as a scenario file (JSON) that parse_scenario reads back to the same scenario
+/// (numbers at full precision): a generated episode kept as a file, for cfk-run, cfk-sim or HIL.
+std::string scenario_json(const Scenario& scenario);
+
 /// A planner block as in a scenario file ({"type": "cfk", "cfk": {"tau": 0.8}, ...}) applied on top
 /// of the scenario's planner (the programs' --planner-settings). Throws ScenarioError naming the field.
 void apply_planner_settings(const std::string& json_text, Scenario& scenario);
