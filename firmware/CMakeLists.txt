@@ -16,6 +16,7 @@ add_library(cfk_firmware STATIC
   control/input_checks.cpp
   control/neighbours.cpp
   control/paper_planner.cpp
+  control/evasion.cpp
   control/cfk_planner.cpp
   control/controller.cpp
   proto/frames.cpp

@@ -69,6 +69,30 @@ HalfSpace orca_relative_half_space(const VelocityObstacle& vo, const Eigen::Vect
   return HalfSpace{vo.normal, vo.normal.dot(v_rel + vo.omega)};
 }
 
+Approach pair_approach(const Eigen::Vector3d& p, const Eigen::Vector3d& v_rel, double R) noexcept {
+  Approach a{kNever_s, 0.0, 0.0, Eigen::Vector3d::UnitZ()};
+  const double d2 = p.squaredNorm(), vv = v_rel.squaredNorm(), pv = p.dot(v_rel);
+  const double d = std::sqrt(d2);
+  a.closing_mps = d > 0.0 ? pv / d : 0.0;
+  // Closest approach: S_m's offset from A's path (relative to A) at the moment of least distance.
+  // (Opening: the closest is now.)
+  const Eigen::Vector3d offset = pv > 0.0 ? Eigen::Vector3d(-p + (pv / vv) * v_rel) : Eigen::Vector3d(-p);
+  a.miss_m = offset.norm();
+  if (a.miss_m > 1e-12) {
+    a.across = offset / a.miss_m;
+  } else {
+    const Eigen::Vector3d axis = vv > 0.0 ? Eigen::Vector3d(v_rel / std::sqrt(vv)) : Eigen::Vector3d::UnitX();
+    a.across = axis.unitOrthogonal();
+  }
+  if (d2 <= R * R) {
+    a.time_to_contact_s = 0.0;
+    return a;
+  }
+  const double disc = pv * pv - vv * (d2 - R * R);
+  if (pv > 0.0 && disc >= 0.0 && vv > 0.0) a.time_to_contact_s = (pv - std::sqrt(disc)) / vv;
+  return a;
+}
+
 bool in_neighbour_region(const Eigen::Vector3d& o_m, double r_m, double speed_m, const Eigen::Vector3d& o_A, double r_A,
                          double speed_A, double tau_s) noexcept {
   const double reach = r_m + r_A + tau_s * (speed_m + speed_A);

@@ -49,6 +49,26 @@ struct HalfSpace {
 /// (v_rel + omega).
 [[nodiscard]] HalfSpace orca_relative_half_space(const VelocityObstacle& vo, const Eigen::Vector3d& v_rel) noexcept;
 
+/// How a pair of spheres approaches at constant relative velocity: sphere S_m (centre o_m) and A
+/// (centre o_A = o_m + p), relative velocity v_rel = v_m - v_A, combined radius R.
+struct Approach {
+  /// When they first touch (s): 0 when they overlap now, kNever_s when they never do.
+  double time_to_contact_s;
+  /// The distance of closest approach of the centres (m): below R they will touch; the gap R -
+  /// miss is how far S_m must move across the line of approach to pass.
+  double miss_m;
+  /// Speed at which the gap closes now (m/s; negative: opening).
+  double closing_mps;
+  /// Unit vector across the line of approach, from A's path toward S_m (the side S_m is already
+  /// on); any unit vector across the line when the approach is dead-on.
+  Eigen::Vector3d across;
+};
+
+/// A time longer than any window: the pair never touches.
+inline constexpr double kNever_s = 1e9;
+
+[[nodiscard]] Approach pair_approach(const Eigen::Vector3d& p, const Eigen::Vector3d& v_rel, double R) noexcept;
+
 /// Paper §VI's neighbour region R_m: whether A can reach S_m within tau when each moves at no
 /// more than its speed bound (m/s). Pairs outside it cannot collide within the window and are
 /// culled before any velocity obstacle is computed.

@@ -23,7 +23,11 @@ bool finite(const CfkParameters& c) {
          c.task_angular_acceleration_radps2 > 0.0 && std::isfinite(c.stall_time_s) && c.stall_time_s > 0.0 &&
          std::isfinite(c.escape_rate_radps) && c.escape_rate_radps >= 0.0 && std::isfinite(c.clearance_distance_m) &&
          c.clearance_distance_m > 0.0 && std::isfinite(c.clearance_rate_radps) && c.clearance_rate_radps >= 0.0 &&
-         std::isfinite(c.escape_time_s) && c.escape_time_s >= 0.0;
+         std::isfinite(c.escape_time_s) && c.escape_time_s >= 0.0 && std::isfinite(c.anticipation) &&
+         (c.anticipation == 0.0 || c.anticipation > 1.0) && std::isfinite(c.max_tau_s) && c.max_tau_s >= c.tau_s &&
+         std::isfinite(c.escape_acceleration_share) && c.escape_acceleration_share > 0.0 &&
+         c.escape_acceleration_share <= 1.0 && std::isfinite(c.evasion_horizon_s) && c.evasion_horizon_s > 0.0 &&
+         std::isfinite(c.evasion_gain_m) && c.evasion_gain_m >= 0.0;
 }
 
 bool finite(const Parameters& p) {

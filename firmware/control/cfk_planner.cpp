@@ -5,11 +5,16 @@
 #include <Eigen/Cholesky>
 
 #include "collision/rvo.hpp"
+#include "control/evasion.hpp"
 #include "control/paper_planner.hpp"
 #include "ik/pose_error.hpp"
 
 namespace cfk::control {
 namespace {
+
+/// An evasion, once taken, is reconsidered every cycle for at least this long (s) after it last
+/// replaced the step, even when the rows hold again: the arm finishes getting out of the way.
+constexpr double kEvasionHold_s = 0.1;
 
 /// A row the step misses by more than this (m/s) counts as violated.
 constexpr double kViolated_mps = 1e-6;
@@ -236,7 +241,10 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
 
   // The rows: ORCA's half-space of every kept neighbour pair through its sphere's Jacobian.
   Neighbours neighbours;
-  gather_neighbours(model, cycle, arm, c.tau_s, c.margin_m, neighbours);
+  const Lookahead look = lookahead(p);
+  gather_neighbours(model, cycle, arm, look, neighbours);
+  Threat threat;                                       // the anticipated pair that will touch soonest
+  double threat_margin_s = kNever_s;                   // ... by its time to contact less its escape time
   std::array<double, kMaxOrcaConstraints> psi_base{};  // psi - n . v_m: the first-order psi of a step is this + a . dq
   std::array<std::uint32_t, kMaxOrcaConstraints> keys{};
   double unavoidable_mps = 0.0;             // what rows no joint of the arm can move ask for
@@ -247,8 +255,30 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
     const Sphere& s = cycle.arm[ua][nb.sphere];
     const OtherSphere& o = cycle.others[nb.other];
     const Eigen::Vector3d v_rel = s.velocity_mps - o.sphere.velocity_mps;
-    VelocityObstacle vo = velocity_obstacle(s.center_m, s.radius_m, o.sphere.center_m, o.sphere.radius_m + c.margin_m,
-                                            v_rel, c.tau_s, dt);
+    // The pair's window and kappa: what moves of its own accord is looked at as far ahead as the
+    // arm needs to get clear of it, and as its time to contact nears that escape time the step
+    // takes all of ORCA's correction.
+    const double tau = nb.tau_s, escape_s = nb.escape_s;
+    double kappa = c.orca_rate;
+    if (escape_s > 0.0) {
+      const double radii = s.radius_m + o.sphere.radius_m + c.margin_m;
+      const Approach ap = pair_approach(o.sphere.center_m - s.center_m, v_rel, radii);
+      if (ap.time_to_contact_s < tau) {
+        const double urgency = (tau - ap.time_to_contact_s) / (tau - escape_s > 1e-9 ? tau - escape_s : 1e-9);
+        kappa += (1.0 - kappa) * (urgency > 1.0 ? 1.0 : urgency);
+      }
+      if (ap.miss_m < radii && ap.time_to_contact_s - escape_s < threat_margin_s) {
+        threat_margin_s = ap.time_to_contact_s - escape_s;
+        threat.valid = true;
+        threat.sphere = nb.sphere;
+        threat.across = ap.across;
+        const double speed = v_rel.norm();
+        threat.along = speed > 1e-6 ? Eigen::Vector3d(-v_rel / speed) : Eigen::Vector3d(-ap.across);
+        threat.time_to_contact_s = ap.time_to_contact_s;
+      }
+    }
+    VelocityObstacle vo =
+        velocity_obstacle(s.center_m, s.radius_m, o.sphere.center_m, o.sphere.radius_m + c.margin_m, v_rel, tau, dt);
     if (vo.overlapping) {
       // Already within the margin: ORCA would leave within one period (metres per period, far
       // beyond any joint's reach, so the step would only be a wild least violation). Instead
@@ -257,11 +287,11 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
       const Eigen::Vector3d apart = s.center_m - o.sphere.center_m;
       const double distance = apart.norm();
       vo.normal = distance > 0.0 ? Eigen::Vector3d(apart / distance) : Eigen::Vector3d::UnitZ();
-      const double speed = (s.radius_m + o.sphere.radius_m + c.margin_m - distance) / c.tau_s;
+      const double speed = (s.radius_m + o.sphere.radius_m + c.margin_m - distance) / tau;
       vo.omega = (speed - vo.normal.dot(v_rel)) * vo.normal;
     }
     const HalfSpace h = orca_half_space(
-        vo, s.velocity_mps, (o.reciprocal ? reciprocal_share(s.velocity_mps.norm(), o.speed_mps) : 1.0) * c.orca_rate);
+        vo, s.velocity_mps, (o.reciprocal ? reciprocal_share(s.velocity_mps.norm(), o.speed_mps) : 1.0) * kappa);
     // n . (J_m dq) / dt, with J_m's column i = axis_i x (o_m - origin_i): n . (a x r) = a . (r x n).
     const int body = model.arm_sphere(arm, nb.sphere).body;
     qp::Vector& row = qp.a[static_cast<unsigned>(rows)];
@@ -339,6 +369,25 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
     }
   } else {
     diag.braked = true;
+  }
+
+  // Evasion: when the rows cannot hold (or an evasion is under way), the manoeuvres are run
+  // forward and the best one replaces the step if it keeps more clearance.
+  const bool rows_fail = violation(dq) > kViolated_mps;
+  if (threat.valid && (rows_fail || memory.evasion_cycles > 0)) {
+    const Evasion ev = evade(model, cycle, arm, neighbours, threat, q, qd_last, dq, lower, upper, memory.evasion);
+    memory.evasion = ev.commitment;
+    if (ev.evade) {
+      dq = ev.dq;
+      diag.evading = true;
+      diag.manoeuvre = static_cast<std::uint8_t>(ev.commitment.manoeuvre);
+      memory.evasion_cycles = static_cast<int>(std::lround(kEvasionHold_s / dt));
+    } else if (memory.evasion_cycles > 0) {
+      --memory.evasion_cycles;
+    }
+  } else {
+    memory.evasion = Commitment{};
+    memory.evasion_cycles = 0;
   }
 
   // The working set, remembered by identity for the next cycle's warm start.

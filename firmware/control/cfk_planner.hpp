@@ -4,6 +4,7 @@
 #include <cstdint>
 
 #include "control/cell_model.hpp"
+#include "control/evasion.hpp"
 #include "control/neighbours.hpp"
 #include "control/types.hpp"
 #include "ik/pose_error.hpp"
@@ -36,6 +37,9 @@ struct CfkMemory {
   double best_error_m = 0.0;
   int stalled_cycles = 0;
   int escape_cycles = 0;
+  // Evasion: the one under way, and how long it is still reconsidered.
+  Commitment evasion{};
+  int evasion_cycles = 0;
 };
 
 /// The cfk planner (DESIGN §2, "beyond the paper") for one arm: one convex QP over the joint step

@@ -53,8 +53,35 @@ void collect_others(const CellModel& model, const Inputs& inputs, CycleSpheres& 
   }
 }
 
-void gather_neighbours(const CellModel& model, const CycleSpheres& cycle, int arm, double tau_s, double margin_m,
+Lookahead lookahead(const Parameters& p) noexcept {
+  const CfkParameters& c = p.cfk;
+  return Lookahead{c.tau_s, c.margin_m, c.anticipation, c.max_tau_s,
+                   c.escape_acceleration_share * (p.acceleration_limit_radps2 - c.acceleration_margin_radps2)};
+}
+
+double sphere_acceleration(const Lookahead& l, double lever_m) noexcept {
+  constexpr double kMinLever_m = 0.05;
+  return l.escape_acceleration_radps2 * (lever_m > kMinLever_m ? lever_m : kMinLever_m);
+}
+
+double escape_time(double aside_m, double closing_mps, double a_mps2) noexcept {
+  if (!(aside_m > 0.0) || !(closing_mps > 0.0) || !(a_mps2 > 0.0)) return 0.0;
+  const double step_aside = std::sqrt(2.0 * aside_m / a_mps2), match = closing_mps / a_mps2;
+  return step_aside < match ? step_aside : match;
+}
+
+double pair_window(const Lookahead& l, bool is_anticipated, double escape_s) noexcept {
+  if (!is_anticipated || !(l.anticipation > 0.0)) return l.tau_s;
+  const double t = l.anticipation * escape_s;
+  if (t > l.max_tau_s) return l.max_tau_s > l.tau_s ? l.max_tau_s : l.tau_s;
+  return t > l.tau_s ? t : l.tau_s;
+}
+
+void gather_neighbours(const CellModel& model, const CycleSpheres& cycle, int arm, const Lookahead& look,
                        Neighbours& out) noexcept {
+  const double tau_s = look.tau_s, margin_m = look.margin_m;
+  // The longest window any pair may have: the region's first, cheap test.
+  const double widest_s = look.anticipation > 0.0 && look.max_tau_s > tau_s ? look.max_tau_s : tau_s;
   const auto ua = static_cast<unsigned>(arm);
   out.items.clear();
   out.in_region = 0;
@@ -65,22 +92,28 @@ void gather_neighbours(const CellModel& model, const CycleSpheres& cycle, int ar
   const FixedVector<Sphere, kMaxSpheresPerArm>& spheres = cycle.arm[ua];
   for (int m = 0; m < spheres.size(); ++m) {
     const Sphere& s = spheres[m];
-    // R_m: the pair can meet within tau only if the gap is within tau times their speeds.
-    const double own_reach = s.radius_m + margin_m + tau_s * (s.velocity_mps.norm() + grow);
+    const double own_speed = s.velocity_mps.norm() + grow;
+    const double a_sphere = sphere_acceleration(look, (s.center_m - model.shoulder(arm)).norm());
     for (int i = 0; i < cycle.others.size(); ++i) {
       const OtherSphere& o = cycle.others[i];
       if (o.source == SphereSource::kArm && o.arm == arm) continue;
       if (o.source == SphereSource::kStatic && model.masked(arm, m, o.index)) continue;
       ++out.tested;
+      const bool ahead = anticipated(o);
+      // R_m: the pair can meet within its window only if the gap is within the window times their speeds.
       const Eigen::Vector3d p = o.sphere.center_m - s.center_m;
-      const double reach = own_reach + o.sphere.radius_m + tau_s * o.speed_mps;
+      const double speeds = own_speed + o.speed_mps, radii = s.radius_m + o.sphere.radius_m + margin_m;
       const double distance_sq = p.squaredNorm();
-      if (distance_sq > reach * reach) continue;
-      ++out.in_region;
+      const double widest = radii + (ahead ? widest_s : tau_s) * speeds;
+      if (distance_sq > widest * widest) continue;
       const double distance = std::sqrt(distance_sq);
-      const double clearance = distance - s.radius_m - o.sphere.radius_m - margin_m;
       const double closing = distance > 0.0 ? (s.velocity_mps - o.sphere.velocity_mps).dot(p) / distance : 0.0;
-      const double key = clearance - tau_s * (closing > 0.0 ? closing : 0.0);
+      const double escape_s = ahead ? escape_time(radii, closing, a_sphere) : 0.0;
+      const double window = pair_window(look, ahead, escape_s);
+      if (ahead && distance > radii + window * speeds) continue;
+      ++out.in_region;
+      const double clearance = distance - radii;
+      const double key = clearance - window * (closing > 0.0 ? closing : 0.0);
       if (clearance < out.clearance_min_m) {
         out.clearance_min_m = clearance;
         out.nearest_other = i;
@@ -94,7 +127,8 @@ void gather_neighbours(const CellModel& model, const CycleSpheres& cycle, int ar
       }
       int k = out.items.size() - 1;
       for (; k > 0 && out.items[k - 1].key_m > key; --k) out.items[k] = out.items[k - 1];
-      out.items[k] = Neighbour{key, clearance, static_cast<std::int16_t>(m), static_cast<std::int16_t>(i)};
+      out.items[k] =
+          Neighbour{key, clearance, window, escape_s, static_cast<std::int16_t>(m), static_cast<std::int16_t>(i)};
     }
   }
 }

@@ -43,18 +43,51 @@ void set_arm_spheres(const CellModel& model, int arm, bool valid, const JointVec
 /// base-fixed spheres and stale peers do not.
 void collect_others(const CellModel& model, const Inputs& inputs, CycleSpheres& cycle) noexcept;
 
+/// How far ahead an arm's neighbour pass looks (issue 19: anticipation by time to contact). Every
+/// pair looks tau ahead; a pair with something that moves of its own accord (an obstacle, a peer's
+/// sphere) looks at least `anticipation` times its escape time ahead, up to max_tau: the time the
+/// arm's sphere needs at its acceleration to get clear — to step the combined radius aside,
+/// sqrt(2 R / a) (as if it came dead-on: a window that followed the miss distance of the moment
+/// would shrink as the arm leans aside and let the task pull it back), or to match the closing
+/// speed, v_c / a, whichever is shorter — where a is the sphere's lever from the shoulder times the
+/// joint acceleration an escape may use. A slow pair's escape time is short, so it keeps tau.
+struct Lookahead {
+  double tau_s = 0.3;
+  double margin_m = 0.01;
+  double anticipation = 0.0;  ///< 0: tau for every pair
+  double max_tau_s = 0.0;
+  double escape_acceleration_radps2 = 0.0;  ///< joint acceleration an escape is assumed to use
+};
+
+/// The cfk planner's lookahead from its parameters.
+[[nodiscard]] Lookahead lookahead(const Parameters& p) noexcept;
+
+/// The acceleration (m/s^2) a sphere `lever_m` from its arm's shoulder gets from joint acceleration
+/// `joint_radps2` (at least 5 cm of lever: a sphere at the shoulder escapes by nothing).
+[[nodiscard]] double sphere_acceleration(const Lookahead& l, double lever_m) noexcept;
+
+/// The escape time (s) of a sphere of acceleration `a_mps2` from a pair that closes at `closing_mps`
+/// and must move `aside_m` across its line of approach to pass: min(sqrt(2 aside / a), closing / a),
+/// 0 for a pair that opens or will pass anyway.
+[[nodiscard]] double escape_time(double aside_m, double closing_mps, double a_mps2) noexcept;
+
+/// A pair's window: tau, or for an anticipated pair anticipation x its escape time, within [tau, max_tau].
+[[nodiscard]] double pair_window(const Lookahead& l, bool anticipated, double escape_s) noexcept;
+
 /// One neighbour of an arm: one of its spheres and one other sphere inside the neighbour region.
 struct Neighbour {
-  double key_m = 0.0;        ///< clearance less what the closing speed uses up within tau: most critical first
+  double key_m = 0.0;        ///< clearance less what the closing speed uses up within its window: most critical first
   double clearance_m = 0.0;  ///< gap between the spheres now, margin included (negative: overlapping)
+  double tau_s = 0.0;        ///< the pair's window (pair_window of its escape time)
+  double escape_s = 0.0;     ///< its escape time, as if it came dead-on (0: not anticipated, or opening)
   std::int16_t sphere = 0;   ///< in the arm
   std::int16_t other = 0;    ///< in CycleSpheres::others
 };
 
 /// An arm's neighbours this cycle (RVO2-3D's computeNeighbors, for all of an arm's spheres at
 /// once): every pair of one of its spheres and another sphere inside paper §VI's region R_m
-/// (they could meet within tau at their speeds, the arm's grown by what one period's acceleration
-/// adds), the kMaxOrcaConstraints most critical kept, sorted by key.
+/// (they could meet within the pair's window at their speeds, the arm's grown by what one
+/// period's acceleration adds), the kMaxOrcaConstraints most critical kept, sorted by key.
 struct Neighbours {
   FixedVector<Neighbour, kMaxOrcaConstraints> items{};
   int in_region = 0;             ///< pairs inside R_m, kept or not
@@ -63,7 +96,13 @@ struct Neighbours {
   int nearest_other = -1;        ///< the other sphere of that pair (in CycleSpheres::others)
 };
 
-void gather_neighbours(const CellModel& model, const CycleSpheres& cycle, int arm, double tau_s, double margin_m,
+void gather_neighbours(const CellModel& model, const CycleSpheres& cycle, int arm, const Lookahead& look,
                        Neighbours& out) noexcept;
+
+/// Whether a pair with this other sphere is anticipated (it moves of its own accord: an obstacle,
+/// a peer's sphere), not just looked at tau ahead.
+[[nodiscard]] constexpr bool anticipated(const OtherSphere& o) noexcept {
+  return o.source == SphereSource::kObstacle || o.source == SphereSource::kPeer;
+}
 
 }  // namespace cfk::control

@@ -65,6 +65,19 @@ struct CfkParameters {
   double clearance_rate_radps = 0.2;
   double escape_rate_radps = 0.3;
   double escape_time_s = 0.3;
+  /// Anticipation by time to contact (control::Lookahead): a pair with an obstacle or a peer's
+  /// sphere looks at least `anticipation` x its escape time ahead (up to max_tau), the escape time
+  /// taken at `escape_acceleration_share` of the step box's joint acceleration; as its time to
+  /// contact falls from that window to the escape time, kappa rises to 1 (full correction).
+  double anticipation = 2.0;
+  double max_tau_s = 1.5;
+  double escape_acceleration_share = 0.5;
+  /// Evasion (control::evade): when the rows cannot hold, a fixed set of manoeuvres (the QP's
+  /// step held, braking, the critical sphere across its line of approach either way and along it,
+  /// and the same with the tool kept) is run forward over evasion_horizon on the sphere model and
+  /// the best taken; it replaces the QP's step when it keeps evasion_gain more clearance.
+  double evasion_horizon_s = 1.2;
+  double evasion_gain_m = 0.005;
 };
 
 /// The planners' parameters; the paper's symbols where they appear.
@@ -207,9 +220,11 @@ struct ArmDiagnostics {
   double violation_mps = 0.0;  ///< how far the step misses the rows that cannot all hold (0: none)
   double clearance_m = 0.0;    ///< smallest gap between this arm's spheres and a neighbour's (with the margin), now
   SphereSource nearest_source = SphereSource::kObstacle;  ///< what that neighbour is (valid when pairs > 0)
-  int nearest_index = -1;  ///< which one: the obstacle, peer sphere, base-fixed sphere, or arm
-  bool braked = false;     ///< the QP's step would have added violation; the hardest brake was sent
-  bool escaping = false;   ///< no progress while rows bound (a deadlock): what binds asks for separation
+  int nearest_index = -1;      ///< which one: the obstacle, peer sphere, base-fixed sphere, or arm
+  bool braked = false;         ///< the QP's step would have added violation; the hardest brake was sent
+  bool escaping = false;       ///< no progress while rows bound (a deadlock): what binds asks for separation
+  bool evading = false;        ///< the rows could not hold: an evasive manoeuvre replaced the QP's step
+  std::uint8_t manoeuvre = 0;  ///< which (control::Manoeuvre) when evading
 };
 
 struct ArmOutput {

@@ -378,11 +378,11 @@ Scenario near_torso_episode(std::mt19937_64& rng, int index, std::string& what) 
 }
 
 /// A person-sized body (r 0.15-0.25 m) walking in at 1.6 m/s (ISO 13855's walking speed), nearly
-/// level, at where an arm is: half of them walk on through, half stop there for 1-2 s and walk
-/// back out the way they came.
+/// level, at where an arm is: half of them walk on through, half slow down to stop there (at 2 m/s^2:
+/// a person does not stop or start at once), stand for 1-2 s and walk back out the way they came.
 Scenario person_episode(std::mt19937_64& rng, int index, std::string& what) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  constexpr double kWalk_mps = 1.6;
+  constexpr double kWalk_mps = 1.6, kStart_mps2 = 2.0, kSample_s = 0.05;
   for (;;) {
     Scenario s = one_robot("person_" + std::to_string(index), reaching_robot(rng));
     const Baseline b(s);
@@ -393,18 +393,23 @@ Scenario person_episode(std::mt19937_64& rng, int index, std::string& what) {
     ObstacleSpec o;
     if (!aimed(rng, b, arm, part, t_hit, kWalk_mps, r, true, o)) continue;
     if (stops) {
-      // Walks in to where the aimed sphere is, stands there, walks back out.
+      // Along the line of approach, s = 0 where the aimed sphere is: in at walking speed, slowing to
+      // a stop there at t_hit, standing, then back out the same way; sampled every kSample_s.
       const Vec3 d = o.trajectory.velocity_mps.normalized(), p = o.trajectory.position(t_hit);
-      const double stay = 1.0 + unit(rng), far = 3.0;
+      const double stay = 1.0 + unit(rng), ramp = kWalk_mps / kStart_mps2, ramp_length = 0.5 * kWalk_mps * ramp;
+      const double t_slow = t_hit - ramp, t_leave = t_hit + stay;
+      auto along = [&](double t) {
+        if (t <= t_slow) return -ramp_length - kWalk_mps * (t_slow - t);
+        if (t <= t_hit) return -0.5 * kStart_mps2 * (t_hit - t) * (t_hit - t);
+        if (t <= t_leave) return 0.0;
+        if (t <= t_leave + ramp) return -0.5 * kStart_mps2 * (t - t_leave) * (t - t_leave);
+        return -ramp_length - kWalk_mps * (t - t_leave - ramp);
+      };
       ObstacleSpec w;
       w.radius_m = r;
       w.trajectory.kind = Trajectory::Kind::kWaypoints;
-      w.trajectory.points = {{0.0, p - d * far},
-                             {t_hit - far / kWalk_mps, p - d * far},
-                             {t_hit, p},
-                             {t_hit + stay, p},
-                             {t_hit + stay + far / kWalk_mps, p - d * far}};
-      if (w.trajectory.points[1].first < 0.0) continue;
+      for (double t = 0.0; t <= s.duration_s + 1e-9; t += kSample_s)
+        w.trajectory.points.emplace_back(t, p + along(t) * d);
       if (!clear_of_robot(w, s.duration_s)) continue;
       o = w;
     }

@@ -107,7 +107,7 @@ UnitCosts measure_units(const control::CellModel& model) {
       o.index = static_cast<std::int16_t>(k);
     }
     t0 = now();
-    control::gather_neighbours(model, g_cycle, 0, 1.0, 0.03, g_neighbours);
+    control::gather_neighbours(model, g_cycle, 0, control::Lookahead{1.0, 0.03}, g_neighbours);
     t1 = now();
     if (g_neighbours.tested > 0)
       keep_max(u.neighbour_test, (t1 - t0) / static_cast<std::uint64_t>(g_neighbours.tested));

@@ -18,7 +18,7 @@
 namespace cfk::workload {
 
 inline constexpr std::uint32_t kMagic = 0x574B4643;  // "CFKW"
-inline constexpr std::uint32_t kVersion = 2;
+inline constexpr std::uint32_t kVersion = 3;
 
 /// Sequential reader over the byte stream; every read is bounds-checked.
 class Reader {
@@ -87,7 +87,7 @@ void parameter_fields(control::Parameters& p, std::uint32_t& planner, std::uint3
   p.random_seed = (static_cast<std::uint64_t>(hi) << 32U) | lo;
   control::CfkParameters& c = p.cfk;
   // Every field of CfkParameters is a double and is listed here: a field added there and not here fails this.
-  static_assert(sizeof(control::CfkParameters) == 21 * sizeof(double),
+  static_assert(sizeof(control::CfkParameters) == 26 * sizeof(double),
                 "workload_format: list every CfkParameters field");
   for (double* v : {&c.tau_s,
                     &c.margin_m,
@@ -109,7 +109,12 @@ void parameter_fields(control::Parameters& p, std::uint32_t& planner, std::uint3
                     &c.escape_rate_radps,
                     &c.escape_time_s,
                     &c.clearance_distance_m,
-                    &c.clearance_rate_radps}) {
+                    &c.clearance_rate_radps,
+                    &c.anticipation,
+                    &c.max_tau_s,
+                    &c.escape_acceleration_share,
+                    &c.evasion_horizon_s,
+                    &c.evasion_gain_m}) {
     f64(*v);
   }
 }

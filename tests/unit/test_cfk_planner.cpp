@@ -193,7 +193,7 @@ TEST(CfkPlanner, NeighboursAreTheMostCriticalPairsInTheRegionSortedAndCapped) {
   }
   const double tau = 0.3, margin = 0.01;
   Neighbours nb;
-  gather_neighbours(model, *cycle, 1, tau, margin, nb);
+  gather_neighbours(model, *cycle, 1, Lookahead{tau, margin}, nb);
   ASSERT_GT(nb.in_region, kMaxOrcaConstraints);
   EXPECT_EQ(nb.items.size(), kMaxOrcaConstraints);
   EXPECT_EQ(nb.tested, cycle->arm[1].size() * cycle->others.size());

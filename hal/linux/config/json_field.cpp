@@ -151,7 +151,12 @@ void parse_planner(const Field& pl, std::string& planner_name, control::Paramete
              "escape_rate",
              "escape_time",
              "clearance_distance",
-             "clearance_rate"});
+             "clearance_rate",
+             "anticipation",
+             "max_tau",
+             "escape_acceleration_share",
+             "evasion_horizon",
+             "evasion_gain"});
     control::CfkParameters& c = p.cfk;
     if (cf.has("tau")) c.tau_s = cf.at("tau").positive();
     if (cf.has("margin")) c.margin_m = cf.at("margin").non_negative();
@@ -178,6 +183,19 @@ void parse_planner(const Field& pl, std::string& planner_name, control::Paramete
     if (cf.has("clearance_distance")) c.clearance_distance_m = cf.at("clearance_distance").positive();
     if (cf.has("clearance_rate")) c.clearance_rate_radps = cf.at("clearance_rate").non_negative();
     if (cf.has("escape_time")) c.escape_time_s = cf.at("escape_time").non_negative();
+    if (cf.has("anticipation")) {
+      c.anticipation = cf.at("anticipation").non_negative();
+      if (c.anticipation > 0.0 && c.anticipation <= 1.0)
+        cf.at("anticipation").fail("must be 0 (off) or more than 1 (a multiple of the escape time)");
+    }
+    if (cf.has("max_tau")) c.max_tau_s = cf.at("max_tau").positive();
+    if (c.max_tau_s < c.tau_s) cf.at(cf.has("max_tau") ? "max_tau" : "tau").fail("max_tau must not be below tau");
+    if (cf.has("escape_acceleration_share")) {
+      c.escape_acceleration_share = cf.at("escape_acceleration_share").positive();
+      if (c.escape_acceleration_share > 1.0) cf.at("escape_acceleration_share").fail("must be in (0, 1]");
+    }
+    if (cf.has("evasion_horizon")) c.evasion_horizon_s = cf.at("evasion_horizon").positive();
+    if (cf.has("evasion_gain")) c.evasion_gain_m = cf.at("evasion_gain").non_negative();
   }
   if (!apply_planner(planner_name, p)) pl.at("type").fail("must be 'cfk', 'paper' or 'none'");
 }
@@ -220,7 +238,12 @@ Json planner_json(const std::string& planner_name, const control::Parameters& p)
                 {"escape_rate", c.escape_rate_radps},
                 {"escape_time", c.escape_time_s},
                 {"clearance_distance", c.clearance_distance_m},
-                {"clearance_rate", c.clearance_rate_radps}}}};
+                {"clearance_rate", c.clearance_rate_radps},
+                {"anticipation", c.anticipation},
+                {"max_tau", c.max_tau_s},
+                {"escape_acceleration_share", c.escape_acceleration_share},
+                {"evasion_horizon", c.evasion_horizon_s},
+                {"evasion_gain", c.evasion_gain_m}}}};
 }
 
 }  // namespace cfk::config

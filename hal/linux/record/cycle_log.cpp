@@ -31,8 +31,9 @@ CycleCsv::CycleCsv(std::FILE* file, int arms, int obstacles) : file_(file), arms
   for (int a = 0; a < arms; ++a) {
     for (int j = 0; j < kNumJoints; ++j) std::fprintf(file_, ",a%d_q%d", a, j);
     for (int j = 0; j < kNumJoints; ++j) std::fprintf(file_, ",a%d_qd%d", a, j);
-    std::fprintf(file_, ",a%d_active_rows,a%d_violation,a%d_clearance,a%d_nearest,a%d_qp_iterations,a%d_escaping", a, a,
-                 a, a, a, a);
+    std::fprintf(file_,
+                 ",a%d_active_rows,a%d_violation,a%d_clearance,a%d_nearest,a%d_qp_iterations,a%d_escaping,a%d_evasion",
+                 a, a, a, a, a, a, a);
     std::fprintf(file_,
                  ",a%d_target_x,a%d_target_y,a%d_target_z,a%d_tool_x,a%d_tool_y,a%d_tool_z,a%d_status,a%d_psi_min,a%d_"
                  "pso_iterations",
@@ -62,6 +63,8 @@ void CycleCsv::row(double t_s, const control::Controller& controller, const cont
       std::fprintf(file_, ",%d,%.6f,,,%d,%d", diag.active_rows, diag.violation_mps, diag.qp_iterations,
                    diag.escaping ? 1 : 0);
     }
+    // The evasive manoeuvre that replaced the QP's step (empty: none).
+    std::fprintf(file_, ",%s", diag.evading ? control::to_string(static_cast<control::Manoeuvre>(diag.manoeuvre)) : "");
     ArmData d;
     forward_kinematics(controller.arm_model(a), d, q[ua]);
     const auto& tgt = inputs.arms[ua].target.position_m;
