@@ -48,11 +48,13 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
                         "so the golden workload's tests may not be left out)")
   endif()
   if(EXISTS "${workload}")
+    # Issue 12's bound on the costliest cycle (2 M instructions); the ratio to the cheapest is issue 19's
+    # 3.0 (anticipation widens the neighbour region of what moves fast: more rows in some cycles).
     cfk_m7_workload_image(cfk-golden-m7 "${workload}")
     set_source_files_properties(${CFK_M7_WORKLOAD_ASM} PROPERTIES OBJECT_DEPENDS "${workload}")
     cfk_add_test(target golden_workload_m7
       COMMAND ${CMAKE_COMMAND} "-DQEMU=${qemu}" -DIMAGE=$<TARGET_FILE:cfk-golden-m7>
-              -DOUT=${CMAKE_CURRENT_BINARY_DIR}/golden_m7.txt -DMAX_INSTRUCTIONS=2000000 -DMAX_RATIO_X100=200
+              -DOUT=${CMAKE_CURRENT_BINARY_DIR}/golden_m7.txt -DMAX_INSTRUCTIONS=2000000 -DMAX_RATIO_X100=300
               -P ${CMAKE_CURRENT_SOURCE_DIR}/target/check_golden_m7.cmake)
     cfk_add_test(target golden_parity_with_host
       COMMAND ${CMAKE_COMMAND} -DHOST_PROGRAM=${CFK_HOST_BUILD_DIR}/tests/cfk-golden-host -DWORKLOAD=${workload}
@@ -60,6 +62,20 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
               -DTARGET_OUTPUT=${CMAKE_CURRENT_BINARY_DIR}/golden_m7.txt
               -P ${CMAKE_CURRENT_SOURCE_DIR}/target/check_golden_parity.cmake)
     set_tests_properties(${CFK_LAST_TEST} PROPERTIES DEPENDS cortex-m7/target.golden_workload_m7 SKIP_REGULAR_EXPRESSION "SKIPPED:")
+    # Issue 19's targets on the workload where the rows cannot always hold and the evasion search runs
+    # (hard_walk_in_and_throws, both arms + 3 obstacles, the paper sphere set as Table I): the costliest
+    # cycle at most 0.35 M instructions and 3.0 x the cheapest, within the formula's budget, deterministic.
+    set(evasion_workload "${CFK_HOST_BUILD_DIR}/tests/workloads/evasion_2arms_3obstacles-cfk.bin")
+    if(EXISTS "${evasion_workload}")
+      cfk_m7_workload_image(cfk-evasion-m7 "${evasion_workload}")
+      target_compile_definitions(cfk-evasion-m7 PRIVATE CFK_QUIET_SETPOINTS)
+      cfk_add_test(target evasion_workload_m7
+        COMMAND ${CMAKE_COMMAND} "-DQEMU=${qemu}" -DIMAGE=$<TARGET_FILE:cfk-evasion-m7>
+                -DOUT=${CMAKE_CURRENT_BINARY_DIR}/evasion_m7.txt -DMAX_INSTRUCTIONS=350000 -DMAX_RATIO_X100=300
+                -P ${CMAKE_CURRENT_SOURCE_DIR}/target/check_golden_m7.cmake)
+    elseif(CFK_REQUIRE_HOST_BUILD)
+      message(FATAL_ERROR "${evasion_workload} is missing: build the host preset first")
+    endif()
     cfk_add_test(target memory_budget
       COMMAND ${PROJECT_SOURCE_DIR}/tools/size-report $<TARGET_FILE:cfk-golden-m7> --stack-from ${CMAKE_CURRENT_BINARY_DIR}/golden_m7.txt
               --check)
@@ -156,6 +172,15 @@ if(TARGET cfk_episode)
       list(APPEND bench_workloads ${out})
     endforeach()
   endforeach()
+  # ... and the evasion row: both arms + 3 obstacles where the rows cannot always hold (the paper sphere set), the cfk planner.
+  set(out ${CMAKE_CURRENT_BINARY_DIR}/workloads/evasion_2arms_3obstacles-cfk.bin)
+  add_custom_command(OUTPUT ${out}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/workloads
+    COMMAND cfk-record-workload ${PROJECT_SOURCE_DIR}/host_sim/scenarios/hard_walk_in_and_throws.json ${out} --from 0 --cycles 0
+            --planner cfk
+    DEPENDS cfk-record-workload ${PROJECT_SOURCE_DIR}/host_sim/scenarios/hard_walk_in_and_throws.json VERBATIM)
+  list(APPEND bench_workloads ${out})
+  add_custom_target(evasion_workload ALL DEPENDS ${out})  # the cortex-m7 preset's target.evasion_workload_m7 replays it
   add_custom_target(bench_workloads DEPENDS ${bench_workloads})
   find_path(CFK_CALLGRIND_INCLUDE valgrind/callgrind.h)
   if(CFK_CALLGRIND_INCLUDE)

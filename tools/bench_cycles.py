@@ -20,10 +20,11 @@ import tempfile
 import time
 
 PAPER_MS = {"1arm_1obstacle": 2.01, "2arms": 5.66, "2arms_1obstacle": 9.12, "2arms_2obstacles": 12.4,
-            "2arms_3obstacles": 19.2, "2baxters": 20.4, "3baxters": 45.0}
+            "2arms_3obstacles": 19.2, "2baxters": 20.4, "3baxters": 45.0, "2arms_3obstacles_evasion": None}
 LABEL = {"1arm_1obstacle": (7, "one arm + 1 obstacle"), "2arms": (14, "both arms"),
          "2arms_1obstacle": (14, "both arms + 1 obstacle"), "2arms_2obstacles": (14, "both arms + 2 obstacles"),
-         "2arms_3obstacles": (14, "both arms + 3 obstacles"), "2baxters": (28, "two Baxters"), "3baxters": (42, "three Baxters")}
+         "2arms_3obstacles": (14, "both arms + 3 obstacles"), "2baxters": (28, "two Baxters"), "3baxters": (42, "three Baxters"),
+         "2arms_3obstacles_evasion": (14, "both arms + 3 obstacles, evading")}
 CLOCK_HZ = 480e6
 
 
@@ -55,16 +56,21 @@ def stats(v):
 
 def main():
     host, m7, out_path = sys.argv[1:4]
-    workloads = sorted(glob.glob(f"{host}/tests/workloads/table1_*.bin"))
+    # Every Table I environment, and the evasion row (hard_walk_in_and_throws: the rows cannot always hold).
+    workloads = sorted(glob.glob(f"{host}/tests/workloads/table1_*.bin") + glob.glob(f"{host}/tests/workloads/evasion_*.bin"))
     if not workloads:
         sys.exit("bench_cycles: no recorded workloads (build the host target bench_workloads)")
     jobs = {}
     started = time.monotonic()
     with concurrent.futures.ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
         for w in workloads:
-            name = os.path.basename(w)[len("table1_"):-len(".bin")]
+            stem = os.path.basename(w)[:-len(".bin")]
+            kind, name = stem.split("_", 1)
+            if kind == "evasion":  # evasion_ENV-PLANNER: the environment's evasion row
+                env, planner = name.rsplit("-", 1)
+                name = f"{env}_evasion-{planner}"
             jobs[name] = (pool.submit(callgrind, f"{host}/tests/cfk-cycle-count", w),
-                          pool.submit(qemu, f"{m7}/tests/cfk-cycles-table1_{name}-m7.elf"))
+                          pool.submit(qemu, f"{m7}/tests/cfk-cycles-{stem}-m7.elf"))
         # Progress on stderr (stdout carries only the table): runs done, rate, time left.
         runs = [f for pair in jobs.values() for f in pair]
         for done, _ in enumerate(concurrent.futures.as_completed(runs), 1):
@@ -89,7 +95,7 @@ def main():
     for r in rows:
         print(f"| {r['dof']} | {r['label']} | {r['planner']} | {r['host']['mean'] / 1e6:.2f} M | {r['host']['max'] / 1e6:.2f} M | "
               f"{r['m7']['mean'] / 1e6:.2f} M | {r['m7']['max'] / 1e6:.2f} M | {r['m7']['max'] / max(r['m7']['min'], 1):.1f}x | "
-              f"{r['m7_480mhz_mean_ms']:.2f} | {r['m7_480mhz_max_ms']:.2f} | {r['paper_ms']} |")
+              f"{r['m7_480mhz_mean_ms']:.2f} | {r['m7_480mhz_max_ms']:.2f} | {r['paper_ms'] or '—'} |")
     json.dump(rows, open(out_path, "w"), indent=2)
     print(f"(JSON: {out_path}; {rows[0]['m7']['n']} cycles per environment; M7 instructions = SysTick ticks x "
           f"{rows[0]['m7_instructions_per_tick']:.2f})")

@@ -198,8 +198,8 @@ bool escaping(const CfkParameters& c, double error_m, double dt, CfkMemory& memo
 
 }  // namespace
 
-void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const JointVector& q,
-              const JointVector& qd_last, const Aim& aim, CfkMemory& memory, ArmOutput& out) noexcept {
+bool plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const JointVector& q,
+              const JointVector& qd_last, const Aim& aim, bool may_search, CfkMemory& memory, ArmOutput& out) noexcept {
   const Parameters& p = model.parameters();
   const CfkParameters& c = p.cfk;
   const auto ua = static_cast<unsigned>(arm);
@@ -374,8 +374,11 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
   // Evasion: when the rows cannot hold (or an evasion is under way), the manoeuvres are run
   // forward and the best one replaces the step if it keeps more clearance.
   const bool rows_fail = violation(dq) > kViolated_mps;
-  if (threat.valid && (rows_fail || memory.evasion_cycles > 0)) {
+  const bool wants_search = threat.valid && (rows_fail || memory.evasion_cycles > 0);
+  bool searched = false;
+  if (wants_search && may_search) {
     const Evasion ev = evade(model, cycle, arm, neighbours, threat, q, qd_last, dq, lower, upper, memory.evasion);
+    searched = true;
     memory.evasion = ev.commitment;
     if (ev.evade) {
       dq = ev.dq;
@@ -385,10 +388,16 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
     } else if (memory.evasion_cycles > 0) {
       --memory.evasion_cycles;
     }
-  } else {
+  } else if (wants_search && memory.evasion.active) {
+    // Another arm has the search this cycle: this one goes on with its evasion.
+    dq = committed_step(p, memory.evasion, qd_last, lower, upper);
+    diag.evading = true;
+    diag.manoeuvre = static_cast<std::uint8_t>(memory.evasion.manoeuvre);
+  } else if (!wants_search) {
     memory.evasion = Commitment{};
     memory.evasion_cycles = 0;
   }
+  memory.wants_search = wants_search;
 
   // The working set, remembered by identity for the next cycle's warm start.
   memory.num_rows = 0;
@@ -440,6 +449,7 @@ void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
   } else {
     out.status = binding || diag.braked ? ArmStatus::kAvoiding : ArmStatus::kTracking;
   }
+  return searched;
 }
 
 }  // namespace cfk::control

@@ -40,6 +40,7 @@ struct CfkMemory {
   // Evasion: the one under way, and how long it is still reconsidered.
   Commitment evasion{};
   int evasion_cycles = 0;
+  bool wants_search = false;  ///< it wanted to search for a manoeuvre last cycle (Controller grants one arm a cycle)
 };
 
 /// The cfk planner (DESIGN §2, "beyond the paper") for one arm: one convex QP over the joint step
@@ -67,8 +68,11 @@ struct CfkMemory {
 /// limit allows; otherwise that brake is sent. `q`: the measured joints (clamped), `qd_last`: the
 /// last commanded velocity. Work: one neighbour pass, at most kMaxOrcaConstraints velocity
 /// obstacles and rows, two 7x7 factorisations, one QP of at most qp::kMaxIterations changes.
-void plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const JointVector& q,
-              const JointVector& qd_last, const Aim& aim, CfkMemory& memory, ArmOutput& out) noexcept;
+/// `may_search`: this arm may run the evasion search this cycle (one arm a cycle does, so the
+/// cycle's work stays bounded); one that may not and has an evasion under way goes on with it.
+/// Returns whether it searched.
+bool plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const JointVector& q,
+              const JointVector& qd_last, const Aim& aim, bool may_search, CfkMemory& memory, ArmOutput& out) noexcept;
 
 /// Speed (m/s) that weighs as much as a sphere at rest when reciprocal agents split the avoidance.
 inline constexpr double kShareSpeed_mps = 0.05;

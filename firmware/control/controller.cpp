@@ -79,6 +79,16 @@ void Controller::step(const Inputs& inputs, Outputs& outputs) noexcept {
   }
   collect_others(model_, inputs, spheres_);
 
+  // The cfk planner's evasion search runs for one arm a cycle (a bounded cycle): the first, in
+  // turn from this cycle's, of those that wanted it last cycle, or if none did, the first that
+  // wants it now. The others go on with the evasion under way.
+  int search_arm = -1;
+  for (int i = 0; i < num_arms() && search_arm < 0; ++i) {
+    const int a = static_cast<int>((cycle_ + static_cast<std::uint64_t>(i)) % static_cast<std::uint64_t>(num_arms()));
+    if (plans_arm(a) && memory_[static_cast<unsigned>(a)].wants_search) search_arm = a;
+  }
+  bool searched = false;
+
   for (int a = 0; a < num_arms(); ++a) {
     const auto ua = static_cast<unsigned>(a);
     const ArmInput& in = inputs.arms[ua];
@@ -132,7 +142,8 @@ void Controller::step(const Inputs& inputs, Outputs& outputs) noexcept {
         aim.holding = true;
         aim.stopping = !holding_[ua];
       }
-      plan_cfk(model_, spheres_, a, q, last_qd_[ua], aim, memory_[ua], out);
+      const bool may_search = search_arm >= 0 ? a == search_arm : !searched;
+      searched = plan_cfk(model_, spheres_, a, q, last_qd_[ua], aim, may_search, memory_[ua], out) || searched;
       if (target != InputFault::kNone) {
         out.status = ArmStatus::kInvalidInput;
         out.diagnostics.input_fault = target;

@@ -6,6 +6,7 @@
 #include "config.hpp"
 #include "control/cell_model.hpp"
 #include "control/cfk_planner.hpp"
+#include "control/evasion.hpp"
 #include "control/neighbours.hpp"
 #include "control/paper_planner.hpp"
 #include "control/types.hpp"
@@ -21,12 +22,16 @@ struct CycleWork {
   long velocity_obstacles = 0;  ///< sphere pairs whose velocity obstacle is built (eq. 6-9)
   long neighbour_tests = 0;     ///< sphere pairs tested against R_m by the cfk planner's neighbour pass
   long qp_iterations = 0;       ///< working-set changes of the cfk planner's QPs
+  long evasion_searches = 0;    ///< the cfk planner's evasion searches (control::evade: kNumManoeuvres forward
+                                ///< kinematics, kNumManoeuvres x kEvasionSamples x kEvasionPairs pair predictions)
 };
 
 /// The formula, per arm. The paper planner: E = N (1 + T) evaluations, each one IK solve of at
 /// most `ik_iterations` iterations, one FK and spheres x neighbours velocity obstacles. The cfk
 /// planner: spheres x neighbours neighbour tests, at most kMaxOrcaConstraints velocity
-/// obstacles and one QP of at most qp::kMaxIterations working-set changes. Both: two FK (the
+/// obstacles and one QP of at most qp::kMaxIterations working-set changes, and one evasion search
+/// a cycle for all its arms together (Controller::step grants it to one arm; the others go on with
+/// the evasion under way, a step each). Both: two FK (the
 /// spheres now, and at the setpoint). neighbours = obstacles + peer spheres + static spheres +
 /// (arms - 1) x spheres. With the capacities (kMaxParticles, kMaxPsoIterations,
 /// kMaxIkIterations, kMaxSpheresPerArm, kMaxArms, kMaxObstacles, kMaxPeerSpheres, kMaxRobots x
@@ -42,6 +47,7 @@ struct CycleWork {
     w.neighbour_tests = arms * pairs;
     w.velocity_obstacles = static_cast<long>(arms) * kMaxOrcaConstraints;
     w.qp_iterations = static_cast<long>(arms) * qp::kMaxIterations;
+    w.evasion_searches = arms > 0 ? 1 : 0;
   } else {
     const long evaluations = static_cast<long>(particles) * (1 + pso_iterations);
     w.ik_iterations = arms * evaluations * ik_iterations;

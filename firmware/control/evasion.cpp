@@ -102,6 +102,13 @@ const char* to_string(Manoeuvre m) noexcept {
   return "?";
 }
 
+JointVector committed_step(const Parameters& p, const Commitment& committed, const JointVector& qd_last,
+                           const JointVector& lower, const JointVector& upper) noexcept {
+  const Profile prof =
+      toward(qd_last, committed.target_radps, p.acceleration_limit_radps2 - p.cfk.acceleration_margin_radps2, false);
+  return displacement(prof, qd_last, p.period_s).cwiseMax(lower).cwiseMin(upper);
+}
+
 Evasion evade(const CellModel& model, const CycleSpheres& cycle, int arm, const Neighbours& neighbours,
               const Threat& threat, const JointVector& q, const JointVector& qd_last, const JointVector& dq_plan,
               const JointVector& lower, const JointVector& upper, const Commitment& committed) noexcept {
@@ -119,6 +126,11 @@ Evasion evade(const CellModel& model, const CycleSpheres& cycle, int arm, const 
   const int pairs = neighbours.items.size() < kEvasionPairs ? neighbours.items.size() : kEvasionPairs;
   std::array<bool, kMaxSpheresPerArm> used{};
   for (int k = 0; k < pairs; ++k) used[static_cast<unsigned>(neighbours.items[k].sphere)] = true;
+  std::array<Jacobian3, kMaxSpheresPerArm> J;
+  for (int m = 0; m < spheres.size(); ++m) {
+    if (used[static_cast<unsigned>(m)])
+      (void)point_jacobian_world(data, model.arm_sphere(arm, m).body, spheres[m].center_m, J[static_cast<unsigned>(m)]);
+  }
 
   // The manoeuvres.
   std::array<Profile, kNumManoeuvres> profiles;
@@ -162,14 +174,24 @@ Evasion evade(const CellModel& model, const CycleSpheres& cycle, int arm, const 
       // Within the position limits: a joint that would pass one stops there.
       const JointVector qt =
           (q + displacement(prof, qd_last, t)).cwiseMax(arm_model.lower_rad).cwiseMin(arm_model.upper_rad);
-      ArmData at;
-      forward_kinematics(arm_model, at, qt);
+      // The last sample by forward kinematics, the ones before to first order (the sphere's
+      // Jacobian): most of the cost of a manoeuvre is its forward kinematics.
       std::array<Eigen::Vector3d, kMaxSpheresPerArm> centre;
-      for (int m = 0; m < spheres.size(); ++m) {
-        if (!used[static_cast<unsigned>(m)]) continue;
-        const SphereTable& table = model.arm_sphere(arm, m);
-        centre[static_cast<unsigned>(m)] =
-            transform_point(at.body[static_cast<unsigned>(table.body)], vector_from_table(table.center_m));
+      if (smp == kEvasionSamples) {
+        ArmData at;
+        forward_kinematics(arm_model, at, qt);
+        for (int m = 0; m < spheres.size(); ++m) {
+          if (!used[static_cast<unsigned>(m)]) continue;
+          const SphereTable& table = model.arm_sphere(arm, m);
+          centre[static_cast<unsigned>(m)] =
+              transform_point(at.body[static_cast<unsigned>(table.body)], vector_from_table(table.center_m));
+        }
+      } else {
+        const JointVector dq = qt - q;
+        for (int m = 0; m < spheres.size(); ++m) {
+          if (used[static_cast<unsigned>(m)])
+            centre[static_cast<unsigned>(m)] = spheres[m].center_m + J[static_cast<unsigned>(m)] * dq;
+        }
       }
       for (int n = 0; n < pairs; ++n) {
         const Neighbour& nb = neighbours.items[n];

@@ -36,8 +36,8 @@ struct Threat {
 inline constexpr int kNumManoeuvres = 9;
 /// Points of the horizon each manoeuvre is checked at, and the neighbour pairs it is checked
 /// against (the most critical of the arm's kept neighbours).
-inline constexpr int kEvasionSamples = 4;
-inline constexpr int kEvasionPairs = 24;
+inline constexpr int kEvasionSamples = 2;
+inline constexpr int kEvasionPairs = 16;
 
 enum class Manoeuvre : std::uint8_t {
   kPlan,        ///< the QP's step, held
@@ -69,6 +69,12 @@ struct Evasion {
   double plan_clearance_m = 0.0;           ///< the QP's step's
   JointVector dq = JointVector::Zero();    ///< its first step (within the step box)
 };
+
+/// One period of the evasion under way without searching again (the step an arm takes on a cycle
+/// another arm has the search): its joint velocity approached at the acceleration limit, within
+/// the step box.
+[[nodiscard]] JointVector committed_step(const Parameters& p, const Commitment& committed, const JointVector& qd_last,
+                                         const JointVector& lower, const JointVector& upper) noexcept;
 
 /// Runs the manoeuvres for `arm` (its spheres and kinematics in `cycle`) at joints q (measured,
 /// clamped), last commanded velocity qd_last,

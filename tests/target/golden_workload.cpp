@@ -60,7 +60,7 @@ control::Outputs g_outputs;
 #if defined(CFK_TARGET_M7)
 /// Unit costs for the budget: the most expensive of a few repeats of each unit operation.
 struct UnitCosts {
-  std::uint64_t ik_iteration = 0, fk = 0, vo = 0, neighbour_test = 0, qp_iteration = 0;
+  std::uint64_t ik_iteration = 0, fk = 0, vo = 0, neighbour_test = 0, qp_iteration = 0, evasion_search = 0;
 };
 
 control::CycleSpheres g_cycle;  // static storage, as the controller's
@@ -98,19 +98,36 @@ UnitCosts measure_units(const control::CellModel& model) {
     // The neighbour pass with every pair inside R_m (each one kept or compared with the kept ones).
     control::set_arm_spheres(model, 0, true, q, JointVector::Constant(0.3), g_cycle);
     g_cycle.others.clear();
+    // Fast obstacles, so every test takes the anticipated path (its escape time and window).
     for (int k = 0; k < 24; ++k) {
       control::OtherSphere& o = *g_cycle.others.append();  // 24 of kMaxOtherSpheres
       o.sphere = control::Sphere{d.body[static_cast<unsigned>(k % kNumJoints)].p + Eigen::Vector3d(0.2, 0.01 * k, 0.1),
-                                 0.1, Eigen::Vector3d(-0.3, 0, 0)};
-      o.speed_mps = 0.3;
+                                 0.1, Eigen::Vector3d(-2.0, 0, 0)};
+      o.speed_mps = 2.0;
       o.source = control::SphereSource::kObstacle;
       o.index = static_cast<std::int16_t>(k);
     }
     t0 = now();
-    control::gather_neighbours(model, g_cycle, 0, control::Lookahead{1.0, 0.03}, g_neighbours);
+    control::gather_neighbours(model, g_cycle, 0, control::lookahead(model.parameters()), g_neighbours);
     t1 = now();
     if (g_neighbours.tested > 0)
       keep_max(u.neighbour_test, (t1 - t0) / static_cast<std::uint64_t>(g_neighbours.tested));
+    // An evasion search over those neighbours, every manoeuvre run (one under way).
+    control::Threat threat;
+    threat.valid = true;
+    threat.sphere = g_neighbours.items.size() > 0 ? g_neighbours.items[0].sphere : 0;
+    threat.time_to_contact_s = 0.4;
+    const JointVector qd = JointVector::Constant(0.2 + 0.01 * r);
+    control::Commitment under_way;
+    under_way.active = true;
+    under_way.manoeuvre = control::Manoeuvre::kAcross;
+    under_way.target_radps = -qd;
+    t0 = now();
+    const control::Evasion ev = control::evade(model, g_cycle, 0, g_neighbours, threat, q, qd, qd * 0.01,
+                                               JointVector::Constant(-0.03), JointVector::Constant(0.03), under_way);
+    t1 = now();
+    (void)ev;
+    keep_max(u.evasion_search, t1 - t0);
     // A QP of the planner's shape with every row: the cost of a solve over its working-set changes.
     qp::Problem p;
     for (int i = 0; i < kNumJoints; ++i) {
@@ -163,10 +180,12 @@ int run(const std::uint8_t* data, std::size_t size) {
 #if defined(CFK_TARGET_M7)
   calibrate();
   const UnitCosts u = measure_units(g_controller.model());
-  std::printf("unit ik_iteration %llu\nunit fk %llu\nunit vo %llu\nunit neighbour_test %llu\nunit qp_iteration %llu\n",
-              static_cast<unsigned long long>(u.ik_iteration), static_cast<unsigned long long>(u.fk),
-              static_cast<unsigned long long>(u.vo), static_cast<unsigned long long>(u.neighbour_test),
-              static_cast<unsigned long long>(u.qp_iteration));
+  std::printf(
+      "unit ik_iteration %llu\nunit fk %llu\nunit vo %llu\nunit neighbour_test %llu\nunit qp_iteration %llu\n"
+      "unit evasion_search %llu\n",
+      static_cast<unsigned long long>(u.ik_iteration), static_cast<unsigned long long>(u.fk),
+      static_cast<unsigned long long>(u.vo), static_cast<unsigned long long>(u.neighbour_test),
+      static_cast<unsigned long long>(u.qp_iteration), static_cast<unsigned long long>(u.evasion_search));
   const control::Parameters& p = setup.parameters;
   const int spheres = p.spheres == control::SphereModel::kTight ? generated::kBaxterSpheresTight.num_arm_spheres[0]
                                                                 : generated::kBaxterSpheresPaper.num_arm_spheres[0];
@@ -181,10 +200,12 @@ int run(const std::uint8_t* data, std::size_t size) {
                                static_cast<std::uint64_t>(w.fk) * u.fk +
                                static_cast<std::uint64_t>(w.velocity_obstacles) * u.vo +
                                static_cast<std::uint64_t>(w.neighbour_tests) * u.neighbour_test +
-                               static_cast<std::uint64_t>(w.qp_iterations) * u.qp_iteration;
-  std::printf("work ik_iterations %ld fk %ld vo %ld neighbour_tests %ld qp_iterations %ld\nbudget %llu\n",
-              w.ik_iterations, w.fk, w.velocity_obstacles, w.neighbour_tests, w.qp_iterations,
-              static_cast<unsigned long long>(budget));
+                               static_cast<std::uint64_t>(w.qp_iterations) * u.qp_iteration +
+                               static_cast<std::uint64_t>(w.evasion_searches) * u.evasion_search;
+  std::printf(
+      "work ik_iterations %ld fk %ld vo %ld neighbour_tests %ld qp_iterations %ld evasion_searches %ld\nbudget %llu\n",
+      w.ik_iterations, w.fk, w.velocity_obstacles, w.neighbour_tests, w.qp_iterations, w.evasion_searches,
+      static_cast<unsigned long long>(budget));
 #endif
   std::uint64_t max_cost = 0, min_cost = ~std::uint64_t{0};
   for (std::uint32_t k = 0; k < h.cycles; ++k) {

@@ -300,6 +300,7 @@ TEST(CfkPlanner, TheCycleStaysWithinItsWorkBound) {
   EXPECT_EQ(w.neighbour_tests, 2L * 26 * (1 + 18 + 26));
   EXPECT_EQ(w.velocity_obstacles, 2L * kMaxOrcaConstraints);
   EXPECT_EQ(w.qp_iterations, 2L * qp::kMaxIterations);
+  EXPECT_EQ(w.evasion_searches, 1);  // one arm a cycle searches
 }
 
 }  // namespace
