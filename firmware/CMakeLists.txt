@@ -24,6 +24,7 @@ add_library(cfk_firmware STATIC
   node/arm_link.cpp
   node/peer_link.cpp
   node/target_link.cpp
+  node/track_filter.cpp
   node/tracker_link.cpp
   node/controller_node.cpp
 )

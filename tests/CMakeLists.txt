@@ -234,9 +234,13 @@ if(TARGET cfk-run)
   cfk_add_run_check(hold_refused_target hold_refused_target EXPECT_CONTACTS=0 HELD_ARM=1 EXPECT_EXIT=1
                     "EXPECT_STDERR=arm 1 \\(robot 0 right\\): target refused from t = 0.00 s.*target_out_of_reach")
   # The project's own hard cases (README "Hard cases"): no contact, every goal, smooth, each time.
-  foreach(hard arms_crossing close_pass fast_obstacle three_at_once wall_in_the_way two_baxters_facing)
+  foreach(hard arms_crossing close_pass fast_obstacle three_at_once wall_in_the_way two_baxters_facing thrown_2mps
+               head_on_pass walk_in_and_throws)
     cfk_add_run_check(hard_${hard} hard_${hard} EXPECT_CONTACTS=0 EXPECT_GOAL=true MAX_REVERSALS=0.5)
   endforeach()
+  # Three objects at 2.5 m/s at both grippers: dodging them reverses joints (0.58 per joint and s, the
+  # baseline 0.39); contacts and goals are asserted, the reversals reported (README "Hard cases").
+  cfk_add_run_check(hard_thrown_both_arms hard_thrown_both_arms EXPECT_CONTACTS=0 EXPECT_GOAL=true)
   cfk_add_run_check(hard_held_arms_struck hard_held_arms_struck EXPECT_CONTACTS=0 HELD_ARM=0 MAX_REVERSALS=0.5)
   cfk_add_run_check(pick_and_place_right_baseline_collides pick_and_place_right PLANNER=none MIN_CONTACTS=10)
   cfk_add_run_check(pick_and_place_two_arms_baseline_collides pick_and_place_two_arms PLANNER=none MIN_CONTACTS=10)
@@ -331,7 +335,7 @@ if(TARGET cfk-sim)
   if(NOT CFK_SANITIZE)
     foreach(hil_case one_arm two_arms kill flood flood_full_speed baseline_collides busload cell cell_peer_killed hold
                      tracker_latency tracker_killed task_killed cfk_send busload_tracker
-                     realtime_late_start)
+                     realtime_late_start thrown head_on_pass)
       cfk_add_test(hil ${hil_case}
         COMMAND ${PROJECT_SOURCE_DIR}/tools/vcan-run /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/hil/hil.py ${hil_case}
                 --build ${PROJECT_BINARY_DIR} --scenarios ${PROJECT_SOURCE_DIR}/host_sim/scenarios

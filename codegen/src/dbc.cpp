@@ -116,8 +116,11 @@ int main(int argc, char** argv) {
                          {"sync_counter", kObstacleSync, 8, false, 1, 1, kSyncCounterMax, ""},
                          {"offset", kObstacleOffset, 16, true, kObstacleOffsetLsb_s, -0x7FFE * kObstacleOffsetLsb_s,
                           0x7FFE * kObstacleOffsetLsb_s, "s"}};
-  for (int i = 0; i < kObstaclesPerFrame; ++i)
+  for (int i = 0; i < kObstaclesPerFrame; ++i) {
     sphere_signals(ob, "o" + std::to_string(i) + "_", kObstacleFirst + kObstacleStride * i);
+    ob.push_back({"o" + std::to_string(i) + "_track", kObstacleFirst + kObstacleStride * i + kObstacleTrack, 8, false,
+                  1, 0, 255, ""});
+  }
   ob.push_back({"crc", kObstacleCrc, 16, false, 1, 0, 65535, ""});
   message(f, kObstacleId, "OBSTACLES", kObstacleLen, "Tracker", ob, "Controller");
   fd_ids.push_back({kObstacleId, true});

@@ -45,6 +45,7 @@ void TrackerLink::configure(std::uint8_t max_sequence_delta, const TrackerTiming
   sequence_ = SequenceRule{false, 0, max_sequence_delta};
   assembly_.clear();
   list_ = List{};
+  filters_.configure(timing.filter);
   counters_ = TrackerCounters{};
 }
 
@@ -91,7 +92,31 @@ DecodeStatus TrackerLink::on_frame(const CanFrame& frame, std::uint64_t now_ns, 
     ++counters_.unplaced;  // its SYNC unknown here, or a time more than a period ahead (the frame counts as a fragment)
     return DecodeStatus::kStale;
   }
-  list_.obstacles = assembly_.items();
+  // One identity is one object: a list that gives two obstacles the same one is not used.
+  const std::array<TrackedSphere, kMaxObstacles>& items = assembly_.items();
+  for (int i = 0; i < assembly_.size(); ++i) {
+    for (int j = 0; j < i; ++j) {
+      if (items[static_cast<unsigned>(i)].track != kNoTrack &&
+          items[static_cast<unsigned>(i)].track == items[static_cast<unsigned>(j)].track) {
+        ++counters_.duplicate_tracks;
+        return DecodeStatus::kBadField;
+      }
+    }
+  }
+  // The tracked obstacles into their filters, at the time they were measured.
+  std::array<std::uint8_t, kMaxObstacles> tracks{};
+  std::array<Eigen::Vector3d, kMaxObstacles> positions, velocities;
+  int tracked = 0;
+  for (int i = 0; i < assembly_.size(); ++i) {
+    const TrackedSphere& t = items[static_cast<unsigned>(i)];
+    if (t.track == kNoTrack) continue;
+    const auto k = static_cast<unsigned>(tracked++);
+    tracks[k] = t.track;
+    positions[k] = Eigen::Vector3d(t.sphere.center_m[0], t.sphere.center_m[1], t.sphere.center_m[2]);
+    velocities[k] = Eigen::Vector3d(t.sphere.velocity_mps[0], t.sphere.velocity_mps[1], t.sphere.velocity_mps[2]);
+  }
+  filters_.update(tracks.data(), positions.data(), velocities.data(), tracked, static_cast<std::uint64_t>(measured));
+  list_.obstacles = items;
   list_.size = assembly_.size();
   list_.sequence = assembly_.sequence();
   list_.measured_ns = static_cast<std::uint64_t>(measured);
@@ -118,12 +143,20 @@ TrackerStatus TrackerLink::set_obstacles(std::uint64_t now_ns, control::Inputs& 
   if (st != TrackerStatus::kFresh && st != TrackerStatus::kStale) return st;
   const double age_s = 1e-9 * static_cast<double>(age_ns(now_ns));
   for (int i = 0; i < list_.size; ++i) {
-    const BroadcastSphere& b = list_.obstacles[static_cast<unsigned>(i)];
+    const TrackedSphere& t = list_.obstacles[static_cast<unsigned>(i)];
+    const BroadcastSphere& b = t.sphere;
     control::Obstacle o;
-    const Eigen::Vector3d c(b.center_m[0], b.center_m[1], b.center_m[2]);
-    const Eigen::Vector3d v(b.velocity_mps[0], b.velocity_mps[1], b.velocity_mps[2]);
+    Eigen::Vector3d c(b.center_m[0], b.center_m[1], b.center_m[2]);
+    Eigen::Vector3d v(b.velocity_mps[0], b.velocity_mps[1], b.velocity_mps[2]);
+    double age = age_s;
+    // A tracked obstacle: its filter's estimate (at the time of its last measurement).
+    if (const TrackEstimate* e = t.track == kNoTrack ? nullptr : filters_.find(t.track)) {
+      c = e->position_m;
+      v = e->velocity_mps;
+      age = now_ns > e->t_ns ? 1e-9 * static_cast<double>(now_ns - e->t_ns) : 0.0;
+    }
     if (st == TrackerStatus::kFresh) {
-      o.center_m = c + v * age_s;
+      o.center_m = c + v * age;
       o.velocity_mps = v;
       o.radius_m = b.radius_m + timing_.inflation_m;
     } else {
@@ -136,7 +169,8 @@ TrackerStatus TrackerLink::set_obstacles(std::uint64_t now_ns, control::Inputs& 
 }
 
 int encode_obstacle_list(const control::Obstacle* obstacles, int n, std::uint8_t sequence, std::uint8_t sync_counter,
-                         double offset_s, std::array<CanFrame, kMaxObstacleFragments>& frames) noexcept {
+                         double offset_s, std::array<CanFrame, kMaxObstacleFragments>& frames,
+                         const std::uint8_t* tracks) noexcept {
   if (n < 0 || n > kMaxObstacleFragments * kObstaclesPerFrame) return 0;
   const int count = n == 0 ? 1 : (n + kObstaclesPerFrame - 1) / kObstaclesPerFrame;
   std::array<CanFrame, kMaxObstacleFragments> out;
@@ -148,8 +182,11 @@ int encode_obstacle_list(const control::Obstacle* obstacles, int n, std::uint8_t
     o.num_obstacles = f + 1 < count ? kObstaclesPerFrame : n - kObstaclesPerFrame * f;
     o.sync_counter = sync_counter;
     o.offset_s = offset_s;
-    for (int i = 0; i < o.num_obstacles; ++i)
-      o.obstacles[static_cast<unsigned>(i)] = broadcast_sphere_of(obstacles[kObstaclesPerFrame * f + i]);
+    for (int i = 0; i < o.num_obstacles; ++i) {
+      const int k = kObstaclesPerFrame * f + i;
+      o.obstacles[static_cast<unsigned>(i)] =
+          TrackedSphere{broadcast_sphere_of(obstacles[k]), tracks ? tracks[k] : kNoTrack};
+    }
     if (encode_obstacle_frame(o, out[static_cast<unsigned>(f)]) != EncodeStatus::kOk) return 0;
   }
   for (int f = 0; f < count; ++f) frames[static_cast<unsigned>(f)] = out[static_cast<unsigned>(f)];

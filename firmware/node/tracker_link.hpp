@@ -5,6 +5,7 @@
 
 #include "control/types.hpp"
 #include "node/fragment_assembly.hpp"
+#include "node/track_filter.hpp"
 #include "proto/frames.hpp"
 
 /// The tracker's obstacle list (DESIGN §4, 0x2C0) as a controller hears it. A list comes in
@@ -14,7 +15,8 @@
 /// trusted goes by the measurement's age at the cycle:
 ///
 ///   fresh   (age <= stale_after): each obstacle where it was measured, extrapolated to the cycle by
-///           its velocity and age, grown by `inflation` (the tracker's position uncertainty);
+///           its velocity and age, grown by `inflation` (the tracker's position uncertainty); an
+///           obstacle with a track identity is its filtered estimate (node/track_filter.hpp);
 ///   stale   (older): static where last measured, grown by inflation + max_speed x age;
 ///   silent  (older than silent_after, or never heard): none — the caller brings its arms to a stop.
 ///
@@ -41,6 +43,7 @@ struct TrackerTiming {
   double max_speed_mps = 2.0;                   ///< a bound on any obstacle (grows a stale one)
   /// Added to every radius: the tracker's position uncertainty (2 sigma of the simulated tracker's 5 mm noise).
   double inflation_m = 0.01;
+  TrackNoise filter{};  ///< the track filter's noises (obstacles with a track identity)
 };
 
 enum class TrackerStatus : std::uint8_t { kNeverHeard, kFresh, kStale, kSilent };
@@ -54,6 +57,7 @@ struct TrackerCounters {
   std::uint32_t incomplete_lists = 0;  ///< given up: a newer list began before every fragment came
   std::uint32_t too_long = 0;          ///< frames refused: their list has more obstacles than kMaxObstacles
   std::uint32_t unplaced = 0;          ///< lists refused: their SYNC unknown, or measured in the future
+  std::uint32_t duplicate_tracks = 0;  ///< lists refused: two obstacles with one track identity
   [[nodiscard]] std::uint32_t total_rejected() const noexcept;
 };
 
@@ -77,7 +81,7 @@ class TrackerLink {
   TrackerTiming timing_{};
   proto::SequenceRule sequence_{};
   std::uint64_t last_accepted_ns_ = 0;
-  FragmentAssembly<proto::BroadcastSphere, kMaxObstacles, proto::kObstaclesPerFrame> assembly_{};
+  FragmentAssembly<proto::TrackedSphere, kMaxObstacles, proto::kObstaclesPerFrame> assembly_{};
   std::uint8_t assembly_sync_ = 0;  ///< when the list being assembled was measured (its first fragment's)
   double assembly_offset_s_ = 0.0;
   struct List {
@@ -85,16 +89,19 @@ class TrackerLink {
     std::uint8_t sequence = 0;
     std::uint64_t measured_ns = 0;
     int size = 0;
-    std::array<proto::BroadcastSphere, kMaxObstacles> obstacles{};
+    std::array<proto::TrackedSphere, kMaxObstacles> obstacles{};
   } list_{};
+  TrackFilters filters_{};
   TrackerCounters counters_{};
 };
 
 /// The frames of one obstacle list: `n` obstacles (0..kMaxObstacleFragments x kObstaclesPerFrame)
-/// measured `offset_s` after SYNC `sync_counter`, in max(1, ceil(n / kObstaclesPerFrame)) fragments.
-/// Radii are rounded up and grown by half a centre step's diagonal (the quantised sphere holds the
-/// measured one). Returns the number of frames, or 0 (nothing written) when a value does not fit.
+/// measured `offset_s` after SYNC `sync_counter`, in max(1, ceil(n / kObstaclesPerFrame)) fragments,
+/// with their track identities `tracks` (nullptr: none, kNoTrack each). Radii are rounded up and
+/// grown by half a centre step's diagonal (the quantised sphere holds the measured one). Returns the
+/// number of frames, or 0 (nothing written) when a value does not fit.
 int encode_obstacle_list(const control::Obstacle* obstacles, int n, std::uint8_t sequence, std::uint8_t sync_counter,
-                         double offset_s, std::array<proto::CanFrame, proto::kMaxObstacleFragments>& frames) noexcept;
+                         double offset_s, std::array<proto::CanFrame, proto::kMaxObstacleFragments>& frames,
+                         const std::uint8_t* tracks = nullptr) noexcept;
 
 }  // namespace cfk::node

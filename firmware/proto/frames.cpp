@@ -395,9 +395,11 @@ EncodeStatus encode_obstacle_frame(const ObstacleFrame& o, CanFrame& frame) noex
   f.data[kObstacleSync] = o.sync_counter;
   put_i16(&f.data[kObstacleOffset], offset);
   for (int i = 0; i < o.num_obstacles; ++i) {
-    const EncodeStatus st = pack_sphere(o.obstacles[static_cast<unsigned>(i)],
-                                        &f.data[static_cast<unsigned>(kObstacleFirst + kObstacleStride * i)]);
+    const TrackedSphere& t = o.obstacles[static_cast<unsigned>(i)];
+    const auto at = static_cast<unsigned>(kObstacleFirst + kObstacleStride * i);
+    const EncodeStatus st = pack_sphere(t.sphere, &f.data[at]);
     if (st != EncodeStatus::kOk) return st;
+    f.data[at + static_cast<unsigned>(kObstacleTrack)] = t.track;
   }
   seal(f, kObstacleCrc);
   frame = f;
@@ -420,10 +422,10 @@ DecodeStatus decode_obstacle_frame(const CanFrame& f, const SequenceRule& sequen
   if (reserved(offset)) return DecodeStatus::kReservedValue;
   ObstacleFrame tmp;
   for (int i = 0; i < n; ++i) {
-    if (!unpack_sphere(&f.data[static_cast<unsigned>(kObstacleFirst + kObstacleStride * i)],
-                       tmp.obstacles[static_cast<unsigned>(i)])) {
-      return DecodeStatus::kReservedValue;
-    }
+    const auto at = static_cast<unsigned>(kObstacleFirst + kObstacleStride * i);
+    TrackedSphere& t = tmp.obstacles[static_cast<unsigned>(i)];
+    if (!unpack_sphere(&f.data[at], t.sphere)) return DecodeStatus::kReservedValue;
+    t.track = f.data[at + static_cast<unsigned>(kObstacleTrack)];
   }
   // Only the first fragment of a list advances the sequence; the others repeat it.
   SequenceRule rule = sequence;

@@ -114,7 +114,14 @@ struct TimeFrame {
   double period_s = 0.01;
 };
 
-/// One frame of the tracker's obstacle list (world frame; the broadcast's sphere layout).
+/// One obstacle of the tracker's list: its sphere (the broadcast's layout) and the tracker's identity of
+/// it (kNoTrack: none).
+struct TrackedSphere {
+  BroadcastSphere sphere{};
+  std::uint8_t track = kNoTrack;
+};
+
+/// One frame of the tracker's obstacle list (world frame).
 struct ObstacleFrame {
   std::uint8_t sequence = 0;
   std::uint8_t fragment = 0;        ///< 0..count-1
@@ -122,7 +129,7 @@ struct ObstacleFrame {
   int num_obstacles = 0;            ///< 0..kObstaclesPerFrame (0: the one frame of an empty list)
   std::uint8_t sync_counter = 1;    ///< the SYNC the measurement time refers to (1..kSyncCounterMax)
   double offset_s = 0.0;            ///< measurement time minus that SYNC's time (|offset| < 3.2 s)
-  std::array<BroadcastSphere, kObstaclesPerFrame> obstacles{};
+  std::array<TrackedSphere, kObstaclesPerFrame> obstacles{};
 };
 
 /// A tool target for one arm (world frame), or hold.

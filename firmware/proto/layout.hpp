@@ -108,21 +108,24 @@ inline constexpr double kTimePeriodLsb_s = 1e-5;
 inline constexpr int kTimeEveryCycles = 10;
 
 // Obstacle list (0x2C0), FD 64, from the tracker, fragmented as the sphere broadcast: sequence,
-// fragment (index << 4 | count), obstacles in this frame (0..4; 0 only in the one frame of an empty
+// fragment (index << 4 | count), obstacles in this frame (0..3; 0 only in the one frame of an empty
 // list: "nothing seen"), the reference SYNC counter, the measurement's time relative to that SYNC
 // (i16, 0.1 ms; negative: before it), then kObstaclesPerFrame x (centre i16[3], velocity i16[3],
-// radius u16) at the sphere broadcast's scales, reserved 0 to byte 61, CRC over the identifier and
-// bytes 0..61.
+// radius u16 at the sphere broadcast's scales, track u8: the tracker's identity of the object,
+// the same from list to list while it follows it; kNoTrack: none), reserved 0 to byte 61, CRC over
+// the identifier and bytes 0..61.
 inline constexpr int kObstacleSequence = 0;
 inline constexpr int kObstacleFragment = 1;
 inline constexpr int kObstacleCount = 2;
 inline constexpr int kObstacleSync = 3;
 inline constexpr int kObstacleOffset = 4;
 inline constexpr int kObstacleFirst = 6;
-inline constexpr int kObstacleStride = 14;
-inline constexpr int kObstaclesPerFrame = 4;
+inline constexpr int kObstacleStride = 15;
+inline constexpr int kObstacleTrack = 14;  ///< within one obstacle
+inline constexpr int kObstaclesPerFrame = 3;
 inline constexpr int kObstacleCrc = 62;
-inline constexpr int kMaxObstacleFragments = 15;  ///< up to 60 obstacles per list
+inline constexpr int kMaxObstacleFragments = 15;  ///< up to 45 obstacles per list
+inline constexpr std::uint8_t kNoTrack = 0xFF;    ///< an obstacle the tracker does not follow (not filtered)
 inline constexpr double kObstacleOffsetLsb_s = 1e-4;
 
 // Target (0x300 + n), FD 48: tool position i32[3] (1 um), orientation as a unit quaternion

@@ -6,14 +6,16 @@
 //
 //   cfk-tracker SCENARIO [--iface vcan0] [--rate HZ] [--latency S] [--noise S] [--velocity-noise S]
 //               [--dropout PER_S] [--dropout-length S] [--false-track X,Y,Z,R] [--seed N]
-//               [--summary FILE]
+//               [--untracked] [--summary FILE]
 //
 // At every instant n / rate it measures each obstacle at (n / rate) - latency: its position plus
 // Gaussian noise of σ = noise on each axis, its velocity as the trajectory's mean over the
 // tracker's period (sim::measured_obstacle) plus noise of σ = velocity-noise. It publishes the list at the first SYNC
 // at which the world has reached that instant. A dropout burst (started at each instant with probability dropout /
 // rate) sends nothing for dropout-length. A false track is a static sphere that is reported as if it were there. Runs
-// until SIGINT or SIGTERM; the summary says what it sent.
+// until SIGINT or SIGTERM; the summary says what it sent. Each obstacle keeps one track identity from
+// list to list (the scenario's obstacle index; the false track the next one), which the controller
+// filters by; --untracked sends none (every obstacle kNoTrack: the controller takes each list as it is).
 
 #include <array>
 #include <cmath>
@@ -41,13 +43,14 @@ constexpr const char* kProgram = "cfk-tracker";
 constexpr const char* kUsage =
     "usage: cfk-tracker SCENARIO [--iface vcan0] [--rate HZ] [--latency S] [--noise S] [--velocity-noise S]\n"
     "                   [--dropout PER_S] [--dropout-length S] [--false-track X,Y,Z,R] [--seed N]\n"
-    "                   [--summary FILE] [--help] [--version]\n";
+    "                   [--untracked] [--summary FILE] [--help] [--version]\n";
 
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
 struct Args {
   std::string scenario, iface = "vcan0", false_track, summary;
+  bool untracked = false;
   double rate = 30.0, latency = 0.0, noise = 0.0, velocity_noise = 0.0, dropout = 0.0, dropout_length = 0.2;
   long seed = 1;
 };
@@ -59,7 +62,7 @@ int parse_args(int argc, char** argv, Args& a) {
   o.text("--iface", a.iface).number("--rate", a.rate).number("--latency", a.latency).number("--noise", a.noise);
   o.number("--velocity-noise", a.velocity_noise).number("--dropout", a.dropout);
   o.number("--dropout-length", a.dropout_length).text("--false-track", a.false_track).integer("--seed", a.seed);
-  o.text("--summary", a.summary);
+  o.text("--summary", a.summary).flag("--untracked", a.untracked);
   if (const int rc = o.parse(); rc >= 0) return rc;
   if (!(a.rate > 0.0 && a.rate <= 1000.0)) return cli::usage_error(kProgram, kUsage, "--rate must be in (0, 1000] Hz");
   if (!(a.latency >= 0.0 && a.latency <= 2.0))
@@ -156,9 +159,12 @@ int main(int argc, char** argv) {
           seen.push_back(m);
         }
         if (has_phantom) seen.push_back(phantom);
+        std::vector<std::uint8_t> tracks(seen.size());
+        for (std::size_t i = 0; i < tracks.size(); ++i) tracks[i] = static_cast<std::uint8_t>(i);  // one identity each
         std::array<hal::CanFrame, proto::kMaxObstacleFragments> out;
-        const int n = node::encode_obstacle_list(seen.data(), static_cast<int>(seen.size()), sequence++,
-                                                 clock.sync_counter(), measured_s - clock.cycle() * dt, out);
+        const int n =
+            node::encode_obstacle_list(seen.data(), static_cast<int>(seen.size()), sequence++, clock.sync_counter(),
+                                       measured_s - clock.cycle() * dt, out, a.untracked ? nullptr : tracks.data());
         if (n == 0) {
           ++send_failures;  // a value beyond the frame's range (an obstacle kilometres away)
           continue;
@@ -182,6 +188,7 @@ int main(int argc, char** argv) {
                    {"dropout_per_s", a.dropout},
                    {"dropout_length_s", a.dropout_length},
                    {"false_track", has_phantom},
+                   {"tracked", !a.untracked},
                    {"obstacles", sc.obstacles.size()},
                    {"lists", lists},
                    {"frames", frames},

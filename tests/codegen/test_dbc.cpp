@@ -163,13 +163,14 @@ TEST(Dbc, TimeObstaclesTargetsAndStatus) {
   o.num_obstacles = 2;
   o.sync_counter = 33;
   o.offset_s = -0.0312;
-  o.obstacles[0] = BroadcastSphere{{0.0, 0.0, 1.0}, {0.0, 0.0, 0.0}, 0.1};
-  o.obstacles[1] = BroadcastSphere{{0.4, -1.2, 0.9}, {0.0, 0.3, 0.0}, 0.15};
+  o.obstacles[0] = TrackedSphere{BroadcastSphere{{0.0, 0.0, 1.0}, {0.0, 0.0, 0.0}, 0.1}, 4};
+  o.obstacles[1] = TrackedSphere{BroadcastSphere{{0.4, -1.2, 0.9}, {0.0, 0.3, 0.0}, 0.15}, 201};
   ASSERT_EQ(encode_obstacle_frame(o, f), EncodeStatus::kOk);
   expect_message(dbc, f);
   EXPECT_NEAR(read(f, dbc.at(f.id).signals.at("offset")), -0.0312, 1e-9);
   EXPECT_NEAR(read(f, dbc.at(f.id).signals.at("o1_y")), -1.2, 0.5e-3);
   EXPECT_NEAR(read(f, dbc.at(f.id).signals.at("o1_radius")), 0.15, 0.5e-4);
+  EXPECT_EQ(read(f, dbc.at(f.id).signals.at("o1_track")), 201);
   TargetFrame t;
   t.position_m = {0.7, -0.3, 0.25};
   t.quaternion = {0.0, 0.6, 0.8, 0.0};

@@ -238,10 +238,12 @@ void VirtualCell::send_sources() {
   for (const sim::ObstacleSpec& o : sc_.obstacles)
     seen.push_back(sim::measured_obstacle(o, std::max(0.0, measured_s), std::max(1, tracker_every) * dt_));
   seen.insert(seen.end(), false_tracks.begin(), false_tracks.end());
+  std::vector<std::uint8_t> tracks(seen.size());
+  for (std::size_t i = 0; i < tracks.size(); ++i) tracks[i] = static_cast<std::uint8_t>(i);  // as cfk-tracker
   std::array<hal::CanFrame, proto::kMaxObstacleFragments> frames;
-  const int n =
-      node::encode_obstacle_list(seen.data(), static_cast<int>(seen.size()), list_sequence_++,
-                                 proto::sync_counter_of(static_cast<std::uint64_t>(k)), measured_s - k * dt_, frames);
+  const int n = node::encode_obstacle_list(seen.data(), static_cast<int>(seen.size()), list_sequence_++,
+                                           proto::sync_counter_of(static_cast<std::uint64_t>(k)), measured_s - k * dt_,
+                                           frames, tracks.data());
   for (int i = 0; i < n; ++i) post(Sender{false, -1, Sender::Source::kTracker}, frames[static_cast<std::size_t>(i)]);
 }
 

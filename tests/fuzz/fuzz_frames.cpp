@@ -81,7 +81,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (decode_obstacle_frame(f, rule, of) == DecodeStatus::kOk) {
     require(of.num_obstacles >= 0 && of.num_obstacles <= kObstaclesPerFrame && of.fragment < of.fragment_count);
     require(of.sync_counter >= 1 && of.sync_counter <= kSyncCounterMax && std::isfinite(of.offset_s));
-    for (int i = 0; i < of.num_obstacles; ++i) require(of.obstacles[static_cast<std::size_t>(i)].radius_m > 0.0);
+    for (int i = 0; i < of.num_obstacles; ++i) require(of.obstacles[static_cast<std::size_t>(i)].sphere.radius_m > 0.0);
     CanFrame again;
     require(encode_obstacle_frame(of, again) == EncodeStatus::kOk);
     require(std::memcmp(again.data.data(), f.data.data(), kObstacleLen) == 0);

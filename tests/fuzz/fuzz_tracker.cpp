@@ -51,7 +51,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       o.sync_counter = static_cast<std::uint8_t>(1 + e[4] % proto::kSyncCounterMax);
       o.offset_s = (e[5] - 128) * 0.004;
       for (int k = 0; k < o.num_obstacles; ++k) {
-        proto::BroadcastSphere& b = o.obstacles[static_cast<std::size_t>(k)];
+        proto::TrackedSphere& t = o.obstacles[static_cast<std::size_t>(k)];
+        // Identities from a small set, so that lists repeat, move and duplicate them; 1 in 8 none.
+        t.track = (e[5] & 7U) == 7U ? proto::kNoTrack : static_cast<std::uint8_t>((e[5] + k) % 5);
+        proto::BroadcastSphere& b = t.sphere;
         b.center_m = {unit(e[6]) * 4 - 2, unit(e[7]) * 4 - 2, 0.1 * k};
         b.velocity_mps = {unit(e[7]) * 6 - 3, 0.0, unit(e[6]) - 0.5};
         b.radius_m = 0.01 + 0.1 * k + unit(e[6]) * 0.5;

@@ -9,7 +9,7 @@ table of the figures and exits non-zero on the first failed expectation.
     hil.py CASE --build DIR --scenarios DIR --out DIR
     CASE: one_arm | two_arms | kill | flood | flood_full_speed | baseline_collides | busload | cell |
           cell_peer_killed | hold | realtime_late_start | tracker_latency | tracker_killed |
-          task_killed | cfk_send
+          task_killed | cfk_send | busload_tracker | thrown | head_on_pass
 """
 import argparse
 import json
@@ -42,14 +42,13 @@ def time_to_goal(motion):
 
 def check_measured_motion(m, what, reversals_bound=True):
     """The motion bounds on the simulator's measured joints (issue 12), and the figures beside them.
-    `reversals_bound` False: the reversals are reported, not bounded (a noisy tracker, README "Known
-    limits")."""
+    `reversals_bound` False: the reversals are reported, not bounded (dodging what is thrown reverses
+    joints by nature)."""
     if reversals_bound:
         expect(m["reversals_per_joint_s"] <= REVERSALS_BOUND,
                f"{what}: {m['reversals_per_joint_s']:.2f} velocity reversals per joint per second <= {REVERSALS_BOUND}")
     else:
-        print(f"        {what}: {m['reversals_per_joint_s']:.2f} velocity reversals per joint per second "
-              f"(reported: the bound {REVERSALS_BOUND} is not met under 5 mm tracker noise in every run)")
+        print(f"        {what}: {m['reversals_per_joint_s']:.2f} velocity reversals per joint per second (reported)")
     expect(m["acceleration_max_radps2"] <= ACCELERATION_BOUND,
            f"{what}: peak acceleration {m['acceleration_max_radps2']:.2f} rad/s^2 <= {ACCELERATION_BOUND:.1f}")
     print(f"        motion (measured): RMS jerk {m['jerk_rms_radps3']:.1f} rad/s^3, travel {m['travel_rad']:.2f} rad, "
@@ -651,7 +650,7 @@ def case_tracker_latency(args):
         expect(sim_rc == 0 and ctl_rc == 0, f"latency {latency} s: both programs exit 0 (sim {sim_rc}, controller {ctl_rc})")
         if not (sim_s and ctl_s):
             continue
-        check_motion(sim_s, ctl_s, reversals_bound=False)
+        check_motion(sim_s, ctl_s)  # the reversals too (issue 19: the controller filters the tracker's tracks)
         check_exact_clearance(sim_s)
         tr = ctl_s["tracker"]
         # At start-up the arms wait for the first list: the tracker's first instant at or after t = latency
@@ -666,6 +665,24 @@ def case_tracker_latency(args):
     for latency, clearance, reversals, ttg, lists in rows:
         print(f"        {1000 * float(latency):5.0f} ms | {1000 * clearance:16.1f} mm | {reversals:21.2f} | "
               f"{ttg if ttg is None else f'{ttg:.2f} s':>12} | {lists}")
+
+
+def case_fast_object(args, name):
+    """Issue 19: an object faster than anything tuned on, with the tracker as a cell has it (30 Hz, 30 ms
+    late, 5 mm noise): `thrown` a sphere thrown at 2.05 m/s at the right gripper, `head_on_pass` one at
+    1.77 m/s meeting the left gripper head-on and going on to the held right one. No ODE contact, no
+    exact contact at the measured joints, every goal; the reversals reported."""
+    scenario = f"{args.scenarios}/{name}.json"
+    sim_rc, ctl_rc, sim_s, ctl_s, _ = run_pair(args, scenario, name,
+                                               tracker_extra=(*TRACKER_30HZ, "--latency", "0.03"))
+    expect(sim_rc == 0 and ctl_rc == 0, f"both programs exit 0 (sim {sim_rc}, controller {ctl_rc})")
+    if not (sim_s and ctl_s):
+        return
+    check_motion(sim_s, ctl_s, reversals_bound=False)
+    check_exact_clearance(sim_s)
+    tr = ctl_s["tracker"]
+    expect(tr["stale_cycles"] == 0, f"the lists were fresh (stale {tr['stale_cycles']} cycles)")
+    print(f"        {name}: the controller took {tr['lists']} lists; arm-cycles {ctl_s['arm_cycles']}")
 
 
 def case_tracker_killed(args):
@@ -804,7 +821,8 @@ def main():
     p = argparse.ArgumentParser()
     p.add_argument("case", choices=["one_arm", "two_arms", "kill", "flood", "flood_full_speed", "baseline_collides",
                                     "busload", "cell", "cell_peer_killed", "hold", "realtime_late_start",
-                                    "tracker_latency", "tracker_killed", "task_killed", "cfk_send", "busload_tracker"])
+                                    "tracker_latency", "tracker_killed", "task_killed", "cfk_send", "busload_tracker",
+                                    "thrown", "head_on_pass"])
     p.add_argument("--build", required=True)
     p.add_argument("--scenarios", required=True)
     p.add_argument("--out", required=True)
@@ -843,6 +861,10 @@ def main():
         case_cfk_send(args)
     elif args.case == "busload_tracker":
         case_busload_tracker(args)
+    elif args.case == "thrown":
+        case_fast_object(args, "hard_thrown_2mps")
+    elif args.case == "head_on_pass":
+        case_fast_object(args, "hard_head_on_pass")
     print(f"HIL case {args.case}: {'FAILED (' + str(len(failures)) + ')' if failures else 'passed'}")
     return 1 if failures else 0
 

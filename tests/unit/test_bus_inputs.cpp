@@ -1,6 +1,8 @@
 // Issue 14: the frames that bring targets and obstacles in and arm status out — byte layout,
 // round trips and every rejection — and the links that keep them (TargetLink: streams, standing
 // orders, expiry; TrackerLink: reassembly, measurement time against SYNC, fresh / stale / silent).
+#include <random>
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -225,16 +227,22 @@ TEST(ObstacleList, FragmentsAndTheEmptyList) {
   std::array<control::Obstacle, 6> obs{};
   for (int i = 0; i < 6; ++i) obs[static_cast<unsigned>(i)] = obstacle(0.1 * i);
   std::array<CanFrame, proto::kMaxObstacleFragments> frames;
-  ASSERT_EQ(encode_obstacle_list(obs.data(), 6, 5, 17, -0.03, frames), 2);
+  const std::array<std::uint8_t, 6> tracks{10, 11, 12, 13, 14, 200};
+  ASSERT_EQ(encode_obstacle_list(obs.data(), 6, 5, 17, -0.03, frames, tracks.data()), 2);
   proto::ObstacleFrame o;
   ASSERT_EQ(proto::decode_obstacle_frame(frames[1], SequenceRule{}, o), DecodeStatus::kOk);
   EXPECT_EQ(o.fragment, 1);
   EXPECT_EQ(o.fragment_count, 2);
-  EXPECT_EQ(o.num_obstacles, 2);
+  EXPECT_EQ(o.num_obstacles, 3);
   EXPECT_EQ(o.sync_counter, 17);
   EXPECT_NEAR(o.offset_s, -0.03, 1e-12);
-  EXPECT_NEAR(o.obstacles[1].center_m[0], 0.5, 1e-12);
-  EXPECT_GE(o.obstacles[1].radius_m, 0.1 + 0.5 * std::sqrt(3.0) * 1e-3) << "grown to hold the quantised centre";
+  EXPECT_NEAR(o.obstacles[1].sphere.center_m[0], 0.4, 1e-12);
+  EXPECT_GE(o.obstacles[1].sphere.radius_m, 0.1 + 0.5 * std::sqrt(3.0) * 1e-3) << "grown to hold the quantised centre";
+  EXPECT_EQ(o.obstacles[1].track, 14) << "each obstacle's track identity travels with it";
+  EXPECT_EQ(o.obstacles[2].track, 200);
+  ASSERT_EQ(encode_obstacle_list(obs.data(), 6, 5, 17, -0.03, frames), 2);
+  ASSERT_EQ(proto::decode_obstacle_frame(frames[0], SequenceRule{}, o), DecodeStatus::kOk);
+  EXPECT_EQ(o.obstacles[0].track, proto::kNoTrack) << "no identities given: none";
   ASSERT_EQ(encode_obstacle_list(obs.data(), 0, 6, 17, 0.0, frames), 1) << "nothing seen: one empty frame";
   ASSERT_EQ(proto::decode_obstacle_frame(frames[0], SequenceRule{}, o), DecodeStatus::kOk);
   EXPECT_EQ(o.num_obstacles, 0);
@@ -319,8 +327,13 @@ TEST_F(Tracker, TheEmptyListIsValidNeverHeardIsNot) {
 
 TEST_F(Tracker, AListLongerThanTheCapacityIsRefusedWhole) {
   ASSERT_EQ(send(2, 0.0, 1000 * kMs), DecodeStatus::kOk);
+  // Nine obstacles come in three fragments of three: the first two might still belong to a list that
+  // fits, the third cannot (items 7..9 of 8).
   EXPECT_EQ(send(kMaxObstacles + 1, 0.0, 1010 * kMs), DecodeStatus::kOutOfLimits);
-  EXPECT_EQ(link.counters().too_long, 3U) << "each of its three fragments";
+  EXPECT_EQ(link.counters().too_long, 1U) << "its last fragment";
+  // Twelve in four: even the first says the list holds at least 10.
+  EXPECT_EQ(send(12, 0.0, 1015 * kMs), DecodeStatus::kOutOfLimits);
+  EXPECT_EQ(link.counters().too_long, 5U) << "and each of the four";
   control::Inputs in;
   EXPECT_EQ(link.set_obstacles(1020 * kMs, in), TrackerStatus::kFresh);
   EXPECT_EQ(in.obstacles.size(), 2) << "the last list it could take";
@@ -350,6 +363,84 @@ TEST_F(Tracker, FragmentsInAnyOrderAndACompleteListRepeated) {
   EXPECT_EQ(link.on_frame(frames[0], 1000 * kMs, clock), DecodeStatus::kOk);
   EXPECT_EQ(link.list_size(), 6);
   EXPECT_EQ(link.on_frame(frames[0], 1000 * kMs, clock), DecodeStatus::kDuplicate);
+}
+
+/// A tracked object at 1 m/s along x, measured every 1/30 s with 5 mm of noise on each axis (the
+/// simulated tracker's), through a link with or without its track identity.
+struct NoisyTrack {
+  double rms_error_m = 0.0, largest_jump_m = 0.0, velocity_error_mps = 0.0;
+};
+NoisyTrack follow(bool tracked) {
+  TrackerLink link;
+  link.configure(3, TrackerTiming{});
+  SyncClock clock{true, 10, 1000 * kMs, 10 * kMs};
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.005);
+  NoisyTrack out;
+  double sum = 0.0, last_x = 0.0;
+  int n = 0;
+  for (int k = 0; k < 60; ++k) {
+    const double t = 0.01 + k / 30.0;  // after SYNC 10
+    const double truth = t;            // x = 1 m/s x t
+    std::array<control::Obstacle, 1> obs{control::Obstacle{
+        Eigen::Vector3d(truth + noise(rng), 0.2 + noise(rng), 0.3 + noise(rng)), 0.1, Eigen::Vector3d(1.0, 0.0, 0.0)}};
+    const std::uint8_t id = 7;
+    std::array<CanFrame, proto::kMaxObstacleFragments> frames;
+    if (encode_obstacle_list(obs.data(), 1, static_cast<std::uint8_t>(k), 10, t, frames, tracked ? &id : nullptr) != 1)
+      return out;
+    const auto now = 1000 * kMs + static_cast<std::uint64_t>(t * 1e9) + 5 * kMs;
+    EXPECT_EQ(link.on_frame(frames[0], now, clock), DecodeStatus::kOk);
+    control::Inputs in;
+    EXPECT_EQ(link.set_obstacles(now, in), TrackerStatus::kFresh);
+    const double x = in.obstacles[0].center_m.x(), expected = truth + 0.005;
+    if (k >= 15) {  // once the filter has settled
+      sum +=
+          (x - expected) * (x - expected) + (in.obstacles[0].center_m.y() - 0.2) * (in.obstacles[0].center_m.y() - 0.2);
+      ++n;
+      out.largest_jump_m = std::max(out.largest_jump_m, std::abs((x - last_x) - 1.0 / 30.0));
+      out.velocity_error_mps = std::max(out.velocity_error_mps, std::abs(in.obstacles[0].velocity_mps.x() - 1.0));
+    }
+    last_x = x;
+  }
+  out.rms_error_m = std::sqrt(sum / n);
+  return out;
+}
+
+TEST(TrackFilter, ATrackedObjectIsSteadierThanItsMeasurements) {
+  const NoisyTrack raw = follow(false), filtered = follow(true);
+  std::printf("raw: rms %.2f mm, jump %.2f mm; filtered: rms %.2f mm, jump %.2f mm, velocity error %.3f m/s\n",
+              1e3 * raw.rms_error_m, 1e3 * raw.largest_jump_m, 1e3 * filtered.rms_error_m,
+              1e3 * filtered.largest_jump_m, filtered.velocity_error_mps);
+  EXPECT_GT(raw.rms_error_m, 0.004) << "the measurements are as noisy as said";
+  EXPECT_LT(filtered.rms_error_m, 0.6 * raw.rms_error_m);
+  EXPECT_LT(filtered.largest_jump_m, 0.5 * raw.largest_jump_m) << "list to list, the obstacle jumps less";
+  EXPECT_LT(filtered.velocity_error_mps, 0.05);
+}
+
+TEST_F(Tracker, OneIdentityForTwoObstaclesRefusesTheList) {
+  std::array<control::Obstacle, 2> obs{obstacle(0.0), obstacle(0.5)};
+  const std::array<std::uint8_t, 2> same{3, 3};
+  std::array<CanFrame, proto::kMaxObstacleFragments> frames;
+  ASSERT_EQ(encode_obstacle_list(obs.data(), 2, 0, 10, 0.0, frames, same.data()), 1);
+  EXPECT_EQ(link.on_frame(frames[0], 1000 * kMs, clock), DecodeStatus::kBadField);
+  EXPECT_EQ(link.counters().duplicate_tracks, 1U);
+  control::Inputs in;
+  EXPECT_EQ(link.set_obstacles(1000 * kMs, in), TrackerStatus::kNeverHeard);
+}
+
+TEST_F(Tracker, AnIdentityThatJumpsStartsItsTrackAgain) {
+  const std::uint8_t id = 9;
+  std::array<CanFrame, proto::kMaxObstacleFragments> frames;
+  for (int k = 0; k < 2; ++k) {
+    // The same identity a metre away from where it was: another object, not a fast one.
+    std::array<control::Obstacle, 1> obs{obstacle(k == 0 ? 0.0 : 1.0, 0.1, 0.0)};
+    ASSERT_EQ(encode_obstacle_list(obs.data(), 1, static_cast<std::uint8_t>(k), 10, 0.01 * k, frames, &id), 1);
+    ASSERT_EQ(link.on_frame(frames[0], (1001 + 10 * k) * kMs, clock), DecodeStatus::kOk);
+  }
+  control::Inputs in;
+  EXPECT_EQ(link.set_obstacles(1011 * kMs, in), TrackerStatus::kFresh);
+  EXPECT_NEAR(in.obstacles[0].center_m.x(), 1.0, 1e-3);
+  EXPECT_NEAR(in.obstacles[0].velocity_mps.norm(), 0.0, 1e-9);
 }
 
 TEST(SyncClock, PlacesCountersAroundTheWrap) {

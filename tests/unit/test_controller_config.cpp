@@ -99,6 +99,7 @@ TEST(ControllerConfig, EveryFieldIsCheckedAndNamed) {
       {[](Json& j) { j["tracker"]["max_speed"] = 5.0; },
        "'tracker': max_speed x timeouts.tracker_silent + inflation must stay below 1.5 m"},
       {[](Json& j) { j["tracker"]["inflation"] = -0.1; }, "'tracker.inflation': must not be negative"},
+      {[](Json& j) { j["tracker"]["position_noise"] = 0.0; }, "'tracker.position_noise': must be positive"},
       {[](Json& j) { j["peers"]["max_sphere_speed"] = 0; }, "'peers.max_sphere_speed': must be positive"},
       {[](Json& j) { j["max_sequence_delta"] = 0; }, "'max_sequence_delta': must be in [1, 127]"},
       {[](Json& j) { j["timeouts"]["state"] = 50; },

@@ -93,9 +93,14 @@ ControllerConfig parse_controller_config(const std::string& text, const std::str
   }
   if (f.has("tracker")) {
     const Field t = f.at("tracker");
-    t.keys({"max_speed", "inflation"});
+    t.keys({"max_speed", "inflation", "position_noise", "velocity_noise", "acceleration_noise"});
     if (t.has("max_speed")) c.node.tracker.max_speed_mps = t.at("max_speed").positive();
     if (t.has("inflation")) c.node.tracker.inflation_m = t.at("inflation").non_negative();
+    // The track filter's noises (1 sigma): the tracker's positions and velocities, objects' accelerations.
+    node::TrackNoise& noise = c.node.tracker.filter;
+    if (t.has("position_noise")) noise.position_sigma_m = t.at("position_noise").positive();
+    if (t.has("velocity_noise")) noise.velocity_sigma_mps = t.at("velocity_noise").positive();
+    if (t.has("acceleration_noise")) noise.acceleration_sigma_mps2 = t.at("acceleration_noise").positive();
   }
   // A stale obstacle grows by max_speed x age until the tracker counts as silent; it must stay a
   // body the controller accepts (kMaxObstacleRadius_m) for obstacles up to 0.5 m.
@@ -143,7 +148,12 @@ Json config_json(const ControllerConfig& c) {
                 {"tracker_silent", s_of(n.tracker.silent_after_ns)},
                 {"peer_stale", s_of(n.peers.stale_after_ns)},
                 {"peer_silent", s_of(n.peers.silent_after_ns)}}},
-              {"tracker", {{"max_speed", n.tracker.max_speed_mps}, {"inflation", n.tracker.inflation_m}}},
+              {"tracker",
+               {{"max_speed", n.tracker.max_speed_mps},
+                {"inflation", n.tracker.inflation_m},
+                {"position_noise", n.tracker.filter.position_sigma_m},
+                {"velocity_noise", n.tracker.filter.velocity_sigma_mps},
+                {"acceleration_noise", n.tracker.filter.acceleration_sigma_mps2}}},
               {"peers", {{"max_sphere_speed", n.peers.max_sphere_speed_mps}}},
               {"max_sequence_delta", n.max_sequence_delta}};
 }
