@@ -251,6 +251,14 @@ if(TARGET cfk-run)
   endif()
   # The avoidability oracle on cases whose answer is known (issue 19).
   cfk_gtest(test_avoidability LABEL oracle SOURCES oracle/test_avoidability.cpp LIBS cfk_oracle cfk_exact_clearance)
+  if(NOT CFK_SANITIZE)  # about 2 minutes plain
+    # Issue 19: the first 20 episodes of every family, the oracle on cfk's contacts. near_torso and
+    # person fall short of "none avoidable" (README "Known limits"): at most one each.
+    cfk_add_test(scenario families_20_episodes
+      COMMAND ${CMAKE_COMMAND} -DSUITE=$<TARGET_FILE:cfk-suite> -DEPISODES=20 -DJSON=${CMAKE_CURRENT_BINARY_DIR}/families20.json
+              "-DSHORT=near_torso|person" -DSHORT_MAX=1 -P ${CMAKE_CURRENT_SOURCE_DIR}/scenario/check_families.cmake)
+    set_tests_properties(${CFK_LAST_TEST} PROPERTIES TIMEOUT 900)
+  endif()
   cfk_add_test(scenario cfk_run_rejects_a_bad_file COMMAND cfk-run ${CMAKE_CURRENT_SOURCE_DIR}/scenario/does-not-exist.json)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "cfk-run: error: .*cannot open file")
 endif()
@@ -413,7 +421,7 @@ if(NOT CMAKE_CROSSCOMPILING)
   set(scenario ${PROJECT_SOURCE_DIR}/host_sim/scenarios/pick_and_place_right.json)
   foreach(entry cfk-controller:scenario cfk-busload:log cfk-run:scenario cfk-suite: cfk-sim:scenario
                 cfk-codegen: cfk-dbc: cfk-bench-ik: cfk-bench-cell:scenario cfk-tracker:scenario cfk-task:scenario
-                cfk-config:scenario cfk-send:)
+                cfk-config:scenario cfk-send: cfk-oracle:scenario)
     string(REPLACE ":" ";" parts "${entry}")
     list(GET parts 0 program)
     list(LENGTH parts n)
