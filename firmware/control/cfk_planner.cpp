@@ -196,6 +196,70 @@ bool escaping(const CfkParameters& c, double error_m, double dt, CfkMemory& memo
   return false;
 }
 
+/// The anticipation of one kept pair (its window is the neighbour pass's): kappa, rising from
+/// orca_rate to 1 as its time to contact falls from its window to its escape time; and whether it
+/// is the threat (the pair that will touch, soonest by time to contact less escape time).
+double anticipate(const Neighbour& nb, const Sphere& s, const OtherSphere& o, const Eigen::Vector3d& v_rel,
+                  const CfkParameters& c, Threat& threat) {
+  double kappa = c.orca_rate;
+  if (!(nb.escape_s > 0.0)) return kappa;
+  const double radii = s.radius_m + o.sphere.radius_m + c.margin_m;
+  const Approach ap = pair_approach(o.sphere.center_m - s.center_m, v_rel, radii);
+  if (ap.time_to_contact_s < nb.tau_s) {
+    const double span = nb.tau_s - nb.escape_s > 1e-9 ? nb.tau_s - nb.escape_s : 1e-9;
+    const double urgency = (nb.tau_s - ap.time_to_contact_s) / span;
+    kappa += (1.0 - kappa) * (urgency > 1.0 ? 1.0 : urgency);
+  }
+  const double margin_s = ap.time_to_contact_s - nb.escape_s;
+  if (ap.miss_m < radii && (!threat.valid || margin_s < threat.time_to_contact_s - threat.escape_s)) {
+    threat.valid = true;
+    threat.sphere = nb.sphere;
+    threat.across = ap.across;
+    const double speed = v_rel.norm();
+    threat.along = speed > 1e-6 ? Eigen::Vector3d(-v_rel / speed) : Eigen::Vector3d(-ap.across);
+    threat.time_to_contact_s = ap.time_to_contact_s;
+    threat.escape_s = nb.escape_s;
+  }
+  return kappa;
+}
+
+/// Evasion (control::evade) when the rows cannot hold or an evasion is under way: the search if
+/// this arm may run it this cycle, else the evasion under way goes on. Replaces `dq` when it
+/// evades; returns whether it searched.
+bool evade_if_needed(const CellModel& model, const CycleSpheres& cycle, int arm, const Neighbours& neighbours,
+                     const Threat& threat, const JointVector& q, const JointVector& qd_last, const JointVector& lower,
+                     const JointVector& upper, bool rows_fail, bool may_search, CfkMemory& memory, JointVector& dq,
+                     ArmDiagnostics& diag) {
+  const double dt = model.parameters().period_s;
+  const bool wants_search = threat.valid && (rows_fail || memory.evasion_cycles > 0);
+  memory.wants_search = wants_search;
+  if (!wants_search) {
+    memory.evasion = Commitment{};
+    memory.evasion_cycles = 0;
+    return false;
+  }
+  if (!may_search) {
+    // Another arm has the search this cycle: this one goes on with its evasion, if it has one.
+    if (memory.evasion.active) {
+      dq = committed_step(model.parameters(), memory.evasion, qd_last, lower, upper);
+      diag.evading = true;
+      diag.manoeuvre = static_cast<std::uint8_t>(memory.evasion.manoeuvre);
+    }
+    return false;
+  }
+  const Evasion ev = evade(model, cycle, arm, neighbours, threat, q, qd_last, dq, lower, upper, memory.evasion);
+  memory.evasion = ev.commitment;
+  if (ev.evade) {
+    dq = ev.dq;
+    diag.evading = true;
+    diag.manoeuvre = static_cast<std::uint8_t>(ev.commitment.manoeuvre);
+    memory.evasion_cycles = static_cast<int>(std::lround(kEvasionHold_s / dt));
+  } else if (memory.evasion_cycles > 0) {
+    --memory.evasion_cycles;
+  }
+  return true;
+}
+
 }  // namespace
 
 bool plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const JointVector& q,
@@ -243,8 +307,7 @@ bool plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
   Neighbours neighbours;
   const Lookahead look = lookahead(p);
   gather_neighbours(model, cycle, arm, look, neighbours);
-  Threat threat;                                       // the anticipated pair that will touch soonest
-  double threat_margin_s = kNever_s;                   // ... by its time to contact less its escape time
+  Threat threat;  // the anticipated pair that will touch soonest after its escape time
   std::array<double, kMaxOrcaConstraints> psi_base{};  // psi - n . v_m: the first-order psi of a step is this + a . dq
   std::array<std::uint32_t, kMaxOrcaConstraints> keys{};
   double unavoidable_mps = 0.0;             // what rows no joint of the arm can move ask for
@@ -255,28 +318,8 @@ bool plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
     const Sphere& s = cycle.arm[ua][nb.sphere];
     const OtherSphere& o = cycle.others[nb.other];
     const Eigen::Vector3d v_rel = s.velocity_mps - o.sphere.velocity_mps;
-    // The pair's window and kappa: what moves of its own accord is looked at as far ahead as the
-    // arm needs to get clear of it, and as its time to contact nears that escape time the step
-    // takes all of ORCA's correction.
-    const double tau = nb.tau_s, escape_s = nb.escape_s;
-    double kappa = c.orca_rate;
-    if (escape_s > 0.0) {
-      const double radii = s.radius_m + o.sphere.radius_m + c.margin_m;
-      const Approach ap = pair_approach(o.sphere.center_m - s.center_m, v_rel, radii);
-      if (ap.time_to_contact_s < tau) {
-        const double urgency = (tau - ap.time_to_contact_s) / (tau - escape_s > 1e-9 ? tau - escape_s : 1e-9);
-        kappa += (1.0 - kappa) * (urgency > 1.0 ? 1.0 : urgency);
-      }
-      if (ap.miss_m < radii && ap.time_to_contact_s - escape_s < threat_margin_s) {
-        threat_margin_s = ap.time_to_contact_s - escape_s;
-        threat.valid = true;
-        threat.sphere = nb.sphere;
-        threat.across = ap.across;
-        const double speed = v_rel.norm();
-        threat.along = speed > 1e-6 ? Eigen::Vector3d(-v_rel / speed) : Eigen::Vector3d(-ap.across);
-        threat.time_to_contact_s = ap.time_to_contact_s;
-      }
-    }
+    const double tau = nb.tau_s;
+    const double kappa = anticipate(nb, s, o, v_rel, c, threat);
     VelocityObstacle vo =
         velocity_obstacle(s.center_m, s.radius_m, o.sphere.center_m, o.sphere.radius_m + c.margin_m, v_rel, tau, dt);
     if (vo.overlapping) {
@@ -371,33 +414,9 @@ bool plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
     diag.braked = true;
   }
 
-  // Evasion: when the rows cannot hold (or an evasion is under way), the manoeuvres are run
-  // forward and the best one replaces the step if it keeps more clearance.
-  const bool rows_fail = violation(dq) > kViolated_mps;
-  const bool wants_search = threat.valid && (rows_fail || memory.evasion_cycles > 0);
-  bool searched = false;
-  if (wants_search && may_search) {
-    const Evasion ev = evade(model, cycle, arm, neighbours, threat, q, qd_last, dq, lower, upper, memory.evasion);
-    searched = true;
-    memory.evasion = ev.commitment;
-    if (ev.evade) {
-      dq = ev.dq;
-      diag.evading = true;
-      diag.manoeuvre = static_cast<std::uint8_t>(ev.commitment.manoeuvre);
-      memory.evasion_cycles = static_cast<int>(std::lround(kEvasionHold_s / dt));
-    } else if (memory.evasion_cycles > 0) {
-      --memory.evasion_cycles;
-    }
-  } else if (wants_search && memory.evasion.active) {
-    // Another arm has the search this cycle: this one goes on with its evasion.
-    dq = committed_step(p, memory.evasion, qd_last, lower, upper);
-    diag.evading = true;
-    diag.manoeuvre = static_cast<std::uint8_t>(memory.evasion.manoeuvre);
-  } else if (!wants_search) {
-    memory.evasion = Commitment{};
-    memory.evasion_cycles = 0;
-  }
-  memory.wants_search = wants_search;
+  // Evasion: when the rows cannot hold (or an evasion is under way).
+  const bool searched = evade_if_needed(model, cycle, arm, neighbours, threat, q, qd_last, lower, upper,
+                                        violation(dq) > kViolated_mps, may_search, memory, dq, diag);
 
   // The working set, remembered by identity for the next cycle's warm start.
   memory.num_rows = 0;

@@ -31,6 +31,7 @@ struct Threat {
   Eigen::Vector3d across = Eigen::Vector3d::UnitX();
   Eigen::Vector3d along = Eigen::Vector3d::UnitY();
   double time_to_contact_s = 0.0;
+  double escape_s = 0.0;  ///< its escape time (control::escape_time)
 };
 
 inline constexpr int kNumManoeuvres = 9;
