@@ -248,6 +248,7 @@ bool evade_if_needed(const CellModel& model, const CycleSpheres& cycle, int arm,
     return false;
   }
   const Evasion ev = evade(model, cycle, arm, neighbours, threat, q, qd_last, dq, lower, upper, memory.evasion);
+  diag.searched = true;
   memory.evasion = ev.commitment;
   if (ev.evade) {
     dq = ev.dq;
@@ -330,7 +331,8 @@ bool plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
       const Eigen::Vector3d apart = s.center_m - o.sphere.center_m;
       const double distance = apart.norm();
       vo.normal = distance > 0.0 ? Eigen::Vector3d(apart / distance) : Eigen::Vector3d::UnitZ();
-      const double speed = (s.radius_m + o.sphere.radius_m + c.margin_m - distance) / tau;
+      // (At tau, not the pair's longer window: a pair already touching separates as fast as any.)
+      const double speed = (s.radius_m + o.sphere.radius_m + c.margin_m - distance) / c.tau_s;
       vo.omega = (speed - vo.normal.dot(v_rel)) * vo.normal;
     }
     const HalfSpace h = orca_half_space(

@@ -31,6 +31,18 @@ Profile toward(const JointVector& v0, const JointVector& target, double a_max, b
   return p;
 }
 
+/// The step (rad) of one period dt: each joint's velocity changed toward its target by at most its
+/// acceleration x dt, held over the period (so the commanded velocity, step / dt, changes at the
+/// profile's acceleration, as the step box counts it).
+JointVector first_step(const Profile& p, const JointVector& v0, double dt) {
+  JointVector dq;
+  for (int i = 0; i < kNumJoints; ++i) {
+    const double change = p.target(i) - v0(i), most = p.acceleration(i) * dt;
+    dq(i) = (v0(i) + (change > most ? most : (change < -most ? -most : change))) * dt;
+  }
+  return dq;
+}
+
 /// The joint motion (rad) after t of a profile from v0.
 JointVector displacement(const Profile& p, const JointVector& v0, double t) {
   JointVector dq;
@@ -106,7 +118,7 @@ JointVector committed_step(const Parameters& p, const Commitment& committed, con
                            const JointVector& lower, const JointVector& upper) noexcept {
   const Profile prof =
       toward(qd_last, committed.target_radps, p.acceleration_limit_radps2 - p.cfk.acceleration_margin_radps2, false);
-  return displacement(prof, qd_last, p.period_s).cwiseMax(lower).cwiseMin(upper);
+  return first_step(prof, qd_last, p.period_s).cwiseMax(lower).cwiseMin(upper);
 }
 
 Evasion evade(const CellModel& model, const CycleSpheres& cycle, int arm, const Neighbours& neighbours,
@@ -128,8 +140,11 @@ Evasion evade(const CellModel& model, const CycleSpheres& cycle, int arm, const 
   for (int k = 0; k < pairs; ++k) used[static_cast<unsigned>(neighbours.items[k].sphere)] = true;
   std::array<Jacobian3, kMaxSpheresPerArm> J;
   for (int m = 0; m < spheres.size(); ++m) {
-    if (used[static_cast<unsigned>(m)])
-      (void)point_jacobian_world(data, model.arm_sphere(arm, m).body, spheres[m].center_m, J[static_cast<unsigned>(m)]);
+    if (!used[static_cast<unsigned>(m)]) continue;
+    // A sphere on a body the kinematics does not know (never, with the generated tables) does not move.
+    if (point_jacobian_world(data, model.arm_sphere(arm, m).body, spheres[m].center_m, J[static_cast<unsigned>(m)]) !=
+        KinematicsStatus::kOk)
+      J[static_cast<unsigned>(m)].setZero();
   }
 
   // The manoeuvres.
@@ -137,17 +152,19 @@ Evasion evade(const CellModel& model, const CycleSpheres& cycle, int arm, const 
   profiles[static_cast<unsigned>(Manoeuvre::kPlan)] = toward(qd_last, dq_plan / dt, a_max, true);
   profiles[static_cast<unsigned>(Manoeuvre::kBrake)] = toward(qd_last, JointVector::Zero(), a_max, true);
   Jacobian3 Jt;
-  (void)point_jacobian_world(data, model.arm_sphere(arm, threat.sphere).body, spheres[threat.sphere].center_m, Jt);
+  if (point_jacobian_world(data, model.arm_sphere(arm, threat.sphere).body, spheres[threat.sphere].center_m, Jt) !=
+      KinematicsStatus::kOk)
+    Jt.setZero();
   const Eigen::Vector3d sideways = threat.along.cross(threat.across);
   Jacobian6 tool;
   tool_jacobian(data, tool);
   const Eigen::Vector3d directions[] = {threat.across, -threat.across, sideways, -sideways, threat.along};
   for (int k = 0; k < 5; ++k) {
     profiles[static_cast<unsigned>(Manoeuvre::kAcross) + static_cast<unsigned>(k)] =
-        toward(qd_last, joint_direction(Jt, directions[k], v_max, nullptr).cwiseProduct(v_max), a_max, false);
+        toward(qd_last, joint_direction(Jt, directions[k], v_max, nullptr), a_max, false);
   }
   profiles[static_cast<unsigned>(Manoeuvre::kAcrossTool)] =
-      toward(qd_last, joint_direction(Jt, threat.across, v_max, &tool).cwiseProduct(v_max), a_max, false);
+      toward(qd_last, joint_direction(Jt, threat.across, v_max, &tool), a_max, false);
   profiles[static_cast<unsigned>(Manoeuvre::kCommitted)] = toward(qd_last, committed.target_radps, a_max, false);
 
   // Each run forward to past the threat's time to contact: the arm's spheres by forward kinematics
@@ -226,7 +243,7 @@ Evasion evade(const CellModel& model, const CycleSpheres& cycle, int arm, const 
   out.evade = best != 0 && out.clearance_m > out.plan_clearance_m + c.evasion_gain_m;
   if (out.evade) {
     const Profile& prof = profiles[static_cast<unsigned>(best)];
-    out.dq = displacement(prof, qd_last, dt).cwiseMax(lower).cwiseMin(upper);
+    out.dq = first_step(prof, qd_last, dt).cwiseMax(lower).cwiseMin(upper);
     out.commitment.active = true;
     out.commitment.manoeuvre = best == static_cast<int>(Manoeuvre::kCommitted) ? committed.manoeuvre : out.manoeuvre;
     out.commitment.target_radps = prof.target;

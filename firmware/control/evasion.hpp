@@ -82,8 +82,9 @@ struct Evasion {
 /// against its kept `neighbours`, and chooses. `dq_plan` is the QP's step, [lower, upper] the step
 /// box (position, velocity and acceleration limits), `committed` the evasion under way (kept unless
 /// another manoeuvre is better by the gain). Work:
-/// kNumManoeuvres x kEvasionSamples forward kinematics and predictions of at most kEvasionPairs
-/// pairs, six 3x3 and one 6x6 factorisation.
+/// kNumManoeuvres forward kinematics (each manoeuvre's last sample; the ones before are first
+/// order), kNumManoeuvres x kEvasionSamples predictions of at most kEvasionPairs pairs, six 3x3 and
+/// one 6x6 factorisation.
 [[nodiscard]] Evasion evade(const CellModel& model, const CycleSpheres& cycle, int arm, const Neighbours& neighbours,
                             const Threat& threat, const JointVector& q, const JointVector& qd_last,
                             const JointVector& dq_plan, const JointVector& lower, const JointVector& upper,

@@ -62,8 +62,8 @@ struct Lookahead {
 /// The cfk planner's lookahead from its parameters.
 [[nodiscard]] Lookahead lookahead(const Parameters& p) noexcept;
 
-/// The acceleration (m/s^2) a sphere `lever_m` from its arm's shoulder gets from joint acceleration
-/// `joint_radps2` (at least 5 cm of lever: a sphere at the shoulder escapes by nothing).
+/// The acceleration (m/s^2) a sphere `lever_m` from its arm's shoulder gets from the lookahead's
+/// escape_acceleration_radps2 (at least 5 cm of lever: a sphere at the shoulder escapes by nothing).
 [[nodiscard]] double sphere_acceleration(const Lookahead& l, double lever_m) noexcept;
 
 /// The escape time (s) of a sphere of acceleration `a_mps2` from a pair that closes at `closing_mps`

@@ -73,9 +73,10 @@ struct CfkParameters {
   double max_tau_s = 1.5;
   double escape_acceleration_share = 0.5;
   /// Evasion (control::evade): when the rows cannot hold, a fixed set of manoeuvres (the QP's
-  /// step held, braking, the critical sphere across its line of approach either way and along it,
-  /// and the same with the tool kept) is run forward over evasion_horizon on the sphere model and
-  /// the best taken; it replaces the QP's step when it keeps evasion_gain more clearance.
+  /// step held, braking, the threatened sphere across its line of approach either way, sideways
+  /// either way, back along it, across with the tool kept, the evasion under way) is run forward
+  /// to past the threat's time to contact, at most evasion_horizon, on the sphere model and the
+  /// best taken; it replaces the QP's step when it keeps evasion_gain more clearance.
   double evasion_horizon_s = 1.2;
   double evasion_gain_m = 0.005;
 };
@@ -225,6 +226,7 @@ struct ArmDiagnostics {
   bool escaping = false;       ///< no progress while rows bound (a deadlock): what binds asks for separation
   bool evading = false;        ///< the rows could not hold: an evasive manoeuvre replaced the QP's step
   std::uint8_t manoeuvre = 0;  ///< which (control::Manoeuvre) when evading
+  bool searched = false;       ///< it ran the evasion search this cycle (one arm a cycle does)
 };
 
 struct ArmOutput {

@@ -20,6 +20,7 @@ static_assert(proto::kStatusFaultValues == control::kNumInputFault, "the status 
 
 control::SetupStatus ControllerNode::configure(const control::Setup& setup, const NodeConfig& config) noexcept {
   if (config.robot < -1 || config.robot >= setup.num_robots) return control::SetupStatus::kBadRobotCount;
+  if (!node::valid(config.tracker.filter)) return control::SetupStatus::kBadParameters;
   config_ = config;
   control::Setup s = setup;
   s.planned_robots = config.robot < 0 ? std::uint8_t{0xFF} : static_cast<std::uint8_t>(1U << config.robot);

@@ -55,9 +55,20 @@ void correct(TrackEstimate& e, const Eigen::Vector3d& p, const Eigen::Vector3d& 
 
 }  // namespace
 
-void TrackFilters::configure(const TrackNoise& noise) noexcept {
-  noise_ = noise;
+bool valid(const TrackNoise& n) noexcept {
+  return std::isfinite(n.position_sigma_m) && n.position_sigma_m > 0.0 && std::isfinite(n.velocity_sigma_mps) &&
+         n.velocity_sigma_mps > 0.0 && std::isfinite(n.acceleration_sigma_mps2) && n.acceleration_sigma_mps2 >= 0.0 &&
+         std::isfinite(n.gate_m) && n.gate_m >= 0.0;
+}
+
+bool TrackFilters::configure(const TrackNoise& noise) noexcept {
   clear();
+  if (!valid(noise)) {
+    noise_ = TrackNoise{};  // never a filter that divides by zero
+    return false;
+  }
+  noise_ = noise;
+  return true;
 }
 
 void TrackFilters::clear() noexcept {
@@ -73,6 +84,7 @@ const TrackEstimate* TrackFilters::find(std::uint8_t track) const noexcept {
 
 void TrackFilters::update(const std::uint8_t* tracks, const Eigen::Vector3d* positions,
                           const Eigen::Vector3d* velocities, int n, std::uint64_t t_ns) noexcept {
+  if (n > kMaxObstacles) n = kMaxObstacles;  // the capacity: a list beyond it is refused before it gets here
   // What the list no longer holds is no longer followed.
   for (TrackEstimate& e : tracks_) {
     bool listed = false;

@@ -41,9 +41,13 @@ struct TrackEstimate {
 };
 
 /// The filters of every object the tracker follows (at most kMaxObstacles at once).
+/// Whether the noises make a filter (positive, finite sigmas of position and velocity).
+[[nodiscard]] bool valid(const TrackNoise& noise) noexcept;
+
 class TrackFilters {
  public:
-  void configure(const TrackNoise& noise) noexcept;
+  /// False (and the default noises used) when `noise` is not valid().
+  [[nodiscard]] bool configure(const TrackNoise& noise) noexcept;
   void clear() noexcept;
 
   /// One list's measurements, all taken at t_ns: `tracks[i]` the identity of obstacle i (every one

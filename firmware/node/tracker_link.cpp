@@ -45,7 +45,7 @@ void TrackerLink::configure(std::uint8_t max_sequence_delta, const TrackerTiming
   sequence_ = SequenceRule{false, 0, max_sequence_delta};
   assembly_.clear();
   list_ = List{};
-  filters_.configure(timing.filter);
+  (void)filters_.configure(timing.filter);  // ControllerNode::configure refuses noises that are not valid()
   counters_ = TrackerCounters{};
 }
 

@@ -212,16 +212,22 @@ OracleResult decide_avoidability(const Scenario& scenario, const JointTrajectory
   int first = -1, end = -1;
   result.run_clearance_m = 1e9;
   std::vector<bool> struck(static_cast<std::size_t>(world.num_arms()), false);
+  std::vector<ArmState> states(static_cast<std::size_t>(world.num_arms()));
   for (int k = 0; k <= last; ++k) {
-    int worst = -1;
-    const double g = world.min_gap(run[static_cast<std::size_t>(k)], k * h, &worst);
+    const double g = world.min_gap(run[static_cast<std::size_t>(k)], k * h);
     result.run_clearance_m = std::min(result.run_clearance_m, g);
     if (g < 0.0) {
       if (first < 0) first = k;
       end = k;
-      const oracle::Pair& p = world.pairs()[static_cast<std::size_t>(worst)];
-      struck[static_cast<std::size_t>(p.arm)] = true;
-      if (p.kind == PairKind::kArm) struck[static_cast<std::size_t>(p.other)] = true;
+      // Every arm in contact (not only the worst pair's): each gets its escape starts.
+      for (int a = 0; a < world.num_arms(); ++a)
+        world.arm_state(a, run[static_cast<std::size_t>(k)][static_cast<std::size_t>(a)],
+                        states[static_cast<std::size_t>(a)]);
+      for (const oracle::Pair& p : world.pairs()) {
+        if (world.gap(p, states, k * h) >= 0.0) continue;
+        struck[static_cast<std::size_t>(p.arm)] = true;
+        if (p.kind == PairKind::kArm) struck[static_cast<std::size_t>(p.other)] = true;
+      }
     }
   }
   result.best_clearance_m = result.run_clearance_m;
@@ -234,6 +240,12 @@ OracleResult decide_avoidability(const Scenario& scenario, const JointTrajectory
   result.first_contact_s = first * h;
   result.last_contact_s = end * h;
   result.best_clearance_m = -1e9;
+  if (first == 0) {
+    // In contact where the episode starts: no motion can help.
+    result.best_clearance_m = world.min_gap(run[0], 0.0);
+    result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    return result;
+  }
 
   int tried_start = -1;
   for (const double lead : options.lead_s) {

@@ -115,7 +115,8 @@ class WindowNlp : public Ipopt::TNLP {
     return true;
   }
 
-  bool eval_f(Index n, const Number* x, bool, Number& f) override {
+  bool eval_f(Index n, const Number* x, bool new_x, Number& f) override {
+    stale_ = stale_ || new_x;  // (IPOPT says new_x only to the first evaluation at a point)
     double s = 0.0;
     for (int w = 1; w <= samples_ - 2; ++w) {
       for (int k = 0; k < arms_ * kNumJoints; ++k) {
@@ -128,7 +129,8 @@ class WindowNlp : public Ipopt::TNLP {
     return true;
   }
 
-  bool eval_grad_f(Index n, const Number* x, bool, Number* grad) override {
+  bool eval_grad_f(Index n, const Number* x, bool new_x, Number* grad) override {
+    stale_ = stale_ || new_x;
     std::fill(grad, grad + n, 0.0);
     const double c = 2.0 * window_.smoothness / accel_terms_ / accel_step_;
     for (int w = 1; w <= samples_ - 2; ++w) {
@@ -145,7 +147,7 @@ class WindowNlp : public Ipopt::TNLP {
   }
 
   bool eval_g(Index n, const Number* x, bool new_x, Index, Number* g) override {
-    if (new_x) update(x);
+    if (new_x || stale_) update(x);
     Index r = 0;
     for (int w = 1; w <= samples_ - 3; ++w) {
       for (int k = 0; k < stride(); ++k) g[r++] = x[(w + 1) * stride() + k] - x[w * stride() + k];
@@ -165,7 +167,8 @@ class WindowNlp : public Ipopt::TNLP {
   }
 
   bool eval_jac_g(Index n, const Number* x, bool new_x, Index, Index, Index* row, Index* col, Number* values) override {
-    if (values != nullptr && new_x) update(x);
+    stale_ = stale_ || new_x;
+    if (values != nullptr && stale_) update(x);
     Index r = 0, k = 0;
     auto put = [&](Index c, double v) {
       if (values == nullptr) {
@@ -285,6 +288,7 @@ class WindowNlp : public Ipopt::TNLP {
   }
 
   void update(const Number* x) {
+    stale_ = false;
     for (int w = 0; w < samples_; ++w) {
       for (int a = 0; a < arms_; ++a) {
         JointVector q;
@@ -303,6 +307,7 @@ class WindowNlp : public Ipopt::TNLP {
   int accel_terms_ = 1;
   Index velocity_rows_ = 0, accel_rows_ = 0, terminal_rows_ = 0;
   std::vector<std::vector<ArmState>> states_;
+  bool stale_ = true;  ///< states_ are not of the point IPOPT evaluates now
   SolveReport report_{};
 };
 

@@ -125,7 +125,7 @@ TEST(Avoidability, AnObjectSweepingALinksWholeReachableSpaceIsNot) {
   const OracleResult r = decide_avoidability(s, baseline_run(s));
   EXPECT_EQ(r.verdict, Avoidability::kNotFound);
   EXPECT_LT(r.best_clearance_m, -0.1);
-  EXPECT_GT(r.solves, 1);  // every start was tried
+  EXPECT_GE(r.solves, 8) << "every start of the window was tried: the run, a brake, six escapes of the struck arm";
 }
 
 TEST(Avoidability, ARunThatTouchedNothingHasNothingToDecide) {

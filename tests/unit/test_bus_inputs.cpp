@@ -386,8 +386,12 @@ NoisyTrack follow(bool tracked) {
         Eigen::Vector3d(truth + noise(rng), 0.2 + noise(rng), 0.3 + noise(rng)), 0.1, Eigen::Vector3d(1.0, 0.0, 0.0)}};
     const std::uint8_t id = 7;
     std::array<CanFrame, proto::kMaxObstacleFragments> frames;
-    if (encode_obstacle_list(obs.data(), 1, static_cast<std::uint8_t>(k), 10, t, frames, tracked ? &id : nullptr) != 1)
+    if (encode_obstacle_list(obs.data(), 1, static_cast<std::uint8_t>(k), 10, t, frames, tracked ? &id : nullptr) !=
+        1) {
+      ADD_FAILURE() << "list " << k << " could not be encoded";
+      out.rms_error_m = out.largest_jump_m = out.velocity_error_mps = 1e9;
       return out;
+    }
     const auto now = 1000 * kMs + static_cast<std::uint64_t>(t * 1e9) + 5 * kMs;
     EXPECT_EQ(link.on_frame(frames[0], now, clock), DecodeStatus::kOk);
     control::Inputs in;
@@ -402,7 +406,8 @@ NoisyTrack follow(bool tracked) {
     }
     last_x = x;
   }
-  out.rms_error_m = std::sqrt(sum / n);
+  EXPECT_EQ(n, 45) << "every list from the 15th on was measured";
+  out.rms_error_m = n > 0 ? std::sqrt(sum / n) : 1e9;
   return out;
 }
 
@@ -415,6 +420,31 @@ TEST(TrackFilter, ATrackedObjectIsSteadierThanItsMeasurements) {
   EXPECT_LT(filtered.rms_error_m, 0.6 * raw.rms_error_m);
   EXPECT_LT(filtered.largest_jump_m, 0.5 * raw.largest_jump_m) << "list to list, the obstacle jumps less";
   EXPECT_LT(filtered.velocity_error_mps, 0.05);
+}
+
+TEST(TrackFilter, NoisesThatMakeNoFilterAreRefused) {
+  TrackFilters f;
+  EXPECT_TRUE(f.configure(TrackNoise{}));
+  TrackNoise zero;
+  zero.position_sigma_m = 0.0;  // S could be singular
+  EXPECT_FALSE(f.configure(zero));
+  TrackNoise nan;
+  nan.velocity_sigma_mps = std::nan("");
+  EXPECT_FALSE(f.configure(nan));
+}
+
+TEST_F(Tracker, AnOlderListLeavesATrackAsItIs) {
+  const std::uint8_t id = 4;
+  std::array<CanFrame, proto::kMaxObstacleFragments> frames;
+  std::array<control::Obstacle, 1> obs{obstacle(0.3, 0.1, 0.0)};
+  ASSERT_EQ(encode_obstacle_list(obs.data(), 1, 0, 10, 0.05, frames, &id), 1);
+  ASSERT_EQ(link.on_frame(frames[0], 1060 * kMs, clock), DecodeStatus::kOk);
+  obs[0] = obstacle(0.34, 0.1, 0.0);  // measured before the first, delivered after it
+  ASSERT_EQ(encode_obstacle_list(obs.data(), 1, 1, 10, 0.02, frames, &id), 1);
+  ASSERT_EQ(link.on_frame(frames[0], 1061 * kMs, clock), DecodeStatus::kOk);
+  control::Inputs in;
+  ASSERT_EQ(link.set_obstacles(1062 * kMs, in), TrackerStatus::kFresh);
+  EXPECT_NEAR(in.obstacles[0].center_m.x(), 0.3, 1e-3) << "the newer measurement stands";
 }
 
 TEST_F(Tracker, OneIdentityForTwoObstaclesRefusesTheList) {

@@ -276,6 +276,45 @@ TEST(CfkPlanner, ASphereInTheWayIsPassedAndAGoalItBlocksIsAStallThatIsEscaped) {
   EXPECT_GT((p.tool(1) - t.position_m).norm(), 0.01) << "the goal is blocked: the test is what it says";
 }
 
+TEST(CfkPlanner, AFastPairLooksAsFarAheadAsItNeedsToGetClear) {
+  // Escape time: min(sqrt(2 R / a), v_c / a): stepping 0.2 m aside at 2 m/s^2 takes 0.447 s; matching
+  // a 0.2 m/s closing speed 0.1 s; an opening pair needs nothing.
+  EXPECT_NEAR(escape_time(0.2, 2.0, 2.0), std::sqrt(0.2), 1e-12);
+  EXPECT_NEAR(escape_time(0.2, 0.2, 2.0), 0.1, 1e-12);
+  EXPECT_EQ(escape_time(0.2, -1.0, 2.0), 0.0);
+  const Lookahead look{0.3, 0.01, 2.0, 1.5, 6.5};
+  EXPECT_EQ(pair_window(look, true, 0.1), 0.3) << "a slow pair keeps tau";
+  EXPECT_NEAR(pair_window(look, true, std::sqrt(0.2)), 2.0 * std::sqrt(0.2), 1e-12);
+  EXPECT_EQ(pair_window(look, true, 1.0), 1.5) << "at most max_tau";
+  EXPECT_EQ(pair_window(look, false, 1.0), 0.3) << "what does not move of its own accord keeps tau";
+  EXPECT_EQ(pair_window(Lookahead{0.3, 0.01}, true, 1.0), 0.3) << "anticipation 0: off";
+  EXPECT_NEAR(sphere_acceleration(look, 0.8), 6.5 * 0.8, 1e-12);
+}
+
+TEST(CfkPlanner, OneArmACycleSearchesForAnEvasion) {
+  // A fast sphere at each held forearm at once: both arms' rows cannot hold, both want the search;
+  // one arm a cycle runs it, the other goes on with its manoeuvre.
+  Plant p(one_baxter(Planner::kCfk));
+  control::ArmSpheres left, right;
+  (void)p.c->arm_spheres(0, neutral(), left);
+  (void)p.c->arm_spheres(1, neutral(), right);
+  const Eigen::Vector3d v(-2.5, 0.0, 0.0);
+  int both_evading = 0, searches = 0;
+  for (int k = 0; k < 60; ++k) {
+    EXPECT_TRUE(p.in.obstacles.resize(2));
+    const double t = (k - 30) * kDt;  // both reach where the forearms were at cycle 30
+    p.in.obstacles[0] = Obstacle{left[17].center_m + v * t, 0.06, v};
+    p.in.obstacles[1] = Obstacle{right[17].center_m + v * t, 0.06, v};
+    p.step();
+    const ArmDiagnostics &l = p.out.arms[0].diagnostics, &r = p.out.arms[1].diagnostics;
+    EXPECT_LE(int{l.searched} + int{r.searched}, 1) << "cycle " << k;
+    searches += int{l.searched} + int{r.searched};
+    both_evading += l.evading && r.evading ? 1 : 0;
+  }
+  std::printf("searches %d, cycles both arms evading %d\n", searches, both_evading);
+  EXPECT_GT(both_evading, 0) << "the case is what it says: both arms evaded at once";
+}
+
 TEST(CfkPlanner, TheCycleStaysWithinItsWorkBound) {
   Plant p(one_baxter(Planner::kCfk));
   p.in.arms[0].has_target = p.in.arms[1].has_target = true;

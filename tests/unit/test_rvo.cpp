@@ -194,5 +194,42 @@ TEST(Rvo, NeighbourRegionNeverCullsAPossibleCollision) {
   EXPECT_GT(culled, 500);
 }
 
+TEST(Approach, TimeToContactMissAndTheSideAcross) {
+  // Dead-on: A 1 m ahead closing at 2 m/s, combined radius 0.2 m: touch at (1 - 0.2) / 2 s, miss 0.
+  Approach a = pair_approach(Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(2, 0, 0), 0.2);
+  EXPECT_NEAR(a.time_to_contact_s, 0.4, 1e-12);
+  EXPECT_NEAR(a.miss_m, 0.0, 1e-12);
+  EXPECT_NEAR(a.closing_mps, 2.0, 1e-12);
+  EXPECT_NEAR(a.across.norm(), 1.0, 1e-12);
+  EXPECT_NEAR(a.across.dot(Eigen::Vector3d::UnitX()), 0.0, 1e-12) << "across is across the line of approach";
+  // Offset 0.1 m in y (S_m is below A's path): the miss is 0.1 m, across points from the path to S_m (-y).
+  a = pair_approach(Eigen::Vector3d(1, 0.1, 0), Eigen::Vector3d(2, 0, 0), 0.2);
+  EXPECT_NEAR(a.miss_m, 0.1, 1e-12);
+  EXPECT_NEAR(a.across.y(), -1.0, 1e-12);
+  EXPECT_NEAR(a.time_to_contact_s, (1.0 - std::sqrt(0.04 - 0.01)) / 2.0, 1e-12);
+  // Passing wide, opening, overlapping.
+  EXPECT_EQ(pair_approach(Eigen::Vector3d(1, 0.3, 0), Eigen::Vector3d(2, 0, 0), 0.2).time_to_contact_s, kNever_s);
+  EXPECT_EQ(pair_approach(Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(-2, 0, 0), 0.2).time_to_contact_s, kNever_s);
+  EXPECT_EQ(pair_approach(Eigen::Vector3d(0.1, 0, 0), Eigen::Vector3d(-2, 0, 0), 0.2).time_to_contact_s, 0.0);
+}
+
+TEST(Approach, TheTimeToContactIsWhereTheVelocityObstacleBegins) {
+  // psi < 0 exactly when the pair touches within tau: the two constructions agree.
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int checked = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const Eigen::Vector3d p(u(rng), u(rng), u(rng)), v(2 * u(rng), 2 * u(rng), 2 * u(rng));
+    const double R = 0.1 + 0.1 * (u(rng) + 1.0), tau = 0.3 + 0.5 * (u(rng) + 1.0);
+    if (p.norm() <= R) continue;
+    const double ttc = pair_approach(p, v, R).time_to_contact_s;
+    if (std::abs(ttc - tau) < 1e-6) continue;  // on the boundary
+    const VelocityObstacle vo = velocity_obstacle(Eigen::Vector3d::Zero(), R / 2, p, R / 2, v, tau, 0.01);
+    EXPECT_EQ(vo.psi < 0.0, ttc < tau) << "p " << p.transpose() << " v " << v.transpose();
+    ++checked;
+  }
+  EXPECT_GT(checked, 19000);
+}
+
 }  // namespace
 }  // namespace cfk
