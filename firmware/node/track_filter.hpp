@@ -51,7 +51,7 @@ class TrackFilters {
   void clear() noexcept;
 
   /// One list's measurements, all taken at t_ns: `tracks[i]` the identity of obstacle i (every one
-  /// different, none kNoTrack). Tracks not in the list are dropped; a new one starts from its
+  /// different, none kNoTrack). Tracks not in the list are dropped; one not seen before starts from its
   /// measurement; a list older than a track's estimate leaves it as it is.
   void update(const std::uint8_t* tracks, const Eigen::Vector3d* positions, const Eigen::Vector3d* velocities, int n,
               std::uint64_t t_ns) noexcept;
