@@ -32,7 +32,7 @@ inline constexpr int kMaxRobots = 3;
 inline constexpr int kMaxArms = kArmsPerRobot * kMaxRobots;
 inline constexpr int kMaxObstacles = 8;
 
-/// A cell of several controllers (DESIGN §4, 0x280+k): the spheres one robot broadcasts per cycle
+/// A cell of several controllers (firmware/DESIGN.md §4, 0x280+k): the spheres one robot broadcasts per cycle
 /// (15 fragments of 4, the frame's limit), and the other robots' spheres one controller takes in.
 inline constexpr int kMaxBroadcastSpheres = 60;
 inline constexpr int kMaxPeerSpheres = (kMaxRobots - 1) * kMaxBroadcastSpheres;

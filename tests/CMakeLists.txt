@@ -283,6 +283,14 @@ if(NOT CMAKE_CROSSCOMPILING)
     set_tests_properties(${CFK_LAST_TEST} PROPERTIES
       PASS_REGULAR_EXPRESSION "tidy_canary.cpp:.*bugprone-incorrect-roundings")
   endif()
+  # Every section reference resolves inside the repository (tools/check-references), and the check
+  # finds a dangling one in a canary tree.
+  cfk_add_test(lint references COMMAND ${PROJECT_SOURCE_DIR}/tools/check-references)
+  string(ASCII 194 167 section_sign)  # U+00A7 in UTF-8, spelt so that this file holds no dangling reference
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/references_canary/a.cpp "// see firmware/DESIGN.md ${section_sign}9\n")
+  cfk_add_test(unit references_check_catches_a_finding
+    COMMAND ${PROJECT_SOURCE_DIR}/tools/check-references ${CMAKE_CURRENT_BINARY_DIR}/references_canary)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "a.cpp:1: firmware/DESIGN.md .+9: no file")
   # The include order (tools/check-layers), and that it finds an include that points up.
   cfk_add_test(lint layers COMMAND ${PROJECT_SOURCE_DIR}/tools/check-layers)
   file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/layers_canary/firmware/model/up.hpp "#include \"node/controller_node.hpp\"\n")

@@ -12,7 +12,7 @@ namespace cfk {
 struct VelocityObstacle {
   /// Signed clearance of the relative velocity v = v_m - v_A from the obstacle (m/s):
   /// positive outside (no collision within tau), negative inside. cfk's reading of eq. 9, whose
-  /// sign as printed contradicts the text (DESIGN §2). When the spheres already overlap, psi is
+  /// sign as printed contradicts the text (firmware/DESIGN.md §2). When the spheres already overlap, psi is
   /// (|o_A - o_m| - r_m - r_A) / tau < 0 whatever v is.
   double psi;
   /// Eq. 8: the smallest change of the relative velocity that reaches the boundary (m/s);

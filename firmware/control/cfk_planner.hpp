@@ -43,7 +43,7 @@ struct CfkMemory {
   bool wants_search = false;  ///< it wanted to search for a manoeuvre last cycle (Controller grants one arm a cycle)
 };
 
-/// The cfk planner (DESIGN §2, "beyond the paper") for one arm: one convex QP over the joint step
+/// The cfk planner (firmware/DESIGN.md §2, "beyond the paper") for one arm: one convex QP over the joint step
 /// dq (and one slack s >= 0), solved by qp::solve warm-started from the last working set:
 ///
 ///   minimise   1/2 |W (J dq - xi)|^2 + 1/2 w_dev |dq - dq_ref|^2 + 1/2 w_a |dq - dq_last|^2

@@ -65,7 +65,7 @@ inline constexpr CycleWork kMaxCycleWorkCfk =
     worst_case_work(kMaxArms, kMaxParticles, kMaxPsoIterations, kMaxIkIterations, kMaxSpheresPerArm, kMaxObstacles,
                     kMaxRobots* kMaxStaticSpheres, true, kMaxPeerSpheres);
 
-/// The multi-arm collision-free control cycle (paper §V-VI and DESIGN §2). Each cycle: every
+/// The multi-arm collision-free control cycle (paper §V-VI and firmware/DESIGN.md §2). Each cycle: every
 /// arm's spheres from its measured joints, the flat list of what they may meet, the input checks,
 /// then each arm planned: by the cfk planner (one QP per arm, ORCA shares of 1/2 against the other
 /// arms of this controller: order does not matter) or by the paper's (PSO over IK seeds, in

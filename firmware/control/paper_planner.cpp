@@ -22,7 +22,7 @@ struct Candidate {
 };
 
 /// Eq. 12-14 for the step to `q_step` (from the IK solution `q_ik`): every pair of one of the arm's
-/// spheres (at the current joints, moving at its displacement over one period, DESIGN §2) and a
+/// spheres (at the current joints, moving at its displacement over one period, firmware/DESIGN.md §2) and a
 /// sphere inside R_m.
 void evaluate(const CellModel& model, const CycleSpheres& cycle, const PlannedSpheres& planned, int arm,
               const Pose& target, const JointVector& q_current, const JointVector& q_ik, const JointVector& q_step,
@@ -50,14 +50,14 @@ void evaluate(const CellModel& model, const CycleSpheres& cycle, const PlannedSp
     if (vo.psi < c.psi_min) c.psi_min = vo.psi;
     if (vo.psi < p.epsilon_mps) {
       ++c.violations;
-      c.violation += p.epsilon_mps - vo.psi;  // DESIGN §2: penalise max(0, eps - psi)
+      c.violation += p.epsilon_mps - vo.psi;  // firmware/DESIGN.md §2: penalise max(0, eps - psi)
     }
   };
 
   for (int m = 0; m < cycle.arm[ua].size(); ++m) {
     const SphereTable& t = model.arm_sphere(arm, m);
     const Sphere& now = cycle.arm[ua][m];
-    // DESIGN §2: a candidate's sphere velocity is its displacement over one period.
+    // firmware/DESIGN.md §2: a candidate's sphere velocity is its displacement over one period.
     const Eigen::Vector3d v_m =
         (transform_point(data.body[static_cast<unsigned>(t.body)], vector_from_table(t.center_m)) - now.center_m) /
         p.period_s;

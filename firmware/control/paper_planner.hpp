@@ -25,7 +25,7 @@ void step_bounds(const ArmModel& model, double dt_s, double acceleration_radps2,
 
 /// The published method (paper §V, Algorithm 1, eq. 10-16) for one arm: PSO over IK seeds, each
 /// particle's IK solution clamped to the step box and scored by Phi = alpha * sum max(0, eps -
-/// psi) + beta * E (DESIGN §2's sign); particle 0 seeded at the current joints and the swarm run
+/// psi) + beta * E (firmware/DESIGN.md §2's sign); particle 0 seeded at the current joints and the swarm run
 /// only when its step violates something (the early exit). `q` is the arm's measured joints,
 /// `qd_last` the last commanded velocity, `cycle` seeds the random generator.
 void plan_paper(const CellModel& model, const CycleSpheres& cycle, const PlannedSpheres& planned, const Inputs& inputs,

@@ -25,7 +25,7 @@ enum class Planner : std::uint8_t {
 
 enum class SphereModel : std::uint8_t { kPaper, kTight };
 
-/// The cfk planner's own parameters (DESIGN §2 "beyond the paper"); each value is the one the
+/// The cfk planner's own parameters (firmware/DESIGN.md §2 "beyond the paper"); each value is the one the
 /// measurements in README "The cfk planner" chose. Lengths in m, speeds in m/s, weights
 /// relative to 1 m of tool position error per period.
 struct CfkParameters {
@@ -85,14 +85,14 @@ struct CfkParameters {
 struct Parameters {
   Planner planner = Planner::kCfk;
   SphereModel spheres = SphereModel::kTight;
-  double period_s = 0.01;                    ///< control period (Delta t of DESIGN §2)
+  double period_s = 0.01;                    ///< control period (Delta t of firmware/DESIGN.md §2)
   double tau_s = 5.0;                        ///< the paper planner's time window tau (Table I: 5 s)
   int particles = 3;                         ///< N, at most kMaxParticles
   int pso_iterations = 3;                    ///< T, at most kMaxPsoIterations
   double alpha = 1.0;                        ///< weight of the RVO violation in Phi (eq. 12)
   double beta = 0.1;                         ///< weight of the angular distance E (eq. 12, 14)
   JointVector lambda = JointVector::Ones();  ///< per-joint weights of E (eq. 14)
-  double epsilon_mps = 0.0;                  ///< psi below this counts as a violation (DESIGN §2)
+  double epsilon_mps = 0.0;                  ///< psi below this counts as a violation (firmware/DESIGN.md §2)
   double margin_m = 0.02;                    ///< the paper planner's margin on every pair's combined radius
   double c1 = 1.5;                           ///< PSO learning factors (eq. 15)
   double c2 = 1.5;
@@ -133,7 +133,7 @@ using Obstacle = Sphere;
 using WorldSphere = Sphere;
 
 /// A sphere of a robot planned by another controller, from its broadcast. Reciprocal: the other
-/// controller avoids too, so this one takes half of each correction (ORCA's u/2, DESIGN §2);
+/// controller avoids too, so this one takes half of each correction (ORCA's u/2, firmware/DESIGN.md §2);
 /// not reciprocal (a stale broadcast: static, inflated): this one takes it all.
 struct PeerSphere : Sphere {
   bool reciprocal = true;

@@ -7,7 +7,7 @@
 #include "node/fragment_assembly.hpp"
 #include "proto/frames.hpp"
 
-/// The sphere broadcast of a cell of several controllers (DESIGN §4, 0x280 + robot k): each
+/// The sphere broadcast of a cell of several controllers (firmware/DESIGN.md §4, 0x280 + robot k): each
 /// controller sends its arms' spheres every cycle, in fragments of kSpheresPerFrame, and reads the
 /// other robots'. A PeerLink reassembles one robot's broadcast and says how far to trust it:
 ///

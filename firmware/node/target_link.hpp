@@ -6,7 +6,7 @@
 #include "control/types.hpp"
 #include "proto/frames.hpp"
 
-/// An arm's target stream (DESIGN §4, 0x300 + n) as its controller hears it: the latest valid
+/// An arm's target stream (firmware/DESIGN.md §4, 0x300 + n) as its controller hears it: the latest valid
 /// target, until it expires. A target frame is a stream element (validity 0: it expires after
 /// stale_after, 0.2 s by default, unless the next one comes) or a standing order (validity v: it
 /// expires after min(v, max_validity), e.g. one typed by a person with cfk-send). Hold is a target

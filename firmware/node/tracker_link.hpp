@@ -8,7 +8,7 @@
 #include "node/track_filter.hpp"
 #include "proto/frames.hpp"
 
-/// The tracker's obstacle list (DESIGN §4, 0x2C0) as a controller hears it. A list comes in
+/// The tracker's obstacle list (firmware/DESIGN.md §4, 0x2C0) as a controller hears it. A list comes in
 /// fragments (kObstaclesPerFrame each) sharing a sequence; each carries the measurement time as a
 /// SYNC counter and an offset from that SYNC, which the controller turns into its own clock with
 /// the SYNCs it has seen (SyncClock), so latency is measured, not guessed. How far the list is

@@ -7,7 +7,7 @@
 #include "model/model.hpp"
 #include "proto/layout.hpp"
 
-/// Encoding and decoding of every cfk frame (DESIGN §4). Decoders check, in this order, the
+/// Encoding and decoding of every cfk frame (firmware/DESIGN.md §4). Decoders check, in this order, the
 /// identifier, the format (classic/FD, no RTR, no extended id), the length, the CRC, reserved
 /// values, value limits and last the sequence, and write nothing to their output unless the frame
 /// is valid: a rejected frame can never be used by mistake.

@@ -4,7 +4,7 @@
 
 #include "config.hpp"
 
-/// The one definition of cfk's CAN frames (DESIGN §4): identifiers, lengths, byte offsets and
+/// The one definition of cfk's CAN frames (firmware/DESIGN.md §4): identifiers, lengths, byte offsets and
 /// scales. The codec (frames.cpp) packs and unpacks with these constants, and the DBC generator
 /// (codegen/dbc) prints the same table, so candump and DBC tools read what the codec writes.
 

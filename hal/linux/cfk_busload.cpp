@@ -52,7 +52,7 @@ bool parse_line(const std::string& line, hal::CanFrame& f) {
   return true;
 }
 
-/// The kind of a frame by its identifier (DESIGN §4).
+/// The kind of a frame by its identifier (firmware/DESIGN.md §4).
 std::string kind_of(std::uint32_t id) {
   const auto in = [id](std::uint32_t base, int n) { return id > base && id <= base + static_cast<std::uint32_t>(n); };
   if (id == proto::kNmtId) return "nmt";

@@ -1,7 +1,7 @@
 // cfk-controller: the Linux controller. Reads its configuration (the cell's robots, the planner,
 // the timings: hal/linux/config/controller_config.hpp), runs cfk::control::Controller at the
 // configured rate, takes each arm's target (0x300 + n) and the tracker's obstacle list (0x2C0)
-// from the bus, commands the arms over SocketCAN (DESIGN §4), reads their states and reports each
+// from the bus, commands the arms over SocketCAN (firmware/DESIGN.md §4), reads their states and reports each
 // arm's status (0x380 + n, 10 Hz); writes a JSON summary of the run (cycle times, period jitter,
 // overruns, frames sent and rejected by reason, what the target and tracker links saw).
 //
@@ -21,7 +21,7 @@
 //   again), so a run is as fast as the machine allows and each cycle plans with the targets meant
 //   for it. The tracker's lists are not waited for (it has its own rate): each is used from the
 //   cycle it arrives in, placed in time by its stamp.
-// --robot K (a cell of several controllers on one bus, DESIGN §4): plan and command robot K of the
+// --robot K (a cell of several controllers on one bus, firmware/DESIGN.md §4): plan and command robot K of the
 //   config only, broadcast its spheres every cycle (0x280+K) and take the other robots' from
 //   their broadcasts (node::ControllerNode). The controller of robot 0 produces SYNC and TIME; in
 //   lockstep it sends SYNC only once every live peer's broadcast of the cycle is on the bus (a peer

@@ -1,4 +1,4 @@
-// cfk-send: one target or hold for one arm, typed by a person (DESIGN §4, target 0x300 + n), in
+// cfk-send: one target or hold for one arm, typed by a person (firmware/DESIGN.md §4, target 0x300 + n), in
 // place of a task source. It prints what it sent and what the controller made of it.
 //
 //   cfk-send target left|right X Y Z ROLL PITCH YAW [--robot K] [--for S] [--iface vcan0]

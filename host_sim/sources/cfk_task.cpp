@@ -1,4 +1,4 @@
-// cfk-task: the scenario's arm tasks as a task planner on the bus would give them (DESIGN §4,
+// cfk-task: the scenario's arm tasks as a task planner on the bus would give them (firmware/DESIGN.md §4,
 // target 0x300 + n): at every SYNC, each tasked arm's target for the next cycle's step (the
 // scenario's interpolation, as cfk-run gives it: the pose at t + dt of the cycle that plans with
 // it), as a stream (validity 0: the controller holds the arm when the stream stops). Arms without

@@ -1,4 +1,4 @@
-// cfk-tracker: the scenario's obstacles as a perception system would report them (DESIGN §4,
+// cfk-tracker: the scenario's obstacles as a perception system would report them (firmware/DESIGN.md §4,
 // obstacle list 0x2C0): at its own rate, late, noisy, sometimes not at all, sometimes with
 // something that is not there. It follows the cell's time on the bus (TIME and SYNC from the
 // controller), so it may start late or be restarted; each list says when it was measured against

@@ -599,11 +599,11 @@ def case_busload(args):
         m = ours[mode]
         print(f"        {mode.replace('_', ' '):12s}: {m['cycle_us']:.1f} us of bus per cycle; load at 100 Hz "
               f"{100 * m['load']['100_hz']:.1f} %, at 1 kHz {100 * m['load']['1000_hz']:.1f} % (1 Mbit/s, 5 Mbit/s data)")
-    # DESIGN §4's figure is the servo traffic: commands, states and SYNC. The task source's target
+    # firmware/DESIGN.md §4's figure is the servo traffic: commands, states and SYNC. The task source's target
     # stream (one tasked arm here), the arm status and TIME come on top (issue 14).
     kinds = ours["us_per_cycle_by_kind"]
     servo = (kinds.get("command", 0) + kinds.get("state", 0) + kinds.get("sync", 0)) * 1e-6 * 1000
-    expect(0.40 <= servo <= 0.52, f"two arms at 1 kHz, commands, states and SYNC: {100 * servo:.1f} % (DESIGN §4: about 46 %)")
+    expect(0.40 <= servo <= 0.52, f"two arms at 1 kHz, commands, states and SYNC: {100 * servo:.1f} % (firmware/DESIGN.md §4: about 46 %)")
     print(f"        with the target stream, the status and TIME: {100 * ours['no_stuffing']['load']['1000_hz']:.1f} % at 1 kHz "
           f"({', '.join(f'{k} {v:.0f} us' for k, v in sorted(kinds.items(), key=lambda x: -x[1]))} per cycle)")
     json.dump(ours, open(f"{args.out}/busload.json", "w"), indent=2)

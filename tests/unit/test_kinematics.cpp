@@ -18,7 +18,7 @@ struct ZeroPoseRow {
 };
 
 // Zero-configuration joint origins and axes of Baxter's arms, from the published kinematic
-// tables (baxter-kinematics.md §5, computed from Rethink's URDF). Facts, written in by hand.
+// tables (Baxter's published zero-pose frames, computed from Rethink's URDF). Facts, written in by hand.
 constexpr std::array<ZeroPoseRow, 7> kLeftZero = {{
     {+0.06403, +0.25903, +0.12963, +0.00000, +0.00000, +1.00000},  // s0
     {+0.11282, +0.30782, +0.39998, -0.70711, +0.70711, +0.00000},  // s1

@@ -319,7 +319,7 @@ TEST(BusLoad, FrameTimesAtTheDesignRates) {
   EXPECT_DOUBLE_EQ(frame_time_ns(sync, 1e6, 5e6, false), 55000.0);
   // FD 32 bytes with BRS: 30 bits nominal + (5 + 256 + 4 + 21 + 7 fixed stuff) at 5 Mbit/s.
   EXPECT_DOUBLE_EQ(frame_time_ns(cmd, 1e6, 5e6, false), 30000.0 + 293 * 200.0);
-  // Two arms at 1 kHz: about 46 % of the bus (DESIGN §4).
+  // Two arms at 1 kHz: about 46 % of the bus (firmware/DESIGN.md §4).
   const double per_cycle = 2 * frame_time_ns(cmd, 1e6, 5e6, false) + 2 * frame_time_ns(state, 1e6, 5e6, false) +
                            frame_time_ns(sync, 1e6, 5e6, false);
   EXPECT_NEAR(per_cycle / 1e6, 0.46, 0.01);

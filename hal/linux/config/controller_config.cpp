@@ -75,7 +75,7 @@ ControllerConfig parse_controller_config(const std::string& text, const std::str
       if (nodes.size() != 2 || nodes.at(std::size_t{0}).integer(1, proto::kMaxNodes) != left ||
           nodes.at(std::size_t{1}).integer(1, proto::kMaxNodes) != left + 1) {
         nodes.fail("robot " + std::to_string(i) + "'s arms are nodes [" + std::to_string(left) + ", " +
-                   std::to_string(left + 1) + "] (DESIGN §4: robot k has 2k+1 and 2k+2)");
+                   std::to_string(left + 1) + "] (firmware/DESIGN.md §4: robot k has 2k+1 and 2k+2)");
       }
     }
     c.robots.push_back(e);

@@ -21,7 +21,7 @@
 ///    "tracker": {"max_speed": 2.0, "inflation": 0.01}, "peers": {"max_sphere_speed": 3.0},
 ///    "max_sequence_delta": 3}
 ///
-/// "nodes" are fixed by the protocol (robot k: 2k+1 left, 2k+2 right, DESIGN §4); the file names
+/// "nodes" are fixed by the protocol (robot k: 2k+1 left, 2k+2 right, firmware/DESIGN.md §4); the file names
 /// them so a reader sees them, and a different pair is refused.
 
 namespace cfk::config {

@@ -7,7 +7,7 @@
 #include "model/model.hpp"
 
 /// Motion quality of a run, measured the same way for the kinematic runner (commanded joints),
-/// cfk-controller and cfk-sim (measured joints): DESIGN §2, "motion quality is measured, not
+/// cfk-controller and cfk-sim (measured joints): firmware/DESIGN.md §2, "motion quality is measured, not
 /// assumed". One MotionMeter per arm, fed one sample per control period; combine() sums the arms.
 /// Host code.
 
