@@ -17,6 +17,7 @@
 // list to list (the scenario's obstacle index; the false track the next one), which the controller
 // filters by; --untracked sends none (every obstacle kNoTrack: the controller takes each list as it is).
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <csignal>
@@ -29,6 +30,7 @@
 #include <nlohmann/json.hpp>
 
 #include "linux/cli.hpp"
+#include "linux/clock.hpp"
 #include "linux/record/json_summary.hpp"
 #include "linux/socketcan.hpp"
 #include "node/tracker_link.hpp"
@@ -127,6 +129,13 @@ int main(int argc, char** argv) {
   double dropout_until = -1.0;
   std::uint8_t sequence = 0;
   std::uint64_t lists = 0, frames = 0, dropped_instants = 0, send_failures = 0;
+  // How long this process took from a SYNC's arrival (the kernel's receive stamp) to the lists it
+  // sent for it: the host's scheduling, not the cell's. A list sent late ages in the controller
+  // by that much more; the HIL tests read these to tell the host's delays from the controller's.
+  constexpr std::size_t kLateSendsKept = 256;
+  constexpr std::uint64_t kLateSendNs = 10'000'000;
+  std::vector<double> late_sends_s;
+  std::uint64_t late_sends = 0, worst_send_delay_ns = 0;
   while (!g_stop) {
     bus->wait(100'000'000);
     hal::CanFrame f;
@@ -177,6 +186,13 @@ int main(int argc, char** argv) {
           }
         }
         ++lists;
+        const std::uint64_t now_ns = hal::linux_clock::read(CLOCK_MONOTONIC);
+        const std::uint64_t delay_ns = f.timestamp_ns != 0 && now_ns > f.timestamp_ns ? now_ns - f.timestamp_ns : 0;
+        worst_send_delay_ns = std::max(worst_send_delay_ns, delay_ns);
+        if (delay_ns > kLateSendNs) {
+          ++late_sends;
+          if (late_sends_s.size() < kLateSendsKept) late_sends_s.push_back(1e-9 * static_cast<double>(delay_ns));
+        }
       }
     }
   }
@@ -194,6 +210,9 @@ int main(int argc, char** argv) {
                    {"frames", frames},
                    {"dropped_instants", dropped_instants},
                    {"send_failures", send_failures},
+                   {"late_sends", late_sends},
+                   {"late_send_delays_s", late_sends_s},
+                   {"worst_send_delay_s", 1e-9 * static_cast<double>(worst_send_delay_ns)},
                    {"last_cycle", clock.cycle()}};
   sim::write_summary(s, a.summary);
   return send_failures == 0 ? cli::kExitOk : cli::kExitInputError;

@@ -639,6 +639,20 @@ def controller_rows(path):
     return list(csv.DictReader(open(path)))
 
 
+def check_lists_fresh(tr, latency, label=""):
+    """The tracker at 30 Hz, `latency` s late: the newest list is at most latency + 1/30 s + two cycles
+    old before the next one is heard, within the 0.15 s a list stays fresh. A list the tracker's process
+    sent d late (the host's scheduling, measured by the tracker from the SYNC's kernel stamp) leaves the
+    one before it d longer: it may make the cycles past 0.15 s stale, and no more. With no late send
+    every list must be fresh."""
+    tracker_s = last_sources[1] or {}
+    worst_age = latency + 1 / 30 + 0.02
+    allowed = sum(max(0, math.ceil(100 * (worst_age + d - 0.15))) for d in tracker_s.get("late_send_delays_s", []))
+    expect(tr["stale_cycles"] <= allowed,
+           f"{label}the lists were fresh (stale {tr['stale_cycles']} cycles <= {allowed} that the tracker's "
+           f"{tracker_s.get('late_sends', '?')} late sends explain, worst {1000 * tracker_s.get('worst_send_delay_s', 0):.1f} ms)")
+
+
 def case_tracker_latency(args):
     """The two-arm pick and place with the tracker at 30 Hz, 5 mm noise, and 0, 30 and 60 ms of
     latency: no contact and every goal in each; the clearance each costs, measured."""
@@ -656,9 +670,9 @@ def case_tracker_latency(args):
         # At start-up the arms wait for the first list: the tracker's first instant at or after t = latency
         # (one tracker period, 1/30 s, at most), measured at t >= 0 and sent `latency` later; two cycles to hear it.
         startup = 2 + math.ceil(100 * (float(latency) + 1 / 30))
-        expect(tr["stale_cycles"] == 0 and tr["stop_cycles"] <= startup,
-               f"latency {latency} s: the lists were fresh (stale {tr['stale_cycles']} cycles), the arms waited for the first "
-               f"{tr['stop_cycles']} cycles <= {startup}")
+        expect(tr["stop_cycles"] <= startup,
+               f"latency {latency} s: the arms waited for the first {tr['stop_cycles']} cycles <= {startup}")
+        check_lists_fresh(tr, float(latency), f"latency {latency} s: ")
         rows.append((latency, sim_s["exact_clearance"]["min_m"], sim_s["motion"]["reversals_per_joint_s"],
                      sim_s["motion"].get("time_to_goal_s"), tr["lists"]))
     print("        latency | min exact clearance | reversals / joint / s | time to goal | lists")
@@ -681,7 +695,7 @@ def case_fast_object(args, name):
     check_motion(sim_s, ctl_s, reversals_bound=False)
     check_exact_clearance(sim_s)
     tr = ctl_s["tracker"]
-    expect(tr["stale_cycles"] == 0, f"the lists were fresh (stale {tr['stale_cycles']} cycles)")
+    check_lists_fresh(tr, 0.03)
     print(f"        {name}: the controller took {tr['lists']} lists; arm-cycles {ctl_s['arm_cycles']}")
 
 
