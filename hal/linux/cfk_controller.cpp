@@ -7,10 +7,16 @@
 //
 //   cfk-controller CONFIG [--iface vcan0] [--mode lockstep|realtime] [--rate HZ] [--duration S]
 //                  [--planner cfk|paper|none] [--summary FILE] [--csv FILE] [--geometry FILE]
-//                  [--start-timeout S] [--die-at-cycle N] [--robot K]
+//                  [--start-timeout S] [--die-at-cycle N] [--robot K] [--first-cycle N]
 //
 // It knows no scenario: a scenario file given as CONFIG is refused (cfk-config SCENARIO writes the
-// config of a scenario's cell). Without --duration it runs until SIGINT or SIGTERM.
+// config of a scenario's cell). Without --duration it runs until SIGINT or SIGTERM, for months if
+// left on: its memory is fixed after the first cycles (the timing figures are histograms, the loop
+// allocates nothing: the summary counts the allocations after kWarmupCycles), its cycle counter is
+// 64-bit, and every counter of the protocol wraps as firmware/DESIGN.md §4 says.
+// --first-cycle N: the cell's clock starts at cycle N instead of 0 (the SYNC counter, the command
+//   sequences and TIME's cycle follow it), so a test meets the counters' wraps without waiting
+//   for them; the sources take the same N as --epoch-cycle.
 // --csv and --geometry write what tools/plot reads (the same files as cfk-run's; the clearance
 // column stays empty: the exact clearance is the simulator's to know; the obstacles are those the
 // controller used: the tracker's, extrapolated or inflated).
@@ -41,6 +47,7 @@
 #include <fstream>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -52,7 +59,9 @@
 #include "linux/cli.hpp"
 #include "linux/clock.hpp"
 #include "linux/config/controller_config.hpp"
+#include "linux/record/allocation_count.hpp"
 #include "linux/record/cycle_log.hpp"
+#include "linux/record/histogram.hpp"
 #include "linux/record/json_summary.hpp"
 #include "linux/record/motion.hpp"
 #include "linux/socketcan.hpp"
@@ -67,7 +76,8 @@ constexpr const char* kProgram = "cfk-controller";
 constexpr const char* kUsage =
     "usage: cfk-controller CONFIG [--iface vcan0] [--mode lockstep|realtime] [--rate HZ] [--duration S]\n"
     "                    [--planner cfk|paper|none] [--summary FILE] [--csv FILE] [--geometry FILE]\n"
-    "                    [--start-timeout S] [--die-at-cycle N] [--robot K] [--help] [--version]\n";
+    "                    [--start-timeout S] [--die-at-cycle N] [--robot K] [--first-cycle N]\n"
+    "                    [--help] [--version]\n";
 
 /// Lockstep cell: how long a peer's broadcast is waited for before the cycle goes on without it.
 constexpr double kPeerWaitS = 3.0;
@@ -81,6 +91,9 @@ constexpr std::uint64_t kNmtRepeatNs = 200'000'000ULL;
 /// At most this many frames per drain, so a flood on our identifiers cannot hold the loop (the
 /// lockstep wait drains again; realtime reads the rest next cycle).
 constexpr int kDrainBatch = 512;
+/// The cycles after which the loop's allocations are counted (the C library's first writes to
+/// the logs and the first frames allocate; nothing after them may).
+constexpr std::uint64_t kWarmupCycles = 10;
 
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
@@ -88,7 +101,7 @@ void on_signal(int) { g_stop = 1; }
 struct Args {
   std::string config, iface = "vcan0", mode = "lockstep", planner, summary, csv, geometry;
   double rate = 0.0, duration = -1.0, start_timeout = 10.0;
-  long die_at_cycle = -1, robot = -1;
+  long die_at_cycle = -1, robot = -1, first_cycle = 0;
 };
 
 /// -1 when main should go on, otherwise its exit code.
@@ -100,7 +113,9 @@ int parse_args(int argc, char** argv, Args& a) {
   options.text("--planner", a.planner).text("--summary", a.summary).text("--csv", a.csv);
   options.text("--geometry", a.geometry).number("--start-timeout", a.start_timeout);
   options.integer("--die-at-cycle", a.die_at_cycle).integer("--robot", a.robot);
+  options.integer("--first-cycle", a.first_cycle);
   if (const int rc = options.parse(); rc >= 0) return rc;
+  if (a.first_cycle < 0) return cli::usage_error(kProgram, kUsage, "--first-cycle must be 0 or more");
   if (a.mode != "lockstep" && a.mode != "realtime")
     return cli::usage_error(kProgram, kUsage, "--mode must be lockstep or realtime");
   return -1;
@@ -174,6 +189,8 @@ class Run {
         dt_(cfg.parameters.period_s),
         period_ns_(static_cast<std::uint64_t>(std::llround(dt_ * 1e9))),
         arms_(cn.num_arms()),
+        first_cycle_(static_cast<std::uint64_t>(args.first_cycle)),
+        k_(first_cycle_),
         motion_(static_cast<std::size_t>(arms_), sim::MotionMeter(dt_)),
         refused_cycles_(static_cast<std::size_t>(arms_), 0),
         targeted_(static_cast<std::size_t>(arms_), false) {}
@@ -204,10 +221,10 @@ class Run {
   /// Realtime: count an overrun and skip the lost periods, keeping the phase.
   void keep_phase();
   void say_refused_targets(double t);
-  void record(double t);
-  [[nodiscard]] std::uint64_t node_time_ns() const {
-    return lockstep_ ? static_cast<std::uint64_t>(k_) * period_ns_ : clock_.now_ns();
+  [[nodiscard]] bool dies_now() const {
+    return args_.die_at_cycle >= 0 && k_ == first_cycle_ + static_cast<std::uint64_t>(args_.die_at_cycle);
   }
+  void record(double t);
 
   const Args& args_;
   const config::ControllerConfig& cfg_;
@@ -219,8 +236,9 @@ class Run {
   const double dt_;
   const std::uint64_t period_ns_;
   const int arms_;
+  const std::uint64_t first_cycle_;
 
-  int k_ = 0;  ///< the cycle (scenario time k dt; the SYNC counter and command sequence follow it)
+  std::uint64_t k_;  ///< the cycle (the cell's time k dt; the SYNC counter and command sequence follow it)
   control::Inputs inputs_{};
   control::Outputs outputs_{};
   std::FILE* csv_file_ = nullptr;
@@ -231,11 +249,15 @@ class Run {
   std::vector<sim::MotionMeter> motion_;
   std::vector<int> refused_cycles_;
   std::vector<bool> targeted_;  ///< the arm has followed a target from the bus
-  std::vector<double> cycle_us_, cycle_cpu_us_, period_error_us_, wake_latency_us_;
+  sim::Histogram cycle_us_, cycle_cpu_us_, period_error_us_, wake_latency_us_;
+  double last_cycle_us_ = 0.0;
+  std::optional<sim::CountingScope> counting_;  ///< the loop's allocations, from kWarmupCycles on
   std::uint64_t deadline_ns_ = 0, last_wake_ns_ = 0;
   std::uint64_t error_frames_ = 0, overruns_ = 0, lockstep_timeouts_ = 0, peer_waits_given_up_ = 0,
                 skipped_periods_ = 0, target_waits_given_up_ = 0;
-  std::vector<int> give_up_cycles_;  // the first few cycles that went on without a peer's broadcast
+  static constexpr std::size_t kGiveUpCyclesKept = 16;
+  long long loop_allocations_ = -1;  ///< allocations in the loop after kWarmupCycles (-1: it ended before)
+  std::vector<std::uint64_t> give_up_cycles_;  // the first few cycles that went on without a peer's broadcast
 };
 
 void Run::drain() {
@@ -247,7 +269,7 @@ void Run::drain() {
       continue;
     }
     if (s != hal::BusStatus::kOk) break;
-    (void)cn_.on_frame(f, lockstep_ ? static_cast<std::uint64_t>(k_) * period_ns_ : f.timestamp_ns);
+    (void)cn_.on_frame(f, lockstep_ ? k_ * period_ns_ : f.timestamp_ns);
   }
 }
 
@@ -287,9 +309,9 @@ bool Run::open_logs() {
 void Run::wait_for_period() {
   hal::sleep_until(deadline_ns_, g_stop);
   const std::uint64_t wake = clock_.now_ns();
-  wake_latency_us_.push_back(1e-3 * static_cast<double>(wake - deadline_ns_));
+  wake_latency_us_.add(1e-3 * static_cast<double>(wake - deadline_ns_));
   if (last_wake_ns_ != 0)
-    period_error_us_.push_back(1e-3 * (static_cast<double>(wake - last_wake_ns_) - static_cast<double>(period_ns_)));
+    period_error_us_.add(1e-3 * (static_cast<double>(wake - last_wake_ns_) - static_cast<double>(period_ns_)));
   last_wake_ns_ = wake;
   drain();
 }
@@ -298,10 +320,10 @@ void Run::lockstep_exchange() {
   // The SYNC producer waits for every live peer's broadcast of this cycle (they follow the peers'
   // commands on the bus); everyone waits for its arms' states of the period the SYNC started and
   // for the peers' broadcasts it plans the next cycle with.
-  const auto cycle = static_cast<std::uint64_t>(k_);
+  const std::uint64_t cycle = k_;
   bool sync_sent = !sync_producer_;
   const std::uint64_t peers_give_up =
-      clock_.now_ns() + static_cast<std::uint64_t>((k_ == 0 ? args_.start_timeout : kPeerWaitS) * 1e9);
+      clock_.now_ns() + static_cast<std::uint64_t>((k_ == first_cycle_ ? args_.start_timeout : kPeerWaitS) * 1e9);
   std::uint64_t states_give_up = clock_.now_ns() + kStatesWaitNs;
   std::uint64_t targets_give_up = states_give_up;
   for (;;) {
@@ -309,7 +331,7 @@ void Run::lockstep_exchange() {
     const bool peers_pending = cn_.awaiting_peers(cycle);
     if (!sync_sent && !peers_pending) {
       (void)cn_.send_sync(cycle, cycle * period_ns_, bus_);
-      if (k_ == args_.die_at_cycle) std::raise(SIGKILL);
+      if (dies_now()) std::raise(SIGKILL);
       sync_sent = true;
       states_give_up = clock_.now_ns() + kStatesWaitNs;
       targets_give_up = clock_.now_ns() + static_cast<std::uint64_t>(kTargetWaitS * 1e9);
@@ -324,7 +346,7 @@ void Run::lockstep_exchange() {
     }
     if (peers_pending && n >= peers_give_up) {
       ++peer_waits_given_up_;
-      if (give_up_cycles_.size() < 16) give_up_cycles_.push_back(k_);
+      if (give_up_cycles_.size() < kGiveUpCyclesKept) give_up_cycles_.push_back(k_);
       cn_.give_up_on_peers(cycle);
       continue;
     }
@@ -370,7 +392,7 @@ void Run::say_refused_targets(double t) {
 
 void Run::record(double t) {
   const control::Controller& controller = cn_.controller();
-  std::vector<JointVector> measured(static_cast<std::size_t>(arms_)), measured_qd(static_cast<std::size_t>(arms_));
+  std::array<JointVector, kMaxArms> measured, measured_qd;
   for (int a = 0; a < arms_; ++a) {
     const auto ua = static_cast<std::size_t>(a);
     measured[ua] = inputs_.arms[ua].q_rad;
@@ -388,37 +410,42 @@ void Run::record(double t) {
     }
     motion_[ua].add(t, measured[ua], measured_qd[ua], at_target);
   }
-  const std::vector<control::Obstacle> obstacles_now(inputs_.obstacles.begin(), inputs_.obstacles.end());
-  csv_->row(t, controller, inputs_, outputs_, measured, measured_qd, obstacles_now, std::nan(""), cycle_us_.back());
-  const int geometry_every = std::max(1, static_cast<int>(std::lround(0.5 / dt_)));
-  if (geometry_file_ && k_ % geometry_every == 0) geometry_->snapshot(t, controller, measured, obstacles_now);
+  const sim::View<JointVector> q(measured.data(), static_cast<std::size_t>(arms_)),
+      qd(measured_qd.data(), static_cast<std::size_t>(arms_));
+  csv_->row(t, controller, inputs_, outputs_, q, qd, inputs_.obstacles, std::nan(""), last_cycle_us_);
+  const auto geometry_every = static_cast<std::uint64_t>(std::max(1L, std::lround(0.5 / dt_)));
+  if (geometry_file_ && (k_ - first_cycle_) % geometry_every == 0)
+    geometry_->snapshot(t, controller, q, inputs_.obstacles);
 }
 
 void Run::cycles() {
-  const int cycles =
-      args_.duration > 0.0 ? static_cast<int>(std::lround(args_.duration / dt_)) : std::numeric_limits<int>::max();
-  for (auto* v : {&cycle_us_, &cycle_cpu_us_, &period_error_us_, &wake_latency_us_})
-    v->reserve(static_cast<std::size_t>(std::min(cycles, 360'000)));
-  give_up_cycles_.reserve(16);
+  // Without --duration: until stopped (2^64 cycles are 5.8e9 years at 100 Hz).
+  const std::uint64_t last = args_.duration > 0.0
+                                 ? first_cycle_ + static_cast<std::uint64_t>(std::llround(args_.duration / dt_))
+                                 : std::numeric_limits<std::uint64_t>::max();
+  give_up_cycles_.reserve(kGiveUpCyclesKept);
   deadline_ns_ = clock_.now_ns() + period_ns_;
-  for (; k_ < cycles && !g_stop; ++k_) {
-    const double t = k_ * dt_;
+  for (; k_ < last && !g_stop; ++k_) {
+    if (k_ == first_cycle_ + kWarmupCycles) counting_.emplace();
+    const double t = static_cast<double>(k_ - first_cycle_) * dt_;
     if (!lockstep_) wait_for_period();
     const std::uint64_t c0 = clock_.now_ns(), cpu0 = cpu_clock_.now_ns();
-    cn_.cycle(static_cast<std::uint64_t>(k_), lockstep_ ? static_cast<std::uint64_t>(k_) * period_ns_ : c0, inputs_,
-              outputs_, bus_);
-    cycle_us_.push_back(1e-3 * static_cast<double>(clock_.now_ns() - c0));
-    cycle_cpu_us_.push_back(1e-3 * static_cast<double>(cpu_clock_.now_ns() - cpu0));
+    cn_.cycle(k_, lockstep_ ? k_ * period_ns_ : c0, inputs_, outputs_, bus_);
+    last_cycle_us_ = 1e-3 * static_cast<double>(clock_.now_ns() - c0);
+    cycle_us_.add(last_cycle_us_);
+    cycle_cpu_us_.add(1e-3 * static_cast<double>(cpu_clock_.now_ns() - cpu0));
     say_refused_targets(t);
     if (lockstep_) {
       lockstep_exchange();
     } else if (sync_producer_) {
-      (void)cn_.send_sync(static_cast<std::uint64_t>(k_), clock_.now_ns(), bus_);
+      (void)cn_.send_sync(k_, clock_.now_ns(), bus_);
     }
-    if (k_ == args_.die_at_cycle) std::raise(SIGKILL);
+    if (dies_now()) std::raise(SIGKILL);
     record(t);
     if (!lockstep_) keep_phase();
   }
+  loop_allocations_ = counting_ ? static_cast<long long>(sim::allocations_counted()) : -1;
+  counting_.reset();
   (void)cn_.send_nmt(proto::NmtCommand::kStop, bus_);
 }
 
@@ -431,13 +458,17 @@ json Run::summary() const {
   out["robot"] = args_.robot;
   out["sync_producer"] = sync_producer_;
   out["rate_hz"] = 1.0 / dt_;
-  out["cycles"] = k_;
+  out["first_cycle"] = first_cycle_;
+  out["cycles"] = k_ - first_cycle_;
+  out["last_cycle"] = k_;
   out["interrupted"] = g_stop != 0;
-  out["cycle_us"] = sim::sample_stats(cycle_us_);          // wall time of a cycle (includes being preempted)
-  out["cycle_cpu_us"] = sim::sample_stats(cycle_cpu_us_);  // the thread's CPU time in a cycle
+  out["loop_allocations"] = loop_allocations_;
+  out["allocations_counted"] = sim::counts_malloc() ? "new and malloc" : "new";  // ASan owns malloc
+  out["cycle_us"] = cycle_us_.json();          // wall time of a cycle (includes being preempted)
+  out["cycle_cpu_us"] = cycle_cpu_us_.json();  // the thread's CPU time in a cycle
   if (!lockstep_) {
-    out["period_error_us"] = sim::sample_stats(period_error_us_);
-    out["wake_latency_us"] = sim::sample_stats(wake_latency_us_);
+    out["period_error_us"] = period_error_us_.json();
+    out["wake_latency_us"] = wake_latency_us_.json();
     out["overruns"] = overruns_;
     out["skipped_periods"] = skipped_periods_;
   }

@@ -158,6 +158,9 @@ class Sim {
         arms_(world_->num_arms()),
         drives_(static_cast<std::size_t>(arms_)),
         records_(static_cast<std::size_t>(arms_)),
+        before_(static_cast<std::size_t>(arms_)),
+        q_now_(static_cast<std::size_t>(arms_)),
+        obstacles_now_(sc.obstacles.size()),
         exact_(static_cast<int>(sc.robots.size()), bases(sc)) {}
 
   /// Boots the drives at the world's start; false (said on stderr) when the CSV cannot be written.
@@ -199,6 +202,10 @@ class Sim {
   const int arms_;
   std::vector<drive::DriveNode> drives_;
   std::vector<ArmRecord> records_;
+  // The period's buffers, sized once: the loop itself allocates nothing (ODE's stepping and FCL's
+  // distance queries allocate inside their libraries).
+  std::vector<JointVector> before_, q_now_;
+  std::vector<control::Obstacle> obstacles_now_;
   const sim::ExactClearance exact_;
   std::FILE* csv_ = nullptr;
   double t_ = 0.0;
@@ -276,7 +283,7 @@ void Sim::receive(bool& sync, bool& nmt) {
 }
 
 void Sim::advance() {
-  std::vector<JointVector> before(static_cast<std::size_t>(arms_));
+  std::vector<JointVector>& before = before_;
   for (int a = 0; a < arms_; ++a) {
     before[static_cast<std::size_t>(a)] = world_->q(a);
     world_->set_setpoint(a, drives_[static_cast<std::size_t>(a)].setpoint());
@@ -301,13 +308,12 @@ void Sim::advance() {
   flush();
   // The exact clearance (FCL, URDF geometry) at the measured joints and the obstacles' true
   // positions: what ODE's contacts cannot say (how near the run came), per period.
-  std::vector<JointVector> q_now(static_cast<std::size_t>(arms_));
-  for (int a = 0; a < arms_; ++a) q_now[static_cast<std::size_t>(a)] = world_->q(a);
-  std::vector<control::Obstacle> obstacles_now;
-  for (const sim::ObstacleSpec& o : sc_.obstacles) {
-    obstacles_now.push_back(control::Obstacle{o.trajectory.position(t_), o.radius_m, Eigen::Vector3d::Zero()});
+  for (int a = 0; a < arms_; ++a) q_now_[static_cast<std::size_t>(a)] = world_->q(a);
+  for (std::size_t o = 0; o < sc_.obstacles.size(); ++o) {
+    const sim::ObstacleSpec& spec = sc_.obstacles[o];
+    obstacles_now_[o] = control::Obstacle{spec.trajectory.position(t_), spec.radius_m, Eigen::Vector3d::Zero()};
   }
-  const sim::ClearanceReport clearance = exact_.measure(models_, q_now, obstacles_now);
+  const sim::ClearanceReport clearance = exact_.measure(models_, q_now_, obstacles_now_);
   exact_min_m_ = std::min(exact_min_m_, clearance.min_distance_m);
   exact_contact_periods_ += clearance.contacts > 0;
   record_csv(clearance);

@@ -57,10 +57,8 @@ int main(int argc, char** argv) {
       int goals = 0;
       for (int a = 0; a < cell.num_arms(); ++a) goals += cell.goal_reached(a) ? 1 : 0;
       for (int i = 0; i < cell.num_controllers(); ++i) {
-        std::vector<double> us = cell.cycle_ns(i);
-        for (double& x : us) x *= 1e-3;
-        const json st = cfk::sim::sample_stats(us);
-        const double mean = st["mean"], p99 = st["p99"], max = st["max"];
+        const cfk::sim::Histogram& us = cell.cycle_us(i);
+        const double mean = us.mean(), p99 = us.quantile(0.99), max = us.max();
         const std::string who = per_robot ? "robot " + std::to_string(i) : "all robots";
         std::printf("%-10s %-22s %-12s %10.0f %10.0f %10.0f %8s %3d/%-2d %9.1f\n", planner,
                     per_robot ? "one per robot (cell)" : "one for the cell", who.c_str(), mean, p99, max,

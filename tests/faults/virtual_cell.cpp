@@ -52,7 +52,7 @@ VirtualCell::VirtualCell(const sim::Scenario& scenario, bool per_robot)
     ports_.push_back(std::make_unique<Port>(*this, Sender{true, i}));
     inputs_.push_back(std::make_unique<control::Inputs>());
     controller_alive.push_back(true);
-    cycle_ns_.emplace_back();
+    cycle_us_.emplace_back();
   }
   outputs_ = std::make_unique<control::Outputs>();
   last_outputs_ = std::make_unique<control::Outputs>();
@@ -182,7 +182,7 @@ void VirtualCell::run_cycle() {
       if (n.commands_arm(a))
         last_outputs_->arms[static_cast<std::size_t>(a)] = outputs_->arms[static_cast<std::size_t>(a)];
     }
-    cycle_ns_[i].push_back(static_cast<double>(
+    cycle_us_[i].add(1e-3 * static_cast<double>(
         std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count()));
   }
   deliver_due();

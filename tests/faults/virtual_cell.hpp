@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "drive/drive_node.hpp"
+#include "linux/record/histogram.hpp"
 #include "node/controller_node.hpp"
 #include "scenario/scenario.hpp"
 
@@ -105,8 +106,8 @@ class VirtualCell {
   [[nodiscard]] bool goal_reached(int arm) const;
   [[nodiscard]] const sim::Scenario& scenario() const { return sc_; }
   [[nodiscard]] std::uint64_t frames_on_bus() const { return frames_on_bus_; }
-  /// Wall time (steady clock, ns) of each of controller i's cycles (node::ControllerNode::cycle).
-  [[nodiscard]] const std::vector<double>& cycle_ns(int i) const { return cycle_ns_[static_cast<std::size_t>(i)]; }
+  /// Wall time (steady clock, us) of controller i's cycles (node::ControllerNode::cycle).
+  [[nodiscard]] const sim::Histogram& cycle_us(int i) const { return cycle_us_[static_cast<std::size_t>(i)]; }
 
  private:
   class Port;
@@ -144,7 +145,7 @@ class VirtualCell {
   double min_obstacle_gap_ = 1e9;
   double min_robot_gap_ = 1e9;
   std::uint64_t frames_on_bus_ = 0;
-  std::vector<std::vector<double>> cycle_ns_;
+  std::vector<sim::Histogram> cycle_us_;
 };
 
 }  // namespace cfk::test

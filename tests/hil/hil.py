@@ -127,7 +127,17 @@ def run_pair(args, scenario, tag, sim_extra=(), ctl_extra=(), during=None, contr
     expect(all(rc in (None, 0, -signal.SIGKILL) for rc in rcs), f"the tracker and the task source exit 0 ({rcs})")
     sim_s = json.load(open(sim_json)) if os.path.exists(sim_json) else None
     ctl_s = json.load(open(ctl_json)) if os.path.exists(ctl_json) else None
+    check_loop_allocations(ctl_s)
     return sim_rc, ctl_rc, sim_s, ctl_s, extra
+
+
+def check_loop_allocations(ctl_s, who="controller"):
+    """A controller runs for months: after its first cycles its loop allocates nothing (its summary
+    counts every operator new and malloc from then on)."""
+    if ctl_s and ctl_s["loop_allocations"] >= 0:
+        expect(ctl_s["loop_allocations"] == 0,
+               f"{who}: no allocation in the loop after its first cycles ({ctl_s['loop_allocations']} over "
+               f"{ctl_s['cycles']} cycles, counting {ctl_s['allocations_counted']})")
 
 
 last_sources = None
@@ -471,6 +481,8 @@ def run_cell(args, tag, ctl_extra=None, sim_extra=(), cell=CELL, tracker_extra=(
     dump.wait()
     sim_s = json.load(open(sim_json)) if os.path.exists(sim_json) else None
     ctl_s = [json.load(open(p)) if os.path.exists(p) else None for p in ctl_json]
+    for k, c in enumerate(ctl_s):
+        check_loop_allocations(c, f"controller {k}")
     return sim_rc, ctl_rc, sim_s, ctl_s
 
 

@@ -45,9 +45,8 @@ CycleCsv::CycleCsv(std::FILE* file, int arms, int obstacles) : file_(file), arms
 }
 
 void CycleCsv::row(double t_s, const control::Controller& controller, const control::Inputs& inputs,
-                   const control::Outputs& outputs, const std::vector<JointVector>& q,
-                   const std::vector<JointVector>& qd, const std::vector<control::Obstacle>& obstacles,
-                   double min_clearance_m, double cycle_us) {
+                   const control::Outputs& outputs, View<JointVector> q, View<JointVector> qd,
+                   View<control::Obstacle> obstacles, double min_clearance_m, double cycle_us) {
   if (!file_) return;
   std::fprintf(file_, "%.4f", t_s);
   for (int a = 0; a < arms_; ++a) {
@@ -103,8 +102,8 @@ GeometryCsv::GeometryCsv(std::FILE* file) : file_(file) {
   if (file_) std::fprintf(file_, "t,kind,arm,x1,y1,z1,x2,y2,z2,r\n");
 }
 
-void GeometryCsv::snapshot(double t_s, const control::Controller& controller, const std::vector<JointVector>& q,
-                           const std::vector<control::Obstacle>& obstacles) {
+void GeometryCsv::snapshot(double t_s, const control::Controller& controller, View<JointVector> q,
+                           View<control::Obstacle> obstacles) {
   if (!file_) return;
   for (int a = 0; a < controller.num_arms(); ++a) {
     const auto ua = static_cast<std::size_t>(a);

@@ -36,20 +36,6 @@ inline nlohmann::json arm_status_counts(const control::ArmStatusCounts& c) {
   return j;
 }
 
-/// {"n", "min", "mean", "p99", "max"} of a sample (whatever unit it is in); {"n": 0} when empty.
-inline nlohmann::json sample_stats(std::vector<double> v) {
-  if (v.empty()) return nlohmann::json{{"n", 0}};
-  std::sort(v.begin(), v.end());
-  double mean = 0.0;
-  for (double x : v) mean += x;
-  mean /= static_cast<double>(v.size());
-  return nlohmann::json{{"n", v.size()},
-                        {"min", v.front()},
-                        {"mean", mean},
-                        {"p99", v[static_cast<std::size_t>(0.99 * static_cast<double>(v.size() - 1))]},
-                        {"max", v.back()}};
-}
-
 /// Writes the summary to `path`, or to stdout when `path` is empty.
 inline void write_summary(const nlohmann::json& summary, const std::string& path) {
   const std::string text = summary.dump(2);

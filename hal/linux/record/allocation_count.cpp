@@ -1,4 +1,4 @@
-#include "support/counting_allocator.hpp"
+#include "linux/record/allocation_count.hpp"
 
 #include <atomic>
 #include <cstdlib>
@@ -65,7 +65,7 @@ void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
-namespace cfk::test {
+namespace cfk::sim {
 
 std::size_t allocations_counted() { return g_count.load(); }
 
@@ -83,4 +83,4 @@ bool counts_malloc() {
 #endif
 }
 
-}  // namespace cfk::test
+}  // namespace cfk::sim
