@@ -256,7 +256,7 @@ class Run {
   std::uint64_t error_frames_ = 0, overruns_ = 0, lockstep_timeouts_ = 0, peer_waits_given_up_ = 0,
                 skipped_periods_ = 0, target_waits_given_up_ = 0;
   static constexpr std::size_t kGiveUpCyclesKept = 16;
-  long long loop_allocations_ = -1;  ///< allocations in the loop after kWarmupCycles (-1: it ended before)
+  long long loop_allocations_ = -1;            ///< allocations in the loop after kWarmupCycles (-1: it ended before)
   std::vector<std::uint64_t> give_up_cycles_;  // the first few cycles that went on without a peer's broadcast
 };
 

@@ -10,8 +10,8 @@
 
 #include "control/controller.hpp"
 #include "ik/ik.hpp"
-#include "node/controller_node.hpp"
 #include "linux/record/allocation_count.hpp"
+#include "node/controller_node.hpp"
 #include "support/fixtures.hpp"
 
 namespace cfk {

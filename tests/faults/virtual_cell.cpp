@@ -182,8 +182,10 @@ void VirtualCell::run_cycle() {
       if (n.commands_arm(a))
         last_outputs_->arms[static_cast<std::size_t>(a)] = outputs_->arms[static_cast<std::size_t>(a)];
     }
-    cycle_us_[i].add(1e-3 * static_cast<double>(
-        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count()));
+    cycle_us_[i].add(
+        1e-3 *
+        static_cast<double>(
+            std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count()));
   }
   deliver_due();
   std::vector<std::uint32_t> syncs(drives_.size());

@@ -38,8 +38,8 @@ class CycleCsv {
   CycleCsv(std::FILE* file, int arms, int obstacles);
   /// `q`, `qd`: the joints and velocities the row reports (after the step for cfk-run, measured for the controller).
   void row(double t_s, const control::Controller& controller, const control::Inputs& inputs,
-           const control::Outputs& outputs, View<JointVector> q, View<JointVector> qd, View<control::Obstacle> obstacles,
-           double min_clearance_m, double cycle_us);
+           const control::Outputs& outputs, View<JointVector> q, View<JointVector> qd,
+           View<control::Obstacle> obstacles, double min_clearance_m, double cycle_us);
 
  private:
   std::FILE* file_;
