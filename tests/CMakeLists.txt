@@ -135,6 +135,7 @@ cfk_gtest(test_controller LABEL unit SOURCES unit/test_controller.cpp)
 cfk_gtest(test_cfk_planner LABEL unit SOURCES unit/test_cfk_planner.cpp)
 cfk_gtest(test_proto LABEL unit SOURCES unit/test_proto.cpp)
 cfk_gtest(test_bus_inputs LABEL unit SOURCES unit/test_bus_inputs.cpp)
+cfk_gtest(test_cycle_follower LABEL unit SOURCES unit/test_cycle_follower.cpp LIBS cfk_scenario)
 cfk_gtest(test_cell LABEL unit SOURCES unit/test_cell.cpp)
 cfk_gtest(test_no_allocation LABEL embedded SOURCES embedded/test_no_allocation.cpp LIBS cfk_allocation_count)
 cfk_gtest(test_fk_kdl LABEL oracle SOURCES oracle/test_fk_kdl.cpp)
@@ -352,7 +353,7 @@ if(TARGET cfk-sim)
   if(NOT CFK_SANITIZE)
     foreach(hil_case one_arm two_arms kill flood flood_full_speed baseline_collides busload cell cell_peer_killed hold
                      tracker_latency tracker_killed task_killed cfk_send busload_tracker
-                     realtime_late_start thrown head_on_pass)
+                     realtime_late_start thrown head_on_pass counters_wrap)
       cfk_add_test(hil ${hil_case}
         COMMAND ${PROJECT_SOURCE_DIR}/tools/vcan-run /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/hil/hil.py ${hil_case}
                 --build ${PROJECT_BINARY_DIR} --scenarios ${PROJECT_SOURCE_DIR}/host_sim/scenarios

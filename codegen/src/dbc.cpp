@@ -107,7 +107,8 @@ int main(int argc, char** argv) {
   message(f, kTimeId, "TIME", kTimeLen, "Controller",
           {{"cycle", kTimeCycle, 32, false, 1, 0, 4294967295.0, ""},
            {"sync_counter", kTimeSyncCounter, 8, false, 1, 1, kSyncCounterMax, ""},
-           {"period", kTimePeriod, 16, false, kTimePeriodLsb_s, kTimePeriodLsb_s, 65535 * kTimePeriodLsb_s, "s"}},
+           {"period", kTimePeriod, 16, false, kTimePeriodLsb_s, kTimePeriodLsb_s, 65535 * kTimePeriodLsb_s, "s"},
+           {"cycle_high", kTimeCycleHigh, 8, false, 1, 0, 255, ""}},
           "Tracker,TaskSource");
   fd_ids.push_back({kNmtId, false});
   fd_ids.push_back({kSyncId, false});
@@ -205,7 +206,7 @@ int main(int argc, char** argv) {
       f,
       "CM_ \"cfk: one node per arm (robot k: left 2k+1, right 2k+2). 16-bit signals reserve 0x7FFF and -0x8000 as "
       "invalid. CRC-16/CCITT-FALSE over the 11-bit id (2 bytes, little-endian) and the bytes before the crc. "
-      "Commands apply at SYNC; sequence = control cycle mod 256.\";\n");
+      "Commands apply at SYNC; sequence = control cycle mod 256. TIME's cycle = cycle_high x 2^32 + cycle.\";\n");
   std::fprintf(
       f,
       "BA_DEF_ BO_ \"VFrameFormat\" ENUM \"StandardCAN\",\"ExtendedCAN\",\"reserved\",\"reserved\",\"reserved\","

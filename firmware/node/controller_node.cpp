@@ -260,10 +260,10 @@ void ControllerNode::cycle(std::uint64_t cycle, std::uint64_t now_ns, control::I
 
 hal::BusStatus ControllerNode::send_sync(std::uint64_t cycle, std::uint64_t now_ns, hal::CanBus& bus) noexcept {
   hal::CanFrame f;
-  // TIME while the cycle fits its 32 bits (497 days at 100 Hz); beyond, followers count SYNCs on.
-  if (cycle % proto::kTimeEveryCycles == 0 && cycle <= 0xFFFFFFFFULL &&
-      proto::encode_time(proto::TimeFrame{static_cast<std::uint32_t>(cycle), controller_.model().parameters().period_s},
-                         f) == proto::EncodeStatus::kOk) {
+  // TIME while the cycle fits its 40 bits (348 years at 100 Hz); beyond, followers count SYNCs on.
+  if (cycle % proto::kTimeEveryCycles == 0 && cycle <= proto::kTimeCycleMax &&
+      proto::encode_time(proto::TimeFrame{cycle, controller_.model().parameters().period_s}, f) ==
+          proto::EncodeStatus::kOk) {
     counters_.no_buffer += bus.send(f) == hal::BusStatus::kNoBuffer ? 1U : 0U;
   }
   proto::encode_sync(proto::sync_counter_of(cycle), f);

@@ -358,21 +358,22 @@ DecodeStatus decode_sphere_frame(const CanFrame& f, int robot, const SequenceRul
 EncodeStatus encode_time(const TimeFrame& t, CanFrame& frame) noexcept {
   if (!std::isfinite(t.period_s)) return EncodeStatus::kNonFinite;
   const double period = std::nearbyint(t.period_s / kTimePeriodLsb_s);
-  if (!(period >= 1.0 && period <= 65535.0)) return EncodeStatus::kOutOfRange;
+  if (!(period >= 1.0 && period <= 65535.0) || t.cycle > kTimeCycleMax) return EncodeStatus::kOutOfRange;
   start_frame(frame, kTimeId, false, kTimeLen);
-  put_i32(&frame.data[kTimeCycle], static_cast<std::int32_t>(t.cycle));
+  put_i32(&frame.data[kTimeCycle], static_cast<std::int32_t>(static_cast<std::uint32_t>(t.cycle & 0xFFFFFFFFULL)));
   frame.data[kTimeSyncCounter] = sync_counter_of(t.cycle);
   put_u16(&frame.data[kTimePeriod], static_cast<std::uint16_t>(period));
+  frame.data[kTimeCycleHigh] = static_cast<std::uint8_t>(t.cycle >> 32U);
   return EncodeStatus::kOk;
 }
 
 DecodeStatus decode_time(const CanFrame& f, TimeFrame& out) noexcept {
   const DecodeStatus s = check_frame(f, kTimeId, false, kTimeLen);
   if (s != DecodeStatus::kOk) return s;
-  const std::uint32_t cycle = get_u32(&f.data[kTimeCycle]);
+  const std::uint64_t cycle = static_cast<std::uint64_t>(get_u32(&f.data[kTimeCycle])) |
+                              static_cast<std::uint64_t>(f.data[kTimeCycleHigh]) << 32U;
   const std::uint16_t period = get_u16(&f.data[kTimePeriod]);
-  if (f.data[kTimeSyncCounter] != sync_counter_of(cycle) || period == 0U || f.data[7] != 0U)
-    return DecodeStatus::kBadField;
+  if (f.data[kTimeSyncCounter] != sync_counter_of(cycle) || period == 0U) return DecodeStatus::kBadField;
   out.cycle = cycle;
   out.period_s = period * kTimePeriodLsb_s;
   return DecodeStatus::kOk;

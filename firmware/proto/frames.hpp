@@ -110,7 +110,7 @@ struct SphereFrame {
 
 /// TIME (0x100): the SYNC that follows is control cycle `cycle`.
 struct TimeFrame {
-  std::uint32_t cycle = 0;
+  std::uint64_t cycle = 0;  ///< at most kTimeCycleMax (40 bits)
   double period_s = 0.01;
 };
 

@@ -98,12 +98,15 @@ inline constexpr int kSphereCrc = 62;
 inline constexpr int kMaxSphereFragments = 15;  ///< up to 60 spheres per robot and cycle
 
 // TIME (0x100), classic 8, sent by the SYNC producer right before the SYNC of every
-// kTimeEveryCycles-th cycle: cycle number u32 (the cycle whose SYNC follows), that cycle's SYNC
-// counter, the period in units of 10 us (u16), reserved 0. Programs that act at scenario time (the
-// tracker, the task source) take the cycle from it, however late they join.
+// kTimeEveryCycles-th cycle: the cycle number's low 32 bits (the cycle whose SYNC follows), that
+// cycle's SYNC counter, the period in units of 10 us (u16), the cycle number's bits 32..39. Programs
+// that act at scenario time (the tracker, the task source) take the cycle from it, however late
+// they join: 2^40 cycles are 348 years at 100 Hz, 34.8 at 1 kHz.
 inline constexpr int kTimeCycle = 0;
 inline constexpr int kTimeSyncCounter = 4;
 inline constexpr int kTimePeriod = 5;
+inline constexpr int kTimeCycleHigh = 7;
+inline constexpr std::uint64_t kTimeCycleMax = (1ULL << 40U) - 1U;
 inline constexpr double kTimePeriodLsb_s = 1e-5;
 inline constexpr int kTimeEveryCycles = 10;
 

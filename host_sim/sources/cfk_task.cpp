@@ -5,10 +5,11 @@
 // waypoints get nothing (they hold). It follows the cell's time (TIME and SYNC), so it may start
 // late or be restarted. A person replaces it with cfk-send.
 //
-//   cfk-task SCENARIO [--iface vcan0] [--robot K] [--summary FILE]
+//   cfk-task SCENARIO [--iface vcan0] [--robot K] [--epoch-cycle N] [--summary FILE]
 //
-// --robot K: only robot K's arms (a cell where each robot has its own task source). Runs until
-// SIGINT or SIGTERM.
+// --robot K: only robot K's arms (a cell where each robot has its own task source). --epoch-cycle N:
+// the scenario's time 0 is the cell's cycle N (as cfk-controller --first-cycle N starts it). Runs
+// until SIGINT or SIGTERM.
 
 #include <csignal>
 #include <cstdio>
@@ -30,7 +31,7 @@ using namespace cfk;
 
 constexpr const char* kProgram = "cfk-task";
 constexpr const char* kUsage =
-    "usage: cfk-task SCENARIO [--iface vcan0] [--robot K] [--summary FILE] [--help] [--version]\n";
+    "usage: cfk-task SCENARIO [--iface vcan0] [--robot K] [--epoch-cycle N] [--summary FILE] [--help] [--version]\n";
 
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
@@ -40,10 +41,11 @@ void on_signal(int) { g_stop = 1; }
 int main(int argc, char** argv) {
   if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
   std::string iface = "vcan0", summary;
-  long robot = -1;
+  long robot = -1, epoch = 0;
   cli::Options o(argc, argv, 2, kProgram, kUsage);
-  o.text("--iface", iface).integer("--robot", robot).text("--summary", summary);
+  o.text("--iface", iface).integer("--robot", robot).text("--summary", summary).integer("--epoch-cycle", epoch);
   if (const int rc = o.parse(); rc >= 0) return rc;
+  if (epoch < 0) return cli::usage_error(kProgram, kUsage, "--epoch-cycle must be 0 or more");
   sim::Scenario sc;
   std::vector<ArmModel> models;
   try {
@@ -71,7 +73,7 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
 
-  sim::CycleFollower clock;
+  sim::CycleFollower clock(static_cast<std::uint64_t>(epoch));
   std::vector<std::uint8_t> sequence(models.size(), 0);
   std::uint64_t sent = 0, failures = 0;
   while (!g_stop) {
@@ -81,7 +83,7 @@ int main(int argc, char** argv) {
       if (!clock.on_frame(f)) continue;
       // The cycle after this SYNC plans at (cycle + 1) dt for the step that ends at (cycle + 2) dt.
       const double dt = clock.period_s();
-      const double t = (clock.cycle() + 2) * dt;
+      const double t = static_cast<double>(clock.scenario_cycle() + 2) * dt;
       for (const int a : arms) {
         const proto::TargetFrame target =
             node::target_frame_of(sim::task_target_at(sc, models[static_cast<std::size_t>(a)], a, t),

@@ -6,7 +6,7 @@
 //
 //   cfk-tracker SCENARIO [--iface vcan0] [--rate HZ] [--latency S] [--noise S] [--velocity-noise S]
 //               [--dropout PER_S] [--dropout-length S] [--false-track X,Y,Z,R] [--seed N]
-//               [--untracked] [--summary FILE]
+//               [--untracked] [--epoch-cycle N] [--summary FILE]
 //
 // At every instant n / rate it measures each obstacle at (n / rate) - latency: its position plus
 // Gaussian noise of σ = noise on each axis, its velocity as the trajectory's mean over the
@@ -16,6 +16,8 @@
 // until SIGINT or SIGTERM; the summary says what it sent. Each obstacle keeps one track identity from
 // list to list (the scenario's obstacle index; the false track the next one), which the controller
 // filters by; --untracked sends none (every obstacle kNoTrack: the controller takes each list as it is).
+// --epoch-cycle N: the scenario's time 0 is the cell's cycle N (as cfk-controller --first-cycle N
+// starts it). The loop reuses its buffers: it allocates nothing once the first list is out.
 
 #include <algorithm>
 #include <array>
@@ -45,7 +47,7 @@ constexpr const char* kProgram = "cfk-tracker";
 constexpr const char* kUsage =
     "usage: cfk-tracker SCENARIO [--iface vcan0] [--rate HZ] [--latency S] [--noise S] [--velocity-noise S]\n"
     "                   [--dropout PER_S] [--dropout-length S] [--false-track X,Y,Z,R] [--seed N]\n"
-    "                   [--untracked] [--summary FILE] [--help] [--version]\n";
+    "                   [--untracked] [--epoch-cycle N] [--summary FILE] [--help] [--version]\n";
 
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
@@ -54,7 +56,7 @@ struct Args {
   std::string scenario, iface = "vcan0", false_track, summary;
   bool untracked = false;
   double rate = 30.0, latency = 0.0, noise = 0.0, velocity_noise = 0.0, dropout = 0.0, dropout_length = 0.2;
-  long seed = 1;
+  long seed = 1, epoch = 0;
 };
 
 int parse_args(int argc, char** argv, Args& a) {
@@ -64,8 +66,9 @@ int parse_args(int argc, char** argv, Args& a) {
   o.text("--iface", a.iface).number("--rate", a.rate).number("--latency", a.latency).number("--noise", a.noise);
   o.number("--velocity-noise", a.velocity_noise).number("--dropout", a.dropout);
   o.number("--dropout-length", a.dropout_length).text("--false-track", a.false_track).integer("--seed", a.seed);
-  o.text("--summary", a.summary).flag("--untracked", a.untracked);
+  o.text("--summary", a.summary).flag("--untracked", a.untracked).integer("--epoch-cycle", a.epoch);
   if (const int rc = o.parse(); rc >= 0) return rc;
+  if (a.epoch < 0) return cli::usage_error(kProgram, kUsage, "--epoch-cycle must be 0 or more");
   if (!(a.rate > 0.0 && a.rate <= 1000.0)) return cli::usage_error(kProgram, kUsage, "--rate must be in (0, 1000] Hz");
   if (!(a.latency >= 0.0 && a.latency <= 2.0))
     return cli::usage_error(kProgram, kUsage, "--latency must be in [0, 2] s");
@@ -123,7 +126,7 @@ int main(int argc, char** argv) {
   std::mt19937_64 rng(static_cast<std::uint64_t>(a.seed));
   std::normal_distribution<double> gauss(0.0, 1.0);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
-  sim::CycleFollower clock;
+  sim::CycleFollower clock(static_cast<std::uint64_t>(a.epoch));
   const double tracker_period = 1.0 / a.rate;
   long next_instant = -1;  // the next measurement instant n (time n / rate), once the time is known
   double dropout_until = -1.0;
@@ -135,6 +138,11 @@ int main(int argc, char** argv) {
   constexpr std::size_t kLateSendsKept = 256;
   constexpr std::uint64_t kLateSendNs = 10'000'000;
   std::vector<double> late_sends_s;
+  late_sends_s.reserve(kLateSendsKept);
+  std::vector<control::Obstacle> seen;  // the list being measured, its track identities: reused
+  std::vector<std::uint8_t> tracks;
+  seen.reserve(reported);
+  tracks.reserve(reported);
   std::uint64_t late_sends = 0, worst_send_delay_ns = 0;
   while (!g_stop) {
     bus->wait(100'000'000);
@@ -143,7 +151,7 @@ int main(int argc, char** argv) {
       if (!clock.on_frame(f)) continue;
       // The world reaches the end of this SYNC's period: (cycle + 1) x period.
       const double dt = clock.period_s();
-      const double world_s = (clock.cycle() + 1) * dt;
+      const double world_s = static_cast<double>(clock.scenario_cycle() + 1) * dt;
       // The first instant is the latest one the world has reached: the first list goes out now. A
       // cell whose time went back (its SYNC producer restarted) starts the instants again.
       if (next_instant >= 0 && world_s + tracker_period < next_instant * tracker_period) next_instant = -1;
@@ -158,7 +166,7 @@ int main(int argc, char** argv) {
         }
         const double measured_s = instant - a.latency;
         if (measured_s < 0.0) continue;  // the world before its first SYNC was never seen
-        std::vector<control::Obstacle> seen;
+        seen.clear();
         for (const sim::ObstacleSpec& o : sc.obstacles) {
           control::Obstacle m = sim::measured_obstacle(o, measured_s > 0.0 ? measured_s : 0.0, tracker_period);
           const Eigen::Vector3d noise(gauss(rng), gauss(rng), gauss(rng));
@@ -168,12 +176,12 @@ int main(int argc, char** argv) {
           seen.push_back(m);
         }
         if (has_phantom) seen.push_back(phantom);
-        std::vector<std::uint8_t> tracks(seen.size());
+        tracks.resize(seen.size());
         for (std::size_t i = 0; i < tracks.size(); ++i) tracks[i] = static_cast<std::uint8_t>(i);  // one identity each
         std::array<hal::CanFrame, proto::kMaxObstacleFragments> out;
-        const int n =
-            node::encode_obstacle_list(seen.data(), static_cast<int>(seen.size()), sequence++, clock.sync_counter(),
-                                       measured_s - clock.cycle() * dt, out, a.untracked ? nullptr : tracks.data());
+        const int n = node::encode_obstacle_list(
+            seen.data(), static_cast<int>(seen.size()), sequence++, clock.sync_counter(),
+            measured_s - static_cast<double>(clock.scenario_cycle()) * dt, out, a.untracked ? nullptr : tracks.data());
         if (n == 0) {
           ++send_failures;  // a value beyond the frame's range (an obstacle kilometres away)
           continue;

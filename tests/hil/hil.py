@@ -9,7 +9,7 @@ table of the figures and exits non-zero on the first failed expectation.
     hil.py CASE --build DIR --scenarios DIR --out DIR
     CASE: one_arm | two_arms | kill | flood | flood_full_speed | baseline_collides | busload | cell |
           cell_peer_killed | hold | realtime_late_start | tracker_latency | tracker_killed |
-          task_killed | cfk_send | busload_tracker | thrown | head_on_pass
+          task_killed | cfk_send | busload_tracker | thrown | head_on_pass | counters_wrap
 """
 import argparse
 import json
@@ -74,19 +74,21 @@ class Sources:
     """cfk-tracker and cfk-task for a scenario: started before the controller, stopped (SIGINT,
     so they write their summaries) after it."""
 
-    def __init__(self, args, scenario, tag, tracker_extra=(), task=True):
+    def __init__(self, args, scenario, tag, tracker_extra=(), task=True, epoch=0):
         self.args, self.scenario, self.tag = args, scenario, tag
         self.tracker_json, self.task_json = f"{args.out}/{tag}_tracker.json", f"{args.out}/{tag}_task.json"
         for p in (self.tracker_json, self.task_json):
             if os.path.exists(p):
                 os.remove(p)
+        self.epoch = ("--epoch-cycle", str(epoch))  # the cell's cycle of scenario time 0
         self.tracker_extra = tuple(tracker_extra)
         self.tracker = self.start_tracker()
-        self.task = subprocess.Popen([f"{args.build}/host_sim/cfk-task", scenario, "--summary", self.task_json]) if task else None
+        self.task = subprocess.Popen([f"{args.build}/host_sim/cfk-task", scenario, "--summary", self.task_json,
+                                      *self.epoch]) if task else None
 
     def start_tracker(self):
         return subprocess.Popen([f"{self.args.build}/host_sim/cfk-tracker", self.scenario, "--summary", self.tracker_json,
-                                 *self.tracker_extra])
+                                 *self.epoch, *self.tracker_extra])
 
     def stop(self):
         """Exit codes (None for one not running) and summaries of the tracker and the task source."""
@@ -103,7 +105,7 @@ class Sources:
 
 
 def run_pair(args, scenario, tag, sim_extra=(), ctl_extra=(), during=None, controller_delay_s=0.0,
-             tracker_extra=(), task=True):
+             tracker_extra=(), task=True, first_cycle=0):
     """Starts cfk-sim, cfk-tracker and cfk-task, then (after controller_delay_s) cfk-controller;
     `during(ctl, sources)` runs while they work. Returns the simulator's and controller's exit codes
     and summaries, and what `during` returned (the sources' are in `last_sources`)."""
@@ -116,9 +118,10 @@ def run_pair(args, scenario, tag, sim_extra=(), ctl_extra=(), during=None, contr
     command = controller_command(args, scenario, tag)
     sim = subprocess.Popen([f"{args.build}/host_sim/cfk-sim", scenario, "--summary", sim_json,
                             "--csv", f"{out}/{tag}_sim.csv", *sim_extra])
-    sources = Sources(args, scenario, tag, tracker_extra, task)
+    sources = Sources(args, scenario, tag, tracker_extra, task, epoch=first_cycle)
     time.sleep(controller_delay_s)
-    ctl = subprocess.Popen([*command, "--summary", ctl_json, "--csv", f"{out}/{tag}_controller.csv", *ctl_extra])
+    ctl = subprocess.Popen([*command, "--summary", ctl_json, "--csv", f"{out}/{tag}_controller.csv",
+                            "--first-cycle", str(first_cycle), *ctl_extra])
     extra = during(ctl, sources) if during else None
     ctl_rc = ctl.wait(timeout=600)
     sim_rc = sim.wait(timeout=600)
@@ -693,6 +696,45 @@ def case_tracker_latency(args):
               f"{ttg if ttg is None else f'{ttg:.2f} s':>12} | {lists}")
 
 
+def case_counters_wrap(args):
+    """Issue 22: a controller left on for months meets every counter's wrap. The two-arm pick and
+    place with the tracker (30 Hz, 30 ms late) with the cell's clock started 500 cycles before TIME's
+    low 32 bits wrap (cycle 2^32, 497 days at 100 Hz; the SYNC counter wraps every 240 cycles, the
+    sequences every 256, the obstacle list's SYNC stamp with the SYNC counter): no contact, every
+    goal, the lists fresh, the sources followed the cell's time across the wrap, and the same figures
+    as the run from cycle 0."""
+    scenario = f"{args.scenarios}/pick_and_place_two_arms.json"
+    wrap = 2 ** 32
+    figures = {}
+    for first in (0, wrap - 500):
+        tag = f"counters_from_{first}"
+        sim_rc, ctl_rc, sim_s, ctl_s, _ = run_pair(args, scenario, tag, first_cycle=first,
+                                                   tracker_extra=(*TRACKER_30HZ, "--latency", "0.03"))
+        expect(sim_rc == 0 and ctl_rc == 0, f"from cycle {first}: both programs exit 0 (sim {sim_rc}, controller {ctl_rc})")
+        if not (sim_s and ctl_s):
+            return
+        check_motion(sim_s, ctl_s)
+        check_exact_clearance(sim_s)
+        check_lists_fresh(ctl_s["tracker"], 0.03, f"from cycle {first}: ")
+        tracker_s, task_s = last_sources[1] or {}, last_sources[2] or {}
+        last = ctl_s["last_cycle"]
+        expect(ctl_s["first_cycle"] == first and last == first + ctl_s["cycles"],
+               f"from cycle {first}: the controller ran cycles {first}..{last}")
+        # The sources' last SYNC is at most a few cycles before the controller's last one.
+        followed = all(last - 5 <= s.get("last_cycle", -1) <= last for s in (tracker_s, task_s))
+        expect(followed, f"from cycle {first}: the tracker and the task source followed the cell's clock to "
+               f"{tracker_s.get('last_cycle')} and {task_s.get('last_cycle')} (the controller's last {last})")
+        figures[first] = (sim_s["motion"].get("time_to_goal_s"), sim_s["exact_clearance"]["min_m"], ctl_s["tracker"]["lists"])
+        if first > 0:
+            expect(first < wrap <= last, f"the run crossed cycle 2^32 ({first} .. {last})")
+    (t0, c0, l0), (t1, c1, l1) = figures[0], figures[wrap - 500]
+    # Lockstep does not wait for the tracker's lists (they have their own rate), so two runs differ
+    # by where a list lands in a cycle: the same to a cycle's time and a few millimetres.
+    expect(t0 is not None and t1 is not None and abs(t1 - t0) <= 0.02 and abs(c1 - c0) <= 0.003,
+           f"the same figures as from cycle 0: time to goal {t1:.2f} s vs {t0:.2f} s, min exact clearance "
+           f"{1000 * c1:.1f} mm vs {1000 * c0:.1f} mm, lists {l1} vs {l0}")
+
+
 def case_fast_object(args, name):
     """Issue 19: an object faster than anything tuned on, with the tracker as a cell has it (30 Hz, 30 ms
     late, 5 mm noise): `thrown` a sphere thrown at 2.05 m/s at the right gripper, `head_on_pass` one at
@@ -847,7 +889,7 @@ def main():
     p = argparse.ArgumentParser()
     p.add_argument("case", choices=["one_arm", "two_arms", "kill", "flood", "flood_full_speed", "baseline_collides",
                                     "busload", "cell", "cell_peer_killed", "hold", "realtime_late_start",
-                                    "tracker_latency", "tracker_killed", "task_killed", "cfk_send", "busload_tracker",
+                                    "tracker_latency", "tracker_killed", "task_killed", "cfk_send", "busload_tracker", "counters_wrap",
                                     "thrown", "head_on_pass"])
     p.add_argument("--build", required=True)
     p.add_argument("--scenarios", required=True)
@@ -879,6 +921,8 @@ def main():
         case_realtime_late_start(args)
     elif args.case == "tracker_latency":
         case_tracker_latency(args)
+    elif args.case == "counters_wrap":
+        case_counters_wrap(args)
     elif args.case == "tracker_killed":
         case_tracker_killed(args)
     elif args.case == "task_killed":

@@ -75,6 +75,30 @@ TEST(Time, Rejections) {
   EXPECT_EQ(proto::encode_time(proto::TimeFrame{1, std::nan("")}, f), EncodeStatus::kNonFinite);
 }
 
+TEST(Time, CarriesFortyBitsOfCycleAcrossTheThirtyTwoBitWrap) {
+  // Below 2^32 the frame is what it always was (byte 7 zero); from 2^32 on byte 7 holds bits 32..39.
+  CanFrame f;
+  ASSERT_EQ(proto::encode_time(proto::TimeFrame{0xFFFFFFFFULL, 0.001}, f), EncodeStatus::kOk);
+  EXPECT_EQ(f.data[proto::kTimeCycleHigh], 0);
+  proto::TimeFrame t;
+  ASSERT_EQ(proto::decode_time(f, t), DecodeStatus::kOk);
+  EXPECT_EQ(t.cycle, 0xFFFFFFFFULL);
+  for (const std::uint64_t cycle : std::initializer_list<std::uint64_t>{(1ULL << 32U), (1ULL << 32U) + 7U,
+                                                                        1'000'000'000'000ULL, proto::kTimeCycleMax}) {
+    ASSERT_EQ(proto::encode_time(proto::TimeFrame{cycle, 0.001}, f), EncodeStatus::kOk) << cycle;
+    EXPECT_EQ(f.data[proto::kTimeCycleHigh], cycle >> 32U);
+    EXPECT_EQ(f.data[proto::kTimeSyncCounter], proto::sync_counter_of(cycle));
+    ASSERT_EQ(proto::decode_time(f, t), DecodeStatus::kOk);
+    EXPECT_EQ(t.cycle, cycle);
+  }
+  // Beyond 40 bits there is no TIME (the followers count SYNCs on).
+  EXPECT_EQ(proto::encode_time(proto::TimeFrame{proto::kTimeCycleMax + 1U, 0.001}, f), EncodeStatus::kOutOfRange);
+  // The high byte is part of the cycle the SYNC counter must match.
+  ASSERT_EQ(proto::encode_time(proto::TimeFrame{(1ULL << 32U) + 7U, 0.001}, f), EncodeStatus::kOk);
+  f.data[proto::kTimeCycleHigh] = 2;  // 2^33 + 7: another SYNC counter (2^32 = 16 mod 240)
+  EXPECT_EQ(proto::decode_time(f, t), DecodeStatus::kBadField);
+}
+
 // --- target ------------------------------------------------------------------------------------
 
 TEST(Target, EncodesByteForByteAndRoundTrips) {
