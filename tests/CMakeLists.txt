@@ -424,6 +424,8 @@ target_include_directories(cfk_virtual_cell PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 if(NOT CMAKE_CROSSCOMPILING)
   add_executable(cfk-bench-cell bench/bench_cell.cpp)
   target_link_libraries(cfk-bench-cell PRIVATE cfk_virtual_cell cfk_json cfk_cli)
+  add_executable(cfk-bench-soak bench/bench_soak.cpp)
+  target_link_libraries(cfk-bench-soak PRIVATE cfk_virtual_cell cfk_json cfk_cli cfk_motion)
 endif()
 
 # --- Every program's command line: --help, --version, an unknown option (hal/linux/cli.hpp) --------

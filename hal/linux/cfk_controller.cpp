@@ -7,7 +7,7 @@
 //
 //   cfk-controller CONFIG [--iface vcan0] [--mode lockstep|realtime] [--rate HZ] [--duration S]
 //                  [--planner cfk|paper|none] [--summary FILE] [--csv FILE] [--geometry FILE]
-//                  [--start-timeout S] [--die-at-cycle N] [--robot K] [--first-cycle N]
+//                  [--start-timeout S] [--die-at-cycle N] [--robot K] [--first-cycle N] [--progress N]
 //
 // It knows no scenario: a scenario file given as CONFIG is refused (cfk-config SCENARIO writes the
 // config of a scenario's cell). Without --duration it runs until SIGINT or SIGTERM, for months if
@@ -17,6 +17,9 @@
 // --first-cycle N: the cell's clock starts at cycle N instead of 0 (the SYNC counter, the command
 //   sequences and TIME's cycle follow it), so a test meets the counters' wraps without waiting
 //   for them; the sources take the same N as --epoch-cycle.
+// --progress N: every N cycles a line on stderr: the cycle, the resident memory (KiB), the loop's
+//   allocations so far, the cycle time's p99 (a log a long run can be watched by; tools/bench soak
+//   reads it).
 // --csv and --geometry write what tools/plot reads (the same files as cfk-run's; the clearance
 // column stays empty: the exact clearance is the simulator's to know; the obstacles are those the
 // controller used: the tracker's, extrapolated or inflated).
@@ -51,6 +54,9 @@
 #include <string>
 #include <vector>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <nlohmann/json.hpp>
 
 #include "control/controller.hpp"
@@ -76,7 +82,7 @@ constexpr const char* kProgram = "cfk-controller";
 constexpr const char* kUsage =
     "usage: cfk-controller CONFIG [--iface vcan0] [--mode lockstep|realtime] [--rate HZ] [--duration S]\n"
     "                    [--planner cfk|paper|none] [--summary FILE] [--csv FILE] [--geometry FILE]\n"
-    "                    [--start-timeout S] [--die-at-cycle N] [--robot K] [--first-cycle N]\n"
+    "                    [--start-timeout S] [--die-at-cycle N] [--robot K] [--first-cycle N] [--progress N]\n"
     "                    [--help] [--version]\n";
 
 /// Lockstep cell: how long a peer's broadcast is waited for before the cycle goes on without it.
@@ -95,13 +101,26 @@ constexpr int kDrainBatch = 512;
 /// the logs and the first frames allocate; nothing after them may).
 constexpr std::uint64_t kWarmupCycles = 10;
 
+/// This process's resident memory in KiB (/proc/self/statm's second field), read with open/read
+/// into a fixed buffer so that the loop allocates nothing; -1 when it cannot be read.
+long resident_kib() {
+  const int fd = open("/proc/self/statm", O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return -1;
+  char text[128] = {};
+  const ssize_t n = read(fd, text, sizeof text - 1);
+  close(fd);
+  long size = 0, resident = 0;
+  if (n <= 0 || std::sscanf(text, "%ld %ld", &size, &resident) != 2) return -1;
+  return resident * (sysconf(_SC_PAGESIZE) / 1024);
+}
+
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
 struct Args {
   std::string config, iface = "vcan0", mode = "lockstep", planner, summary, csv, geometry;
   double rate = 0.0, duration = -1.0, start_timeout = 10.0;
-  long die_at_cycle = -1, robot = -1, first_cycle = 0;
+  long die_at_cycle = -1, robot = -1, first_cycle = 0, progress = 0;
 };
 
 /// -1 when main should go on, otherwise its exit code.
@@ -113,9 +132,10 @@ int parse_args(int argc, char** argv, Args& a) {
   options.text("--planner", a.planner).text("--summary", a.summary).text("--csv", a.csv);
   options.text("--geometry", a.geometry).number("--start-timeout", a.start_timeout);
   options.integer("--die-at-cycle", a.die_at_cycle).integer("--robot", a.robot);
-  options.integer("--first-cycle", a.first_cycle);
+  options.integer("--first-cycle", a.first_cycle).integer("--progress", a.progress);
   if (const int rc = options.parse(); rc >= 0) return rc;
   if (a.first_cycle < 0) return cli::usage_error(kProgram, kUsage, "--first-cycle must be 0 or more");
+  if (a.progress < 0) return cli::usage_error(kProgram, kUsage, "--progress must be 0 (none) or more");
   if (a.mode != "lockstep" && a.mode != "realtime")
     return cli::usage_error(kProgram, kUsage, "--mode must be lockstep or realtime");
   return -1;
@@ -221,6 +241,13 @@ class Run {
   /// Realtime: count an overrun and skip the lost periods, keeping the phase.
   void keep_phase();
   void say_refused_targets(double t);
+  void say_progress() const {
+    std::fprintf(stderr, "cfk-controller: progress: cycle %llu, %llu cycles run, resident %ld KiB, %lld loop allocations, "
+                 "cycle p99 %.0f us\n",
+                 static_cast<unsigned long long>(k_), static_cast<unsigned long long>(k_ + 1 - first_cycle_),
+                 resident_kib(), counting_ ? static_cast<long long>(sim::allocations_counted()) : 0LL,
+                 cycle_us_.quantile(0.99));
+  }
   [[nodiscard]] bool dies_now() const {
     return args_.die_at_cycle >= 0 && k_ == first_cycle_ + static_cast<std::uint64_t>(args_.die_at_cycle);
   }
@@ -443,6 +470,7 @@ void Run::cycles() {
     if (dies_now()) std::raise(SIGKILL);
     record(t);
     if (!lockstep_) keep_phase();
+    if (args_.progress > 0 && (k_ + 1 - first_cycle_) % static_cast<std::uint64_t>(args_.progress) == 0) say_progress();
   }
   loop_allocations_ = counting_ ? static_cast<long long>(sim::allocations_counted()) : -1;
   counting_.reset();
@@ -463,6 +491,7 @@ json Run::summary() const {
   out["last_cycle"] = k_;
   out["interrupted"] = g_stop != 0;
   out["loop_allocations"] = loop_allocations_;
+  out["resident_kib_at_end"] = resident_kib();
   out["allocations_counted"] = sim::counts_malloc() ? "new and malloc" : "new";  // ASan owns malloc
   out["cycle_us"] = cycle_us_.json();          // wall time of a cycle (includes being preempted)
   out["cycle_cpu_us"] = cycle_cpu_us_.json();  // the thread's CPU time in a cycle

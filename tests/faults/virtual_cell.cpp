@@ -33,10 +33,12 @@ class VirtualCell::Port final : public hal::CanBus {
   Sender self_;
 };
 
-VirtualCell::VirtualCell(const sim::Scenario& scenario, bool per_robot)
+VirtualCell::VirtualCell(const sim::Scenario& scenario, bool per_robot, std::uint64_t first_cycle)
     : sc_(scenario),
       dt_(scenario.parameters.period_s),
-      period_ns_(static_cast<std::uint64_t>(std::llround(dt_ * 1e9))) {
+      period_ns_(static_cast<std::uint64_t>(std::llround(dt_ * 1e9))),
+      first_cycle_(first_cycle),
+      follower_(first_cycle) {
   const int robots = static_cast<int>(sc_.robots.size());
   const int arms = kArmsPerRobot * robots;
   const int controllers = per_robot ? robots : 1;
@@ -77,7 +79,7 @@ VirtualCell::~VirtualCell() = default;
 void VirtualCell::post(const Sender& from, const hal::CanFrame& f) {
   if (from.controller && (f.id & 0x7FFU) >= proto::kCommandBase + 1 &&
       (f.id & 0x7FFU) <= proto::kCommandBase + kMaxArms) {
-    sent_commands_[static_cast<std::size_t>((f.id & 0x7FFU) - proto::kCommandBase - 1)].push_back(f);
+    if (keep_history) sent_commands_[static_cast<std::size_t>((f.id & 0x7FFU) - proto::kCommandBase - 1)].push_back(f);
   }
   std::vector<Delivery> out;
   if (hook) {
@@ -104,13 +106,14 @@ void VirtualCell::deliver_due() {
 
 void VirtualCell::deliver(const Sender& from, const hal::CanFrame& f) {
   ++frames_on_bus_;
+  (void)follower_.on_frame(f);  // the sources' clock
   const double now_s = (tick_ % 2 == 0 ? static_cast<double>(cycle_) : static_cast<double>(cycle_ + 1)) * dt_;
   for (std::size_t a = 0; a < drives_.size(); ++a) {
     if (!from.controller && from.index == static_cast<int>(a)) continue;
     drive::DriveNode& d = drives_[a];
     const std::uint32_t before = d.counters().commands_applied;
     (void)d.on_frame(f, now_s);
-    if (d.counters().commands_applied != before) {
+    if (keep_history && d.counters().commands_applied != before) {
       applied_.push_back(Applied{cycle_, static_cast<int>(a), d.applied_sequence(), d.setpoint().q_to});
     }
     hal::CanFrame out;
@@ -119,7 +122,7 @@ void VirtualCell::deliver(const Sender& from, const hal::CanFrame& f) {
   for (std::size_t i = 0; i < nodes_.size(); ++i) {
     if (from.controller && from.index == static_cast<int>(i)) continue;
     hal::CanFrame stamped = f;
-    stamped.timestamp_ns = static_cast<std::uint64_t>(cycle_) * period_ns_;
+    stamped.timestamp_ns = cell_cycle() * period_ns_;
     ports_[i]->inbox.push_back(stamped);
   }
 }
@@ -165,8 +168,9 @@ void VirtualCell::reboot_drive(int arm) {
 
 void VirtualCell::run_cycle() {
   const int k = cycle_;
+  const std::uint64_t cell_k = cell_cycle();
   tick_ = 2 * static_cast<std::uint64_t>(k) + 100;  // after the start-up ticks
-  const std::uint64_t now_ns = static_cast<std::uint64_t>(k) * period_ns_;
+  const std::uint64_t now_ns = cell_k * period_ns_;
   for (std::size_t i = 0; i < nodes_.size(); ++i) {
     if (!controller_alive[i]) {
       ports_[i]->inbox.clear();
@@ -177,7 +181,7 @@ void VirtualCell::run_cycle() {
     while (ports_[i]->receive(f) == hal::BusStatus::kOk) (void)n.on_frame(f, f.timestamp_ns);
     control::Inputs& in = *inputs_[i];  // targets and obstacles: the node takes them from the bus
     const auto t0 = std::chrono::steady_clock::now();
-    n.cycle(static_cast<std::uint64_t>(k), now_ns, in, *outputs_, *ports_[i]);
+    n.cycle(cell_k, now_ns, in, *outputs_, *ports_[i]);
     for (int a = 0; a < n.num_arms(); ++a) {
       if (n.commands_arm(a))
         last_outputs_->arms[static_cast<std::size_t>(a)] = outputs_->arms[static_cast<std::size_t>(a)];
@@ -191,7 +195,7 @@ void VirtualCell::run_cycle() {
   std::vector<std::uint32_t> syncs(drives_.size());
   for (std::size_t a = 0; a < drives_.size(); ++a) syncs[a] = drives_[a].counters().syncs;
   if (sync_enabled && controller_alive[0]) {
-    (void)nodes_[0]->send_sync(static_cast<std::uint64_t>(k), now_ns, *ports_[0]);
+    (void)nodes_[0]->send_sync(cell_k, now_ns, *ports_[0]);
     deliver_due();
   }
   // The plant: an ideal servo ends each period on its setpoint.
@@ -223,6 +227,8 @@ void VirtualCell::send_sources() {
   // After SYNC k, as cfk-task and cfk-tracker: the targets for cycle k + 1 (its step ends at
   // (k + 2) dt), the obstacles as measured at (k + 1) dt - latency.
   const int k = cycle_;
+  // The time as cfk-task and cfk-tracker hear it (TIME and SYNC): the cell's, once known.
+  if (follower_.known() && follower_.cycle() != cell_cycle()) ++clock_disagreements_;
   if (task_alive) {
     for (int a = 0; a < num_arms(); ++a) {
       if (sim::arm_task(sc_, a).waypoints.empty()) continue;
@@ -244,7 +250,7 @@ void VirtualCell::send_sources() {
   for (std::size_t i = 0; i < tracks.size(); ++i) tracks[i] = static_cast<std::uint8_t>(i);  // as cfk-tracker
   std::array<hal::CanFrame, proto::kMaxObstacleFragments> frames;
   const int n = node::encode_obstacle_list(seen.data(), static_cast<int>(seen.size()), list_sequence_++,
-                                           proto::sync_counter_of(static_cast<std::uint64_t>(k)), measured_s - k * dt_,
+                                           proto::sync_counter_of(cell_cycle()), measured_s - k * dt_,
                                            frames, tracks.data());
   for (int i = 0; i < n; ++i) post(Sender{false, -1, Sender::Source::kTracker}, frames[static_cast<std::size_t>(i)]);
 }

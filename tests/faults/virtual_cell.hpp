@@ -23,6 +23,7 @@
 #include "linux/record/histogram.hpp"
 #include "node/controller_node.hpp"
 #include "scenario/scenario.hpp"
+#include "sources/cycle_follower.hpp"
 
 namespace cfk::test {
 
@@ -56,7 +57,9 @@ struct Applied {
 class VirtualCell {
  public:
   /// `per_robot`: one controller per robot (a cell); else one controller for every robot.
-  VirtualCell(const sim::Scenario& scenario, bool per_robot);
+  /// `first_cycle`: the cell's clock (the controllers' cycle, the SYNC counter, the sequences,
+  /// TIME) starts there, the scenario's time 0 (a soak starts near a wrap to cross it).
+  VirtualCell(const sim::Scenario& scenario, bool per_robot, std::uint64_t first_cycle = 0);
   ~VirtualCell();
   VirtualCell(const VirtualCell&) = delete;
   VirtualCell& operator=(const VirtualCell&) = delete;
@@ -70,6 +73,9 @@ class VirtualCell {
   int tracker_every = 1;
   double tracker_latency_s = 0.0;               ///< its lists are measured this long before they are sent
   std::vector<control::Obstacle> false_tracks;  ///< reported as if they were there
+  /// false: the applied setpoints and the commands sent are not kept (foreign_setpoints() then
+  /// knows none), so a soak's memory stays flat.
+  bool keep_history = true;
 
   /// Start-up: NMT start, until every drive is ready (bounded). False if they never were.
   bool start();
@@ -97,6 +103,12 @@ class VirtualCell {
   [[nodiscard]] int foreign_setpoints() const;
   /// Largest per-period motion of any joint over one period's travel at the velocity limit.
   [[nodiscard]] double step_ratio_max() const { return step_ratio_max_; }
+  /// Starts the extremes below (step ratio, gaps) and the cycle times afresh: a soak's figures per window.
+  void reset_extremes() {
+    step_ratio_max_ = 0.0;
+    min_obstacle_gap_ = min_robot_gap_ = 1e9;
+    for (sim::Histogram& h : cycle_us_) h = sim::Histogram{};
+  }
   /// Smallest distance between spheres of different robots' arms over the run (m).
   [[nodiscard]] double min_robot_gap() const { return min_robot_gap_; }
   /// Smallest distance between any arm's spheres and the scenario's true obstacles over the run (m).
@@ -106,6 +118,11 @@ class VirtualCell {
   [[nodiscard]] bool goal_reached(int arm) const;
   [[nodiscard]] const sim::Scenario& scenario() const { return sc_; }
   [[nodiscard]] std::uint64_t frames_on_bus() const { return frames_on_bus_; }
+  /// The cell's cycle of the next run_cycle() (first_cycle + cycle()).
+  [[nodiscard]] std::uint64_t cell_cycle() const { return first_cycle_ + static_cast<std::uint64_t>(cycle_); }
+  /// The sources follow the cell's time from TIME and SYNC as cfk-task and cfk-tracker do: the
+  /// cycles at which that time was not the cell's (must stay 0, across every wrap).
+  [[nodiscard]] std::uint64_t clock_disagreements() const { return clock_disagreements_; }
   /// Wall time (steady clock, us) of controller i's cycles (node::ControllerNode::cycle).
   [[nodiscard]] const sim::Histogram& cycle_us(int i) const { return cycle_us_[static_cast<std::size_t>(i)]; }
 
@@ -120,7 +137,10 @@ class VirtualCell {
   sim::Scenario sc_;
   double dt_;
   std::uint64_t period_ns_;
-  int cycle_ = 0;
+  std::uint64_t first_cycle_;
+  int cycle_ = 0;  ///< the scenario's cycle (time cycle_ x dt)
+  sim::CycleFollower follower_;
+  std::uint64_t clock_disagreements_ = 0;
   std::uint64_t tick_ = 0;
   std::vector<std::unique_ptr<node::ControllerNode>> nodes_;
   std::vector<std::unique_ptr<Port>> ports_;

@@ -1,0 +1,173 @@
+// cfk-bench-soak SCENARIO [--cycles N] [--first-cycle N] [--window N] [--json FILE]: a controller
+// left on (issue 22). The scenario's cell runs in one process on the in-memory bus
+// (tests/faults/virtual_cell: the firmware's ControllerNode and DriveNode, the task source and the
+// tracker on the frames) for N cycles, its clock started at --first-cycle (default 5 x 10^6
+// cycles before TIME's low word wraps at 2^32, so the run crosses it). A scenario for this is
+// periodic (host_sim/scenarios/soak_circling.json: a sphere circling through both grippers for
+// ever); every window of cycles (default 10^6) prints one row: resident memory, the window's
+// closest approach of any arm's spheres to the true obstacles (0 contacts: never below 0), its
+// largest per-period step, motion (reversals, travel), whether every arm is at its goal at the
+// window's end, the controller's cycle time; then the wraps the run crossed. The first window is
+// the short run the others are compared with. Exits 1 when memory grew by more than 1 % after the
+// first window, an arm's spheres touched an obstacle, the sources' clock disagreed with the
+// cell's, or an arm was not at its goal at a window's end.
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include "faults/virtual_cell.hpp"
+#include "linux/cli.hpp"
+#include "linux/record/json_summary.hpp"
+#include "linux/record/motion.hpp"
+
+namespace {
+
+using nlohmann::json;
+using namespace cfk;
+
+constexpr const char* kProgram = "cfk-bench-soak";
+constexpr const char* kUsage =
+    "usage: cfk-bench-soak SCENARIO [--cycles N] [--first-cycle N] [--window N] [--json FILE] [--help] [--version]\n";
+
+/// This process's resident memory (KiB), from /proc/self/statm.
+long resident_kib() {
+  std::ifstream statm("/proc/self/statm");
+  long size = 0, resident = 0;
+  statm >> size >> resident;
+  return resident * (sysconf(_SC_PAGESIZE) / 1024);
+}
+
+struct Window {
+  std::uint64_t end_cycle = 0;  ///< the cell's cycle at the window's end
+  long rss_kib = 0;
+  double min_obstacle_gap_m = 0.0, step_ratio_max = 0.0;
+  sim::MotionSummary motion;
+  bool at_goal = false;
+  double cycle_p99_us = 0.0, cycle_max_us = 0.0;
+};
+
+json window_json(const Window& w) {
+  return {{"end_cycle", w.end_cycle},
+          {"rss_kib", w.rss_kib},
+          {"min_obstacle_gap_m", w.min_obstacle_gap_m},
+          {"step_ratio_max", w.step_ratio_max},
+          {"reversals_per_joint_s", w.motion.reversals_per_joint_s},
+          {"travel_rad", w.motion.travel_rad},
+          {"at_goal", w.at_goal},
+          {"cycle_p99_us", w.cycle_p99_us},
+          {"cycle_max_us", w.cycle_max_us}};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
+  std::string json_path;
+  long cycles = 10'000'000, window = 1'000'000;
+  long first = static_cast<long>((1ULL << 32U) - 5'000'000ULL);
+  cli::Options o(argc, argv, 2, kProgram, kUsage);
+  o.integer("--cycles", cycles).integer("--first-cycle", first).integer("--window", window).text("--json", json_path);
+  if (const int rc = o.parse(); rc >= 0) return rc;
+  if (cycles < 1 || window < 1 || first < 0)
+    return cli::usage_error(kProgram, kUsage, "--cycles and --window must be 1 or more, --first-cycle 0 or more");
+  sim::Scenario sc;
+  try {
+    sc = sim::load_scenario(argv[1]);
+  } catch (const sim::ScenarioError& e) {
+    std::fprintf(stderr, "%s: error: %s\n", kProgram, e.what());
+    return cli::kExitInputError;
+  }
+  test::VirtualCell cell(sc, true, static_cast<std::uint64_t>(first));
+  cell.keep_history = false;
+  if (!cell.start()) {
+    std::fprintf(stderr, "%s: the drives never became ready\n", kProgram);
+    return 1;
+  }
+  const double dt = sc.parameters.period_s;
+  std::printf("%s: %s, %ld cycles (%.1f days at %.0f Hz) from cycle %ld, a row every %ld\n", kProgram, sc.name.c_str(),
+              cycles, static_cast<double>(cycles) * dt / 86400.0, 1.0 / dt, first, window);
+  std::printf("%14s %10s %14s %10s %10s %10s %8s %9s %9s\n", "cell cycle", "RSS KiB", "min gap mm", "step max",
+              "rev/j/s", "travel", "at goal", "p99 us", "max us");
+  std::vector<Window> windows;
+  long done = 0;
+  while (done < cycles) {
+    const long n = std::min(window, cycles - done);
+    std::vector<sim::MotionMeter> meters(static_cast<std::size_t>(cell.num_arms()), sim::MotionMeter(dt));
+    std::vector<JointVector> q_last(static_cast<std::size_t>(cell.num_arms()));
+    for (int a = 0; a < cell.num_arms(); ++a) q_last[static_cast<std::size_t>(a)] = cell.q(a);
+    cell.reset_extremes();
+    for (long i = 0; i < n; ++i) {
+      cell.run_cycle();
+      const double t = static_cast<double>(done + i + 1) * dt;
+      for (int a = 0; a < cell.num_arms(); ++a) {
+        const auto ua = static_cast<std::size_t>(a);
+        const JointVector& q = cell.q(a);
+        meters[ua].add(t, q, (q - q_last[ua]) / dt, false);  // the ideal plant's period velocity
+        q_last[ua] = q;
+      }
+    }
+    done += n;
+    Window w;
+    w.end_cycle = cell.cell_cycle();
+    w.rss_kib = resident_kib();
+    w.min_obstacle_gap_m = cell.min_obstacle_gap();
+    w.step_ratio_max = cell.step_ratio_max();
+    std::vector<sim::MotionSummary> arms;
+    for (const auto& m : meters) arms.push_back(m.summary());
+    w.motion = sim::MotionMeter::combine(arms);
+    w.at_goal = true;
+    for (int a = 0; a < cell.num_arms(); ++a) w.at_goal = w.at_goal && cell.goal_reached(a);
+    const sim::Histogram& h = cell.cycle_us(0);
+    w.cycle_p99_us = h.quantile(0.99);
+    w.cycle_max_us = h.max();
+    std::printf("%14llu %10ld %14.1f %10.3f %10.3f %10.1f %8s %9.0f %9.0f\n", static_cast<unsigned long long>(w.end_cycle),
+                w.rss_kib, 1000 * w.min_obstacle_gap_m, w.step_ratio_max, w.motion.reversals_per_joint_s,
+                w.motion.travel_rad, w.at_goal ? "yes" : "NO", w.cycle_p99_us, w.cycle_max_us);
+    std::fflush(stdout);
+    windows.push_back(w);
+  }
+  // What the run crossed: every counter of the protocol that wraps.
+  const std::uint64_t from = static_cast<std::uint64_t>(first), to = cell.cell_cycle();
+  const json wraps{{"sync_counter", (to - 1) / proto::kSyncCounterMax - from / proto::kSyncCounterMax},
+                   {"sequences_mod_256", (to - 1) / 256 - from / 256},
+                   {"time_low_word", (to - 1) >> 32U != from >> 32U}};
+  const long rss_ref = windows.front().rss_kib, rss_end = windows.back().rss_kib;
+  const double growth = static_cast<double>(rss_end - rss_ref) / static_cast<double>(rss_ref);
+  double min_gap = 1e9;
+  bool goals = true;
+  for (const Window& w : windows) {
+    min_gap = std::min(min_gap, w.min_obstacle_gap_m);
+    goals = goals && w.at_goal;
+  }
+  std::printf("wraps: SYNC counter %s times, sequences %s times, TIME's low word %s; the sources' clock disagreed %llu "
+              "times\n",
+              wraps["sync_counter"].dump().c_str(), wraps["sequences_mod_256"].dump().c_str(),
+              wraps["time_low_word"].get<bool>() ? "crossed 2^32" : "not crossed",
+              static_cast<unsigned long long>(cell.clock_disagreements()));
+  std::printf("resident memory: %ld KiB after the first window, %ld KiB at the end (%+.2f %%); closest approach %.1f mm\n",
+              rss_ref, rss_end, 100 * growth, 1000 * min_gap);
+  const bool ok = growth <= 0.01 && min_gap >= 0.0 && goals && cell.clock_disagreements() == 0;
+  json out{{"scenario", sc.name},
+           {"cycles", cycles},
+           {"first_cycle", first},
+           {"last_cycle", to - 1},
+           {"window", window},
+           {"windows", json::array()},
+           {"wraps", wraps},
+           {"clock_disagreements", cell.clock_disagreements()},
+           {"rss_growth", growth},
+           {"min_obstacle_gap_m", min_gap},
+           {"goals_at_every_window", goals},
+           {"ok", ok}};
+  for (const Window& w : windows) out["windows"].push_back(window_json(w));
+  if (!json_path.empty()) std::ofstream(json_path) << out.dump(2) << "\n";
+  if (!ok) std::fprintf(stderr, "%s: FAILED (memory, contact, clock or goals above)\n", kProgram);
+  return ok ? 0 : 1;
+}
