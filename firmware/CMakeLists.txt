@@ -12,6 +12,7 @@ add_library(cfk_firmware STATIC
   collision/rvo.cpp
   qp/dual_qp.cpp
   pso/pso.cpp
+  control/parameter_check.cpp
   control/cell_model.cpp
   control/input_checks.cpp
   control/neighbours.cpp

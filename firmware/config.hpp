@@ -37,6 +37,12 @@ inline constexpr int kMaxObstacles = 8;
 inline constexpr int kMaxBroadcastSpheres = 60;
 inline constexpr int kMaxPeerSpheres = (kMaxRobots - 1) * kMaxBroadcastSpheres;
 
+/// The control rate a controller accepts: below 10 Hz a period's step is too coarse for the
+/// planners' windows; above 1 kHz two arms' commands, states and SYNC no longer fit one CAN FD bus
+/// (46 % at 1 kHz, firmware/DESIGN.md §4).
+inline constexpr double kMinRateHz = 10.0;
+inline constexpr double kMaxRateHz = 1000.0;
+
 /// PSO (paper Algorithm 1): particles N and iterations T per arm and cycle.
 inline constexpr int kMaxParticles = 8;
 inline constexpr int kMaxPsoIterations = 8;

@@ -2,54 +2,51 @@
 
 #include <cmath>
 
+#include "control/parameter_check.hpp"
 #include "generated/baxter_model.hpp"
 #include "kinematics/kinematics.hpp"
 
 namespace cfk::control {
 namespace {
 
-bool finite(const CfkParameters& c) {
-  return std::isfinite(c.tau_s) && c.tau_s > 0.0 && std::isfinite(c.orca_rate) && c.orca_rate > 0.0 &&
-         c.orca_rate <= 1.0 && std::isfinite(c.margin_m) && c.margin_m >= 0.0 &&
-         std::isfinite(c.orientation_weight_m) && c.orientation_weight_m >= 0.0 && std::isfinite(c.smoothness_weight) &&
-         c.smoothness_weight >= 0.0 && std::isfinite(c.jerk_limit_radps3) && c.jerk_limit_radps3 > 0.0 &&
-         std::isfinite(c.acceleration_margin_radps2) && c.acceleration_margin_radps2 >= 0.0 &&
-         std::isfinite(c.deviation_weight) && c.deviation_weight > 0.0 && std::isfinite(c.reference_damping) &&
-         c.reference_damping > 0.0 && std::isfinite(c.slack_weight) && c.slack_weight > 0.0 &&
-         std::isfinite(c.slack_linear) && c.slack_linear >= 0.0 && std::isfinite(c.convergence_time_s) &&
-         c.convergence_time_s > 0.0 && std::isfinite(c.task_speed_mps) && c.task_speed_mps > 0.0 &&
-         std::isfinite(c.task_rate_radps) && c.task_rate_radps > 0.0 && std::isfinite(c.task_acceleration_mps2) &&
-         c.task_acceleration_mps2 > 0.0 && std::isfinite(c.task_angular_acceleration_radps2) &&
-         c.task_angular_acceleration_radps2 > 0.0 && std::isfinite(c.stall_time_s) && c.stall_time_s > 0.0 &&
-         std::isfinite(c.escape_rate_radps) && c.escape_rate_radps >= 0.0 && std::isfinite(c.clearance_distance_m) &&
-         c.clearance_distance_m > 0.0 && std::isfinite(c.clearance_rate_radps) && c.clearance_rate_radps >= 0.0 &&
-         std::isfinite(c.escape_time_s) && c.escape_time_s >= 0.0 && std::isfinite(c.anticipation) &&
-         (c.anticipation == 0.0 || c.anticipation > 1.0) && std::isfinite(c.max_tau_s) && c.max_tau_s >= c.tau_s &&
-         std::isfinite(c.escape_acceleration_share) && c.escape_acceleration_share > 0.0 &&
-         c.escape_acceleration_share <= 1.0 && std::isfinite(c.evasion_horizon_s) && c.evasion_horizon_s > 0.0 &&
-         std::isfinite(c.evasion_gain_m) && c.evasion_gain_m >= 0.0;
-}
-
-bool finite(const Parameters& p) {
-  return std::isfinite(p.period_s) && p.period_s > 0.0 && std::isfinite(p.tau_s) && p.tau_s > 0.0 && p.particles >= 1 &&
-         p.particles <= kMaxParticles && p.pso_iterations >= 0 && p.pso_iterations <= kMaxPsoIterations &&
-         std::isfinite(p.alpha) && std::isfinite(p.beta) && p.lambda.allFinite() && std::isfinite(p.epsilon_mps) &&
-         std::isfinite(p.margin_m) && p.margin_m >= 0.0 && std::isfinite(p.c1) && std::isfinite(p.c2) &&
-         std::isfinite(p.seed_spread_rad) && p.seed_spread_rad >= 0.0 && std::isfinite(p.acceleration_limit_radps2) &&
-         p.acceleration_limit_radps2 > 0.0 && p.ik_iterations >= 2 && p.ik_iterations <= kMaxIkIterations &&
-         finite(p.cfk) && p.cfk.acceleration_margin_radps2 < p.acceleration_limit_radps2;
+const SphereSetTable& sphere_set(SphereModel m) {
+  return m == SphereModel::kPaper ? generated::kBaxterSpheresPaper : generated::kBaxterSpheresTight;
 }
 
 }  // namespace
 
+bool overlapping_robots(const Setup& setup, int& first, int& second) noexcept {
+  const SphereSetTable& set = sphere_set(setup.parameters.spheres);
+  const int robots = setup.num_robots < kMaxRobots ? setup.num_robots : kMaxRobots;
+  for (int a = 0; a < robots; ++a) {
+    for (int b = a + 1; b < robots; ++b) {
+      for (int i = 0; i < set.num_static_spheres; ++i) {
+        const SphereTable& si = set.static_spheres[static_cast<unsigned>(i)];
+        const Eigen::Vector3d ci =
+            transform_point(setup.robot_base[static_cast<unsigned>(a)], vector_from_table(si.center_m));
+        for (int j = 0; j < set.num_static_spheres; ++j) {
+          const SphereTable& sj = set.static_spheres[static_cast<unsigned>(j)];
+          const Eigen::Vector3d cj =
+              transform_point(setup.robot_base[static_cast<unsigned>(b)], vector_from_table(sj.center_m));
+          if ((ci - cj).norm() < si.radius_m + sj.radius_m) {
+            first = a;
+            second = b;
+            return true;
+          }
+        }
+      }
+    }
+  }
+  return false;
+}
+
 SetupStatus CellModel::build(const Setup& setup) noexcept {
   built_ = false;
   if (setup.num_robots < 1 || setup.num_robots > kMaxRobots) return SetupStatus::kBadRobotCount;
-  if (!finite(setup.parameters)) return SetupStatus::kBadParameters;
+  if (check_parameters(setup.parameters) != ParameterFault::kNone) return SetupStatus::kBadParameters;
   setup_ = setup;
   num_arms_ = kArmsPerRobot * setup.num_robots;
-  spheres_ = setup.parameters.spheres == SphereModel::kPaper ? &generated::kBaxterSpheresPaper
-                                                             : &generated::kBaxterSpheresTight;
+  spheres_ = &sphere_set(setup.parameters.spheres);
   const double dv = setup.parameters.acceleration_limit_radps2 * setup.parameters.period_s;
   statics_.clear();
   for (int r = 0; r < setup.num_robots; ++r) {
@@ -78,6 +75,8 @@ SetupStatus CellModel::build(const Setup& setup) noexcept {
       static_robot_[static_cast<unsigned>(statics_.size() - 1)] = r;
     }
   }
+  int first = 0, second = 0;
+  if (overlapping_robots(setup, first, second)) return SetupStatus::kRobotsOverlap;
   for (int side = 0; side < kArmsPerRobot; ++side) {
     for (int m = 0; m < spheres_->num_arm_spheres[static_cast<unsigned>(side)]; ++m) {
       const SphereTable& t = spheres_->arm_spheres[static_cast<unsigned>(side)][static_cast<unsigned>(m)];

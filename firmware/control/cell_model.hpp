@@ -17,6 +17,10 @@ using StaticSpheres = FixedVector<WorldSphere, kMaxRobots * kMaxStaticSpheres>;
 /// One arm's spheres: the list's capacity is the model's largest sphere set.
 using ArmSpheres = FixedVector<WorldSphere, kMaxSpheresPerArm>;
 
+/// Two robots of `setup` whose base-fixed bodies (the sphere set's static spheres, at their bases)
+/// intersect: true with the first such pair (first < second). A cell cannot have them.
+[[nodiscard]] bool overlapping_robots(const Setup& setup, int& first, int& second) noexcept;
+
 /// The constant part of the control cycle, built once from a Setup (Pinocchio's Model): every
 /// arm's kinematic model in the world frame, the sphere set, the base-fixed spheres of every
 /// robot, each arm's reach, and which arm sphere may meet which base-fixed one. Nothing in it

@@ -170,6 +170,25 @@ void pose_task(const CfkParameters& c, const ArmData& data, const Aim& aim, CfkM
   memory.last_step = xi;
 }
 
+/// Station keeping: a target that stays (within kStationMove_m, kStationTurn_rad) and has been
+/// reached (the goal criterion, 1 cm and 0.05 rad) with nothing near is a station, and the posture
+/// then is the one to return to; a target that moves, or none, ends it. `disturbed`: a collision
+/// row or an escape is active this cycle (the quiet time starts again).
+void keep_station(const Aim& aim, const TaskTerms& task, const JointVector& q, bool disturbed, double dt,
+                  CfkMemory& m) {
+  const bool stays =
+      m.has_station && (aim.pose.p - m.station_pose.p).norm() < kStationMove_m &&
+      Eigen::Quaterniond(aim.pose.R).angularDistance(Eigen::Quaterniond(m.station_pose.R)) < kStationTurn_rad;
+  if (aim.holding || !stays) m.has_station = false;
+  m.quiet_s = disturbed ? 0.0 : (m.quiet_s < kStationFade_s ? m.quiet_s + dt : m.quiet_s);
+  if (!m.has_station && !aim.holding && !disturbed && task.error.head<3>().norm() < 0.01 &&
+      task.error.tail<3>().norm() < 0.05) {
+    m.has_station = true;
+    m.station_pose = aim.pose;
+    m.station_posture = q;
+  }
+}
+
 /// Coming to a stop: every joint's velocity to zero (H = I, g = 0), no null space to use.
 void stop_task(TaskTerms& t) {
   t.H.setIdentity();
@@ -372,6 +391,8 @@ bool plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
   for (int j = 0; j < 2 * qp::kVariables; ++j)
     qp.preferred[static_cast<unsigned>(qp::kMaxRows + j)] = memory.bounds[static_cast<unsigned>(j)];
 
+  keep_station(aim, task, q, rows > 0 || escape, dt, memory);
+
   // The redundancy: the reference step also turns the arm in the task's null space (the tool
   // stays where it is) away from what is near, at up to clearance_rate (Maciejewski and Klein's
   // null-space obstacle avoidance), and, escaping a deadlock, away from what bound it at escape_rate.
@@ -385,6 +406,14 @@ bool plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
     const double nearness = clear.norm();
     if (nearness > 0.0) turn(clear, c.clearance_rate_radps * (nearness < 1.0 ? nearness : 1.0));
     if (escape && away.squaredNorm() > 0.0) turn(away, c.escape_rate_radps);
+    // Quiet again at a station: back towards the posture the arm reached it in (the redundancy a
+    // yield used is given back), faded in.
+    const JointVector home = memory.station_posture - q;
+    const double distance = home.norm();
+    if (memory.has_station && memory.quiet_s > 0.0 && distance > 0.0 && c.station_rate_radps > 0.0) {
+      const double rate = c.station_gain * distance, fade = memory.quiet_s / kStationFade_s;
+      turn(home, (rate < c.station_rate_radps ? rate : c.station_rate_radps) * (fade < 1.0 ? fade : 1.0));
+    }
   }
   qp.g.head<kNumJoints>() = g;
 

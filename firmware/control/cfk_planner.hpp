@@ -41,7 +41,18 @@ struct CfkMemory {
   Commitment evasion{};
   int evasion_cycles = 0;
   bool wants_search = false;  ///< it wanted to search for a manoeuvre last cycle (Controller grants one arm a cycle)
+  // Station keeping (CfkParameters::station_rate): the target the arm reached and stays at, the
+  // posture it reached it in, how long no collision row (nor an escape) has been active.
+  bool has_station = false;
+  Pose station_pose{};
+  JointVector station_posture = JointVector::Zero();
+  double quiet_s = 0.0;
 };
+
+/// A station is kept while its target moves less than these; it fades back in over kStationFade_s.
+inline constexpr double kStationMove_m = 1e-3;
+inline constexpr double kStationTurn_rad = 1e-2;
+inline constexpr double kStationFade_s = 1.0;
 
 /// The cfk planner (firmware/DESIGN.md §2, "beyond the paper") for one arm: one convex QP over the joint step
 /// dq (and one slack s >= 0), solved by qp::solve warm-started from the last working set:

@@ -79,6 +79,14 @@ struct CfkParameters {
   /// best taken; it replaces the QP's step when it keeps evasion_gain more clearance.
   double evasion_horizon_s = 1.2;
   double evasion_gain_m = 0.005;
+  /// Station keeping: an arm that has reached a target which does not move remembers the posture
+  /// it reached it in; after a yield, once no collision row has been active for a while, it turns
+  /// in its null space (the tool stays) back towards that posture at min(station_gain x distance,
+  /// station_rate), faded in over kStationFade_s. Without it the redundancy a yield used is never
+  /// given back: each yield left the elbow ~5 mrad elsewhere, and after 18 encounters (tools/bench
+  /// soak) the arm moved twice as much to yield. station_rate 0 turns it off.
+  double station_rate_radps = 0.1;
+  double station_gain = 1.0;  ///< 1/s
 };
 
 /// The planners' parameters; the paper's symbols where they appear.
@@ -113,7 +121,27 @@ struct Setup {
   Parameters parameters{};
 };
 
-enum class SetupStatus : std::uint8_t { kOk, kBadRobotCount, kBadParameters, kBadModel };
+/// Why a set-up was refused. kBadParameters: a rule of control::check_parameters (which says which)
+/// or a robot base that is not finite; kRobotsOverlap: two robots' base-fixed bodies (torso, head,
+/// pedestal spheres) intersect (control::overlapping_robots says which).
+enum class SetupStatus : std::uint8_t { kOk, kBadRobotCount, kBadParameters, kBadModel, kRobotsOverlap };
+
+/// What a program says when a set-up is refused.
+[[nodiscard]] constexpr const char* to_string(SetupStatus s) noexcept {
+  switch (s) {
+    case SetupStatus::kOk:
+      return "ok";
+    case SetupStatus::kBadRobotCount:
+      return "the number of robots (1 to kMaxRobots) or the robot this controller plans";
+    case SetupStatus::kBadParameters:
+      return "a planner parameter, a robot base or a tracker noise";
+    case SetupStatus::kBadModel:
+      return "the generated robot model";
+    case SetupStatus::kRobotsOverlap:
+      return "two robots' bodies overlap";
+  }
+  return "?";
+}
 
 struct ArmInput {
   JointVector q_rad = JointVector::Zero();     ///< measured joints

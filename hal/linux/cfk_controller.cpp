@@ -43,6 +43,7 @@
 //   arrived, command, SYNC; overruns and period jitter are recorded.
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -55,6 +56,7 @@
 #include <vector>
 
 #include <fcntl.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <nlohmann/json.hpp>
@@ -112,6 +114,21 @@ long resident_kib() {
   long size = 0, resident = 0;
   if (n <= 0 || std::sscanf(text, "%ld %ld", &size, &resident) != 2) return -1;
   return resident * (sysconf(_SC_PAGESIZE) / 1024);
+}
+
+/// Locks every page the process has and will have (mlockall), as a real-time task must: no page
+/// fault in the loop, and its resident memory is what it maps from the start (a path first run
+/// months in does not page its code in then). Without the privilege (RLIMIT_MEMLOCK, CAP_IPC_LOCK)
+/// it says so and runs on; under ASan, whose shadow memory is terabytes of reserve, it is not tried.
+bool lock_memory() {
+#if defined(__SANITIZE_ADDRESS__)
+  return false;
+#else
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) return true;
+  std::fprintf(stderr, "cfk-controller: warning: cannot lock its memory (mlockall: %s): page faults may delay cycles\n",
+               std::strerror(errno));
+  return false;
+#endif
 }
 
 volatile std::sig_atomic_t g_stop = 0;
@@ -222,6 +239,7 @@ class Run {
   bool open_logs();
   void cycles();
   [[nodiscard]] json summary() const;
+  bool memory_locked = false;  ///< mlockall succeeded (the summary says)
   [[nodiscard]] bool refused_a_target() const {
     return std::any_of(refused_cycles_.begin(), refused_cycles_.end(), [](int n) { return n > 0; });
   }
@@ -242,7 +260,8 @@ class Run {
   void keep_phase();
   void say_refused_targets(double t);
   void say_progress() const {
-    std::fprintf(stderr, "cfk-controller: progress: cycle %llu, %llu cycles run, resident %ld KiB, %lld loop allocations, "
+    std::fprintf(stderr,
+                 "cfk-controller: progress: cycle %llu, %llu cycles run, resident %ld KiB, %lld loop allocations, "
                  "cycle p99 %.0f us\n",
                  static_cast<unsigned long long>(k_), static_cast<unsigned long long>(k_ + 1 - first_cycle_),
                  resident_kib(), counting_ ? static_cast<long long>(sim::allocations_counted()) : 0LL,
@@ -490,6 +509,7 @@ json Run::summary() const {
   out["cycles"] = k_ - first_cycle_;
   out["last_cycle"] = k_;
   out["interrupted"] = g_stop != 0;
+  out["memory_locked"] = memory_locked;
   out["loop_allocations"] = loop_allocations_;
   out["resident_kib_at_end"] = resident_kib();
   out["allocations_counted"] = sim::counts_malloc() ? "new and malloc" : "new";  // ASan owns malloc
@@ -605,9 +625,11 @@ int main(int argc, char** argv) {
   config.state_fresh_ns = config.lockstep ? std::numeric_limits<std::uint64_t>::max() / 2
                                           : std::max<std::uint64_t>(2 * period_ns, cfg.node.state_fresh_ns);
   auto cn = std::make_unique<node::ControllerNode>();
-  if (cn->configure(config::controller_setup(cfg), config) != control::SetupStatus::kOk) {
-    std::fprintf(stderr, "cfk-controller: error: %s: the controller refused the config's robots or parameters\n",
-                 args.config.c_str());
+  // The config's reader names every parameter and base it refuses; what is left here is said by kind.
+  if (const control::SetupStatus s = cn->configure(config::controller_setup(cfg), config);
+      s != control::SetupStatus::kOk) {
+    std::fprintf(stderr, "cfk-controller: error: %s: the controller refused the set-up: %s\n", args.config.c_str(),
+                 control::to_string(s));
     return cli::kExitInputError;
   }
   std::string error;
@@ -620,6 +642,7 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, on_signal);
 
   auto run = std::make_unique<Run>(args, cfg, *cn, *bus);  // large (the inputs): on the heap
+  run->memory_locked = lock_memory();
   if (!run->start_drives() || !run->open_logs()) return cli::kExitInputError;
   run->cycles();
   sim::write_summary(run->summary(), args.summary);

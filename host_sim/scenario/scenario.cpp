@@ -168,6 +168,9 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
     }
     s.robots.push_back(spec);
   }
+  std::vector<Pose> bases;
+  for (const RobotSpec& r : s.robots) bases.push_back(r.base);
+  config::check_robot_bases(robots, bases, s.parameters.spheres);
   if (f.has("obstacles")) {
     const Field obstacles = f.at("obstacles");
     if (obstacles.size() > static_cast<std::size_t>(kMaxObstacles)) {
@@ -278,8 +281,8 @@ control::Setup controller_setup(const Scenario& sc) {
 
 std::unique_ptr<control::Controller> make_controller(const Scenario& sc) {
   auto controller = std::make_unique<control::Controller>();
-  if (controller->configure(controller_setup(sc)) != control::SetupStatus::kOk) {
-    throw ScenarioError(sc.name + ": the controller refused the scenario's robots or parameters");
+  if (const control::SetupStatus s = controller->configure(controller_setup(sc)); s != control::SetupStatus::kOk) {
+    throw ScenarioError(sc.name + ": the controller refused the set-up: " + control::to_string(s));
   }
   return controller;
 }

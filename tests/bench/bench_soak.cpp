@@ -12,6 +12,7 @@
 // first window, an arm's spheres touched an obstacle, the sources' clock disagreed with the
 // cell's, or an arm was not at its goal at a window's end.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -50,6 +51,7 @@ struct Window {
   double min_obstacle_gap_m = 0.0, step_ratio_max = 0.0;
   sim::MotionSummary motion;
   bool at_goal = false;
+  double posture_drift_rad = 0.0;  ///< largest joint difference from the posture the run began in
   double cycle_p99_us = 0.0, cycle_max_us = 0.0;
 };
 
@@ -61,6 +63,7 @@ json window_json(const Window& w) {
           {"reversals_per_joint_s", w.motion.reversals_per_joint_s},
           {"travel_rad", w.motion.travel_rad},
           {"at_goal", w.at_goal},
+          {"posture_drift_rad", w.posture_drift_rad},
           {"cycle_p99_us", w.cycle_p99_us},
           {"cycle_max_us", w.cycle_max_us}};
 }
@@ -93,9 +96,11 @@ int main(int argc, char** argv) {
   const double dt = sc.parameters.period_s;
   std::printf("%s: %s, %ld cycles (%.1f days at %.0f Hz) from cycle %ld, a row every %ld\n", kProgram, sc.name.c_str(),
               cycles, static_cast<double>(cycles) * dt / 86400.0, 1.0 / dt, first, window);
-  std::printf("%14s %10s %14s %10s %10s %10s %8s %9s %9s\n", "cell cycle", "RSS KiB", "min gap mm", "step max",
-              "rev/j/s", "travel", "at goal", "p99 us", "max us");
+  std::printf("%14s %10s %14s %10s %10s %10s %8s %10s %9s %9s\n", "cell cycle", "RSS KiB", "min gap mm", "step max",
+              "rev/j/s", "travel", "at goal", "drift rad", "p99 us", "max us");
   std::vector<Window> windows;
+  std::vector<JointVector> q_start;
+  for (int a = 0; a < cell.num_arms(); ++a) q_start.push_back(cell.q(a));
   long done = 0;
   while (done < cycles) {
     const long n = std::min(window, cycles - done);
@@ -123,13 +128,18 @@ int main(int argc, char** argv) {
     for (const auto& m : meters) arms.push_back(m.summary());
     w.motion = sim::MotionMeter::combine(arms);
     w.at_goal = true;
-    for (int a = 0; a < cell.num_arms(); ++a) w.at_goal = w.at_goal && cell.goal_reached(a);
+    for (int a = 0; a < cell.num_arms(); ++a) {
+      w.at_goal = w.at_goal && cell.goal_reached(a);
+      w.posture_drift_rad =
+          std::max(w.posture_drift_rad, (cell.q(a) - q_start[static_cast<std::size_t>(a)]).cwiseAbs().maxCoeff());
+    }
     const sim::Histogram& h = cell.cycle_us(0);
     w.cycle_p99_us = h.quantile(0.99);
     w.cycle_max_us = h.max();
-    std::printf("%14llu %10ld %14.1f %10.3f %10.3f %10.1f %8s %9.0f %9.0f\n", static_cast<unsigned long long>(w.end_cycle),
-                w.rss_kib, 1000 * w.min_obstacle_gap_m, w.step_ratio_max, w.motion.reversals_per_joint_s,
-                w.motion.travel_rad, w.at_goal ? "yes" : "NO", w.cycle_p99_us, w.cycle_max_us);
+    std::printf("%14llu %10ld %14.1f %10.3f %10.3f %10.1f %8s %10.3f %9.0f %9.0f\n",
+                static_cast<unsigned long long>(w.end_cycle), w.rss_kib, 1000 * w.min_obstacle_gap_m, w.step_ratio_max,
+                w.motion.reversals_per_joint_s, w.motion.travel_rad, w.at_goal ? "yes" : "NO", w.posture_drift_rad,
+                w.cycle_p99_us, w.cycle_max_us);
     std::fflush(stdout);
     windows.push_back(w);
   }
@@ -146,13 +156,15 @@ int main(int argc, char** argv) {
     min_gap = std::min(min_gap, w.min_obstacle_gap_m);
     goals = goals && w.at_goal;
   }
-  std::printf("wraps: SYNC counter %s times, sequences %s times, TIME's low word %s; the sources' clock disagreed %llu "
-              "times\n",
-              wraps["sync_counter"].dump().c_str(), wraps["sequences_mod_256"].dump().c_str(),
-              wraps["time_low_word"].get<bool>() ? "crossed 2^32" : "not crossed",
-              static_cast<unsigned long long>(cell.clock_disagreements()));
-  std::printf("resident memory: %ld KiB after the first window, %ld KiB at the end (%+.2f %%); closest approach %.1f mm\n",
-              rss_ref, rss_end, 100 * growth, 1000 * min_gap);
+  std::printf(
+      "wraps: SYNC counter %s times, sequences %s times, TIME's low word %s; the sources' clock disagreed %llu "
+      "times\n",
+      wraps["sync_counter"].dump().c_str(), wraps["sequences_mod_256"].dump().c_str(),
+      wraps["time_low_word"].get<bool>() ? "crossed 2^32" : "not crossed",
+      static_cast<unsigned long long>(cell.clock_disagreements()));
+  std::printf(
+      "resident memory: %ld KiB after the first window, %ld KiB at the end (%+.2f %%); closest approach %.1f mm\n",
+      rss_ref, rss_end, 100 * growth, 1000 * min_gap);
   const bool ok = growth <= 0.01 && min_gap >= 0.0 && goals && cell.clock_disagreements() == 0;
   json out{{"scenario", sc.name},
            {"cycles", cycles},

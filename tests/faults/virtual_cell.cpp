@@ -249,9 +249,9 @@ void VirtualCell::send_sources() {
   std::vector<std::uint8_t> tracks(seen.size());
   for (std::size_t i = 0; i < tracks.size(); ++i) tracks[i] = static_cast<std::uint8_t>(i);  // as cfk-tracker
   std::array<hal::CanFrame, proto::kMaxObstacleFragments> frames;
-  const int n = node::encode_obstacle_list(seen.data(), static_cast<int>(seen.size()), list_sequence_++,
-                                           proto::sync_counter_of(cell_cycle()), measured_s - k * dt_,
-                                           frames, tracks.data());
+  const int n =
+      node::encode_obstacle_list(seen.data(), static_cast<int>(seen.size()), list_sequence_++,
+                                 proto::sync_counter_of(cell_cycle()), measured_s - k * dt_, frames, tracks.data());
   for (int i = 0; i < n; ++i) post(Sender{false, -1, Sender::Source::kTracker}, frames[static_cast<std::size_t>(i)]);
 }
 

@@ -18,7 +18,7 @@
 namespace cfk::workload {
 
 inline constexpr std::uint32_t kMagic = 0x574B4643;  // "CFKW"
-inline constexpr std::uint32_t kVersion = 3;
+inline constexpr std::uint32_t kVersion = 4;         // 4: the cfk planner's station keeping
 
 /// Sequential reader over the byte stream; every read is bounds-checked.
 class Reader {
@@ -87,7 +87,7 @@ void parameter_fields(control::Parameters& p, std::uint32_t& planner, std::uint3
   p.random_seed = (static_cast<std::uint64_t>(hi) << 32U) | lo;
   control::CfkParameters& c = p.cfk;
   // Every field of CfkParameters is a double and is listed here: a field added there and not here fails this.
-  static_assert(sizeof(control::CfkParameters) == 26 * sizeof(double),
+  static_assert(sizeof(control::CfkParameters) == 28 * sizeof(double),
                 "workload_format: list every CfkParameters field");
   for (double* v : {&c.tau_s,
                     &c.margin_m,
@@ -114,7 +114,9 @@ void parameter_fields(control::Parameters& p, std::uint32_t& planner, std::uint3
                     &c.max_tau_s,
                     &c.escape_acceleration_share,
                     &c.evasion_horizon_s,
-                    &c.evasion_gain_m}) {
+                    &c.evasion_gain_m,
+                    &c.station_rate_radps,
+                    &c.station_gain}) {
     f64(*v);
   }
 }

@@ -10,7 +10,9 @@
 
 #include <gtest/gtest.h>
 
+#include "control/cell_model.hpp"
 #include "control/controller.hpp"
+#include "control/parameter_check.hpp"
 #include "support/controller_fixtures.hpp"
 #include "support/fixtures.hpp"
 
@@ -243,6 +245,87 @@ TEST(Controller, BadInputHoldsAndSaysWhy) {
   bad = one_baxter(Planner::kCfk);
   bad.parameters.particles = kMaxParticles + 1;
   EXPECT_EQ(c->configure(bad), SetupStatus::kBadParameters);
+  // Two robots on one base, or so near that their torsos meet: refused as such.
+  bad = one_baxter(Planner::kCfk);
+  bad.num_robots = 2;
+  bad.robot_base[1] = bad.robot_base[0];
+  EXPECT_EQ(c->configure(bad), SetupStatus::kRobotsOverlap);
+  int first = -1, second = -1;
+  EXPECT_TRUE(overlapping_robots(bad, first, second));
+  EXPECT_EQ(first, 0);
+  EXPECT_EQ(second, 1);
+  bad.robot_base[1].p = Eigen::Vector3d(0.0, 2.0, 0.0);  // 2 m apart: the arms may meet, the bodies do not
+  EXPECT_FALSE(overlapping_robots(bad, first, second));
+  EXPECT_EQ(c->configure(bad), SetupStatus::kOk);
+}
+
+TEST(Controller, EveryParameterRuleIsItsOwnFaultWithAKeyAndARule) {
+  // One breach of each rule, in the enum's order: check_parameters names exactly that one.
+  using F = ParameterFault;
+  const double nan = std::nan("");
+  const std::function<void(Parameters&)> breach[kNumParameterFaults] = {
+      [](Parameters&) {},
+      [](Parameters& p) { p.period_s = 1.0 / 2000.0; },
+      [](Parameters& p) { p.acceleration_limit_radps2 = 0.0; },
+      [](Parameters& p) { p.spheres = static_cast<SphereModel>(7); },
+      [](Parameters& p) { p.tau_s = -1.0; },
+      [](Parameters& p) { p.particles = 0; },
+      [](Parameters& p) { p.pso_iterations = kMaxPsoIterations + 1; },
+      [nan](Parameters& p) { p.alpha = nan; },
+      [nan](Parameters& p) { p.beta = nan; },
+      [nan](Parameters& p) { p.lambda(3) = nan; },
+      [nan](Parameters& p) { p.epsilon_mps = nan; },
+      [](Parameters& p) { p.margin_m = -0.01; },
+      [nan](Parameters& p) { p.c1 = nan; },
+      [nan](Parameters& p) { p.c2 = nan; },
+      [](Parameters& p) { p.seed_spread_rad = -1.0; },
+      [](Parameters& p) { p.ik_iterations = 1; },
+      [](Parameters& p) { p.cfk.tau_s = 0.0; },
+      [](Parameters& p) { p.cfk.orca_rate = 1.5; },
+      [](Parameters& p) { p.cfk.margin_m = -1.0; },
+      [](Parameters& p) { p.cfk.orientation_weight_m = -1.0; },
+      [](Parameters& p) { p.cfk.smoothness_weight = -1.0; },
+      [](Parameters& p) { p.cfk.jerk_limit_radps3 = 0.0; },
+      [](Parameters& p) { p.cfk.acceleration_margin_radps2 = p.acceleration_limit_radps2; },
+      [](Parameters& p) { p.cfk.deviation_weight = 0.0; },
+      [](Parameters& p) { p.cfk.reference_damping = 0.0; },
+      [](Parameters& p) { p.cfk.slack_weight = 0.0; },
+      [](Parameters& p) { p.cfk.slack_linear = -1.0; },
+      [](Parameters& p) { p.cfk.convergence_time_s = 0.0; },
+      [](Parameters& p) { p.cfk.task_speed_mps = 0.0; },
+      [](Parameters& p) { p.cfk.task_rate_radps = 0.0; },
+      [](Parameters& p) { p.cfk.task_acceleration_mps2 = 0.0; },
+      [](Parameters& p) { p.cfk.task_angular_acceleration_radps2 = 0.0; },
+      [](Parameters& p) { p.cfk.stall_time_s = 0.0; },
+      [](Parameters& p) { p.cfk.escape_rate_radps = -1.0; },
+      [](Parameters& p) { p.cfk.escape_time_s = -1.0; },
+      [](Parameters& p) { p.cfk.clearance_distance_m = 0.0; },
+      [](Parameters& p) { p.cfk.clearance_rate_radps = -1.0; },
+      [](Parameters& p) { p.cfk.anticipation = 0.5; },
+      [](Parameters& p) { p.cfk.max_tau_s = p.cfk.tau_s / 2; },
+      [](Parameters& p) { p.cfk.escape_acceleration_share = 0.0; },
+      [](Parameters& p) { p.cfk.evasion_horizon_s = 0.0; },
+      [](Parameters& p) { p.cfk.evasion_gain_m = -1.0; },
+      [](Parameters& p) { p.cfk.station_rate_radps = -1.0; },
+      [](Parameters& p) { p.cfk.station_gain = 0.0; },
+  };
+  EXPECT_EQ(check_parameters(Parameters{}), F::kNone);
+  for (int i = 1; i < kNumParameterFaults; ++i) {
+    Parameters p;
+    breach[i](p);
+    const auto fault = static_cast<F>(i);
+    EXPECT_EQ(check_parameters(p), fault) << parameter_key(fault);
+    EXPECT_STRNE(parameter_key(fault), "");
+    EXPECT_STRNE(parameter_rule(fault), "");
+  }
+  // The rate's bounds themselves are accepted (10 Hz and 1 kHz), beyond them not.
+  Parameters p;
+  p.period_s = 0.1;
+  EXPECT_EQ(check_parameters(p), F::kNone);
+  p.period_s = 0.001;
+  EXPECT_EQ(check_parameters(p), F::kNone);
+  p.period_s = 0.11;
+  EXPECT_EQ(check_parameters(p), F::kRate);
 }
 
 TEST(Controller, EachKindOfBadInputHasItsOwnReasonAndTheArmHolds) {

@@ -110,6 +110,23 @@ TEST(ControllerConfig, EveryFieldIsCheckedAndNamed) {
          j["timeouts"]["tracker_silent"] = 0.2;
        },
        "'timeouts.tracker_silent': must be shorter than 120 control periods"},
+      // The rules of the controller's set-up (control::check_parameters), named by the reader.
+      {[](Json& j) { j["planner"]["rate"] = 1e6; }, "'planner.rate': must be in [10, 1000] Hz"},
+      {[](Json& j) { j["planner"]["rate"] = 5; }, "'planner.rate': must be in [10, 1000] Hz"},
+      {[](Json& j) { j["planner"]["margin"] = -0.01; }, "'planner.margin': must not be negative"},
+      {[](Json& j) {
+         j["planner"]["acceleration_limit"] = 1.0;
+         j["planner"]["cfk"].erase("acceleration_margin");
+       },
+       "'planner.cfk.acceleration_margin' (its default): must not be negative and must stay below acceleration_limit"},
+      {[](Json& j) { j["planner"]["cfk"]["station_gain"] = 0; }, "'planner.cfk.station_gain': must be positive"},
+      // Two robots on one base: refused for what it is.
+      {[](Json& j) { j["robots"][1]["base"] = j["robots"][0]["base"]; },
+       "'robots[1].base': robot 1's body overlaps robot 0's (bases 0.000000 m apart"},
+      {[](Json& j) {
+         j["robots"][1]["base"]["xyz"] = {0.3, 0.0, 0.0};
+       },
+       "'robots[1].base': robot 1's body overlaps"},
   };
   for (const Case& c : cases) {
     const std::string e = error_of(with(c.change));

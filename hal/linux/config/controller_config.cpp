@@ -81,6 +81,9 @@ ControllerConfig parse_controller_config(const std::string& text, const std::str
     c.robots.push_back(e);
   }
   if (f.has("planner")) parse_planner(f.at("planner"), c.planner_name, c.parameters);
+  std::vector<Pose> bases;
+  for (const RobotEntry& e : c.robots) bases.push_back(e.base);
+  check_robot_bases(robots, bases, c.parameters.spheres);
   if (f.has("timeouts")) parse_timeouts(f.at("timeouts"), c.node);
   // A list's measurement time is a SYNC counter (1..240) placed within half its range of the last
   // SYNC: a list older than 120 periods would be placed wrongly, so it must count as silent before.

@@ -3,6 +3,9 @@
 #include <cmath>
 #include <vector>
 
+#include "control/cell_model.hpp"
+#include "control/parameter_check.hpp"
+
 namespace cfk::config {
 namespace {
 
@@ -156,7 +159,9 @@ void parse_planner(const Field& pl, std::string& planner_name, control::Paramete
              "max_tau",
              "escape_acceleration_share",
              "evasion_horizon",
-             "evasion_gain"});
+             "evasion_gain",
+             "station_rate",
+             "station_gain"});
     control::CfkParameters& c = p.cfk;
     if (cf.has("tau")) c.tau_s = cf.at("tau").positive();
     if (cf.has("margin")) c.margin_m = cf.at("margin").non_negative();
@@ -196,14 +201,41 @@ void parse_planner(const Field& pl, std::string& planner_name, control::Paramete
     }
     if (cf.has("evasion_horizon")) c.evasion_horizon_s = cf.at("evasion_horizon").positive();
     if (cf.has("evasion_gain")) c.evasion_gain_m = cf.at("evasion_gain").non_negative();
+    if (cf.has("station_rate")) c.station_rate_radps = cf.at("station_rate").non_negative();
+    if (cf.has("station_gain")) c.station_gain = cf.at("station_gain").positive();
   }
   if (!apply_planner(planner_name, p)) pl.at("type").fail("must be 'cfk', 'paper' or 'none'");
+  // Every rule the controller's set-up applies (control::check_parameters), named here.
+  const control::ParameterFault fault = control::check_parameters(p);
+  if (fault != control::ParameterFault::kNone)
+    pl.fail_at(control::parameter_key(fault), control::parameter_rule(fault));
+}
+
+void check_robot_bases(const Field& robots, const std::vector<Pose>& bases, control::SphereModel spheres) {
+  control::Setup setup;
+  setup.num_robots = static_cast<int>(std::min(bases.size(), static_cast<std::size_t>(kMaxRobots)));
+  for (int r = 0; r < setup.num_robots; ++r)
+    setup.robot_base[static_cast<std::size_t>(r)] = bases[static_cast<std::size_t>(r)];
+  setup.parameters.spheres = spheres;
+  int first = 0, second = 0;
+  if (!control::overlapping_robots(setup, first, second)) return;
+  const double apart = (bases[static_cast<std::size_t>(second)].p - bases[static_cast<std::size_t>(first)].p).norm();
+  const std::string why = "robot " + std::to_string(second) + "'s body overlaps robot " + std::to_string(first) +
+                          "'s (bases " + std::to_string(apart) +
+                          " m apart: their torso, head and pedestal spheres intersect)";
+  const Field r = robots.at(static_cast<std::size_t>(second));
+  if (r.has("base")) r.at("base").fail(why);
+  r.fail(why);
 }
 
 Json planner_json(const std::string& planner_name, const control::Parameters& p) {
   const control::CfkParameters& c = p.cfk;
-  Json lambda = Json::array();
-  for (int j = 0; j < kNumJoints; ++j) lambda.push_back(p.lambda(j));
+  auto vector_json = [](const JointVector& v) {
+    Json a = Json::array();
+    for (int j = 0; j < kNumJoints; ++j) a.push_back(v(j));
+    return a;
+  };
+  const Json lambda = vector_json(p.lambda);
   return Json{{"type", planner_name},
               {"rate", 1.0 / p.period_s},
               {"tau", p.tau_s},
@@ -243,7 +275,9 @@ Json planner_json(const std::string& planner_name, const control::Parameters& p)
                 {"max_tau", c.max_tau_s},
                 {"escape_acceleration_share", c.escape_acceleration_share},
                 {"evasion_horizon", c.evasion_horizon_s},
-                {"evasion_gain", c.evasion_gain_m}}}};
+                {"evasion_gain", c.evasion_gain_m},
+                {"station_rate", c.station_rate_radps},
+                {"station_gain", c.station_gain}}}};
 }
 
 }  // namespace cfk::config

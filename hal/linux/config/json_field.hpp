@@ -1,9 +1,11 @@
 #pragma once
 
+#include <algorithm>
 #include <initializer_list>
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
@@ -32,6 +34,20 @@ class Field {
 
   [[noreturn]] void fail(const std::string& what) const {
     throw FieldError(file_ + ": field '" + path_ + "': " + what);
+  }
+  /// Fails naming the field at `dotted` below this one ("cfk.tau"): as it is when the file has
+  /// it, as "(its default)" when the value came from the defaults.
+  [[noreturn]] void fail_at(const std::string& dotted, const std::string& what) const {
+    const Json* j = &j_;
+    for (std::size_t begin = 0; j != nullptr && begin <= dotted.size();) {
+      const std::size_t end = std::min(dotted.find('.', begin), dotted.size());
+      const std::string key = dotted.substr(begin, end - begin);
+      j = j->is_object() && j->contains(key) ? &j->at(key) : nullptr;
+      begin = end + 1;
+    }
+    const std::string path = path_.empty() ? dotted : path_ + "." + dotted;
+    if (j != nullptr) Field(*j, path, file_).fail(what);
+    throw FieldError(file_ + ": field '" + path + "' (its default): " + what);
   }
   const Json& json() const { return j_; }
   const std::string& path() const { return path_; }
@@ -106,6 +122,11 @@ Pose parse_pose(const Field& f);
 /// The planner block ({"type": "cfk", "rate": 100, "cfk": {"tau": 0.8}, ...}) onto a planner
 /// name and parameters.
 void parse_planner(const Field& block, std::string& planner_name, control::Parameters& p);
+
+/// Robots whose base-fixed bodies would intersect at these bases (control::overlapping_robots,
+/// with the planner's sphere set) are refused, naming the later robot's base. `robots` is the
+/// file's robots array.
+void check_robot_bases(const Field& robots, const std::vector<Pose>& bases, control::SphereModel spheres);
 
 /// Every parameter as a planner block, so that parse_planner gives them back exactly.
 Json planner_json(const std::string& planner_name, const control::Parameters& p);
