@@ -426,6 +426,12 @@ if(NOT CMAKE_CROSSCOMPILING)
   target_link_libraries(cfk-bench-cell PRIVATE cfk_virtual_cell cfk_json cfk_cli)
   add_executable(cfk-bench-soak bench/bench_soak.cpp)
   target_link_libraries(cfk-bench-soak PRIVATE cfk_virtual_cell cfk_json cfk_cli cfk_motion)
+  # A short soak (4 x 10^4 cycles, 4 windows) across TIME's 2^32 wrap: memory flat after the first
+  # window, no contact, every arm at its goal at each window's end, the sources' clock the cell's
+  # (tools/bench soak runs 10^7).
+  cfk_add_test(scenario soak_short
+    COMMAND cfk-bench-soak ${PROJECT_SOURCE_DIR}/host_sim/scenarios/soak_circling.json --cycles 40000 --window 10000
+            --first-cycle 4294947296)
 endif()
 
 # --- Every program's command line: --help, --version, an unknown option (hal/linux/cli.hpp) --------

@@ -280,15 +280,218 @@ bool evade_if_needed(const CellModel& model, const CycleSpheres& cycle, int arm,
   return true;
 }
 
+/// The step box: the braking-aware position, velocity and acceleration bounds of the joint step
+/// (`lower`, `upper`: what safety allows, the brake stays within them), and within them the
+/// jerk-limited box the QP and its step keep to (`lower_smooth`, `upper_smooth`).
+struct StepBox {
+  JointVector lower, upper, lower_smooth, upper_smooth;
+};
+
+StepBox step_box(const CellModel& model, int arm, const JointVector& q, const JointVector& qd_last,
+                 const CfkMemory& memory) {
+  const Parameters& p = model.parameters();
+  StepBox b;
+  braking_step_bounds(model.arm(arm), p, q, qd_last, b.lower, b.upper);
+  b.lower_smooth = b.lower;
+  b.upper_smooth = b.upper;
+  jerk_bounds(p, qd_last, memory.qd_before, b.lower_smooth, b.upper_smooth);
+  return b;
+}
+
+/// The objective: the task, close to the task's own step (what deviating to avoid costs, w_dev),
+/// close to the last step (smoothness, w_a), and the rows' common violation (slack: rho, rho_1)
+/// first of all; the box on the joints, the slack non-negative. Returns the joints' linear term,
+/// which the null-space turns still change.
+JointVector set_objective(const CfkParameters& c, const TaskTerms& task, const JointVector& dq_last, const StepBox& box,
+                          qp::Problem& qp) {
+  JointMatrix H = task.H;
+  H.diagonal().array() += c.smoothness_weight + c.deviation_weight;
+  qp.H.setZero();
+  qp.H.topLeftCorner<kNumJoints, kNumJoints>() = H;
+  qp.H(kSlack, kSlack) = c.slack_weight;
+  qp.g(kSlack) = c.slack_linear;
+  qp.lower.head<kNumJoints>() = box.lower_smooth;
+  qp.upper.head<kNumJoints>() = box.upper_smooth;
+  qp.lower(kSlack) = 0.0;
+  return task.g - c.smoothness_weight * dq_last - c.deviation_weight * task.dq_ref;
+}
+
+/// What the rows leave for the rest of the cycle besides the QP's own a and b.
+struct RowTerms {
+  std::array<double, kMaxOrcaConstraints>
+      psi_base{};  ///< psi - n . v_m: the first-order psi of a step is this + a . dq
+  std::array<std::uint32_t, kMaxOrcaConstraints> keys{};  ///< each row's identity (row_key)
+  double unavoidable_mps = 0.0;                           ///< what rows no joint of the arm can move ask for
+  JointVector away = JointVector::Zero();   ///< the joint directions that separate what bound the step last cycle
+  JointVector clear = JointVector::Zero();  ///< ... that separate the near pairs, weighed by how near
+  Threat threat;                            ///< the anticipated pair that will touch soonest after its escape time
+};
+
+/// ORCA's half-space of one neighbour pair in the sphere's velocity (firmware/DESIGN.md §2): the
+/// velocity obstacle of window tau, this arm's share (all of it against what does not avoid,
+/// reciprocal_share() against what does) of kappa x the correction. A pair already within the
+/// margin separates at penetration / tau along the line of centres instead (ORCA would leave
+/// within one period, metres per period, far beyond any joint's reach).
+HalfSpace pair_half_space(const CfkParameters& c, const Neighbour& nb, const Sphere& s, const OtherSphere& o,
+                          double kappa, double dt, VelocityObstacle& vo) {
+  const Eigen::Vector3d v_rel = s.velocity_mps - o.sphere.velocity_mps;
+  vo =
+      velocity_obstacle(s.center_m, s.radius_m, o.sphere.center_m, o.sphere.radius_m + c.margin_m, v_rel, nb.tau_s, dt);
+  if (vo.overlapping) {
+    const Eigen::Vector3d apart = s.center_m - o.sphere.center_m;
+    const double distance = apart.norm();
+    vo.normal = distance > 0.0 ? Eigen::Vector3d(apart / distance) : Eigen::Vector3d::UnitZ();
+    // (At tau, not the pair's longer window: a pair already touching separates as fast as any.)
+    const double speed = (s.radius_m + o.sphere.radius_m + c.margin_m - distance) / c.tau_s;
+    vo.omega = (speed - vo.normal.dot(v_rel)) * vo.normal;
+  }
+  return orca_half_space(vo, s.velocity_mps,
+                         (o.reciprocal ? reciprocal_share(s.velocity_mps.norm(), o.speed_mps) : 1.0) * kappa);
+}
+
+/// The rows: ORCA's half-space of every kept neighbour pair through its sphere's position
+/// Jacobian, n . (J_m dq) / dt >= b with the slack; a pair no joint moves is left out and its
+/// demand kept as unavoidable. Rows of last cycle's working set are preferred in the warm start.
+void add_rows(const CellModel& model, const CycleSpheres& cycle, int arm, const Neighbours& neighbours,
+              const CfkMemory& memory, double dt, qp::Problem& qp, RowTerms& terms, ArmDiagnostics& diag) {
+  const CfkParameters& c = model.parameters().cfk;
+  const auto ua = static_cast<unsigned>(arm);
+  const ArmData& data = cycle.kinematics[ua];
+  int rows = 0;
+  for (const Neighbour& nb : neighbours.items) {
+    const Sphere& s = cycle.arm[ua][nb.sphere];
+    const OtherSphere& o = cycle.others[nb.other];
+    const double kappa = anticipate(nb, s, o, s.velocity_mps - o.sphere.velocity_mps, c, terms.threat);
+    VelocityObstacle vo;
+    const HalfSpace h = pair_half_space(c, nb, s, o, kappa, dt, vo);
+    // n . (J_m dq) / dt, with J_m's column i = axis_i x (o_m - origin_i): n . (a x r) = a . (r x n).
+    const int body = model.arm_sphere(arm, nb.sphere).body;
+    qp::Vector& row = qp.a[static_cast<unsigned>(rows)];
+    row.setZero();
+    for (int i = 0; i <= body; ++i) {
+      const auto ui = static_cast<unsigned>(i);
+      row(i) = data.axis[ui].dot((s.center_m - data.body[ui].p).cross(h.normal)) / dt;
+    }
+    if (!(row.squaredNorm() > 1e-18)) {
+      // A sphere no joint moves (on the first axis): nothing the step does changes this pair. It is
+      // left out of the QP, and counted as a violation when it asks for one.
+      if (h.offset > terms.unavoidable_mps) terms.unavoidable_mps = h.offset;
+      ++diag.unavoidable_rows;
+      continue;
+    }
+    if (nb.clearance_m < c.clearance_distance_m) {
+      terms.clear +=
+          ((c.clearance_distance_m - nb.clearance_m) / c.clearance_distance_m) * row.head<kNumJoints>().normalized();
+    }
+    const auto ur = static_cast<unsigned>(rows);
+    row(kSlack) = 1.0;
+    qp.b[ur] = h.offset;
+    terms.psi_base[ur] = vo.psi - h.normal.dot(s.velocity_mps);
+    terms.keys[ur] = row_key(o, nb.sphere);
+    for (int w = 0; w < memory.num_rows; ++w) {
+      if (memory.rows[static_cast<unsigned>(w)] == terms.keys[ur]) {
+        qp.preferred[ur] = true;
+        terms.away += row.head<kNumJoints>().normalized();
+      }
+    }
+    ++rows;
+  }
+  qp.rows = rows;
+  for (int j = 0; j < 2 * qp::kVariables; ++j)
+    qp.preferred[static_cast<unsigned>(qp::kMaxRows + j)] = memory.bounds[static_cast<unsigned>(j)];
+}
+
+/// The redundancy: the reference step also turns the arm in the task's null space (the tool stays
+/// where it is) away from what is near, at up to clearance_rate (Maciejewski and Klein's null-space
+/// obstacle avoidance); escaping a deadlock, away from what bound it at escape_rate; quiet again at
+/// a station, back towards the posture the arm reached it in (the redundancy a yield used is
+/// given back), faded in. Each turn is scaled by its direction's own length, so a direction the
+/// null space barely reaches turns the arm barely (and the turn fades in and out with it, no jump).
+void turn_in_null_space(const CfkParameters& c, const TaskTerms& task, const RowTerms& terms, bool escape,
+                        const JointVector& q, const CfkMemory& memory, double dt, JointVector& g) {
+  if (!task.has_null) return;
+  auto turn = [&](const JointVector& direction, double rate_radps) {
+    const JointVector null_part = direction - task.reference.solve(task.H * direction);
+    g -= c.deviation_weight * (rate_radps * dt / direction.norm()) * null_part;
+  };
+  const double nearness = terms.clear.norm();
+  if (nearness > 0.0) turn(terms.clear, c.clearance_rate_radps * (nearness < 1.0 ? nearness : 1.0));
+  if (escape && terms.away.squaredNorm() > 0.0) turn(terms.away, c.escape_rate_radps);
+  const JointVector home = memory.station_posture - q;
+  const double distance = home.norm();
+  if (memory.has_station && memory.quiet_s > 0.0 && distance > 0.0 && c.station_rate_radps > 0.0) {
+    const double rate = c.station_gain * distance, fade = memory.quiet_s / kStationFade_s;
+    turn(home, (rate < c.station_rate_radps ? rate : c.station_rate_radps) * (fade < 1.0 ? fade : 1.0));
+  }
+}
+
+/// How far a step misses the rows (m/s; the slack left out).
+double violation(const qp::Problem& qp, const JointVector& step) {
+  double worst = 0.0;
+  for (int r = 0; r < qp.rows; ++r) {
+    const double miss = qp.b[static_cast<unsigned>(r)] - qp.a[static_cast<unsigned>(r)].head<kNumJoints>().dot(step);
+    if (miss > worst) worst = miss;
+  }
+  return worst;
+}
+
+/// The QP's step, within the smooth box, unless it misses the rows by more than the hardest brake
+/// the acceleration limit allows (not bound by the jerk limit: safety first) or the QP failed: then
+/// that brake.
+JointVector choose_step(const qp::Problem& qp, const qp::Solution& sol, const StepBox& box, ArmDiagnostics& diag) {
+  const JointVector brake = JointVector::Zero().cwiseMax(box.lower).cwiseMin(box.upper);
+  if (sol.status == qp::Status::kOptimal || sol.status == qp::Status::kIterationCap) {
+    const JointVector step = sol.x.head<kNumJoints>().cwiseMax(box.lower_smooth).cwiseMin(box.upper_smooth);
+    if (violation(qp, step) <= violation(qp, brake) + kBrakeTolerance_mps) return step;
+  }
+  diag.braked = true;
+  return brake;
+}
+
+/// The working set, remembered by identity for the next cycle's warm start.
+void remember_working_set(const qp::Problem& qp, const qp::Solution& sol, const RowTerms& terms, CfkMemory& memory) {
+  memory.num_rows = 0;
+  for (int r = 0; r < qp.rows; ++r) {
+    if (sol.in_working_set[static_cast<unsigned>(r)] && memory.num_rows < qp::kVariables) {
+      memory.rows[static_cast<unsigned>(memory.num_rows++)] = terms.keys[static_cast<unsigned>(r)];
+    }
+  }
+  for (int j = 0; j < 2 * qp::kVariables; ++j)
+    memory.bounds[static_cast<unsigned>(j)] = sol.in_working_set[static_cast<unsigned>(qp::kMaxRows + j)];
+}
+
+/// Diagnostics of the step taken: the rows it binds or misses, psi to first order, its violation,
+/// the clearance now and to what; returns whether a row binds.
+bool diagnose_rows(const qp::Problem& qp, const qp::Solution& sol, const RowTerms& terms, const JointVector& dq,
+                   ArmDiagnostics& diag) {
+  diag.pairs = qp.rows;
+  double psi_min = kNoPairPsi_mps;
+  bool binding = false;
+  for (int r = 0; r < qp.rows; ++r) {
+    const qp::Vector& row = qp.a[static_cast<unsigned>(r)];
+    const double n_dot_v = row.head<kNumJoints>().dot(dq);
+    if (qp.b[static_cast<unsigned>(r)] - n_dot_v > kViolated_mps) ++diag.violations;
+    if (sol.multiplier[static_cast<unsigned>(r)] > 0.0) {
+      ++diag.active_rows;
+      binding = true;
+    }
+    const double psi = terms.psi_base[static_cast<unsigned>(r)] + n_dot_v;
+    if (psi < psi_min) psi_min = psi;
+  }
+  diag.psi_min_mps = psi_min;
+  const double v_dq = violation(qp, dq);
+  diag.violation_mps = v_dq > terms.unavoidable_mps ? v_dq : terms.unavoidable_mps;
+  return binding;
+}
+
 }  // namespace
 
 bool plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const JointVector& q,
               const JointVector& qd_last, const Aim& aim, bool may_search, CfkMemory& memory, ArmOutput& out) noexcept {
   const Parameters& p = model.parameters();
   const CfkParameters& c = p.cfk;
-  const auto ua = static_cast<unsigned>(arm);
   const double dt = p.period_s;
-  const ArmData& data = cycle.kinematics[ua];
+  const ArmData& data = cycle.kinematics[static_cast<unsigned>(arm)];
   ArmDiagnostics& diag = out.diagnostics;
   diag = ArmDiagnostics{};
 
@@ -301,182 +504,28 @@ bool plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
     pose_task(c, data, aim, memory, dt, task);
   }
   const bool escape = !aim.stopping && escaping(c, task.error.head<3>().norm(), dt, memory);
+  const StepBox box = step_box(model, arm, q, qd_last, memory);
 
-  JointVector lower, upper;
-  braking_step_bounds(model.arm(arm), p, q, qd_last, lower, upper);
-  const JointVector dq_last = qd_last * dt;
-  JointVector lower_smooth = lower, upper_smooth = upper;
-  jerk_bounds(p, qd_last, memory.qd_before, lower_smooth, upper_smooth);
-
-  // The objective: the task, close to the task's own step (what deviating to avoid costs), close
-  // to the last step (smoothness), and the rows' common violation (slack) first of all.
   qp::Problem qp;
-  JointMatrix H = task.H;
-  H.diagonal().array() += c.smoothness_weight + c.deviation_weight;
-  JointVector g = task.g - c.smoothness_weight * dq_last - c.deviation_weight * task.dq_ref;
-  qp.H.setZero();
-  qp.H.topLeftCorner<kNumJoints, kNumJoints>() = H;
-  qp.H(kSlack, kSlack) = c.slack_weight;
-  qp.g(kSlack) = c.slack_linear;
-
-  qp.lower.head<kNumJoints>() = lower_smooth;
-  qp.upper.head<kNumJoints>() = upper_smooth;
-  qp.lower(kSlack) = 0.0;
-
-  // The rows: ORCA's half-space of every kept neighbour pair through its sphere's Jacobian.
+  JointVector g = set_objective(c, task, qd_last * dt, box, qp);
   Neighbours neighbours;
-  const Lookahead look = lookahead(p);
-  gather_neighbours(model, cycle, arm, look, neighbours);
-  Threat threat;  // the anticipated pair that will touch soonest after its escape time
-  std::array<double, kMaxOrcaConstraints> psi_base{};  // psi - n . v_m: the first-order psi of a step is this + a . dq
-  std::array<std::uint32_t, kMaxOrcaConstraints> keys{};
-  double unavoidable_mps = 0.0;             // what rows no joint of the arm can move ask for
-  JointVector away = JointVector::Zero();   // the joint directions that separate what bound the step last cycle
-  JointVector clear = JointVector::Zero();  // ... that separate the near pairs, weighed by how near
-  int rows = 0;
-  for (const Neighbour& nb : neighbours.items) {
-    const Sphere& s = cycle.arm[ua][nb.sphere];
-    const OtherSphere& o = cycle.others[nb.other];
-    const Eigen::Vector3d v_rel = s.velocity_mps - o.sphere.velocity_mps;
-    const double tau = nb.tau_s;
-    const double kappa = anticipate(nb, s, o, v_rel, c, threat);
-    VelocityObstacle vo =
-        velocity_obstacle(s.center_m, s.radius_m, o.sphere.center_m, o.sphere.radius_m + c.margin_m, v_rel, tau, dt);
-    if (vo.overlapping) {
-      // Already within the margin: ORCA would leave within one period (metres per period, far
-      // beyond any joint's reach, so the step would only be a wild least violation). Instead
-      // the pair separates at penetration / tau along the line of centres, as the velocity
-      // obstacle's own scale asks outside.
-      const Eigen::Vector3d apart = s.center_m - o.sphere.center_m;
-      const double distance = apart.norm();
-      vo.normal = distance > 0.0 ? Eigen::Vector3d(apart / distance) : Eigen::Vector3d::UnitZ();
-      // (At tau, not the pair's longer window: a pair already touching separates as fast as any.)
-      const double speed = (s.radius_m + o.sphere.radius_m + c.margin_m - distance) / c.tau_s;
-      vo.omega = (speed - vo.normal.dot(v_rel)) * vo.normal;
-    }
-    const HalfSpace h = orca_half_space(
-        vo, s.velocity_mps, (o.reciprocal ? reciprocal_share(s.velocity_mps.norm(), o.speed_mps) : 1.0) * kappa);
-    // n . (J_m dq) / dt, with J_m's column i = axis_i x (o_m - origin_i): n . (a x r) = a . (r x n).
-    const int body = model.arm_sphere(arm, nb.sphere).body;
-    qp::Vector& row = qp.a[static_cast<unsigned>(rows)];
-    row.setZero();
-    for (int i = 0; i <= body; ++i) {
-      const auto ui = static_cast<unsigned>(i);
-      row(i) = data.axis[ui].dot((s.center_m - data.body[ui].p).cross(h.normal)) / dt;
-    }
-    if (!(row.squaredNorm() > 1e-18)) {
-      // A sphere no joint moves (on the first axis): nothing the step does changes this pair. It is
-      // left out of the QP, and counted as a violation when it asks for one.
-      if (h.offset > unavoidable_mps) unavoidable_mps = h.offset;
-      ++diag.unavoidable_rows;
-      continue;
-    }
-    if (nb.clearance_m < c.clearance_distance_m) {
-      clear +=
-          ((c.clearance_distance_m - nb.clearance_m) / c.clearance_distance_m) * row.head<kNumJoints>().normalized();
-    }
-    row(kSlack) = 1.0;
-    qp.b[static_cast<unsigned>(rows)] = h.offset;
-    psi_base[static_cast<unsigned>(rows)] = vo.psi - h.normal.dot(s.velocity_mps);
-    keys[static_cast<unsigned>(rows)] = row_key(o, nb.sphere);
-    for (int w = 0; w < memory.num_rows; ++w) {
-      if (memory.rows[static_cast<unsigned>(w)] == keys[static_cast<unsigned>(rows)]) {
-        qp.preferred[static_cast<unsigned>(rows)] = true;
-        away += row.head<kNumJoints>().normalized();
-      }
-    }
-    ++rows;
-  }
-  qp.rows = rows;
-  for (int j = 0; j < 2 * qp::kVariables; ++j)
-    qp.preferred[static_cast<unsigned>(qp::kMaxRows + j)] = memory.bounds[static_cast<unsigned>(j)];
-
-  keep_station(aim, task, q, rows > 0 || escape, dt, memory);
-
-  // The redundancy: the reference step also turns the arm in the task's null space (the tool
-  // stays where it is) away from what is near, at up to clearance_rate (Maciejewski and Klein's
-  // null-space obstacle avoidance), and, escaping a deadlock, away from what bound it at escape_rate.
-  if (task.has_null) {
-    // Scaled by the direction's own length, so a direction the null space barely reaches turns
-    // the arm barely (and the turn fades in and out with it, no jump).
-    auto turn = [&](const JointVector& direction, double rate_radps) {
-      const JointVector null_part = direction - task.reference.solve(task.H * direction);
-      g -= c.deviation_weight * (rate_radps * dt / direction.norm()) * null_part;
-    };
-    const double nearness = clear.norm();
-    if (nearness > 0.0) turn(clear, c.clearance_rate_radps * (nearness < 1.0 ? nearness : 1.0));
-    if (escape && away.squaredNorm() > 0.0) turn(away, c.escape_rate_radps);
-    // Quiet again at a station: back towards the posture the arm reached it in (the redundancy a
-    // yield used is given back), faded in.
-    const JointVector home = memory.station_posture - q;
-    const double distance = home.norm();
-    if (memory.has_station && memory.quiet_s > 0.0 && distance > 0.0 && c.station_rate_radps > 0.0) {
-      const double rate = c.station_gain * distance, fade = memory.quiet_s / kStationFade_s;
-      turn(home, (rate < c.station_rate_radps ? rate : c.station_rate_radps) * (fade < 1.0 ? fade : 1.0));
-    }
-  }
+  gather_neighbours(model, cycle, arm, lookahead(p), neighbours);
+  RowTerms terms;
+  add_rows(model, cycle, arm, neighbours, memory, dt, qp, terms, diag);
+  keep_station(aim, task, q, qp.rows > 0 || escape, dt, memory);
+  turn_in_null_space(c, task, terms, escape, q, memory, dt, g);
   qp.g.head<kNumJoints>() = g;
 
   const qp::Solution sol = qp::solve(qp);
   diag.qp_status = sol.status;
   diag.qp_iterations = sol.iterations;
-
-  // How far a step misses the rows (m/s; the slack left out).
-  auto violation = [&](const JointVector& step) {
-    double worst = 0.0;
-    for (int r = 0; r < qp.rows; ++r) {
-      const double miss = qp.b[static_cast<unsigned>(r)] - qp.a[static_cast<unsigned>(r)].head<kNumJoints>().dot(step);
-      if (miss > worst) worst = miss;
-    }
-    return worst;
-  };
-  // The hardest brake the acceleration limit allows (not bound by the jerk limit: safety first).
-  const JointVector brake = JointVector::Zero().cwiseMax(lower).cwiseMin(upper);
-  JointVector dq = brake;
-  if (sol.status == qp::Status::kOptimal || sol.status == qp::Status::kIterationCap) {
-    const JointVector step = sol.x.head<kNumJoints>().cwiseMax(lower_smooth).cwiseMin(upper_smooth);
-    const double v_step = violation(step), v_brake = violation(brake);
-    if (v_step <= v_brake + kBrakeTolerance_mps) {
-      dq = step;
-    } else {
-      diag.braked = true;
-    }
-  } else {
-    diag.braked = true;
-  }
-
+  JointVector dq = choose_step(qp, sol, box, diag);
   // Evasion: when the rows cannot hold (or an evasion is under way).
-  const bool searched = evade_if_needed(model, cycle, arm, neighbours, threat, q, qd_last, lower, upper,
-                                        violation(dq) > kViolated_mps, may_search, memory, dq, diag);
+  const bool searched = evade_if_needed(model, cycle, arm, neighbours, terms.threat, q, qd_last, box.lower, box.upper,
+                                        violation(qp, dq) > kViolated_mps, may_search, memory, dq, diag);
+  remember_working_set(qp, sol, terms, memory);
 
-  // The working set, remembered by identity for the next cycle's warm start.
-  memory.num_rows = 0;
-  for (int r = 0; r < qp.rows; ++r) {
-    if (sol.in_working_set[static_cast<unsigned>(r)] && memory.num_rows < qp::kVariables) {
-      memory.rows[static_cast<unsigned>(memory.num_rows++)] = keys[static_cast<unsigned>(r)];
-    }
-  }
-  for (int j = 0; j < 2 * qp::kVariables; ++j)
-    memory.bounds[static_cast<unsigned>(j)] = sol.in_working_set[static_cast<unsigned>(qp::kMaxRows + j)];
-
-  // Diagnostics: the rows the step binds or misses, psi to first order, the clearance now.
-  diag.pairs = qp.rows;
-  double psi_min = kNoPairPsi_mps;
-  bool binding = false;
-  for (int r = 0; r < qp.rows; ++r) {
-    const qp::Vector& row = qp.a[static_cast<unsigned>(r)];
-    const double n_dot_v = row.head<kNumJoints>().dot(dq);
-    if (qp.b[static_cast<unsigned>(r)] - n_dot_v > kViolated_mps) ++diag.violations;
-    if (sol.multiplier[static_cast<unsigned>(r)] > 0.0) {
-      ++diag.active_rows;
-      binding = true;
-    }
-    const double psi = psi_base[static_cast<unsigned>(r)] + n_dot_v;
-    if (psi < psi_min) psi_min = psi;
-  }
-  diag.psi_min_mps = psi_min;
-  const double v_dq = violation(dq);
-  diag.violation_mps = v_dq > unavoidable_mps ? v_dq : unavoidable_mps;
+  const bool binding = diagnose_rows(qp, sol, terms, dq, diag);
   diag.clearance_m = neighbours.clearance_min_m;
   if (neighbours.nearest_other >= 0) {
     const OtherSphere& o = cycle.others[neighbours.nearest_other];
