@@ -125,42 +125,45 @@ bool constraint(const Problem& p, int index, Vector& normal, double& offset) noe
   return true;
 }
 
-Solution solve(const Problem& p) noexcept {
-  Solution out;
-  if (p.rows < 0 || p.rows > kMaxRows || !finite(p)) return out;
+namespace {
 
-  // The constraints once, with their norms (violations are compared as distances in x).
+/// The solver's state (Goldfarb and Idnani's dual method): the constraints once, with their norms
+/// (violations are compared as distances in x), which are in the working set or set aside, the
+/// working set's factorisation and the iterate.
+struct ActiveSet {
   std::array<Constraint, kMaxConstraints> cons;
   std::array<double, kMaxConstraints> norm{};
   std::array<bool, kMaxConstraints> present{};
+  std::array<bool, kMaxConstraints> working{};
+  std::array<bool, kMaxConstraints> set_aside{};
+  WorkingSet w;
+  Vector x;
+};
+
+/// Every present constraint with its norm; a zero row reads 0 >= b: always true for b <= 0 (left
+/// out), never for b > 0 (false: infeasible).
+bool load_constraints(const Problem& p, ActiveSet& a) noexcept {
   for (int i = 0; i < kMaxConstraints; ++i) {
     const auto ui = static_cast<unsigned>(i);
-    present[ui] = constraint(p, i, cons[ui].normal, cons[ui].offset);
-    norm[ui] = present[ui] ? cons[ui].normal.norm() : 0.0;
-    if (present[ui] && norm[ui] == 0.0) {
-      // A zero row reads 0 >= b: always true for b <= 0, never for b > 0.
-      if (cons[ui].offset > 0.0) {
-        out.status = Status::kInfeasible;
-        return out;
-      }
-      present[ui] = false;
+    a.present[ui] = constraint(p, i, a.cons[ui].normal, a.cons[ui].offset);
+    a.norm[ui] = a.present[ui] ? a.cons[ui].normal.norm() : 0.0;
+    if (a.present[ui] && a.norm[ui] == 0.0) {
+      if (a.cons[ui].offset > 0.0) return false;
+      a.present[ui] = false;
     }
   }
+  return true;
+}
 
-  const Eigen::LLT<Matrix> llt(p.H);
-  if (llt.info() != Eigen::Success) {
-    out.status = Status::kNotConvex;
-    return out;
-  }
-  WorkingSet w;
-  // J = L^-T, so that J J^T = H^-1 (L^-1 by forward substitution, column by column: Eigen's
-  // matrix-valued triangular solve would bring its blocking allocator along).
+/// J = L^-T for H = L L^T, so that J J^T = H^-1 (L^-1 by forward substitution, column by column:
+/// Eigen's matrix-valued triangular solve would bring its blocking allocator along). False when H
+/// is not positive definite.
+bool inverse_factor(const Matrix& H, Matrix& J) noexcept {
+  const Eigen::LLT<Matrix> llt(H);
+  if (llt.info() != Eigen::Success) return false;
   const Matrix& L = llt.matrixLLT();  // lower triangle
   for (int i = 0; i < kVariables; ++i) {
-    if (!(L(i, i) > 0.0)) {
-      out.status = Status::kNotConvex;
-      return out;
-    }
+    if (!(L(i, i) > 0.0)) return false;
   }
   Matrix L_inv = Matrix::Zero();
   for (int j = 0; j < kVariables; ++j) {
@@ -171,109 +174,143 @@ Solution solve(const Problem& p) noexcept {
       L_inv(i, j) = -sum / L(i, i);
     }
   }
-  w.J = L_inv.transpose();
+  J = L_inv.transpose();
+  return true;
+}
+
+/// The constraint to add: the most violated, the preferred ones first while any of them is
+/// violated (`warm` ends when none is); -1 when none is violated (x is optimal).
+int entering(const Problem& p, const ActiveSet& a, bool& warm) noexcept {
+  int add_index = -1;
+  double worst = -kFeasibilityTolerance;
+  for (int pass = warm ? 0 : 1; pass < 2 && add_index < 0; ++pass) {
+    for (int i = 0; i < kMaxConstraints; ++i) {
+      const auto ui = static_cast<unsigned>(i);
+      if (!a.present[ui] || a.working[ui] || a.set_aside[ui] || (pass == 0 && !p.preferred[ui])) continue;
+      const double s = (a.cons[ui].normal.dot(a.x) - a.cons[ui].offset) / a.norm[ui];
+      if (s < worst) {
+        worst = s;
+        add_index = i;
+      }
+    }
+    if (pass == 0 && add_index < 0) warm = false;
+  }
+  return add_index;
+}
+
+/// r = R^-1 d_head: how the working multipliers change per unit of the entering one's.
+std::array<double, kVariables> multiplier_change(const WorkingSet& w, const Vector& d) noexcept {
+  std::array<double, kVariables> r{};
+  for (int k = w.size - 1; k >= 0; --k) {
+    double v = d(k);
+    for (int col = k + 1; col < w.size; ++col) v -= w.R(k, col) * r[static_cast<unsigned>(col)];
+    r[static_cast<unsigned>(k)] = v / w.R(k, k);
+  }
+  return r;
+}
+
+/// Brings constraint `index` into the working set: full steps along z = J2 J2^T n (the primal
+/// direction that keeps the working constraints; z . n = |J2^T n|^2) when they satisfy it,
+/// partial steps that drop the first working constraint whose multiplier reaches zero otherwise.
+/// A dependent normal with nothing to give way is set aside when it misses by rounding only.
+/// False when it proves the problem infeasible; stops at the iteration cap.
+bool enter(ActiveSet& a, int index, int& iterations) noexcept {
+  WorkingSet& w = a.w;
+  const auto up = static_cast<unsigned>(index);
+  const Vector& n_p = a.cons[up].normal;
+  double u_p = 0.0;
+  while (!a.set_aside[up] && iterations < kMaxIterations) {
+    const double s_p = n_p.dot(a.x) - a.cons[up].offset;
+    const Vector d = w.J.transpose().lazyProduct(n_p);
+    Vector z = Vector::Zero();
+    double zn = 0.0;
+    for (int k = w.size; k < kVariables; ++k) {
+      z += d(k) * w.J.col(k);
+      zn += d(k) * d(k);
+    }
+    const std::array<double, kVariables> r = multiplier_change(w, d);
+    // Partial step: the first working multiplier to reach zero.
+    double t1 = kInfinity;
+    int l = -1;
+    for (int k = 0; k < w.size; ++k) {
+      const double rk = r[static_cast<unsigned>(k)];
+      if (rk > 0.0) {
+        const double ratio = w.u[static_cast<unsigned>(k)] / rk;
+        if (ratio < t1) {
+          t1 = ratio;
+          l = k;
+        }
+      }
+    }
+    // Full step: the one that satisfies the entering constraint (s_p < 0 but for rounding).
+    const bool primal = zn > kDependent * kDependent * d.squaredNorm();
+    const double t2 = primal ? (s_p < 0.0 ? -s_p / zn : 0.0) : kInfinity;
+    const double t = t1 < t2 ? t1 : t2;
+    if (!(t < kInfinity)) {
+      if (-s_p <= kDegenerate * a.norm[up] && u_p == 0.0) {
+        a.set_aside[up] = true;
+        return true;
+      }
+      return false;
+    }
+    for (int k = 0; k < w.size; ++k) w.u[static_cast<unsigned>(k)] -= t * r[static_cast<unsigned>(k)];
+    u_p += t;
+    if (primal) a.x += t * z;
+    ++iterations;
+    if (primal && t2 <= t1) {
+      add(w, d, index, u_p);
+      a.working[up] = true;
+      return true;
+    }
+    // The working constraint l leaves (its multiplier is zero); then the step is taken again.
+    a.working[static_cast<unsigned>(w.index[static_cast<unsigned>(l)])] = false;
+    drop(w, l);
+  }
+  return true;
+}
+
+}  // namespace
+
+Solution solve(const Problem& p) noexcept {
+  Solution out;
+  if (p.rows < 0 || p.rows > kMaxRows || !finite(p)) return out;
+  ActiveSet a;
+  if (!load_constraints(p, a)) {
+    out.status = Status::kInfeasible;
+    return out;
+  }
+  if (!inverse_factor(p.H, a.w.J)) {
+    out.status = Status::kNotConvex;
+    return out;
+  }
   // The unconstrained minimum. Every product here is a lazyProduct (coefficient by coefficient):
   // Eigen's general matrix-vector kernel keeps a heap fallback for its scratch buffer, which an
   // unoptimised or sanitised build does not prove dead (embedded.firmware_links_no_allocator).
-  Vector x = -w.J.lazyProduct(w.J.transpose().lazyProduct(p.g));
+  a.x = -a.w.J.lazyProduct(a.w.J.transpose().lazyProduct(p.g));
 
-  std::array<bool, kMaxConstraints> working{};
-  std::array<bool, kMaxConstraints> set_aside{};
   Status status = Status::kIterationCap;
   int iterations = 0;
   bool warm = true;
   while (iterations < kMaxIterations) {
-    // The constraint to add: the most violated (preferred ones first while any is violated).
-    int add_index = -1;
-    double worst = -kFeasibilityTolerance;
-    for (int pass = warm ? 0 : 1; pass < 2 && add_index < 0; ++pass) {
-      for (int i = 0; i < kMaxConstraints; ++i) {
-        const auto ui = static_cast<unsigned>(i);
-        if (!present[ui] || working[ui] || set_aside[ui] || (pass == 0 && !p.preferred[ui])) continue;
-        const double s = (cons[ui].normal.dot(x) - cons[ui].offset) / norm[ui];
-        if (s < worst) {
-          worst = s;
-          add_index = i;
-        }
-      }
-      if (pass == 0 && add_index < 0) warm = false;
-    }
+    const int add_index = entering(p, a, warm);
     if (add_index < 0) {
       status = Status::kOptimal;
       break;
     }
-    const auto up = static_cast<unsigned>(add_index);
-    const Vector& n_p = cons[up].normal;
-    double u_p = 0.0;
-    bool added = false;
-    while (!added && !set_aside[up] && iterations < kMaxIterations) {
-      const double s_p = n_p.dot(x) - cons[up].offset;
-      const Vector d = w.J.transpose().lazyProduct(n_p);
-      // z = J2 J2^T n_p: the primal direction that moves along the entering normal while keeping the
-      // working constraints; z . n_p = |J2^T n_p|^2.
-      Vector z = Vector::Zero();
-      double zn = 0.0;
-      for (int k = w.size; k < kVariables; ++k) {
-        z += d(k) * w.J.col(k);
-        zn += d(k) * d(k);
-      }
-      // r = R^-1 d_head: how the working multipliers change per unit of u_p.
-      std::array<double, kVariables> r{};
-      for (int k = w.size - 1; k >= 0; --k) {
-        double v = d(k);
-        for (int col = k + 1; col < w.size; ++col) v -= w.R(k, col) * r[static_cast<unsigned>(col)];
-        r[static_cast<unsigned>(k)] = v / w.R(k, k);
-      }
-      // Partial step: the first working multiplier to reach zero.
-      double t1 = kInfinity;
-      int l = -1;
-      for (int k = 0; k < w.size; ++k) {
-        const double rk = r[static_cast<unsigned>(k)];
-        if (rk > 0.0) {
-          const double ratio = w.u[static_cast<unsigned>(k)] / rk;
-          if (ratio < t1) {
-            t1 = ratio;
-            l = k;
-          }
-        }
-      }
-      // Full step: the one that satisfies the entering constraint (s_p < 0 but for rounding).
-      const bool primal = zn > kDependent * kDependent * d.squaredNorm();
-      const double t2 = primal ? (s_p < 0.0 ? -s_p / zn : 0.0) : kInfinity;
-      const double t = t1 < t2 ? t1 : t2;
-      if (!(t < kInfinity)) {
-        if (-s_p <= kDegenerate * norm[up] && u_p == 0.0) {
-          set_aside[up] = true;
-          break;
-        }
-        status = Status::kInfeasible;
-        break;
-      }
-      for (int k = 0; k < w.size; ++k) w.u[static_cast<unsigned>(k)] -= t * r[static_cast<unsigned>(k)];
-      u_p += t;
-      if (primal) x += t * z;
-      ++iterations;
-      if (primal && t2 <= t1) {
-        add(w, d, add_index, u_p);
-        working[up] = true;
-        added = true;
-      } else {
-        // The working constraint l leaves (its multiplier is zero); then the step is taken again.
-        working[static_cast<unsigned>(w.index[static_cast<unsigned>(l)])] = false;
-        drop(w, l);
-      }
+    if (!enter(a, add_index, iterations)) {
+      status = Status::kInfeasible;
+      break;
     }
-    if (status == Status::kInfeasible) break;
   }
 
-  out.x = x;
-  out.objective = 0.5 * x.dot(p.H.lazyProduct(x)) + p.g.dot(x);
+  out.x = a.x;
+  out.objective = 0.5 * a.x.dot(p.H.lazyProduct(a.x)) + p.g.dot(a.x);
   out.status = status;
   out.iterations = iterations;
-  out.active = w.size;
-  for (int k = 0; k < w.size; ++k) {
-    const auto i = static_cast<unsigned>(w.index[static_cast<unsigned>(k)]);
-    out.multiplier[i] = w.u[static_cast<unsigned>(k)];
+  out.active = a.w.size;
+  for (int k = 0; k < a.w.size; ++k) {
+    const auto i = static_cast<unsigned>(a.w.index[static_cast<unsigned>(k)]);
+    out.multiplier[i] = a.w.u[static_cast<unsigned>(k)];
     out.in_working_set[i] = true;
   }
   return out;
