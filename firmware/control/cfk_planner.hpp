@@ -41,6 +41,10 @@ struct CfkMemory {
   Commitment evasion{};
   int evasion_cycles = 0;
   bool wants_search = false;  ///< it wanted to search for a manoeuvre last cycle (Controller grants one arm a cycle)
+  // Holding (no usable target): where the arm came to rest, which it holds and returns to after
+  // yielding; until it is at rest it stops (holding false).
+  bool holding = false;
+  Pose hold_pose{};
   // Station keeping (CfkParameters::station_rate): the target the arm reached and stays at, the
   // posture it reached it in, how long no collision row (nor an escape) has been active.
   bool has_station = false;

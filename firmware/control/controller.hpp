@@ -95,7 +95,30 @@ class Controller {
   [[nodiscard]] bool plans_arm(int arm) const noexcept { return model_.plans_arm(arm); }
 
  private:
+  /// One arm's state in the controller: this cycle's joints, what it commanded last, the cfk
+  /// planner's memory.
+  struct ArmState {
+    JointVector q = JointVector::Zero();  ///< measured joints, clamped to the limits (this cycle)
+    bool joints_valid = false;            ///< this cycle
+    JointVector last_qd = JointVector::Zero();
+    JointVector last_q_cmd = JointVector::Zero();
+    bool last_q_cmd_valid = false;
+    CfkMemory memory{};
+  };
+
   void hold_arm(int arm, const JointVector& q, ArmStatus status, ArmOutput& out) noexcept;
+  /// Every arm's spheres from its measured joints (velocities J_m qd), then the one list of what
+  /// they may meet.
+  void measure_spheres(const Inputs& inputs) noexcept;
+  /// The arm whose evasion search runs this cycle (-1: the first that wants one now).
+  [[nodiscard]] int search_arm() const noexcept;
+  /// Plans one arm with the world's fault `world`; returns whether it searched for an evasion.
+  bool step_arm(int arm, const Inputs& inputs, InputFault world, bool may_search, ArmOutput& out) noexcept;
+  /// The cfk planner's aim: the target, or where the arm came to rest (stopping until then).
+  [[nodiscard]] Aim cfk_aim(int arm, const ArmInput& in, InputFault target) noexcept;
+  /// The arm's spheres at its commanded setpoint, with the step's velocities: known to the arms
+  /// planned after it (the paper planner) and to the broadcast.
+  void publish_plan(int arm, const ArmOutput& out) noexcept;
 
   CellModel model_{};
   bool configured_ = false;
@@ -103,16 +126,7 @@ class Controller {
   // Per cycle.
   CycleSpheres spheres_{};
   PlannedSpheres planned_{};
-  std::array<JointVector, kMaxArms> current_q_{};  ///< measured joints, clamped to the limits
-  std::array<bool, kMaxArms> joints_valid_{};
-  // From one cycle to the next.
-  std::array<JointVector, kMaxArms> last_qd_{};
-  std::array<JointVector, kMaxArms> last_q_cmd_{};
-  std::array<bool, kMaxArms> last_q_cmd_valid_{};
-  std::array<bool, kMaxArms>
-      holding_{};  ///< the cfk planner: no usable target, and hold_pose_ is where it came to rest
-  std::array<Pose, kMaxArms> hold_pose_{};
-  std::array<CfkMemory, kMaxArms> memory_{};
+  std::array<ArmState, kMaxArms> arms_{};
 };
 
 }  // namespace cfk::control
