@@ -293,6 +293,13 @@ if(NOT CMAKE_CROSSCOMPILING)
   cfk_add_test(unit references_check_catches_a_finding
     COMMAND ${PROJECT_SOURCE_DIR}/tools/check-references ${CMAKE_CURRENT_BINARY_DIR}/references_canary)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "a.cpp:1: firmware/DESIGN.md .+9: no file")
+  # No firmware function over 80 lines (tools/check-function-size), and the check finds one.
+  cfk_add_test(lint function_size COMMAND ${PROJECT_SOURCE_DIR}/tools/check-function-size)
+  string(REPEAT "  x += 1;\n" 90 long_body)
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/function_size_canary/firmware/x/long.cpp "int f(int x) {\n${long_body}  return x;\n}\n")
+  cfk_add_test(unit function_size_check_catches_a_finding
+    COMMAND ${PROJECT_SOURCE_DIR}/tools/check-function-size ${CMAKE_CURRENT_BINARY_DIR}/function_size_canary)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "long.cpp:1: 93 lines")
   # The include order (tools/check-layers), and that it finds an include that points up.
   cfk_add_test(lint layers COMMAND ${PROJECT_SOURCE_DIR}/tools/check-layers)
   file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/layers_canary/firmware/model/up.hpp "#include \"node/controller_node.hpp\"\n")

@@ -7,6 +7,49 @@ namespace {
 
 enum class Bound : std::uint8_t { kFree, kLower, kUpper };
 
+/// The equality-constrained subproblem's optimum: the free rows of H x = -g, the fixed variables
+/// at their bounds. False when its matrix is not positive definite.
+bool subproblem_optimum(const QpMatrix& H, const QpVector& g, const QpVector& lower, const QpVector& upper,
+                        const Bound (&bound)[kNumJoints], QpVector& target) noexcept {
+  QpMatrix M = H;
+  QpVector rhs = -g;
+  QpVector fixed = QpVector::Zero();
+  for (int i = 0; i < kNumJoints; ++i) {
+    if (bound[i] == Bound::kLower) fixed(i) = lower(i);
+    if (bound[i] == Bound::kUpper) fixed(i) = upper(i);
+  }
+  for (int i = 0; i < kNumJoints; ++i) {
+    if (bound[i] == Bound::kFree) continue;
+    rhs -= H.col(i) * fixed(i);
+    M.row(i).setZero();
+    M.col(i).setZero();
+    M(i, i) = 1.0;
+  }
+  for (int i = 0; i < kNumJoints; ++i) {
+    if (bound[i] != Bound::kFree) rhs(i) = fixed(i);
+  }
+  const Eigen::LLT<QpMatrix> llt(M);
+  if (llt.info() != Eigen::Success) return false;
+  target = llt.solve(rhs);
+  return true;
+}
+
+/// The fixed variable whose multiplier has the wrong sign, the most negative one (-1: none, x is
+/// optimal).
+int to_release(const QpMatrix& H, const QpVector& g, const QpVector& x, const Bound (&bound)[kNumJoints]) noexcept {
+  const QpVector gradient = H * x + g;
+  int release = -1;
+  double most_negative = 0.0;
+  for (int i = 0; i < kNumJoints; ++i) {
+    const double multiplier = bound[i] == Bound::kLower ? gradient(i) : bound[i] == Bound::kUpper ? -gradient(i) : 0.0;
+    if (multiplier < most_negative) {
+      most_negative = multiplier;
+      release = i;
+    }
+  }
+  return release;
+}
+
 }  // namespace
 
 BoxQpStatus solve_box_qp(const QpMatrix& H, const QpVector& g, const QpVector& lower, const QpVector& upper,
@@ -17,31 +60,11 @@ BoxQpStatus solve_box_qp(const QpMatrix& H, const QpVector& g, const QpVector& l
   iterations = 0;
 
   for (; iterations < kMaxBoxQpIterations; ++iterations) {
-    // Equality-constrained subproblem: free rows of H x = -g, fixed variables at their bounds.
-    QpMatrix M = H;
-    QpVector rhs = -g;
-    QpVector fixed = QpVector::Zero();
-    for (int i = 0; i < kNumJoints; ++i) {
-      if (bound[i] == Bound::kLower) fixed(i) = lower(i);
-      if (bound[i] == Bound::kUpper) fixed(i) = upper(i);
-    }
-    for (int i = 0; i < kNumJoints; ++i) {
-      if (bound[i] == Bound::kFree) continue;
-      rhs -= H.col(i) * fixed(i);
-      M.row(i).setZero();
-      M.col(i).setZero();
-      M(i, i) = 1.0;
-    }
-    for (int i = 0; i < kNumJoints; ++i) {
-      if (bound[i] != Bound::kFree) rhs(i) = fixed(i);
-    }
-    const Eigen::LLT<QpMatrix> llt(M);
-    if (llt.info() != Eigen::Success) {
+    QpVector target;
+    if (!subproblem_optimum(H, g, lower, upper, bound, target)) {
       x.setZero();
       return BoxQpStatus::kNotPositive;
     }
-    const QpVector target = llt.solve(rhs);
-
     // Walk from x toward the subproblem's optimum until the first free variable hits a bound.
     const QpVector step = target - x;
     double alpha = 1.0;
@@ -71,21 +94,9 @@ BoxQpStatus solve_box_qp(const QpMatrix& H, const QpVector& g, const QpVector& l
       x(blocking) = blocking_bound == Bound::kLower ? lower(blocking) : upper(blocking);
       continue;
     }
-
-    // At the subproblem's optimum: a fixed variable whose multiplier has the wrong sign is
-    // released (the most negative one), otherwise x is optimal.
-    const QpVector gradient = H * x + g;
-    int release = -1;
-    double most_negative = 0.0;
-    for (int i = 0; i < kNumJoints; ++i) {
-      const double multiplier = bound[i] == Bound::kLower   ? gradient(i)
-                                : bound[i] == Bound::kUpper ? -gradient(i)
-                                                            : 0.0;
-      if (multiplier < most_negative) {
-        most_negative = multiplier;
-        release = i;
-      }
-    }
+    // At the subproblem's optimum: release a fixed variable whose multiplier has the wrong sign,
+    // or x is optimal.
+    const int release = to_release(H, g, x, bound);
     if (release < 0) {
       ++iterations;
       return BoxQpStatus::kOptimal;
