@@ -181,8 +181,8 @@ void keep_station(const Aim& aim, const TaskTerms& task, const JointVector& q, b
       Eigen::Quaterniond(aim.pose.R).angularDistance(Eigen::Quaterniond(m.station_pose.R)) < kStationTurn_rad;
   if (aim.holding || !stays) m.has_station = false;
   m.quiet_s = disturbed ? 0.0 : (m.quiet_s < kStationFade_s ? m.quiet_s + dt : m.quiet_s);
-  if (!m.has_station && !aim.holding && !disturbed && task.error.head<3>().norm() < 0.01 &&
-      task.error.tail<3>().norm() < 0.05) {
+  if (!m.has_station && !aim.holding && !disturbed &&
+      at_goal(task.error.head<3>().norm(), task.error.tail<3>().norm())) {
     m.has_station = true;
     m.station_pose = aim.pose;
     m.station_posture = q;

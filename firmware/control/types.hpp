@@ -219,6 +219,13 @@ enum class InputFault : std::uint8_t {
 inline constexpr int kNumInputFault = 10;
 
 /// Limits beyond which an obstacle report is taken for a sensor fault, not a body.
+/// The goal criterion of every run, program and test: the tool within 1 cm and 0.05 rad of its target.
+inline constexpr double kGoalPosition_m = 0.01;
+inline constexpr double kGoalOrientation_rad = 0.05;
+[[nodiscard]] constexpr bool at_goal(double position_error_m, double orientation_error_rad) noexcept {
+  return position_error_m < kGoalPosition_m && orientation_error_rad < kGoalOrientation_rad;
+}
+
 inline constexpr double kMaxObstacleRadius_m = 2.0;
 inline constexpr double kMaxObstacleSpeed_mps = 10.0;
 

@@ -44,7 +44,7 @@ void DriveNode::boot(const JointVector& q, double now_s) noexcept {
 FrameUse DriveNode::on_frame(const CanFrame& frame, double now_s) noexcept {
   // Identifiers compare on their 11 bits: an extended or RTR frame on one of ours is rejected
   // (wrong format) and counted, not silently dropped.
-  const std::uint32_t id = frame.id & 0x7FFU;
+  const std::uint32_t id = hal::standard_id(frame);
   if ((frame.flags & hal::kFrameError) != 0U) return FrameUse::kIgnored;
   if (id == kNmtId) {
     Nmt n;

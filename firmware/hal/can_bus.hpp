@@ -30,6 +30,11 @@ struct CanFrame {
   std::uint64_t timestamp_ns = 0;  ///< receive time on the bus's clock (0 when unknown)
 };
 
+/// An 11-bit standard identifier's bits (the flags say extended, remote, error; cfk uses standard ids only).
+inline constexpr std::uint32_t kStandardIdMask = 0x7FFU;
+/// The frame's identifier as a standard one (its 11 bits).
+[[nodiscard]] constexpr std::uint32_t standard_id(const CanFrame& f) noexcept { return f.id & kStandardIdMask; }
+
 enum class BusStatus : std::uint8_t {
   kOk,
   kEmpty,       ///< receive: nothing waiting (non-blocking)

@@ -4,12 +4,6 @@ namespace cfk::node {
 
 using namespace proto;  // NOLINT(google-build-using-namespace): the codec this link speaks
 
-std::uint32_t LinkCounters::total_rejected() const noexcept {
-  std::uint32_t n = 0;
-  for (int i = 1; i < kNumDecodeStatus; ++i) n += rejected[static_cast<unsigned>(i)];
-  return n;
-}
-
 void ArmLink::configure(int node, const ArmModel& model, std::uint8_t max_sequence_delta,
                         double measured_slack_rad) noexcept {
   node_ = node;
@@ -24,7 +18,7 @@ void ArmLink::configure(int node, const ArmModel& model, std::uint8_t max_sequen
 DecodeStatus ArmLink::on_frame(const CanFrame& frame, std::uint64_t now_ns) noexcept {
   if ((frame.flags & hal::kFrameError) != 0U) return DecodeStatus::kWrongId;
   const auto node = static_cast<std::uint32_t>(node_);
-  const std::uint32_t id = frame.id & 0x7FFU;  // extended/RTR frames on our ids are rejected, and counted
+  const std::uint32_t id = hal::standard_id(frame);  // extended/RTR frames on our ids are rejected, and counted
   DecodeStatus s = DecodeStatus::kWrongId;
   if (id == kStateBase + node) {
     ArmState st;

@@ -3,6 +3,7 @@
 #include <array>
 #include <cstdint>
 
+#include "node/link_status.hpp"
 #include "proto/frames.hpp"
 
 /// The controller's side of one arm's drive: validates the drive's state frames, EMCY and
@@ -12,11 +13,11 @@
 namespace cfk::node {
 
 struct LinkCounters {
-  std::array<std::uint32_t, proto::kNumDecodeStatus> rejected{};  ///< state, EMCY, heartbeat frames by status
+  RejectCounts rejected{};  ///< state, EMCY, heartbeat frames by status
   std::uint32_t states = 0;
   std::uint32_t emcy = 0;
   std::uint32_t heartbeats = 0;
-  [[nodiscard]] std::uint32_t total_rejected() const noexcept;
+  [[nodiscard]] std::uint32_t total_rejected() const noexcept { return node::total_rejected(rejected); }
 };
 
 class ArmLink {

@@ -73,7 +73,7 @@ void ControllerNode::note_sync(std::uint8_t counter, std::uint64_t now_ns) noexc
 bool ControllerNode::on_frame(const hal::CanFrame& frame, std::uint64_t now_ns) noexcept {
   ++counters_.frames_in;
   bool used = false;
-  if ((frame.id & 0x7FFU) == proto::kSyncId && (frame.flags & hal::kFrameError) == 0U) {
+  if (hal::standard_id(frame) == proto::kSyncId && (frame.flags & hal::kFrameError) == 0U) {
     // Once this node produces the SYNC, another one is foreign (a fault): rejected like a bad one.
     std::uint8_t counter = 0;
     if (!producing_ && proto::decode_sync(frame, counter) == proto::DecodeStatus::kOk) {

@@ -9,26 +9,6 @@ using namespace proto;  // NOLINT(google-build-using-namespace): the codec this 
 static_assert(kMaxBroadcastSpheres == kMaxSphereFragments * kSpheresPerFrame,
               "a robot's broadcast is at most kMaxSphereFragments frames of kSpheresPerFrame spheres");
 
-const char* to_string(PeerStatus s) noexcept {
-  switch (s) {
-    case PeerStatus::kNeverHeard:
-      return "never_heard";
-    case PeerStatus::kFresh:
-      return "fresh";
-    case PeerStatus::kStale:
-      return "stale";
-    case PeerStatus::kSilent:
-      return "silent";
-  }
-  return "?";
-}
-
-std::uint32_t PeerCounters::total_rejected() const noexcept {
-  std::uint32_t n = 0;
-  for (int i = 1; i < kNumDecodeStatus; ++i) n += rejected[static_cast<unsigned>(i)];
-  return n;
-}
-
 void PeerLink::configure(int robot, std::uint8_t max_sequence_delta, const PeerTiming& timing) noexcept {
   robot_ = robot;
   timing_ = timing;
@@ -41,7 +21,7 @@ void PeerLink::configure(int robot, std::uint8_t max_sequence_delta, const PeerT
 
 DecodeStatus PeerLink::on_frame(const CanFrame& frame, std::uint64_t now_ns) noexcept {
   if ((frame.flags & hal::kFrameError) != 0U ||
-      (frame.id & 0x7FFU) != kSphereBase + static_cast<std::uint32_t>(robot_)) {
+      hal::standard_id(frame) != kSphereBase + static_cast<std::uint32_t>(robot_)) {
     return DecodeStatus::kWrongId;
   }
   // A peer silent for longer than silent_after may have restarted: its sequence counts from anew.

@@ -5,6 +5,7 @@
 
 #include "control/controller.hpp"
 #include "node/fragment_assembly.hpp"
+#include "node/link_status.hpp"
 #include "proto/frames.hpp"
 
 /// The sphere broadcast of a cell of several controllers (firmware/DESIGN.md §4, 0x280 + robot k): each
@@ -29,16 +30,14 @@ struct PeerTiming {
   double max_sphere_speed_mps = 3.0;            ///< a bound on any sphere of a Baxter arm
 };
 
-enum class PeerStatus : std::uint8_t { kNeverHeard, kFresh, kStale, kSilent };
-[[nodiscard]] const char* to_string(PeerStatus s) noexcept;
+using PeerStatus = LinkStatus;
 
 struct PeerCounters {
-  std::array<std::uint32_t, proto::kNumDecodeStatus>
-      rejected{};                     ///< by decode status (a repeated fragment: kDuplicate)
+  RejectCounts rejected{};            ///< by decode status (a repeated fragment: kDuplicate)
   std::uint32_t fragments = 0;        ///< accepted fragments
   std::uint32_t sets = 0;             ///< complete broadcasts
   std::uint32_t incomplete_sets = 0;  ///< broadcasts given up: a newer one began before every fragment came
-  [[nodiscard]] std::uint32_t total_rejected() const noexcept;
+  [[nodiscard]] std::uint32_t total_rejected() const noexcept { return node::total_rejected(rejected); }
 };
 
 class PeerLink {

@@ -16,12 +16,6 @@ const char* to_string(TargetState s) noexcept {
   return "?";
 }
 
-std::uint32_t TargetCounters::total_rejected() const noexcept {
-  std::uint32_t n = 0;
-  for (int i = 1; i < kNumDecodeStatus; ++i) n += rejected[static_cast<unsigned>(i)];
-  return n;
-}
-
 void TargetLink::configure(int node, std::uint8_t max_sequence_delta, const TargetTiming& timing) noexcept {
   node_ = node;
   timing_ = timing;
@@ -34,7 +28,8 @@ void TargetLink::configure(int node, std::uint8_t max_sequence_delta, const Targ
 }
 
 DecodeStatus TargetLink::on_frame(const CanFrame& frame, std::uint64_t now_ns) noexcept {
-  if ((frame.flags & hal::kFrameError) != 0U || (frame.id & 0x7FFU) != kTargetBase + static_cast<std::uint32_t>(node_))
+  if ((frame.flags & hal::kFrameError) != 0U ||
+      hal::standard_id(frame) != kTargetBase + static_cast<std::uint32_t>(node_))
     return DecodeStatus::kWrongId;
   if (state(now_ns) == TargetState::kNone) sequence_.has_last = false;  // nothing live: any source may begin
   TargetFrame t;

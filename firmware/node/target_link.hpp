@@ -4,6 +4,7 @@
 #include <cstdint>
 
 #include "control/types.hpp"
+#include "node/link_status.hpp"
 #include "proto/frames.hpp"
 
 /// An arm's target stream (firmware/DESIGN.md §4, 0x300 + n) as its controller hears it: the latest valid
@@ -32,10 +33,10 @@ enum class TargetState : std::uint8_t {
 [[nodiscard]] const char* to_string(TargetState s) noexcept;
 
 struct TargetCounters {
-  std::array<std::uint32_t, proto::kNumDecodeStatus> rejected{};  ///< by decode status
+  RejectCounts rejected{};  ///< by decode status
   std::uint32_t accepted = 0;
   std::uint32_t expired = 0;  ///< live targets or holds that expired before another came
-  [[nodiscard]] std::uint32_t total_rejected() const noexcept;
+  [[nodiscard]] std::uint32_t total_rejected() const noexcept { return node::total_rejected(rejected); }
 };
 
 class TargetLink {

@@ -20,26 +20,6 @@ bool SyncClock::time_of(std::uint8_t c, std::uint64_t& out_ns) const noexcept {
   return true;
 }
 
-const char* to_string(TrackerStatus s) noexcept {
-  switch (s) {
-    case TrackerStatus::kNeverHeard:
-      return "never_heard";
-    case TrackerStatus::kFresh:
-      return "fresh";
-    case TrackerStatus::kStale:
-      return "stale";
-    case TrackerStatus::kSilent:
-      return "silent";
-  }
-  return "?";
-}
-
-std::uint32_t TrackerCounters::total_rejected() const noexcept {
-  std::uint32_t n = 0;
-  for (int i = 1; i < kNumDecodeStatus; ++i) n += rejected[static_cast<unsigned>(i)];
-  return n;
-}
-
 void TrackerLink::configure(std::uint8_t max_sequence_delta, const TrackerTiming& timing) noexcept {
   timing_ = timing;
   sequence_ = SequenceRule{false, 0, max_sequence_delta};
@@ -50,7 +30,7 @@ void TrackerLink::configure(std::uint8_t max_sequence_delta, const TrackerTiming
 }
 
 DecodeStatus TrackerLink::on_frame(const CanFrame& frame, std::uint64_t now_ns, const SyncClock& clock) noexcept {
-  if ((frame.flags & hal::kFrameError) != 0U || (frame.id & 0x7FFU) != kObstacleId) return DecodeStatus::kWrongId;
+  if ((frame.flags & hal::kFrameError) != 0U || hal::standard_id(frame) != kObstacleId) return DecodeStatus::kWrongId;
   // A tracker silent for longer than silent_after may have restarted: its sequence counts from anew.
   if (sequence_.has_last && now_ns - last_accepted_ns_ > timing_.silent_after_ns) {
     sequence_.has_last = false;

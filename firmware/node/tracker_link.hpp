@@ -5,6 +5,7 @@
 
 #include "control/types.hpp"
 #include "node/fragment_assembly.hpp"
+#include "node/link_status.hpp"
 #include "node/track_filter.hpp"
 #include "proto/frames.hpp"
 
@@ -46,11 +47,10 @@ struct TrackerTiming {
   TrackNoise filter{};  ///< the track filter's noises (obstacles with a track identity)
 };
 
-enum class TrackerStatus : std::uint8_t { kNeverHeard, kFresh, kStale, kSilent };
-[[nodiscard]] const char* to_string(TrackerStatus s) noexcept;
+using TrackerStatus = LinkStatus;
 
 struct TrackerCounters {
-  std::array<std::uint32_t, proto::kNumDecodeStatus> rejected{};  ///< frames, by decode status
+  RejectCounts rejected{};             ///< frames, by decode status
   std::uint32_t fragments = 0;         ///< frames accepted (every frame is a fragment or a rejection)
   std::uint32_t lists = 0;             ///< complete lists accepted
   std::uint32_t empty_lists = 0;       ///< of which empty ("nothing seen")
@@ -58,7 +58,7 @@ struct TrackerCounters {
   std::uint32_t too_long = 0;          ///< frames refused: their list has more obstacles than kMaxObstacles
   std::uint32_t unplaced = 0;          ///< lists refused: their SYNC unknown, or measured in the future
   std::uint32_t duplicate_tracks = 0;  ///< lists refused: two obstacles with one track identity
-  [[nodiscard]] std::uint32_t total_rejected() const noexcept;
+  [[nodiscard]] std::uint32_t total_rejected() const noexcept { return node::total_rejected(rejected); }
 };
 
 class TrackerLink {

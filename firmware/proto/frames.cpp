@@ -36,7 +36,7 @@ bool reserved(std::int16_t v) noexcept { return v == kInvalidHigh || v == kInval
 
 /// Format and length check shared by every decoder.
 DecodeStatus check_frame(const CanFrame& f, std::uint32_t id, bool fd, int len) noexcept {
-  if ((f.id & 0x7FFU) != id) return DecodeStatus::kWrongId;
+  if (hal::standard_id(f) != id) return DecodeStatus::kWrongId;
   if ((f.flags & (hal::kFrameRtr | hal::kFrameError | hal::kFrameExtended)) != 0U) return DecodeStatus::kWrongFormat;
   if (((f.flags & hal::kFrameFd) != 0U) != fd) return DecodeStatus::kWrongFormat;
   if (f.len != len) return DecodeStatus::kWrongLength;

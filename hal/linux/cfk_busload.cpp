@@ -110,7 +110,7 @@ int main(int argc, char** argv) {
       continue;
     }
     ++frames;
-    const std::uint32_t id = f.id & 0x7FFU;
+    const std::uint32_t id = hal::standard_id(f);
     // Periodic: at a rate of its own, not the control rate (the tracker's lists, heartbeats, EMCY, NMT).
     const bool periodic = id == proto::kNmtId || id == proto::kObstacleId ||
                           (id > proto::kEmcyBase && id <= proto::kEmcyBase + proto::kMaxNodes) ||

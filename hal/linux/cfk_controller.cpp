@@ -199,15 +199,15 @@ std::vector<hal::IdFilter> bus_filters(const node::ControllerNode& cn, bool sync
   for (int a = 0; a < cn.num_arms(); ++a) {
     if (!cn.commands_arm(a)) continue;
     const auto n = static_cast<std::uint32_t>(proto::node_of_arm(a));
-    filters.push_back({proto::kStateBase + n, 0x7FF});
-    filters.push_back({proto::kEmcyBase + n, 0x7FF});
-    filters.push_back({proto::kHeartbeatBase + n, 0x7FF});
-    filters.push_back({proto::kTargetBase + n, 0x7FF});
+    filters.push_back({proto::kStateBase + n, hal::kStandardIdMask});
+    filters.push_back({proto::kEmcyBase + n, hal::kStandardIdMask});
+    filters.push_back({proto::kHeartbeatBase + n, hal::kStandardIdMask});
+    filters.push_back({proto::kTargetBase + n, hal::kStandardIdMask});
   }
-  filters.push_back({proto::kObstacleId, 0x7FF});
-  if (!sync_producer) filters.push_back({proto::kSyncId, 0x7FF});
+  filters.push_back({proto::kObstacleId, hal::kStandardIdMask});
+  if (!sync_producer) filters.push_back({proto::kSyncId, hal::kStandardIdMask});
   for (int i = 0; i < cn.num_peers(); ++i) {
-    filters.push_back({proto::kSphereBase + static_cast<std::uint32_t>(cn.peer(i).robot()), 0x7FF});
+    filters.push_back({proto::kSphereBase + static_cast<std::uint32_t>(cn.peer(i).robot()), hal::kStandardIdMask});
   }
   return filters;
 }
@@ -451,8 +451,8 @@ void Run::record(double t) {
       targeted_[ua] = true;
       ArmData d;
       forward_kinematics(controller.arm_model(a), d, measured[ua]);
-      at_target = (d.tool.p - in.target.position_m).norm() < 0.01 &&
-                  Eigen::Quaterniond(d.tool.R).angularDistance(in.target.orientation) < 0.05;
+      at_target = control::at_goal((d.tool.p - in.target.position_m).norm(),
+                                   Eigen::Quaterniond(d.tool.R).angularDistance(in.target.orientation));
     }
     motion_[ua].add(t, measured[ua], measured_qd[ua], at_target);
   }

@@ -96,7 +96,8 @@ int main(int argc, char** argv) {
   const int node = proto::node_of_arm(kArmsPerRobot * static_cast<int>(robot) + (side == "left" ? 0 : 1));
 
   std::string error;
-  auto bus = hal::SocketCan::open(iface, {{proto::kArmStatusBase + static_cast<std::uint32_t>(node), 0x7FF}}, error);
+  auto bus = hal::SocketCan::open(
+      iface, {{proto::kArmStatusBase + static_cast<std::uint32_t>(node), hal::kStandardIdMask}}, error);
   if (!bus) {
     std::fprintf(stderr, "cfk-send: error: %s\n", error.c_str());
     return cli::kExitInputError;

@@ -107,7 +107,7 @@ struct GoalError {
   double position_m = 0.0;
   double orientation_rad = 0.0;
   /// The goal criterion of every run: within 1 cm and 0.05 rad.
-  [[nodiscard]] bool reached() const { return position_m < 0.01 && orientation_rad < 0.05; }
+  [[nodiscard]] bool reached() const { return control::at_goal(position_m, orientation_rad); }
 };
 GoalError goal_error(const ArmTask& task, const ArmModel& world_model, const JointVector& q);
 

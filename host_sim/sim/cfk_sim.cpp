@@ -274,8 +274,8 @@ void Sim::receive(bool& sync, bool& nmt) {
     ++frames_in_;
     for (auto& d : drives_) {
       const drive::FrameUse use = d.on_frame(f, t_);
-      if (use == drive::FrameUse::kAccepted && (f.id & 0x7FFU) == proto::kSyncId) sync = true;
-      if (use == drive::FrameUse::kAccepted && (f.id & 0x7FFU) == proto::kNmtId) nmt = true;
+      if (use == drive::FrameUse::kAccepted && hal::standard_id(f) == proto::kSyncId) sync = true;
+      if (use == drive::FrameUse::kAccepted && hal::standard_id(f) == proto::kNmtId) nmt = true;
     }
     // In lockstep the period is run at the SYNC itself: frames after it belong to the next.
     if (sync && lockstep_) break;
@@ -497,9 +497,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cfk-sim: error: %s\n", e.what());
     return cli::kExitInputError;
   }
-  std::vector<hal::IdFilter> filters{{proto::kNmtId, 0x7FF}, {proto::kSyncId, 0x7FF}};
+  std::vector<hal::IdFilter> filters{{proto::kNmtId, hal::kStandardIdMask}, {proto::kSyncId, hal::kStandardIdMask}};
   for (int a = 0; a < world->num_arms(); ++a)
-    filters.push_back({proto::kCommandBase + static_cast<std::uint32_t>(proto::node_of_arm(a)), 0x7FF});
+    filters.push_back({proto::kCommandBase + static_cast<std::uint32_t>(proto::node_of_arm(a)), hal::kStandardIdMask});
   std::string error;
   auto bus = hal::SocketCan::open(args.iface, filters, error);
   if (!bus) {

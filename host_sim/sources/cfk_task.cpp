@@ -65,7 +65,8 @@ int main(int argc, char** argv) {
     if ((robot < 0 || a / kArmsPerRobot == robot) && !sim::arm_task(sc, a).waypoints.empty()) arms.push_back(a);
   }
   std::string error;
-  auto bus = hal::SocketCan::open(iface, {{proto::kSyncId, 0x7FF}, {proto::kTimeId, 0x7FF}}, error);
+  auto bus = hal::SocketCan::open(
+      iface, {{proto::kSyncId, hal::kStandardIdMask}, {proto::kTimeId, hal::kStandardIdMask}}, error);
   if (!bus) {
     std::fprintf(stderr, "cfk-task: error: %s\n", error.c_str());
     return cli::kExitInputError;

@@ -115,7 +115,8 @@ int main(int argc, char** argv) {
                  reported, kMaxObstacles);
   }
   std::string error;
-  auto bus = hal::SocketCan::open(a.iface, {{proto::kSyncId, 0x7FF}, {proto::kTimeId, 0x7FF}}, error);
+  auto bus = hal::SocketCan::open(
+      a.iface, {{proto::kSyncId, hal::kStandardIdMask}, {proto::kTimeId, hal::kStandardIdMask}}, error);
   if (!bus) {
     std::fprintf(stderr, "cfk-tracker: error: %s\n", error.c_str());
     return cli::kExitInputError;

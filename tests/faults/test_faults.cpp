@@ -29,7 +29,7 @@ sim::Scenario scenario(const std::string& name) {
 constexpr int kRightArm = 1;   // node 2
 constexpr int kFaultAt = 300;  // 3 s into pick_and_place_right: the right arm is moving
 
-std::uint32_t id_of(const hal::CanFrame& f) { return f.id & 0x7FFU; }
+std::uint32_t id_of(const hal::CanFrame& f) { return hal::standard_id(f); }
 bool is_command(const hal::CanFrame& f, int arm) {
   return id_of(f) == proto::kCommandBase + static_cast<std::uint32_t>(proto::node_of_arm(arm));
 }
@@ -411,7 +411,8 @@ TEST(Faults, AFloodOfRandomFramesChangesNothing) {
           // Half of them on the ids the controller and the drive read, so that they are tested.
           static const std::uint32_t ours[] = {0x000, 0x080, 0x082, 0x182, 0x202, 0x702, 0x100, 0x2C0, 0x302};
           g.id = (i % 2 == 0) ? ours[std::uniform_int_distribution<int>(0, 8)(*rng)]
-                              : static_cast<std::uint32_t>(std::uniform_int_distribution<int>(0, 0x7FF)(*rng));
+                              : static_cast<std::uint32_t>(std::uniform_int_distribution<int>(
+                                    0, static_cast<int>(hal::kStandardIdMask))(*rng));
           g.flags = k == 0   ? std::uint8_t{0}
                     : k == 1 ? static_cast<std::uint8_t>(hal::kFrameFd | hal::kFrameBrs)
                     : k == 2 ? std::uint8_t{hal::kFrameRtr}

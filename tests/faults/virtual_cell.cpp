@@ -77,9 +77,10 @@ VirtualCell::VirtualCell(const sim::Scenario& scenario, bool per_robot, std::uin
 VirtualCell::~VirtualCell() = default;
 
 void VirtualCell::post(const Sender& from, const hal::CanFrame& f) {
-  if (from.controller && (f.id & 0x7FFU) >= proto::kCommandBase + 1 &&
-      (f.id & 0x7FFU) <= proto::kCommandBase + kMaxArms) {
-    if (keep_history) sent_commands_[static_cast<std::size_t>((f.id & 0x7FFU) - proto::kCommandBase - 1)].push_back(f);
+  if (from.controller && hal::standard_id(f) >= proto::kCommandBase + 1 &&
+      hal::standard_id(f) <= proto::kCommandBase + kMaxArms) {
+    if (keep_history)
+      sent_commands_[static_cast<std::size_t>(hal::standard_id(f) - proto::kCommandBase - 1)].push_back(f);
   }
   std::vector<Delivery> out;
   if (hook) {

@@ -35,7 +35,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   static const std::uint32_t kOurs[] = {
       kNmtId,          kSyncId, kCommandBase + 2, kStateBase + 2,  kEmcyBase + 2,     kHeartbeatBase + 2,
       kSphereBase + 1, kTimeId, kObstacleId,      kTargetBase + 2, kArmStatusBase + 2};
-  f.id = (raw_id & 0x8000U) != 0U ? kOurs[raw_id % 11] : (raw_id & 0x7FFU);
+  f.id = (raw_id & 0x8000U) != 0U ? kOurs[raw_id % 11] : (raw_id & cfk::hal::kStandardIdMask);
   f.flags = static_cast<std::uint8_t>(data[2] & 0x1FU);
   f.len = static_cast<std::uint8_t>(data[3] % (hal::kMaxCanPayload + 1));
   SequenceRule rule{(data[4] & 1U) != 0U, static_cast<std::uint8_t>(data[4] >> 1U), 3};
