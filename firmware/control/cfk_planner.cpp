@@ -170,22 +170,26 @@ void pose_task(const CfkParameters& c, const ArmData& data, const Aim& aim, CfkM
   memory.last_step = xi;
 }
 
-/// Station keeping: a target that stays (within kStationMove_m, kStationTurn_rad) and has been
-/// reached (the goal criterion, 1 cm and 0.05 rad) with nothing near is a station, and the posture
-/// then is the one to return to; a target that moves, or none, ends it. `disturbed`: a collision
-/// row or an escape is active this cycle (the quiet time starts again).
-void keep_station(const Aim& aim, const TaskTerms& task, const JointVector& q, bool disturbed, double dt,
-                  CfkMemory& m) {
-  const bool stays =
-      m.has_station && (aim.pose.p - m.station_pose.p).norm() < kStationMove_m &&
-      Eigen::Quaterniond(aim.pose.R).angularDistance(Eigen::Quaterniond(m.station_pose.R)) < kStationTurn_rad;
-  if (aim.holding || !stays) m.has_station = false;
+/// Station keeping: a target that has not moved since the last cycle, reached (the goal criterion,
+/// 1 cm and 0.05 rad) by an arm at rest with nothing near, is a station, and the posture then is
+/// the one to return to; a target that moves more than kStationMove_m or kStationTurn_rad from it,
+/// or none, ends it. `disturbed`: a pair is within its window or an escape is active this cycle
+/// (the quiet time starts again; it starts from 0 at a new station too).
+void keep_station(const Aim& aim, const TaskTerms& task, const JointVector& q, const JointVector& qd_last,
+                  bool disturbed, double dt, CfkMemory& m) {
+  auto near = [](const Pose& a, const Pose& b, double move_m, double turn_rad) {
+    return (a.p - b.p).norm() < move_m && Eigen::Quaterniond(a.R).angularDistance(Eigen::Quaterniond(b.R)) < turn_rad;
+  };
+  if (aim.holding || (m.has_station && !near(aim.pose, m.station_pose, kStationMove_m, kStationTurn_rad)))
+    m.has_station = false;
   m.quiet_s = disturbed ? 0.0 : (m.quiet_s < kStationFade_s ? m.quiet_s + dt : m.quiet_s);
-  if (!m.has_station && !aim.holding && !disturbed &&
+  const bool still = m.has_last_pose && near(aim.pose, m.last_pose, kStillMove_m, kStillTurn_rad);
+  if (!m.has_station && !aim.holding && !disturbed && still && qd_last.cwiseAbs().maxCoeff() < kStationRest_radps &&
       at_goal(task.error.head<3>().norm(), task.error.tail<3>().norm())) {
     m.has_station = true;
     m.station_pose = aim.pose;
     m.station_posture = q;
+    m.quiet_s = 0.0;
   }
 }
 
@@ -460,8 +464,8 @@ void remember_working_set(const qp::Problem& qp, const qp::Solution& sol, const 
     memory.bounds[static_cast<unsigned>(j)] = sol.in_working_set[static_cast<unsigned>(qp::kMaxRows + j)];
 }
 
-/// Diagnostics of the step taken: the rows it binds or misses, psi to first order, its violation,
-/// the clearance now and to what; returns whether a row binds.
+/// Diagnostics of the step taken: the rows it binds or misses, psi to first order, its violation;
+/// returns whether a row binds.
 bool diagnose_rows(const qp::Problem& qp, const qp::Solution& sol, const RowTerms& terms, const JointVector& dq,
                    ArmDiagnostics& diag) {
   diag.pairs = qp.rows;
@@ -512,7 +516,7 @@ bool plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
   gather_neighbours(model, cycle, arm, lookahead(p), neighbours);
   RowTerms terms;
   add_rows(model, cycle, arm, neighbours, memory, dt, qp, terms, diag);
-  keep_station(aim, task, q, qp.rows > 0 || escape, dt, memory);
+  keep_station(aim, task, q, qd_last, qp.rows > 0 || escape, dt, memory);
   turn_in_null_space(c, task, terms, escape, q, memory, dt, g);
   qp.g.head<kNumJoints>() = g;
 

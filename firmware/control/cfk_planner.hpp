@@ -57,6 +57,11 @@ struct CfkMemory {
 inline constexpr double kStationMove_m = 1e-3;
 inline constexpr double kStationTurn_rad = 1e-2;
 inline constexpr double kStationFade_s = 1.0;
+/// A station is taken only where the target has moved less than these since the last cycle (it
+/// stands still) and every joint is slower than kStationRest_radps (the arm has come to rest).
+inline constexpr double kStillMove_m = 1e-6;
+inline constexpr double kStillTurn_rad = 1e-6;
+inline constexpr double kStationRest_radps = 1e-3;
 
 /// The cfk planner (firmware/DESIGN.md §2, "beyond the paper") for one arm: one convex QP over the joint step
 /// dq (and one slack s >= 0), solved by qp::solve warm-started from the last working set:

@@ -79,8 +79,9 @@ struct CfkParameters {
   /// best taken; it replaces the QP's step when it keeps evasion_gain more clearance.
   double evasion_horizon_s = 1.2;
   double evasion_gain_m = 0.005;
-  /// Station keeping: an arm that has reached a target which does not move remembers the posture
-  /// it reached it in; after a yield, once no collision row has been active for a while, it turns
+  /// Station keeping: an arm that has come to rest at a target which does not move remembers the
+  /// posture it reached it in; after a yield, once no pair has been within its window for a while
+  /// (no collision row at all, nor an escape), it turns
   /// in its null space (the tool stays) back towards that posture at min(station_gain x distance,
   /// station_rate), faded in over kStationFade_s. Without it the redundancy a yield used is never
   /// given back: each yield left the elbow ~5 mrad elsewhere, and after 18 encounters (tools/bench
@@ -218,7 +219,6 @@ enum class InputFault : std::uint8_t {
 };
 inline constexpr int kNumInputFault = 10;
 
-/// Limits beyond which an obstacle report is taken for a sensor fault, not a body.
 /// The goal criterion of every run, program and test: the tool within 1 cm and 0.05 rad of its target.
 inline constexpr double kGoalPosition_m = 0.01;
 inline constexpr double kGoalOrientation_rad = 0.05;
@@ -226,6 +226,7 @@ inline constexpr double kGoalOrientation_rad = 0.05;
   return position_error_m < kGoalPosition_m && orientation_error_rad < kGoalOrientation_rad;
 }
 
+/// Limits beyond which an obstacle report is taken for a sensor fault, not a body.
 inline constexpr double kMaxObstacleRadius_m = 2.0;
 inline constexpr double kMaxObstacleSpeed_mps = 10.0;
 

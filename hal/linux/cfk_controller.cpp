@@ -38,7 +38,7 @@
 //   heard again; 3 s rides out a stalled guest under User-Mode Linux), so every controller's
 //   commands precede the SYNC.
 // --die-at-cycle N (fault injection for the HIL tests): SIGKILL itself right after commanding
-//   cycle N, mid-motion, with no NMT stop and no summary; the drives must hold on their own.
+//   cycle --first-cycle + N, mid-motion, with no NMT stop and no summary; the drives must hold on their own.
 // realtime: wake at absolute deadlines (clock_nanosleep, CLOCK_MONOTONIC), use the states that
 //   arrived, command, SYNC; overruns and period jitter are recorded.
 
@@ -57,6 +57,7 @@
 
 #include <fcntl.h>
 #include <sys/mman.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <nlohmann/json.hpp>
@@ -118,12 +119,22 @@ long resident_kib() {
 
 /// Locks every page the process has and will have (mlockall), as a real-time task must: no page
 /// fault in the loop, and its resident memory is what it maps from the start (a path first run
-/// months in does not page its code in then). Without the privilege (RLIMIT_MEMLOCK, CAP_IPC_LOCK)
-/// it says so and runs on; under ASan, whose shadow memory is terabytes of reserve, it is not tried.
+/// months in does not page its code in then). Only with the privilege to lock without a bound (root,
+/// or RLIMIT_MEMLOCK unlimited): under a finite limit MCL_FUTURE would make a later allocation fail
+/// once the limit is reached, so it says so and runs on unlocked; under ASan, whose shadow memory is
+/// terabytes of reserve, it is not tried.
 bool lock_memory() {
 #if defined(__SANITIZE_ADDRESS__)
   return false;
 #else
+  rlimit limit{};
+  if (geteuid() != 0 && (getrlimit(RLIMIT_MEMLOCK, &limit) != 0 || limit.rlim_cur != RLIM_INFINITY)) {
+    std::fprintf(
+        stderr,
+        "cfk-controller: warning: not locking its memory (RLIMIT_MEMLOCK is not unlimited and it is not root): "
+        "page faults may delay cycles\n");
+    return false;
+  }
   if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) return true;
   std::fprintf(stderr, "cfk-controller: warning: cannot lock its memory (mlockall: %s): page faults may delay cycles\n",
                std::strerror(errno));

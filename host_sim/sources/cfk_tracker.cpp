@@ -134,10 +134,19 @@ int main(int argc, char** argv) {
   std::uint8_t sequence = 0;
   std::uint64_t lists = 0, frames = 0, dropped_instants = 0, send_failures = 0;
   // How long this process took from a SYNC's arrival (the kernel's receive stamp) to the lists it
-  // sent for it: the host's scheduling, not the cell's. A list sent late ages in the controller
-  // by that much more; the HIL tests read these to tell the host's delays from the controller's.
+  // sent for it: the host's scheduling, not the cell's. A list sent late ages in the controller by
+  // the cycles the cell ran meanwhile: the SYNCs that had arrived (by their stamps) before it went
+  // out, counted as they are read. The HIL tests read these to tell the host's delays from the
+  // controller's.
   constexpr std::size_t kLateSendsKept = 256;
   constexpr std::uint64_t kLateSendNs = 10'000'000;
+  struct LateSend {
+    std::uint64_t sent_ns, cycle;  // when it went out, the cycle of the SYNC it answered
+    std::uint64_t lag_cycles;      // SYNCs after that one stamped before sent_ns (so far)
+    bool settled;                  // a SYNC stamped after sent_ns has been read
+  };
+  std::vector<LateSend> late;
+  late.reserve(kLateSendsKept);
   std::vector<double> late_sends_s;
   late_sends_s.reserve(kLateSendsKept);
   std::vector<control::Obstacle> seen;  // the list being measured, its track identities: reused
@@ -150,6 +159,14 @@ int main(int argc, char** argv) {
     hal::CanFrame f;
     while (bus->receive(f) == hal::BusStatus::kOk) {
       if (!clock.on_frame(f)) continue;
+      for (LateSend& l : late) {
+        if (l.settled) continue;
+        if (f.timestamp_ns <= l.sent_ns) {
+          l.lag_cycles = clock.cycle() - l.cycle;
+        } else {
+          l.settled = true;
+        }
+      }
       // The world reaches the end of this SYNC's period: (cycle + 1) x period.
       const double dt = clock.period_s();
       const double world_s = static_cast<double>(clock.scenario_cycle() + 1) * dt;
@@ -200,11 +217,16 @@ int main(int argc, char** argv) {
         worst_send_delay_ns = std::max(worst_send_delay_ns, delay_ns);
         if (delay_ns > kLateSendNs) {
           ++late_sends;
-          if (late_sends_s.size() < kLateSendsKept) late_sends_s.push_back(1e-9 * static_cast<double>(delay_ns));
+          if (late_sends_s.size() < kLateSendsKept) {
+            late_sends_s.push_back(1e-9 * static_cast<double>(delay_ns));
+            late.push_back(LateSend{now_ns, clock.cycle(), 0, false});
+          }
         }
       }
     }
   }
+  std::vector<std::uint64_t> late_cycles;
+  for (const LateSend& l : late) late_cycles.push_back(l.lag_cycles);
   nlohmann::json s{{"scenario", sc.name},
                    {"rate_hz", a.rate},
                    {"latency_s", a.latency},
@@ -221,6 +243,8 @@ int main(int argc, char** argv) {
                    {"send_failures", send_failures},
                    {"late_sends", late_sends},
                    {"late_send_delays_s", late_sends_s},
+                   {"late_send_cycles", late_cycles},
+                   {"cycle_s", clock.period_s()},
                    {"worst_send_delay_s", 1e-9 * static_cast<double>(worst_send_delay_ns)},
                    {"last_cycle", clock.cycle()}};
   sim::write_summary(s, a.summary);

@@ -657,12 +657,15 @@ def controller_rows(path):
 def check_lists_fresh(tr, latency, label=""):
     """The tracker at 30 Hz, `latency` s late: the newest list is at most latency + 1/30 s + two cycles
     old before the next one is heard, within the 0.15 s a list stays fresh. A list the tracker's process
-    sent d late (the host's scheduling, measured by the tracker from the SYNC's kernel stamp) leaves the
-    one before it d longer: it may make the cycles past 0.15 s stale, and no more. With no late send
-    every list must be fresh."""
+    sent late (the host's scheduling, measured by the tracker from the SYNC's kernel stamp) leaves the one
+    before it older by the cycles the cell ran meanwhile (the SYNCs stamped before it went out: lockstep
+    runs as fast as the machine allows, so wall time is not cell time): it may make the cycles past
+    0.15 s stale, and no more. With no late send every list must be fresh."""
     tracker_s = last_sources[1] or {}
-    worst_age = latency + 1 / 30 + 0.02
-    allowed = sum(max(0, math.ceil(100 * (worst_age + d - 0.15))) for d in tracker_s.get("late_send_delays_s", []))
+    dt = tracker_s.get("cycle_s", 0.01)
+    worst_age = latency + 1 / 30 + 2 * dt
+    allowed = sum(max(0, math.ceil((worst_age + lag * dt - 0.15) / dt - 1e-9))
+                  for lag in tracker_s.get("late_send_cycles", []))
     expect(tr["stale_cycles"] <= allowed,
            f"{label}the lists were fresh (stale {tr['stale_cycles']} cycles <= {allowed} that the tracker's "
            f"{tracker_s.get('late_sends', '?')} late sends explain, worst {1000 * tracker_s.get('worst_send_delay_s', 0):.1f} ms)")
@@ -718,15 +721,16 @@ def case_counters_wrap(args):
         check_lists_fresh(ctl_s["tracker"], 0.03, f"from cycle {first}: ")
         tracker_s, task_s = last_sources[1] or {}, last_sources[2] or {}
         last = ctl_s["last_cycle"]
-        expect(ctl_s["first_cycle"] == first and last == first + ctl_s["cycles"],
-               f"from cycle {first}: the controller ran cycles {first}..{last}")
+        planned = round(json.load(open(scenario))["duration"] * 100)
+        expect(ctl_s["first_cycle"] == first and ctl_s["cycles"] == planned,
+               f"from cycle {first}: the controller ran {ctl_s['cycles']} cycles of {planned}, {first}..{last - 1}")
         # The sources' last SYNC is at most a few cycles before the controller's last one.
         followed = all(last - 5 <= s.get("last_cycle", -1) <= last for s in (tracker_s, task_s))
         expect(followed, f"from cycle {first}: the tracker and the task source followed the cell's clock to "
                f"{tracker_s.get('last_cycle')} and {task_s.get('last_cycle')} (the controller's last {last})")
         figures[first] = (sim_s["motion"].get("time_to_goal_s"), sim_s["exact_clearance"]["min_m"], ctl_s["tracker"]["lists"])
         if first > 0:
-            expect(first < wrap <= last, f"the run crossed cycle 2^32 ({first} .. {last})")
+            expect(first < wrap < last, f"the run crossed cycle 2^32 ({first} .. {last - 1})")
     (t0, c0, l0), (t1, c1, l1) = figures[0], figures[wrap - 500]
     # Lockstep does not wait for the tracker's lists (they have their own rate), so two runs differ
     # by where a list lands in a cycle: the same to a cycle's time and a few millimetres.
