@@ -174,7 +174,7 @@ void pose_task(const CfkParameters& c, const ArmData& data, const Aim& aim, CfkM
 /// 1 cm and 0.05 rad) by an arm at rest with nothing near, is a station, and the posture then is
 /// the one to return to; a target that moves more than kStationMove_m or kStationTurn_rad from it,
 /// or none, ends it. `disturbed`: a pair is within its window or an escape is active this cycle
-/// (the quiet time starts again; it starts from 0 at a new station too).
+/// (the quiet time starts again; it starts from 0 when a station is taken too).
 void keep_station(const Aim& aim, const TaskTerms& task, const JointVector& q, const JointVector& qd_last,
                   bool disturbed, double dt, CfkMemory& m) {
   auto near = [](const Pose& a, const Pose& b, double move_m, double turn_rad) {
