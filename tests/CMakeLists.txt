@@ -435,10 +435,13 @@ if(NOT CMAKE_CROSSCOMPILING)
   target_link_libraries(cfk-bench-soak PRIVATE cfk_virtual_cell cfk_json cfk_cli cfk_motion)
   # A short soak (4 x 10^4 cycles, 4 windows) across TIME's 2^32 wrap: memory flat after the first
   # window, no contact, every arm at its goal at each window's end, the sources' clock the cell's
-  # (tools/bench soak runs 10^7).
-  cfk_add_test(scenario soak_short
-    COMMAND cfk-bench-soak ${PROJECT_SOURCE_DIR}/host_sim/scenarios/soak_circling.json --cycles 40000 --window 10000
-            --first-cycle 4294947296)
+  # (tools/bench soak runs 10^7). Not under the sanitizers: ASan keeps freed memory in quarantine
+  # (up to 256 MB), so resident memory there says nothing about the program's.
+  if(NOT CFK_SANITIZE)
+    cfk_add_test(scenario soak_short
+      COMMAND cfk-bench-soak ${PROJECT_SOURCE_DIR}/host_sim/scenarios/soak_circling.json --cycles 40000 --window 10000
+              --first-cycle 4294947296)
+  endif()
 endif()
 
 # --- Every program's command line: --help, --version, an unknown option (hal/linux/cli.hpp) --------
