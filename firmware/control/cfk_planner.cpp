@@ -443,9 +443,9 @@ double violation(const qp::Problem& qp, const JointVector& step) {
 /// the acceleration limit allows (not bound by the jerk limit: safety first) or the QP failed: then
 /// that brake.
 JointVector choose_step(const qp::Problem& qp, const qp::Solution& sol, const StepBox& box, ArmDiagnostics& diag) {
-  const JointVector brake = JointVector::Zero().cwiseMax(box.lower).cwiseMin(box.upper);
+  JointVector brake = JointVector::Zero().cwiseMax(box.lower).cwiseMin(box.upper);
   if (sol.status == qp::Status::kOptimal || sol.status == qp::Status::kIterationCap) {
-    const JointVector step = sol.x.head<kNumJoints>().cwiseMax(box.lower_smooth).cwiseMin(box.upper_smooth);
+    JointVector step = sol.x.head<kNumJoints>().cwiseMax(box.lower_smooth).cwiseMin(box.upper_smooth);
     if (violation(qp, step) <= violation(qp, brake) + kBrakeTolerance_mps) return step;
   }
   diag.braked = true;
