@@ -34,10 +34,16 @@ target_include_directories(cfk_firmware_edges PUBLIC ${cfk_fw_dir})
 target_link_libraries(cfk_firmware_edges PUBLIC Eigen3::Eigen)
 target_compile_options(cfk_firmware_edges PRIVATE -fno-exceptions -fno-rtti -fno-threadsafe-statics
   -fno-sanitize-coverage=trace-cmp ${CFK_STRICT_WARNINGS})
-cfk_fuzz_target(controller SOURCES fuzz_controller.cpp LIBS cfk_firmware_edges
-  SEEDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/controller)
-# (the driver too: it instantiates the same Eigen templates, and the linker may keep its copies)
-target_compile_options(cfk-fuzz-controller PRIVATE -fno-sanitize-coverage=trace-cmp)
+# One target per planner (the same source): the paper planner's cycle costs ~20 cfk cycles, and
+# mixed in one target it took most of the time and the corpus.
+foreach(planner cfk paper)
+  cfk_fuzz_target(controller_${planner} SOURCES fuzz_controller.cpp LIBS cfk_firmware_edges
+    SEEDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/controller_${planner})
+  string(COMPARE EQUAL ${planner} paper paper)
+  # (the driver too: it instantiates the same Eigen templates, and the linker may keep its copies)
+  target_compile_options(cfk-fuzz-controller_${planner} PRIVATE -fno-sanitize-coverage=trace-cmp)
+  target_compile_definitions(cfk-fuzz-controller_${planner} PRIVATE CFK_FUZZ_PAPER=$<BOOL:${paper}>)
+endforeach()
 cfk_fuzz_target(scenario SOURCES fuzz_scenario.cpp LIBS cfk_scenario
   SEEDS ${PROJECT_SOURCE_DIR}/host_sim/scenarios ${CMAKE_CURRENT_SOURCE_DIR}/corpus/scenario)
 # urdfdom 3.0 (Debian 12) leaks the model it built when a joint makes a loop (a link its own

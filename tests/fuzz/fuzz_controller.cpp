@@ -1,5 +1,9 @@
-// libFuzzer target: arbitrary inputs into a configured Controller, cycle after cycle. The first
-// byte picks the setup (cfk planner with one or two Baxters, 1 in 8 the paper planner with one); then each
+// libFuzzer targets controller_cfk and controller_paper (this file built twice, CFK_FUZZ_PAPER 0 or
+// 1): arbitrary inputs into a configured Controller, cycle after cycle. The first byte picks the
+// setup: for the cfk planner one or two Baxters; for the paper planner one Baxter and a swarm of
+// 1-2 particles, 0-1 iterations and 2-9 IK iterations a particle (the same code paths as Table I's
+// 3 x 3 x 40 at a twentieth of the cost: at full size a cycle takes ~90 ms under ASan + UBSan and no
+// campaign reaches 10^6 inputs). Then each
 // cycle reads every arm's joints and velocities, its target, the obstacles and the peer spheres,
 // each value either in a plausible range or one of NaN, +-Inf, +-1e300, 1e-300, just beyond the
 // range. Invariants, every cycle and arm the controller plans:
@@ -97,11 +101,19 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   Bytes b(data, size);
   control::Setup setup;
   const std::uint8_t pick = b.byte();
+#if CFK_FUZZ_PAPER
+  setup.parameters.planner = control::Planner::kPaper;
+  setup.parameters.particles = 1 + (pick & 1U);
+  setup.parameters.pso_iterations = (pick >> 1U) & 1U;
+  setup.parameters.ik_iterations = 2 + static_cast<int>((pick >> 2U) & 7U) % 8;
+  const std::uint8_t cycle_bits = static_cast<std::uint8_t>(pick >> 5U);
+#else
+  setup.parameters.planner = control::Planner::kCfk;
   setup.num_robots = (pick & 1U) != 0U ? 2 : 1;
   setup.robot_base[1].p = Eigen::Vector3d(1.6, 0.0, 0.0);
   setup.robot_base[1].R = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  setup.parameters.planner = (pick & 14U) == 14U ? control::Planner::kPaper : control::Planner::kCfk;
-  if (setup.parameters.planner == control::Planner::kPaper) setup.num_robots = 1;  // the paper planner is slow
+  const std::uint8_t cycle_bits = static_cast<std::uint8_t>(pick >> 4U);
+#endif
   require(controller.configure(setup) == control::SetupStatus::kOk);
   const double dt = setup.parameters.period_s;
   const int arms = controller.num_arms();
@@ -110,7 +122,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
   // 1 to 4 cycles per input: a short history (a repeated command needs one before it), and more
   // inputs, each from a fresh configure.
-  const int cycles = 1 + (pick >> 4U) % 4;
+  const int cycles = 1 + cycle_bits % 4;
   for (int cycle = 0; cycle < cycles && !b.done(); ++cycle) {
     in = control::Inputs{};
     bool world_bad = false;
