@@ -4,12 +4,14 @@
 #include <cstdint>
 
 #include "proto/frames.hpp"
+#include "proto/layout.hpp"
 
 /// The reassembly of a fragmented list, one place for both that cfk sends: the sphere broadcast
 /// (PeerLink) and the tracker's obstacle list (TrackerLink). A list is up to 15 fragments of
 /// kPerFrame items that share its sequence and may come in any order; only the first fragment of
 /// a list is checked against the sequence rule (the others repeat its sequence). One list is
-/// assembled at a time: a fragment of a newer one gives the older up (it can never complete).
+/// assembled at a time: a fragment of a newer one gives the older up (it can never complete). It
+/// keeps the sender's sequence rule too, and forgets it after a silence (a restarted sender).
 
 namespace cfk::node {
 
@@ -25,14 +27,33 @@ class FragmentAssembly {
     const Item* items = nullptr;
   };
 
-  /// The rule to decode a frame with whose sequence byte (at `sequence_at`) may repeat the list
-  /// being assembled: a fragment of that list is not checked against the rule.
-  [[nodiscard]] proto::SequenceRule rule_for(const proto::SequenceRule& rule, const hal::CanFrame& frame,
-                                             int sequence_at) const noexcept {
-    proto::SequenceRule r = rule;
-    if (active_ && frame.len > sequence_at && frame.data[static_cast<unsigned>(sequence_at)] == sequence_)
+  /// Forgets every list and the sequence; `max_sequence_delta` as in proto::SequenceRule.
+  void configure(std::uint8_t max_sequence_delta) noexcept {
+    sequence_rule_ = proto::SequenceRule{false, 0, max_sequence_delta};
+    active_ = false;
+  }
+  /// A sender silent for longer than `silent_after_ns` may have restarted: its sequence counts from anew.
+  void restart_if_silent(std::uint64_t now_ns, std::uint64_t silent_after_ns) noexcept {
+    if (sequence_rule_.has_last && now_ns - last_accepted_ns_ > silent_after_ns) {
+      sequence_rule_.has_last = false;
+      active_ = false;
+    }
+  }
+  /// The rule to decode `frame` with. The codec lets a later fragment repeat the last sequence
+  /// (only the first fragment advances it); a fragment of the list being assembled — the first
+  /// too, when it comes after another — is not checked against it either.
+  [[nodiscard]] proto::SequenceRule rule_for(const hal::CanFrame& frame) const noexcept {
+    proto::SequenceRule r = sequence_rule_;
+    if (active_ && frame.len > proto::kFragmentSequence &&
+        frame.data[static_cast<unsigned>(proto::kFragmentSequence)] == sequence_)
       r.has_last = false;
     return r;
+  }
+  /// A fragment was accepted whole at `now_ns`: its sequence is the last.
+  void accepted(std::uint8_t sequence, std::uint64_t now_ns) noexcept {
+    sequence_rule_.has_last = true;
+    sequence_rule_.last = sequence;
+    last_accepted_ns_ = now_ns;
   }
   /// A fragment with this sequence would begin a list (none is being assembled, or another one is).
   [[nodiscard]] bool begins(std::uint8_t sequence) const noexcept { return !active_ || sequence != sequence_; }
@@ -75,6 +96,8 @@ class FragmentAssembly {
   void clear() noexcept { active_ = false; }
 
  private:
+  proto::SequenceRule sequence_rule_{};
+  std::uint64_t last_accepted_ns_ = 0;
   bool active_ = false;
   std::uint8_t sequence_ = 0;
   std::uint16_t mask_ = 0;

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "hal/time.hpp"
+
 namespace cfk::node {
 
 using namespace proto;  // NOLINT(google-build-using-namespace): the codec this link speaks
@@ -12,8 +14,7 @@ static_assert(kMaxBroadcastSpheres == kMaxSphereFragments * kSpheresPerFrame,
 void PeerLink::configure(int robot, std::uint8_t max_sequence_delta, const PeerTiming& timing) noexcept {
   robot_ = robot;
   timing_ = timing;
-  sequence_ = SequenceRule{false, 0, max_sequence_delta};
-  assembly_.clear();
+  assembly_.configure(max_sequence_delta);
   sets_[0].valid = sets_[1].valid = false;
   latest_ = 0;
   counters_ = PeerCounters{};
@@ -24,13 +25,9 @@ DecodeStatus PeerLink::on_frame(const CanFrame& frame, std::uint64_t now_ns) noe
       hal::standard_id(frame) != kSphereBase + static_cast<std::uint32_t>(robot_)) {
     return DecodeStatus::kWrongId;
   }
-  // A peer silent for longer than silent_after may have restarted: its sequence counts from anew.
-  if (sequence_.has_last && now_ns - last_accepted_ns_ > timing_.silent_after_ns) {
-    sequence_.has_last = false;
-    assembly_.clear();
-  }
+  assembly_.restart_if_silent(now_ns, timing_.silent_after_ns);
   SphereFrame s;
-  DecodeStatus st = decode_sphere_frame(frame, robot_, assembly_.rule_for(sequence_, frame, kSphereSequence), s);
+  DecodeStatus st = decode_sphere_frame(frame, robot_, assembly_.rule_for(frame), s);
   if (st == DecodeStatus::kOk) {
     bool gave_up = false;
     const std::uint8_t completed = set_sequence();
@@ -43,9 +40,7 @@ DecodeStatus PeerLink::on_frame(const CanFrame& frame, std::uint64_t now_ns) noe
     return st;
   }
   ++counters_.fragments;
-  sequence_.has_last = true;
-  sequence_.last = s.sequence;
-  last_accepted_ns_ = now_ns;
+  assembly_.accepted(s.sequence, now_ns);
   if (assembly_.complete()) {
     latest_ ^= 1U;  // the older of the two is overwritten
     Set& set = sets_[latest_];
@@ -83,7 +78,7 @@ PeerStatus PeerLink::add_spheres(std::uint64_t now_ns, control::Inputs& in, cons
   const Set& set = *chosen;
   const PeerStatus st = status_of(set, now_ns, timing_);
   if (st != PeerStatus::kFresh && st != PeerStatus::kStale) return st;
-  const double age_s = 1e-9 * static_cast<double>(now_ns > set.ns ? now_ns - set.ns : 0);
+  const double age_s = hal::seconds_of(now_ns > set.ns ? now_ns - set.ns : 0);
   for (int i = 0; i < set.size; ++i) {
     control::PeerSphere* slot = in.peer_spheres.append();
     if (slot == nullptr) break;  // the inputs hold kMaxPeerSpheres; a cell's robots fit by construction

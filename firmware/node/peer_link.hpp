@@ -64,8 +64,6 @@ class PeerLink {
  private:
   int robot_ = 0;
   PeerTiming timing_{};
-  proto::SequenceRule sequence_{};
-  std::uint64_t last_accepted_ns_ = 0;
   FragmentAssembly<proto::BroadcastSphere, kMaxBroadcastSpheres, proto::kSpheresPerFrame> assembly_{};
   // The last two complete ones.
   struct Set {

@@ -1,5 +1,6 @@
 #include "node/tracker_link.hpp"
 
+#include "hal/time.hpp"
 #include "node/peer_link.hpp"
 
 namespace cfk::node {
@@ -22,8 +23,7 @@ bool SyncClock::time_of(std::uint8_t c, std::uint64_t& out_ns) const noexcept {
 
 void TrackerLink::configure(std::uint8_t max_sequence_delta, const TrackerTiming& timing) noexcept {
   timing_ = timing;
-  sequence_ = SequenceRule{false, 0, max_sequence_delta};
-  assembly_.clear();
+  assembly_.configure(max_sequence_delta);
   list_ = List{};
   (void)filters_.configure(timing.filter);  // ControllerNode::configure refuses noises that are not valid()
   counters_ = TrackerCounters{};
@@ -31,13 +31,9 @@ void TrackerLink::configure(std::uint8_t max_sequence_delta, const TrackerTiming
 
 DecodeStatus TrackerLink::on_frame(const CanFrame& frame, std::uint64_t now_ns, const SyncClock& clock) noexcept {
   if ((frame.flags & hal::kFrameError) != 0U || hal::standard_id(frame) != kObstacleId) return DecodeStatus::kWrongId;
-  // A tracker silent for longer than silent_after may have restarted: its sequence counts from anew.
-  if (sequence_.has_last && now_ns - last_accepted_ns_ > timing_.silent_after_ns) {
-    sequence_.has_last = false;
-    assembly_.clear();
-  }
+  assembly_.restart_if_silent(now_ns, timing_.silent_after_ns);
   ObstacleFrame o;
-  DecodeStatus st = decode_obstacle_frame(frame, assembly_.rule_for(sequence_, frame, kObstacleSequence), o);
+  DecodeStatus st = decode_obstacle_frame(frame, assembly_.rule_for(frame), o);
   if (st == DecodeStatus::kOk && !assembly_.begins(o.sequence) &&
       (o.sync_counter != assembly_sync_ || o.offset_s != assembly_offset_s_)) {
     st = DecodeStatus::kBadField;  // fragments of one list disagree on when it was measured
@@ -58,9 +54,7 @@ DecodeStatus TrackerLink::on_frame(const CanFrame& frame, std::uint64_t now_ns, 
     return st;
   }
   ++counters_.fragments;
-  sequence_.has_last = true;
-  sequence_.last = o.sequence;
-  last_accepted_ns_ = now_ns;
+  assembly_.accepted(o.sequence, now_ns);
   if (!assembly_.complete()) return DecodeStatus::kOk;
   assembly_.clear();
   // Complete: place the measurement on this node's clock.
@@ -121,7 +115,7 @@ TrackerStatus TrackerLink::set_obstacles(std::uint64_t now_ns, control::Inputs& 
   in.obstacles.clear();
   const TrackerStatus st = status(now_ns);
   if (st != TrackerStatus::kFresh && st != TrackerStatus::kStale) return st;
-  const double age_s = 1e-9 * static_cast<double>(age_ns(now_ns));
+  const double age_s = hal::seconds_of(age_ns(now_ns));
   for (int i = 0; i < list_.size; ++i) {
     const TrackedSphere& t = list_.obstacles[static_cast<unsigned>(i)];
     const BroadcastSphere& b = t.sphere;
@@ -133,7 +127,7 @@ TrackerStatus TrackerLink::set_obstacles(std::uint64_t now_ns, control::Inputs& 
     if (const TrackEstimate* e = t.track == kNoTrack ? nullptr : filters_.find(t.track)) {
       c = e->position_m;
       v = e->velocity_mps;
-      age = now_ns > e->t_ns ? 1e-9 * static_cast<double>(now_ns - e->t_ns) : 0.0;
+      age = now_ns > e->t_ns ? hal::seconds_of(now_ns - e->t_ns) : 0.0;
     }
     if (st == TrackerStatus::kFresh) {
       o.center_m = c + v * age;

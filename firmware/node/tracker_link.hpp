@@ -79,8 +79,6 @@ class TrackerLink {
 
  private:
   TrackerTiming timing_{};
-  proto::SequenceRule sequence_{};
-  std::uint64_t last_accepted_ns_ = 0;
   FragmentAssembly<proto::TrackedSphere, kMaxObstacles, proto::kObstaclesPerFrame> assembly_{};
   std::uint8_t assembly_sync_ = 0;  ///< when the list being assembled was measured (its first fragment's)
   double assembly_offset_s_ = 0.0;

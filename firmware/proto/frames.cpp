@@ -201,6 +201,37 @@ DecodeStatus check_sequence(const SequenceRule& rule, std::uint8_t seq) noexcept
   return delta >= 128U ? DecodeStatus::kStale : DecodeStatus::kSequenceJump;
 }
 
+namespace {
+
+/// The fragment header of the sphere broadcast and the obstacle list (layout.hpp), one codec for both.
+struct Fragment {
+  std::uint8_t sequence = 0;
+  int index = 0;
+  int count = 1;
+};
+
+void put_fragment(std::uint8_t sequence, int index, int count, CanFrame& f) noexcept {
+  f.data[kFragmentSequence] = sequence;
+  f.data[kFragmentIndex] = static_cast<std::uint8_t>((index << 4U) | count);
+}
+
+/// False when the header is not one of a list of 1..max_count fragments.
+bool get_fragment(const CanFrame& f, int max_count, Fragment& out) noexcept {
+  out.sequence = f.data[kFragmentSequence];
+  out.index = f.data[kFragmentIndex] >> 4U;
+  out.count = f.data[kFragmentIndex] & 0x0F;
+  return out.count >= 1 && out.count <= max_count && out.index < out.count;
+}
+
+/// Only the first fragment of a list advances the sequence; the others repeat it.
+DecodeStatus check_fragment_sequence(const SequenceRule& sequence, const Fragment& fragment) noexcept {
+  SequenceRule rule = sequence;
+  if (fragment.index > 0 && rule.has_last && fragment.sequence == rule.last) rule.has_last = false;
+  return check_sequence(rule, fragment.sequence);
+}
+
+}  // namespace
+
 JointCounts joint_counts(const ArmModel& model, double slack_rad, double velocity_factor) noexcept {
   JointCounts c;
   for (int j = 0; j < kNumJoints; ++j) {
@@ -312,8 +343,7 @@ EncodeStatus encode_sphere_frame(int robot, const SphereFrame& s, CanFrame& fram
   }
   CanFrame f;
   start_frame(f, kSphereBase + static_cast<std::uint32_t>(robot), true, kSphereLen);
-  f.data[kSphereSequence] = s.sequence;
-  f.data[kSphereFragment] = static_cast<std::uint8_t>((s.fragment << 4U) | s.fragment_count);
+  put_fragment(s.sequence, s.fragment, s.fragment_count, f);
   f.data[kSphereCount] = static_cast<std::uint8_t>(s.num_spheres);
   for (int i = 0; i < s.num_spheres; ++i) {
     const EncodeStatus st = pack_sphere(s.spheres[static_cast<unsigned>(i)],
@@ -330,8 +360,9 @@ DecodeStatus decode_sphere_frame(const CanFrame& f, int robot, const SequenceRul
   DecodeStatus s = check_frame(f, kSphereBase + static_cast<std::uint32_t>(robot), true, kSphereLen);
   if (s != DecodeStatus::kOk) return s;
   if (!crc_ok(f, kSphereCrc)) return DecodeStatus::kBadCrc;
-  const int fragment = f.data[kSphereFragment] >> 4U, count = f.data[kSphereFragment] & 0x0F, n = f.data[kSphereCount];
-  if (count < 1 || count > kMaxSphereFragments || fragment >= count || n < 1 || n > kSpheresPerFrame ||
+  Fragment fragment;
+  const int n = f.data[kSphereCount];
+  if (!get_fragment(f, kMaxSphereFragments, fragment) || n < 1 || n > kSpheresPerFrame ||
       f.data[kSphereCount + 1] != 0U) {
     return DecodeStatus::kBadField;
   }
@@ -342,14 +373,11 @@ DecodeStatus decode_sphere_frame(const CanFrame& f, int robot, const SequenceRul
       return DecodeStatus::kReservedValue;
     }
   }
-  // Only the first fragment of a cycle advances the sequence; the others repeat it.
-  SequenceRule rule = sequence;
-  if (fragment > 0 && rule.has_last && f.data[kSphereSequence] == rule.last) rule.has_last = false;
-  s = check_sequence(rule, f.data[kSphereSequence]);
+  s = check_fragment_sequence(sequence, fragment);
   if (s != DecodeStatus::kOk) return s;
-  tmp.sequence = f.data[kSphereSequence];
-  tmp.fragment = static_cast<std::uint8_t>(fragment);
-  tmp.fragment_count = static_cast<std::uint8_t>(count);
+  tmp.sequence = fragment.sequence;
+  tmp.fragment = static_cast<std::uint8_t>(fragment.index);
+  tmp.fragment_count = static_cast<std::uint8_t>(fragment.count);
   tmp.num_spheres = n;
   out = tmp;
   return DecodeStatus::kOk;
@@ -390,8 +418,7 @@ EncodeStatus encode_obstacle_frame(const ObstacleFrame& o, CanFrame& frame) noex
   if (os != EncodeStatus::kOk) return os;
   CanFrame f;
   start_frame(f, kObstacleId, true, kObstacleLen);
-  f.data[kObstacleSequence] = o.sequence;
-  f.data[kObstacleFragment] = static_cast<std::uint8_t>((o.fragment << 4U) | o.fragment_count);
+  put_fragment(o.sequence, o.fragment, o.fragment_count, f);
   f.data[kObstacleCount] = static_cast<std::uint8_t>(o.num_obstacles);
   f.data[kObstacleSync] = o.sync_counter;
   put_i16(&f.data[kObstacleOffset], offset);
@@ -411,11 +438,11 @@ DecodeStatus decode_obstacle_frame(const CanFrame& f, const SequenceRule& sequen
   DecodeStatus s = check_frame(f, kObstacleId, true, kObstacleLen);
   if (s != DecodeStatus::kOk) return s;
   if (!crc_ok(f, kObstacleCrc)) return DecodeStatus::kBadCrc;
-  const int fragment = f.data[kObstacleFragment] >> 4U, count = f.data[kObstacleFragment] & 0x0F;
+  Fragment fragment;
+  const bool header_ok = get_fragment(f, kMaxObstacleFragments, fragment);
   const int n = f.data[kObstacleCount];
   const std::uint8_t sync = f.data[kObstacleSync];
-  if (count < 1 || count > kMaxObstacleFragments || fragment >= count || n > kObstaclesPerFrame ||
-      (n == 0 && count != 1) || sync < 1U || sync > kSyncCounterMax ||
+  if (!header_ok || n > kObstaclesPerFrame || (n == 0 && fragment.count != 1) || sync < 1U || sync > kSyncCounterMax ||
       !zero(f, kObstacleFirst + kObstacleStride * n, kObstacleCrc)) {
     return DecodeStatus::kBadField;
   }
@@ -428,14 +455,11 @@ DecodeStatus decode_obstacle_frame(const CanFrame& f, const SequenceRule& sequen
     if (!unpack_sphere(&f.data[at], t.sphere)) return DecodeStatus::kReservedValue;
     t.track = f.data[at + static_cast<unsigned>(kObstacleTrack)];
   }
-  // Only the first fragment of a list advances the sequence; the others repeat it.
-  SequenceRule rule = sequence;
-  if (fragment > 0 && rule.has_last && f.data[kObstacleSequence] == rule.last) rule.has_last = false;
-  s = check_sequence(rule, f.data[kObstacleSequence]);
+  s = check_fragment_sequence(sequence, fragment);
   if (s != DecodeStatus::kOk) return s;
-  tmp.sequence = f.data[kObstacleSequence];
-  tmp.fragment = static_cast<std::uint8_t>(fragment);
-  tmp.fragment_count = static_cast<std::uint8_t>(count);
+  tmp.sequence = fragment.sequence;
+  tmp.fragment = static_cast<std::uint8_t>(fragment.index);
+  tmp.fragment_count = static_cast<std::uint8_t>(fragment.count);
   tmp.num_obstacles = n;
   tmp.sync_counter = sync;
   tmp.offset_s = offset * kObstacleOffsetLsb_s;

@@ -85,17 +85,24 @@ inline constexpr int kEmcyRegister = 2;
 inline constexpr int kEmcyJoints = 3;
 inline constexpr int kEmcyDetail = 4;
 
-// Sphere broadcast (0x280 + k), FD 64: sequence, fragment (index << 4 | count), spheres in this
+// The fragment header both fragmented frames (sphere broadcast, obstacle list) begin with: the
+// list's sequence (every fragment of a list repeats it; only the first advances it), then the
+// fragment's index << 4 | the list's count of fragments (1..15).
+inline constexpr int kFragmentSequence = 0;
+inline constexpr int kFragmentIndex = 1;
+inline constexpr int kMaxFragments = 15;
+
+// Sphere broadcast (0x280 + k), FD 64: the fragment header, spheres in this
 // frame, reserved 0, then kSpheresPerFrame x (centre i16[3], velocity i16[3], radius u16),
 // reserved 0 to byte 61, CRC over the identifier and bytes 0..61.
-inline constexpr int kSphereSequence = 0;
-inline constexpr int kSphereFragment = 1;
+inline constexpr int kSphereSequence = kFragmentSequence;
+inline constexpr int kSphereFragment = kFragmentIndex;
 inline constexpr int kSphereCount = 2;
 inline constexpr int kSphereFirst = 4;
 inline constexpr int kSphereStride = 14;
 inline constexpr int kSpheresPerFrame = 4;
 inline constexpr int kSphereCrc = 62;
-inline constexpr int kMaxSphereFragments = 15;  ///< up to 60 spheres per robot and cycle
+inline constexpr int kMaxSphereFragments = kMaxFragments;  ///< up to 60 spheres per robot and cycle
 
 // TIME (0x100), classic 8, sent by the SYNC producer right before the SYNC of every
 // kTimeEveryCycles-th cycle: the cycle number's low 32 bits (the cycle whose SYNC follows), that
@@ -110,15 +117,14 @@ inline constexpr std::uint64_t kTimeCycleMax = (1ULL << 40U) - 1U;
 inline constexpr double kTimePeriodLsb_s = 1e-5;
 inline constexpr int kTimeEveryCycles = 10;
 
-// Obstacle list (0x2C0), FD 64, from the tracker, fragmented as the sphere broadcast: sequence,
-// fragment (index << 4 | count), obstacles in this frame (0..3; 0 only in the one frame of an empty
-// list: "nothing seen"), the reference SYNC counter, the measurement's time relative to that SYNC
+// Obstacle list (0x2C0), FD 64, from the tracker: the fragment header, obstacles in this frame (0..3; 0 only in the one
+// frame of an empty list: "nothing seen"), the reference SYNC counter, the measurement's time relative to that SYNC
 // (i16, 0.1 ms; negative: before it), then kObstaclesPerFrame x (centre i16[3], velocity i16[3],
 // radius u16 at the sphere broadcast's scales, track u8: the tracker's identity of the object,
 // the same from list to list while it follows it; kNoTrack: none), reserved 0 to byte 61, CRC over
 // the identifier and bytes 0..61.
-inline constexpr int kObstacleSequence = 0;
-inline constexpr int kObstacleFragment = 1;
+inline constexpr int kObstacleSequence = kFragmentSequence;
+inline constexpr int kObstacleFragment = kFragmentIndex;
 inline constexpr int kObstacleCount = 2;
 inline constexpr int kObstacleSync = 3;
 inline constexpr int kObstacleOffset = 4;
@@ -127,8 +133,8 @@ inline constexpr int kObstacleStride = 15;
 inline constexpr int kObstacleTrack = 14;  ///< within one obstacle
 inline constexpr int kObstaclesPerFrame = 3;
 inline constexpr int kObstacleCrc = 62;
-inline constexpr int kMaxObstacleFragments = 15;  ///< up to 45 obstacles per list
-inline constexpr std::uint8_t kNoTrack = 0xFF;    ///< an obstacle the tracker does not follow (not filtered)
+inline constexpr int kMaxObstacleFragments = kMaxFragments;  ///< up to 45 obstacles per list
+inline constexpr std::uint8_t kNoTrack = 0xFF;               ///< an obstacle the tracker does not follow (not filtered)
 inline constexpr double kObstacleOffsetLsb_s = 1e-4;
 
 // Target (0x300 + n), FD 48: tool position i32[3] (1 um), orientation as a unit quaternion
