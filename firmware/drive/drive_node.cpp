@@ -26,7 +26,7 @@ void DriveNode::configure(const DriveConfig& config, const ArmModel& model) noex
   counters_ = DriveCounters{};
 }
 
-void DriveNode::boot(const JointVector& q, double now_s) noexcept {
+void DriveNode::boot(const JointVector& q, std::uint64_t now_ns) noexcept {
   state_ = DriveState::kDisabled;
   measured_ = q;
   hold_at(q);
@@ -38,10 +38,10 @@ void DriveNode::boot(const JointVector& q, double now_s) noexcept {
   encode_heartbeat(config_.node, NmtState::kBootUp, f);
   push(f);
   nmt_ = NmtState::kPreOperational;
-  next_heartbeat_s_ = now_s + config_.heartbeat_period_s;
+  next_heartbeat_ns_ = now_ns + config_.heartbeat_period_ns;
 }
 
-FrameUse DriveNode::on_frame(const CanFrame& frame, double now_s) noexcept {
+FrameUse DriveNode::on_frame(const CanFrame& frame, std::uint64_t now_ns) noexcept {
   // Identifiers compare on their 11 bits: an extended or RTR frame on one of ours is rejected
   // (wrong format) and counted, not silently dropped.
   const std::uint32_t id = hal::standard_id(frame);
@@ -54,7 +54,7 @@ FrameUse DriveNode::on_frame(const CanFrame& frame, double now_s) noexcept {
       return FrameUse::kRejected;
     }
     if (n.node != 0 && n.node != config_.node) return FrameUse::kIgnored;
-    on_nmt(n, now_s);
+    on_nmt(n, now_ns);
     return FrameUse::kAccepted;
   }
   if (id == kSyncId) {
@@ -64,7 +64,7 @@ FrameUse DriveNode::on_frame(const CanFrame& frame, double now_s) noexcept {
       ++counters_.sync_rejected[static_cast<unsigned>(s)];
       return FrameUse::kRejected;
     }
-    on_sync(now_s);
+    on_sync(now_ns);
     return FrameUse::kAccepted;
   }
   if (id == kCommandBase + static_cast<std::uint32_t>(config_.node)) {
@@ -74,12 +74,12 @@ FrameUse DriveNode::on_frame(const CanFrame& frame, double now_s) noexcept {
       ++counters_.command_rejected[static_cast<unsigned>(s)];
       return FrameUse::kRejected;
     }
-    return on_command(c, now_s);
+    return on_command(c, now_ns);
   }
   return FrameUse::kIgnored;
 }
 
-void DriveNode::on_nmt(const Nmt& n, double now_s) noexcept {
+void DriveNode::on_nmt(const Nmt& n, std::uint64_t now_ns) noexcept {
   switch (n.command) {
     case NmtCommand::kStart:
       nmt_ = NmtState::kOperational;
@@ -97,17 +97,17 @@ void DriveNode::on_nmt(const Nmt& n, double now_s) noexcept {
       break;
     case NmtCommand::kResetNode:
     case NmtCommand::kResetComm:
-      boot(measured_, now_s);
+      boot(measured_, now_ns);
       return;
   }
   // A state change is announced at once, as CANopen nodes do.
   CanFrame f;
   encode_heartbeat(config_.node, nmt_, f);
   push(f);
-  next_heartbeat_s_ = now_s + config_.heartbeat_period_s;
+  next_heartbeat_ns_ = now_ns + config_.heartbeat_period_ns;
 }
 
-FrameUse DriveNode::on_command(const ArmCommand& c, double now_s) noexcept {
+FrameUse DriveNode::on_command(const ArmCommand& c, std::uint64_t now_ns) noexcept {
   auto refuse = [this](CommandRefusal r) {
     ++counters_.command_refused[static_cast<unsigned>(r)];
     return FrameUse::kRejected;
@@ -130,7 +130,8 @@ FrameUse DriveNode::on_command(const ArmCommand& c, double now_s) noexcept {
   } else if (enable) {
     // The setpoint must be reachable within a period from where the drive is commanded now.
     for (int j = 0; j < kNumJoints; ++j) {
-      const double reach = config_.step_factor * velocity_limit_(j) * config_.period_s + kPositionLsb_rad;
+      const double reach =
+          config_.step_factor * velocity_limit_(j) * hal::seconds_of(config_.period_ns) + kPositionLsb_rad;
       if (std::fabs(c.position_rad(j) - setpoint_.q_to(j)) > reach) {
         emcy(EmcyCode::kStepTooLarge, static_cast<std::uint8_t>(1U << static_cast<unsigned>(j)), c.sequence);
         return refuse(CommandRefusal::kStepTooLarge);
@@ -139,7 +140,7 @@ FrameUse DriveNode::on_command(const ArmCommand& c, double now_s) noexcept {
   }
   sequence_.has_last = true;
   sequence_.last = c.sequence;
-  last_valid_s_ = now_s;  // only a valid command feeds the watchdog
+  last_valid_ns_ = now_ns;  // only a valid command feeds the watchdog
   ++counters_.commands_accepted;
   if (has_pending_) ++counters_.commands_superseded;
   pending_ = c;
@@ -147,7 +148,7 @@ FrameUse DriveNode::on_command(const ArmCommand& c, double now_s) noexcept {
   return FrameUse::kAccepted;
 }
 
-void DriveNode::on_sync(double now_s) noexcept {
+void DriveNode::on_sync(std::uint64_t now_ns) noexcept {
   ++counters_.syncs;
   setpoint_.q_from = setpoint_.q_to;
   setpoint_.moving = false;
@@ -171,11 +172,12 @@ void DriveNode::on_sync(double now_s) noexcept {
   } else if (state_ == DriveState::kEnabled) {
     ++counters_.syncs_without_command;
   }
-  check_watchdog(now_s);
+  check_watchdog(now_ns);
 }
 
-void DriveNode::check_watchdog(double now_s) noexcept {
-  if (state_ == DriveState::kEnabled && now_s - last_valid_s_ >= config_.command_timeout_s - 1e-9) {
+void DriveNode::check_watchdog(std::uint64_t now_ns) noexcept {
+  if (state_ == DriveState::kEnabled && now_ns >= last_valid_ns_ &&
+      now_ns - last_valid_ns_ >= config_.command_timeout_ns) {
     // Hold the last setpoint: the arm has been moving toward it, so nothing jumps.
     state_ = DriveState::kHold;
     hold_at(setpoint_.q_to);
@@ -183,11 +185,12 @@ void DriveNode::check_watchdog(double now_s) noexcept {
     // still lie within one period's travel of the held position).
     sequence_.has_last = false;
     ++counters_.timeouts;
-    emcy(EmcyCode::kCommandTimeout, 0, static_cast<std::uint32_t>(1000.0 * (now_s - last_valid_s_)));
+    emcy(EmcyCode::kCommandTimeout, 0, static_cast<std::uint32_t>((now_ns - last_valid_ns_) / 1'000'000U));
   }
 }
 
-void DriveNode::report(const JointVector& q, const JointVector& qd, const JointVector& effort, double now_s) noexcept {
+void DriveNode::report(const JointVector& q, const JointVector& qd, const JointVector& effort,
+                       std::uint64_t now_ns) noexcept {
   measured_ = q;
   if (state_ == DriveState::kEnabled || state_ == DriveState::kHold || state_ == DriveState::kReady) {
     std::uint8_t mask = 0;
@@ -217,16 +220,16 @@ void DriveNode::report(const JointVector& q, const JointVector& qd, const JointV
   } else {
     ++counters_.states_unsent;  // the controller sees the state go stale, and the count says why
   }
-  heartbeat_if_due(now_s);
+  heartbeat_if_due(now_ns);
 }
 
-void DriveNode::idle(double now_s) noexcept {
+void DriveNode::idle(std::uint64_t now_ns) noexcept {
   // A period without SYNC: the last setpoint has been reached; hold it.
   setpoint_.q_from = setpoint_.q_to;
   setpoint_.moving = false;
   setpoint_.qd_ff_radps.setZero();
-  check_watchdog(now_s);
-  heartbeat_if_due(now_s);
+  check_watchdog(now_ns);
+  heartbeat_if_due(now_ns);
 }
 
 void DriveNode::hold_at(const JointVector& q) noexcept {
@@ -244,13 +247,13 @@ void DriveNode::emcy(EmcyCode code, std::uint8_t joints, std::uint32_t detail) n
   ++counters_.emcy_sent;
 }
 
-void DriveNode::heartbeat_if_due(double now_s) noexcept {
-  if (now_s + 1e-9 < next_heartbeat_s_) return;
+void DriveNode::heartbeat_if_due(std::uint64_t now_ns) noexcept {
+  if (now_ns < next_heartbeat_ns_) return;
   CanFrame f;
   encode_heartbeat(config_.node, nmt_, f);
   push(f);
-  next_heartbeat_s_ += config_.heartbeat_period_s;
-  if (next_heartbeat_s_ < now_s) next_heartbeat_s_ = now_s + config_.heartbeat_period_s;
+  next_heartbeat_ns_ += config_.heartbeat_period_ns;
+  if (next_heartbeat_ns_ < now_ns) next_heartbeat_ns_ = now_ns + config_.heartbeat_period_ns;
 }
 
 void DriveNode::push(const CanFrame& f) noexcept {

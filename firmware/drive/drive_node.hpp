@@ -3,12 +3,14 @@
 #include <array>
 #include <cstdint>
 
+#include "hal/time.hpp"
 #include "proto/frames.hpp"
 
 /// One arm's drive as a CAN node (CiA 402-like): the state machine, the command watchdog, the
 /// heartbeat and EMCY producer. Pure logic on frames and times; cfk-sim runs one per emulated arm,
-/// and a real drive's firmware could run the same. Time is the node's own (s), advanced by the
-/// caller; commands take effect at SYNC, as CANopen synchronous PDOs do.
+/// and a real drive's firmware could run the same. Time is the node's own, in integer nanoseconds
+/// (hal/time.hpp), advanced by the caller; commands take effect at SYNC, as CANopen synchronous
+/// PDOs do.
 ///
 ///   disabled --NMT start--> ready --command(enable)--> enabled <--> hold (hold bit, or timeout)
 ///   enabled/hold --following error--> fault --fault reset (cause gone)--> ready
@@ -18,9 +20,9 @@ namespace cfk::drive {
 
 struct DriveConfig {
   int node = 1;
-  double period_s = 0.01;          ///< SYNC period the step check assumes
-  double command_timeout_s = 0.2;  ///< no valid command for this long: hold (Baxter: 0.2 s)
-  double heartbeat_period_s = 0.1;
+  std::uint64_t period_ns = 10'000'000;            ///< SYNC period the step check assumes
+  std::uint64_t command_timeout_ns = 200'000'000;  ///< no valid command for this long: hold (Baxter: 0.2 s)
+  std::uint64_t heartbeat_period_ns = 100'000'000;
   std::uint8_t max_sequence_delta = 3;  ///< commands may skip up to max_delta - 1 cycles
   double step_factor = 1.5;             ///< a setpoint may lie step_factor x v_max x period away
   double following_error_rad = 0.25;    ///< measured vs setpoint beyond this: fault
@@ -71,16 +73,22 @@ class DriveNode {
 
   void configure(const DriveConfig& config, const ArmModel& model) noexcept;
   /// Power-up at `q`: boot-up heartbeat, pre-operational, disabled, holding q.
-  void boot(const JointVector& q, double now_s) noexcept;
+  void boot(const JointVector& q, std::uint64_t now_ns) noexcept;
 
   /// One received frame. NMT, SYNC and this node's command are used; anything else is ignored.
-  FrameUse on_frame(const proto::CanFrame& frame, double now_s) noexcept;
+  FrameUse on_frame(const proto::CanFrame& frame, std::uint64_t now_ns) noexcept;
 
   /// After a period of motion: the measured joints (rad, rad/s, Nm). Checks the following error,
   /// queues the state frame, and the heartbeat when it is due.
-  void report(const JointVector& q, const JointVector& qd, const JointVector& effort, double now_s) noexcept;
+  void report(const JointVector& q, const JointVector& qd, const JointVector& effort, std::uint64_t now_ns) noexcept;
   /// Heartbeat and watchdog when no SYNC comes (the controller is gone): call every period.
-  void idle(double now_s) noexcept;
+  void idle(std::uint64_t now_ns) noexcept;
+
+  // Seconds do not convert silently: a double would truncate to whole nanoseconds of nothing.
+  void boot(const JointVector&, double) = delete;
+  FrameUse on_frame(const proto::CanFrame&, double) = delete;
+  void report(const JointVector&, const JointVector&, const JointVector&, double) = delete;
+  void idle(double) = delete;
 
   /// Frames to send, oldest first; returns false when there is none.
   bool pop(proto::CanFrame& frame) noexcept;
@@ -92,14 +100,14 @@ class DriveNode {
   [[nodiscard]] std::uint8_t applied_sequence() const noexcept { return applied_; }
 
  private:
-  void on_nmt(const proto::Nmt& n, double now_s) noexcept;
-  void on_sync(double now_s) noexcept;
-  FrameUse on_command(const proto::ArmCommand& c, double now_s) noexcept;
+  void on_nmt(const proto::Nmt& n, std::uint64_t now_ns) noexcept;
+  void on_sync(std::uint64_t now_ns) noexcept;
+  FrameUse on_command(const proto::ArmCommand& c, std::uint64_t now_ns) noexcept;
   void hold_at(const JointVector& q) noexcept;
   void emcy(proto::EmcyCode code, std::uint8_t joints, std::uint32_t detail) noexcept;
-  void heartbeat_if_due(double now_s) noexcept;
+  void heartbeat_if_due(std::uint64_t now_ns) noexcept;
   void push(const proto::CanFrame& f) noexcept;
-  void check_watchdog(double now_s) noexcept;
+  void check_watchdog(std::uint64_t now_ns) noexcept;
 
   DriveConfig config_{};
   proto::JointCounts limits_{};
@@ -112,8 +120,8 @@ class DriveNode {
   proto::SequenceRule sequence_{};
   bool has_pending_ = false;
   proto::ArmCommand pending_{};
-  double last_valid_s_ = 0.0;
-  double next_heartbeat_s_ = 0.0;
+  std::uint64_t last_valid_ns_ = 0;
+  std::uint64_t next_heartbeat_ns_ = 0;
   std::uint8_t applied_ = 0;
   std::uint8_t tx_counter_ = 0;
   std::uint8_t fault_mask_ = 0;

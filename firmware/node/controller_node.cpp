@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "hal/time.hpp"
 #include "kinematics/kinematics.hpp"
 
 namespace cfk::node {
@@ -41,7 +42,7 @@ control::SetupStatus ControllerNode::configure(const control::Setup& setup, cons
   stopping_ = false;
   clock_ = node::SyncClock{};
   producing_ = false;
-  clock_.period_ns = static_cast<std::uint64_t>(std::llround(setup.parameters.period_s * 1e9));
+  clock_.period_ns = hal::ns_of(setup.parameters.period_s);
   peers_.clear();
   if (config.robot >= 0) {
     for (int r = 0; r < setup.num_robots; ++r) {

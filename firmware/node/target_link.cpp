@@ -1,5 +1,7 @@
 #include "node/target_link.hpp"
 
+#include "hal/time.hpp"
+
 namespace cfk::node {
 
 using namespace proto;  // NOLINT(google-build-using-namespace): the codec this link speaks
@@ -44,7 +46,7 @@ DecodeStatus TargetLink::on_frame(const CanFrame& frame, std::uint64_t now_ns) n
   target_ = t;
   received_ = true;
   expiry_counted_ = false;
-  const auto validity_ns = static_cast<std::uint64_t>(t.valid_for_s * 1e9);
+  const std::uint64_t validity_ns = hal::ns_of(t.valid_for_s);
   expires_ns_ =
       now_ns + (t.valid_for_s > 0.0 ? (validity_ns < timing_.max_validity_ns ? validity_ns : timing_.max_validity_ns)
                                     : timing_.stale_after_ns);

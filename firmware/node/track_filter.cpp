@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "hal/time.hpp"
+
 namespace cfk::node {
 namespace {
 
@@ -21,7 +23,7 @@ void start(TrackEstimate& e, std::uint8_t track, const Eigen::Vector3d& p, const
 /// Predicts to t_ns and takes the measurement in (see the file comment).
 void correct(TrackEstimate& e, const Eigen::Vector3d& p, const Eigen::Vector3d& v, std::uint64_t t_ns,
              const TrackNoise& n) {
-  const double dt = 1e-9 * static_cast<double>(t_ns - e.t_ns);
+  const double dt = hal::seconds_of(t_ns - e.t_ns);
   const double qa = n.acceleration_sigma_mps2 * n.acceleration_sigma_mps2;
   // Predict.
   const Eigen::Vector3d x = e.position_m + e.velocity_mps * dt;

@@ -28,6 +28,7 @@
 #include <nlohmann/json.hpp>
 
 #include "drive/drive_node.hpp"
+#include "hal/time.hpp"
 #include "kinematics/kinematics.hpp"
 #include "linux/cli.hpp"
 #include "linux/clock.hpp"
@@ -224,7 +225,7 @@ void Sim::flush() {
 
 void Sim::report_all() {
   for (int a = 0; a < arms_; ++a)
-    drives_[static_cast<std::size_t>(a)].report(world_->q(a), world_->qd(a), world_->effort(a), t_);
+    drives_[static_cast<std::size_t>(a)].report(world_->q(a), world_->qd(a), world_->effort(a), hal::ns_of(t_));
 }
 
 bool Sim::start() {
@@ -238,10 +239,10 @@ bool Sim::start() {
     r.motion.add(0.0, world_->q(a), JointVector::Zero(), at_goal(a, world_->q(a)));
     drive::DriveConfig cfg;
     cfg.node = proto::node_of_arm(a);
-    cfg.period_s = period_;
-    cfg.command_timeout_s = args_.timeout;
+    cfg.period_ns = hal::ns_of(period_);
+    cfg.command_timeout_ns = hal::ns_of(args_.timeout);
     drives_[ua].configure(cfg, models_[ua]);
-    drives_[ua].boot(world_->q(a), 0.0);
+    drives_[ua].boot(world_->q(a), std::uint64_t{0});
   }
   if (!args_.csv.empty()) {
     csv_ = std::fopen(args_.csv.c_str(), "w");
@@ -273,7 +274,7 @@ void Sim::receive(bool& sync, bool& nmt) {
     if (s != hal::BusStatus::kOk) break;
     ++frames_in_;
     for (auto& d : drives_) {
-      const drive::FrameUse use = d.on_frame(f, t_);
+      const drive::FrameUse use = d.on_frame(f, hal::ns_of(t_));
       if (use == drive::FrameUse::kAccepted && hal::standard_id(f) == proto::kSyncId) sync = true;
       if (use == drive::FrameUse::kAccepted && hal::standard_id(f) == proto::kNmtId) nmt = true;
     }
@@ -298,7 +299,7 @@ void Sim::advance() {
     const auto ua = static_cast<std::size_t>(a);
     const JointVector effort =
         world_->effort(a).cwiseMax(-models_[ua].effort_limit_nm).cwiseMin(models_[ua].effort_limit_nm);
-    drives_[ua].report(world_->q(a), (world_->q(a) - before[ua]) / period_, effort, t_);
+    drives_[ua].report(world_->q(a), (world_->q(a) - before[ua]) / period_, effort, hal::ns_of(t_));
   }
   for (int a = 0; a < arms_; ++a) {
     const auto ua = static_cast<std::size_t>(a);
@@ -363,7 +364,7 @@ bool Sim::run() {
       continue;
     }
     if (lockstep_ && !sync) {
-      for (auto& d : drives_) d.idle(t_);
+      for (auto& d : drives_) d.idle(hal::ns_of(t_));
       ++free_run_periods_;
       last_progress_wall = now - args_.grace + period_;  // from now on one period per period of wall time
     } else if (lockstep_) {
@@ -372,7 +373,7 @@ bool Sim::run() {
     if (!lockstep_) {
       if (sync_periods_ == 0) next_tick_wall = now;  // the first SYNC starts the world's clock
       if (!sync)
-        for (auto& d : drives_) d.idle(t_);
+        for (auto& d : drives_) d.idle(hal::ns_of(t_));
       next_tick_wall += period_;
     }
     sync_periods_ += sync;

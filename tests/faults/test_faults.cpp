@@ -467,7 +467,8 @@ TEST(Faults, DriveRestartWithAStalePoseDoesNotMoveUntilReArmed) {
 }
 
 TEST(Faults, StateMachineMisuseIsRefused) {
-  // The drive alone, with commands built the controller's way.
+  // The drive alone, with commands built the controller's way; its clock in ns.
+  constexpr std::uint64_t kMs = 1'000'000;
   const sim::Scenario sc = scenario("pick_and_place_right");
   const ArmModel model = sim::world_arm_model(sc, kRightArm);
   drive::DriveNode d;
@@ -475,7 +476,7 @@ TEST(Faults, StateMachineMisuseIsRefused) {
   config.node = 2;
   d.configure(config, model);
   const JointVector q = sim::arm_task(sc, kRightArm).initial_rad;
-  d.boot(q, 0.0);
+  d.boot(q, 0 * kMs);
   node::ArmLink link;
   link.configure(2, model, 3);
   std::uint64_t cycle = 0;
@@ -487,35 +488,36 @@ TEST(Faults, StateMachineMisuseIsRefused) {
   auto nmt = [&](proto::NmtCommand c) {
     hal::CanFrame f;
     proto::encode_nmt(proto::Nmt{c, 0}, f);
-    (void)d.on_frame(f, 0.0);
+    (void)d.on_frame(f, 0 * kMs);
   };
   using R = drive::CommandRefusal;
   auto refused = [&](R r) { return d.counters().command_refused[static_cast<std::size_t>(r)]; };
-  EXPECT_EQ(d.on_frame(command(proto::kControlEnable), 0.0), drive::FrameUse::kRejected);
+  EXPECT_EQ(d.on_frame(command(proto::kControlEnable), 0 * kMs), drive::FrameUse::kRejected);
   EXPECT_EQ(refused(R::kNotOperational), 1U) << "command while disabled";
   nmt(proto::NmtCommand::kStart);
-  EXPECT_EQ(d.on_frame(command(proto::kControlEnable | proto::kControlFaultReset), 0.0), drive::FrameUse::kRejected);
+  EXPECT_EQ(d.on_frame(command(proto::kControlEnable | proto::kControlFaultReset), 0 * kMs),
+            drive::FrameUse::kRejected);
   EXPECT_EQ(refused(R::kResetWhileEnabled), 1U);
-  EXPECT_EQ(d.on_frame(command(proto::kControlEnable), 0.0), drive::FrameUse::kAccepted);
+  EXPECT_EQ(d.on_frame(command(proto::kControlEnable), 0 * kMs), drive::FrameUse::kAccepted);
   hal::CanFrame sync;
   proto::encode_sync(1, sync);
-  (void)d.on_frame(sync, 0.01);
+  (void)d.on_frame(sync, 10 * kMs);
   EXPECT_EQ(d.state(), proto::DriveState::kEnabled);
   // A following error (the arm pushed 0.3 rad away) faults the drive.
   JointVector pushed = q;
   pushed(1) += 0.3;
-  d.report(pushed, JointVector::Zero(), JointVector::Zero(), 0.02);
+  d.report(pushed, JointVector::Zero(), JointVector::Zero(), 20 * kMs);
   EXPECT_EQ(d.state(), proto::DriveState::kFault);
-  EXPECT_EQ(d.on_frame(command(proto::kControlEnable), 0.02), drive::FrameUse::kRejected);
+  EXPECT_EQ(d.on_frame(command(proto::kControlEnable), 20 * kMs), drive::FrameUse::kRejected);
   EXPECT_EQ(refused(R::kFaulted), 1U) << "enable without fault reset";
   // The drive holds where the arm was when it faulted; the arm is still being pushed away.
   JointVector further = pushed;
   further(1) += 0.3;
-  d.report(further, JointVector::Zero(), JointVector::Zero(), 0.03);
-  EXPECT_EQ(d.on_frame(command(proto::kControlFaultReset), 0.03), drive::FrameUse::kRejected);
+  d.report(further, JointVector::Zero(), JointVector::Zero(), 30 * kMs);
+  EXPECT_EQ(d.on_frame(command(proto::kControlFaultReset), 30 * kMs), drive::FrameUse::kRejected);
   EXPECT_EQ(refused(R::kFaultPersists), 1U) << "fault reset while the arm is 0.3 rad from the held position";
-  d.report(pushed, JointVector::Zero(), JointVector::Zero(), 0.03);  // back where it faulted: the cause is gone
-  EXPECT_EQ(d.on_frame(command(proto::kControlFaultReset), 0.03), drive::FrameUse::kAccepted);
+  d.report(pushed, JointVector::Zero(), JointVector::Zero(), 30 * kMs);  // back where it faulted: the cause is gone
+  EXPECT_EQ(d.on_frame(command(proto::kControlFaultReset), 30 * kMs), drive::FrameUse::kAccepted);
   EXPECT_EQ(d.state(), proto::DriveState::kReady);
 }
 

@@ -67,9 +67,9 @@ VirtualCell::VirtualCell(const sim::Scenario& scenario, bool per_robot, std::uin
     qd_.push_back(JointVector::Zero());
     drive::DriveConfig config;
     config.node = proto::node_of_arm(a);
-    config.period_s = dt_;
+    config.period_ns = period_ns_;
     drives_[static_cast<std::size_t>(a)].configure(config, models_.back());
-    drives_[static_cast<std::size_t>(a)].boot(q_.back(), 0.0);
+    drives_[static_cast<std::size_t>(a)].boot(q_.back(), std::uint64_t{0});
     ports_.push_back(std::make_unique<Port>(*this, Sender{false, a}));
   }
 }
@@ -108,12 +108,12 @@ void VirtualCell::deliver_due() {
 void VirtualCell::deliver(const Sender& from, const hal::CanFrame& f) {
   ++frames_on_bus_;
   (void)follower_.on_frame(f);  // the sources' clock
-  const double now_s = (tick_ % 2 == 0 ? static_cast<double>(cycle_) : static_cast<double>(cycle_ + 1)) * dt_;
+  const std::uint64_t now_ns = static_cast<std::uint64_t>(tick_ % 2 == 0 ? cycle_ : cycle_ + 1) * period_ns_;
   for (std::size_t a = 0; a < drives_.size(); ++a) {
     if (!from.controller && from.index == static_cast<int>(a)) continue;
     drive::DriveNode& d = drives_[a];
     const std::uint32_t before = d.counters().commands_applied;
-    (void)d.on_frame(f, now_s);
+    (void)d.on_frame(f, now_ns);
     if (keep_history && d.counters().commands_applied != before) {
       applied_.push_back(Applied{cycle_, static_cast<int>(a), d.applied_sequence(), d.setpoint().q_to});
     }
@@ -142,7 +142,7 @@ bool VirtualCell::start() {
     deliver_due();
     ++tick_;
     for (std::size_t a = 0; a < drives_.size(); ++a) {
-      drives_[a].report(q_[a], qd_[a], JointVector::Zero(), 0.0);
+      drives_[a].report(q_[a], qd_[a], JointVector::Zero(), std::uint64_t{0});
       hal::CanFrame out;
       while (drives_[a].pop(out)) post(Sender{false, static_cast<int>(a)}, out);
     }
@@ -162,7 +162,7 @@ void VirtualCell::drain() {
 
 void VirtualCell::reboot_drive(int arm) {
   drive::DriveNode& d = drives_[static_cast<std::size_t>(arm)];
-  d.boot(q_[static_cast<std::size_t>(arm)], static_cast<double>(cycle_) * dt_);
+  d.boot(q_[static_cast<std::size_t>(arm)], static_cast<std::uint64_t>(cycle_) * period_ns_);
   hal::CanFrame out;
   while (d.pop(out)) post(Sender{false, arm}, out);
 }
@@ -202,7 +202,7 @@ void VirtualCell::run_cycle() {
   // The plant: an ideal servo ends each period on its setpoint.
   for (std::size_t a = 0; a < drives_.size(); ++a) {
     drive::DriveNode& d = drives_[a];
-    if (d.counters().syncs == syncs[a]) d.idle((k + 1) * dt_);
+    if (d.counters().syncs == syncs[a]) d.idle(static_cast<std::uint64_t>(k + 1) * period_ns_);
     const JointVector q_new = d.setpoint().q_to;
     const ArmModel& model = models_[a];
     for (int j = 0; j < kNumJoints; ++j) {
@@ -214,7 +214,7 @@ void VirtualCell::run_cycle() {
   }
   tick_ += 1;
   for (std::size_t a = 0; a < drives_.size(); ++a) {
-    drives_[a].report(q_[a], qd_[a], JointVector::Zero(), (k + 1) * dt_);
+    drives_[a].report(q_[a], qd_[a], JointVector::Zero(), static_cast<std::uint64_t>(k + 1) * period_ns_);
     hal::CanFrame out;
     while (drives_[a].pop(out)) post(Sender{false, static_cast<int>(a)}, out);
   }

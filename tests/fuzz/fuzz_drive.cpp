@@ -26,8 +26,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   DriveNode drive;
   drive.configure(cfg, model);
   const JointVector start = joint_midpoint(model);
-  drive.boot(start, 0.0);
-  double t = 0.0;
+  drive.boot(start, std::uint64_t{0});
+  std::uint64_t t = 0;    // the drive's clock (ns)
   JointVector q = start;  // where the "arm" is: follows the setpoint
   std::uint32_t last_rejected = 0;
   for (std::size_t i = 0; i + 3 <= size; i += 3) {
@@ -62,11 +62,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       case 3:  // a period of motion: the arm reaches the setpoint (or is pushed off it)
         q = drive.setpoint().q_to;
         if ((a & 0x0FU) == 0U) q(b % kNumJoints) += 0.3;
-        t += 0.01;
+        t += cfg.period_ns;
         drive.report(q, JointVector::Zero(), JointVector::Zero(), t);
         break;
       case 4:  // silence
-        t += 0.01 * (1 + a % 30);
+        t += cfg.period_ns * (1U + a % 30U);
         drive.idle(t);
         break;
       default: {  // an arbitrary frame on one of the drive's ids
@@ -83,7 +83,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       require(sp.q_to(j) >= std::fmin(model.lower_rad(j), q(j)) - 1e-9 &&
               sp.q_to(j) <= std::fmax(model.upper_rad(j), q(j)) + 1e-9);
       // A new setpoint (from a command) is within the step bound of the last one, or a hold where the arm is.
-      const double reach = cfg.step_factor * model.velocity_limit_radps(j) * cfg.period_s + kPositionLsb_rad + 1e-9;
+      const double reach =
+          cfg.step_factor * model.velocity_limit_radps(j) * hal::seconds_of(cfg.period_ns) + kPositionLsb_rad + 1e-9;
       require(std::fabs(sp.q_to(j) - before(j)) <= reach || std::fabs(sp.q_to(j) - q(j)) <= 1e-9);
     }
     require(drive.counters().rejected() >= last_rejected);

@@ -332,9 +332,9 @@ class Drive : public ::testing::Test {
   void SetUp() override {
     DriveConfig cfg;
     cfg.node = 2;
-    cfg.period_s = 0.01;
+    cfg.period_ns = kPeriod_ns;
     drive_.configure(cfg, right_arm());
-    drive_.boot(q0_, 0.0);
+    drive_.boot(q0_, std::uint64_t{0});
     drain();
   }
   int drain() {
@@ -364,12 +364,13 @@ class Drive : public ::testing::Test {
     CanFrame f;
     encode_sync(1, f);
     EXPECT_EQ(drive_.on_frame(f, t_), FrameUse::kAccepted);
-    t_ += 0.01;
+    t_ += kPeriod_ns;
     drive_.report(drive_.setpoint().q_to, JointVector::Zero(), JointVector::Zero(), t_);
   }
   DriveNode drive_;
   JointVector q0_ = JointVector::Constant(0.1);
-  double t_ = 0.0;
+  static constexpr std::uint64_t kPeriod_ns = 10'000'000;
+  std::uint64_t t_ = 0;  ///< the drive's clock (ns)
   std::uint8_t seq_ = 0;
   CanFrame last_;
 };
@@ -413,13 +414,13 @@ TEST_F(Drive, HoldsWhenCommandsStopForTheTimeout) {
     ASSERT_EQ(command(q, kControlEnable), FrameUse::kAccepted);
     sync();
   }
-  const double last = t_ - 0.01;
-  while (drive_.state() == DriveState::kEnabled && t_ < 1.0) {
+  const std::uint64_t last = t_ - kPeriod_ns;
+  while (drive_.state() == DriveState::kEnabled && t_ < 1'000'000'000U) {
     drive_.idle(t_);
-    t_ += 0.01;
+    t_ += kPeriod_ns;
   }
   EXPECT_EQ(drive_.state(), DriveState::kHold);
-  EXPECT_NEAR(t_ - 0.01 - last, 0.2, 1e-6) << "hold exactly at the timeout";
+  EXPECT_EQ(t_ - kPeriod_ns - last, 200'000'000U) << "hold exactly at the timeout";
   EXPECT_DOUBLE_EQ(drive_.setpoint().q_to(0), q(0)) << "holds the last setpoint: no jump";
   EXPECT_EQ(drive_.counters().timeouts, 1U);
   // The stream restarts: a command far ahead in sequence re-arms the drive, within one step.
@@ -474,7 +475,7 @@ TEST_F(Drive, HeartbeatEvery100ms) {
     drive_.idle(t_);
     CanFrame f;
     while (drive_.pop(f)) heartbeats += f.id == kHeartbeatBase + 2;
-    t_ += 0.01;
+    t_ += kPeriod_ns;
   }
   EXPECT_EQ(heartbeats, 10);
 }

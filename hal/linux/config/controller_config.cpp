@@ -4,11 +4,13 @@
 #include <fstream>
 #include <sstream>
 
+#include "hal/time.hpp"
+
 namespace cfk::config {
 namespace {
 
-std::uint64_t ns_of(double s) { return static_cast<std::uint64_t>(std::llround(s * 1e9)); }
-double s_of(std::uint64_t ns) { return 1e-9 * static_cast<double>(ns); }
+using hal::ns_of;
+double s_of(std::uint64_t ns) { return hal::seconds_of(ns); }
 
 Json pose_json(const Pose& p) {
   const Eigen::Vector3d rpy = p.R.eulerAngles(2, 1, 0);  // yaw, pitch, roll
