@@ -28,6 +28,7 @@ add_library(cfk_firmware STATIC
   node/track_filter.cpp
   node/tracker_link.cpp
   node/controller_node.cpp
+  node/lockstep.cpp
 )
 target_include_directories(cfk_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cfk_firmware PUBLIC Eigen3::Eigen)

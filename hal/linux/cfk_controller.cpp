@@ -24,19 +24,20 @@
 // column stays empty: the exact clearance is the simulator's to know; the obstacles are those the
 // controller used: the tracker's, extrapolated or inflated).
 //
-// lockstep: after each SYNC, wait for every arm's next state (the simulator runs one period per
-//   SYNC) and for the next element of every live target stream (the task source sends one per
-//   SYNC; a source silent for kTargetWaitS = 1 s of wall time is no longer waited for until it sends
-//   again), so a run is as fast as the machine allows and each cycle plans with the targets meant
-//   for it. The tracker's lists are not waited for (it has its own rate): each is used from the
-//   cycle it arrives in, placed in time by its stamp.
+// lockstep (node::LockstepSchedule, the same schedule the in-memory cell drives): after each SYNC,
+//   wait for every arm's next state (the simulator runs one period per SYNC) and for the next
+//   element of every live target stream (the task source sends one per SYNC; a source silent for
+//   1 s of wall time is no longer waited for until it sends again), so a run is as fast as the
+//   machine allows and each cycle plans with the targets meant for it. The tracker's lists are not
+//   waited for (it has its own rate): each is used from the cycle it arrives in, placed in time by
+//   its stamp.
 // --robot K (a cell of several controllers on one bus, firmware/DESIGN.md §4): plan and command robot K of the
 //   config only, broadcast its spheres every cycle (0x280+K) and take the other robots' from
 //   their broadcasts (node::ControllerNode). The controller of robot 0 produces SYNC and TIME; in
 //   lockstep it sends SYNC only once every live peer's broadcast of the cycle is on the bus (a peer
-//   that has not broadcast for kPeerWaitS = 3 s of wall time is no longer waited for, until it is
-//   heard again; 3 s rides out a stalled guest under User-Mode Linux), so every controller's
-//   commands precede the SYNC.
+//   that has not broadcast for 3 s of wall time — --start-timeout in the first cycle — is no
+//   longer waited for, until it is heard again; 3 s rides out a stalled guest under User-Mode
+//   Linux), so every controller's commands precede the SYNC.
 // --die-at-cycle N (fault injection for the HIL tests): SIGKILL itself right after commanding
 //   cycle --first-cycle + N, mid-motion, with no NMT stop and no summary; the drives must hold on their own.
 // realtime: wake at absolute deadlines (clock_nanosleep, CLOCK_MONOTONIC), use the states that
@@ -64,6 +65,7 @@
 
 #include "control/controller.hpp"
 #include "control/input_checks.hpp"
+#include "hal/time.hpp"
 #include "kinematics/kinematics.hpp"
 #include "linux/cli.hpp"
 #include "linux/clock.hpp"
@@ -75,6 +77,7 @@
 #include "linux/record/motion.hpp"
 #include "linux/socketcan.hpp"
 #include "node/controller_node.hpp"
+#include "node/lockstep.hpp"
 
 namespace {
 
@@ -88,13 +91,6 @@ constexpr const char* kUsage =
     "                    [--start-timeout S] [--die-at-cycle N] [--robot K] [--first-cycle N] [--progress N]\n"
     "                    [--help] [--version]\n";
 
-/// Lockstep cell: how long a peer's broadcast is waited for before the cycle goes on without it.
-constexpr double kPeerWaitS = 3.0;
-/// Lockstep: how long a live target stream's next element is waited for (the task source answers
-/// each SYNC within milliseconds; less than cfk-sim's 2 s SYNC grace, so the world does not run on).
-constexpr double kTargetWaitS = 1.0;
-/// Lockstep: how long the states of a cycle are waited for (a failure detector, not a deadline).
-constexpr std::uint64_t kStatesWaitNs = 5'000'000'000ULL;
 /// Start-up: how often NMT start is repeated until every drive reports ready.
 constexpr std::uint64_t kNmtRepeatNs = 200'000'000ULL;
 /// At most this many frames per drain, so a flood on our identifiers cannot hold the loop (the
@@ -235,7 +231,7 @@ class Run {
         lockstep_(args.mode == "lockstep"),
         sync_producer_(args.robot <= 0),
         dt_(cfg.parameters.period_s),
-        period_ns_(static_cast<std::uint64_t>(std::llround(dt_ * 1e9))),
+        period_ns_(hal::ns_of(dt_)),
         arms_(cn.num_arms()),
         first_cycle_(static_cast<std::uint64_t>(args.first_cycle)),
         k_(first_cycle_),
@@ -310,8 +306,8 @@ class Run {
   double last_cycle_us_ = 0.0;
   std::optional<sim::CountingScope> counting_;  ///< the loop's allocations, from kWarmupCycles on
   std::uint64_t deadline_ns_ = 0, last_wake_ns_ = 0;
-  std::uint64_t error_frames_ = 0, overruns_ = 0, lockstep_timeouts_ = 0, peer_waits_given_up_ = 0,
-                skipped_periods_ = 0, target_waits_given_up_ = 0;
+  std::uint64_t error_frames_ = 0, overruns_ = 0, skipped_periods_ = 0;
+  node::LockstepSchedule schedule_{};
   static constexpr std::size_t kGiveUpCyclesKept = 16;
   long long loop_allocations_ = -1;            ///< allocations in the loop after kWarmupCycles (-1: it ended before)
   std::vector<std::uint64_t> give_up_cycles_;  // the first few cycles that went on without a peer's broadcast
@@ -374,48 +370,23 @@ void Run::wait_for_period() {
 }
 
 void Run::lockstep_exchange() {
-  // The SYNC producer waits for every live peer's broadcast of this cycle (they follow the peers'
-  // commands on the bus); everyone waits for its arms' states of the period the SYNC started and
-  // for the peers' broadcasts it plans the next cycle with.
-  const std::uint64_t cycle = k_;
-  bool sync_sent = !sync_producer_;
-  const std::uint64_t peers_give_up =
-      clock_.now_ns() + static_cast<std::uint64_t>((k_ == first_cycle_ ? args_.start_timeout : kPeerWaitS) * 1e9);
-  std::uint64_t states_give_up = clock_.now_ns() + kStatesWaitNs;
-  std::uint64_t targets_give_up = states_give_up;
+  schedule_.begin(k_, k_ == first_cycle_, clock_.now_ns());
   for (;;) {
     drain();
-    const bool peers_pending = cn_.awaiting_peers(cycle);
-    if (!sync_sent && !peers_pending) {
-      (void)cn_.send_sync(cycle, cycle * period_ns_, bus_);
+    const std::uint64_t given_up = schedule_.counters().peer_waits_given_up;
+    const node::LockstepStep step = schedule_.next(cn_, clock_.now_ns());
+    if (schedule_.counters().peer_waits_given_up != given_up && give_up_cycles_.size() < kGiveUpCyclesKept)
+      give_up_cycles_.push_back(k_);
+    if (step == node::LockstepStep::kDone || step == node::LockstepStep::kStatesTimedOut) return;
+    if (step == node::LockstepStep::kSendSync) {
+      (void)cn_.send_sync(k_, k_ * period_ns_, bus_);
       if (dies_now()) std::raise(SIGKILL);
-      sync_sent = true;
-      states_give_up = clock_.now_ns() + kStatesWaitNs;
-      targets_give_up = clock_.now_ns() + static_cast<std::uint64_t>(kTargetWaitS * 1e9);
-    }
-    const bool targets_pending = sync_sent && cn_.awaiting_targets();
-    if (sync_sent && !peers_pending && !targets_pending && cn_.states_arrived(cycle)) return;
-    const std::uint64_t n = clock_.now_ns();
-    if (targets_pending && n >= targets_give_up) {
-      ++target_waits_given_up_;  // a task source that stopped: its targets expire and the arm holds
-      cn_.give_up_on_targets();
+      schedule_.sync_sent(clock_.now_ns());
       continue;
-    }
-    if (peers_pending && n >= peers_give_up) {
-      ++peer_waits_given_up_;
-      if (give_up_cycles_.size() < kGiveUpCyclesKept) give_up_cycles_.push_back(k_);
-      cn_.give_up_on_peers(cycle);
-      continue;
-    }
-    if (sync_sent && n >= states_give_up) {
-      ++lockstep_timeouts_;
-      return;
     }
     if (g_stop) return;
-    const std::uint64_t until =
-        std::min({peers_pending ? peers_give_up : states_give_up, sync_sent ? states_give_up : peers_give_up,
-                  targets_pending ? targets_give_up : states_give_up});
-    bus_.wait(static_cast<std::int64_t>(until > n ? until - n : 0));
+    const std::uint64_t n = clock_.now_ns(), wake = schedule_.wake_ns();
+    bus_.wait(static_cast<std::int64_t>(wake > n ? wake - n : 0));
   }
 }
 
@@ -481,6 +452,9 @@ void Run::cycles() {
                                  ? first_cycle_ + static_cast<std::uint64_t>(std::llround(args_.duration / dt_))
                                  : std::numeric_limits<std::uint64_t>::max();
   give_up_cycles_.reserve(kGiveUpCyclesKept);
+  node::LockstepTiming timing;
+  timing.first_peers_ns = hal::ns_of(args_.start_timeout);
+  schedule_.configure(timing, sync_producer_);
   deadline_ns_ = clock_.now_ns() + period_ns_;
   for (; k_ < last && !g_stop; ++k_) {
     if (k_ == first_cycle_ + kWarmupCycles) counting_.emplace();
@@ -537,8 +511,8 @@ json Run::summary() const {
   out["encode_failures"] = nc.encode_failures;
   out["stale_state_cycles"] = nc.stale_cycles;
   out["fault_cycles"] = nc.fault_cycles;
-  out["lockstep_timeouts"] = lockstep_timeouts_;
-  if (lockstep_) out["target_waits_given_up"] = target_waits_given_up_;
+  out["lockstep_timeouts"] = schedule_.counters().states_timeouts;
+  if (lockstep_) out["target_waits_given_up"] = schedule_.counters().target_waits_given_up;
   out["frames_in"] = nc.frames_in;
   out["error_frames"] = error_frames_;
   out["other_frames"] = nc.other_frames;
@@ -606,7 +580,7 @@ json Run::summary() const {
     out["broadcast_failures"] = nc.broadcast_failures;
     out["peer_stop_cycles"] = nc.peer_stop_cycles;
     out["stale_peer_cycles"] = nc.stale_peer_cycles;
-    out["peer_waits_given_up"] = peer_waits_given_up_;
+    out["peer_waits_given_up"] = schedule_.counters().peer_waits_given_up;
     out["peer_waits_given_up_at_cycles"] = give_up_cycles_;
   }
   if (!sync_producer_) {

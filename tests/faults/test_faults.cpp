@@ -198,6 +198,9 @@ TEST(Faults, NoFaultRunIsCleanAndReachesTheGoal) {
   EXPECT_TRUE(r.cell.goal_reached(kRightArm));
   EXPECT_EQ(r.drive().timeouts, 0U);
   EXPECT_EQ(sum(r.drive().command_rejected), 0U);
+  const node::LockstepCounters& l = r.cell.lockstep(0);
+  EXPECT_EQ(l.states_timeouts + l.target_waits_given_up + l.peer_waits_given_up, 0U)
+      << "the exchange never waited in vain";
   expect_sound(r.cell, r.tally);
 }
 
@@ -228,6 +231,7 @@ TEST(Faults, StateSilenceStopsTheControllerCommandingThatArmThenRecovers) {
   // fault reaction); the drive holds on its own once its watchdog expires.
   EXPECT_GE(n.stale_cycles, 30U);
   EXPECT_EQ(r.drive().timeouts, 1U);
+  EXPECT_GE(r.cell.lockstep(0).states_timeouts, 30U) << "the exchange waited for each missing state, then went on";
   r.run_to_end();
   EXPECT_TRUE(r.cell.goal_reached(kRightArm));
   expect_sound(r.cell, r.tally);
@@ -590,8 +594,10 @@ TEST(Faults, CellWithoutFaultsReachesEveryGoalWithoutContact) {
                                       << " rad";
   }
   EXPECT_GT(cell.min_robot_gap(), 0.0);
-  for (int i = 0; i < 3; ++i)
+  for (int i = 0; i < 3; ++i) {
     EXPECT_LE(cell.node(i).counters().peer_stop_cycles, 1U) << "only the first cycle: peers not yet heard";
+    EXPECT_EQ(cell.lockstep(i).peer_waits_given_up, 0U) << "controller " << i << ": every broadcast came";
+  }
   expect_sound(cell, t);
   std::printf("  cell: smallest gap between robots' spheres %.1f mm\n", 1000 * cell.min_robot_gap());
 }
@@ -603,7 +609,11 @@ TEST(Faults, CellPeerKilledMidMotionTheOthersStop) {
   ASSERT_TRUE(cell.start());
   cell.run(kFaultAt);
   cell.controller_alive[1] = false;
-  cell.run(3);
+  cell.run(1);
+  for (int i : {0, 2}) {
+    EXPECT_EQ(cell.lockstep(i).peer_waits_given_up, 1U) << "controller " << i << " waited for the killed peer once";
+  }
+  cell.run(2);
   EXPECT_EQ(cell.node(0).peer_status(0), node::PeerStatus::kFresh);
   cell.run(5);  // > stale_after (3 periods)
   EXPECT_EQ(cell.node(0).peer_status(0), node::PeerStatus::kStale) << "static, inflated spheres";
@@ -780,7 +790,12 @@ TEST(Faults, TargetStreamStopsTheArmHoldsAfterTheStaleTimeAndResumes) {
   OneArm r;
   r.cell.run(kFaultAt);
   r.cell.task_alive = false;
-  r.cell.run(15);
+  const std::uint64_t wall = r.cell.wall_ns();
+  r.cell.run(1);
+  EXPECT_EQ(r.cell.lockstep(0).target_waits_given_up, 1U) << "the lost stream waited for once";
+  EXPECT_GE(r.cell.wall_ns() - wall, node::LockstepTiming{}.targets_ns) << "for the target wait";
+  r.cell.run(14);
+  EXPECT_EQ(r.cell.lockstep(0).target_waits_given_up, 1U) << "and not again until it is heard";
   EXPECT_EQ(r.cell.node(0).target_state(kRightArm), node::TargetState::kLive) << "0.15 s: the last target still holds";
   r.cell.run(10);
   EXPECT_EQ(r.cell.node(0).target_state(kRightArm), node::TargetState::kNone) << "0.25 s: stale";

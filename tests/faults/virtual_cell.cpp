@@ -5,6 +5,7 @@
 #include <cmath>
 #include <deque>
 
+#include "hal/time.hpp"
 #include "kinematics/kinematics.hpp"
 #include "node/target_link.hpp"
 #include "node/tracker_link.hpp"
@@ -36,7 +37,7 @@ class VirtualCell::Port final : public hal::CanBus {
 VirtualCell::VirtualCell(const sim::Scenario& scenario, bool per_robot, std::uint64_t first_cycle)
     : sc_(scenario),
       dt_(scenario.parameters.period_s),
-      period_ns_(static_cast<std::uint64_t>(std::llround(dt_ * 1e9))),
+      period_ns_(hal::ns_of(dt_)),
       first_cycle_(first_cycle),
       follower_(first_cycle) {
   const int robots = static_cast<int>(sc_.robots.size());
@@ -55,6 +56,8 @@ VirtualCell::VirtualCell(const sim::Scenario& scenario, bool per_robot, std::uin
     inputs_.push_back(std::make_unique<control::Inputs>());
     controller_alive.push_back(true);
     cycle_us_.emplace_back();
+    schedules_.emplace_back();
+    schedules_.back().configure(node::LockstepTiming{}, i == 0);  // controller 0 produces SYNC
   }
   outputs_ = std::make_unique<control::Outputs>();
   last_outputs_ = std::make_unique<control::Outputs>();
@@ -172,6 +175,7 @@ void VirtualCell::run_cycle() {
   const std::uint64_t cell_k = cell_cycle();
   tick_ = 2 * static_cast<std::uint64_t>(k) + 100;  // after the start-up ticks
   const std::uint64_t now_ns = cell_k * period_ns_;
+  wall_ns_ += period_ns_;
   for (std::size_t i = 0; i < nodes_.size(); ++i) {
     if (!controller_alive[i]) {
       ports_[i]->inbox.clear();
@@ -191,12 +195,15 @@ void VirtualCell::run_cycle() {
         1e-3 *
         static_cast<double>(
             std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count()));
+    schedules_[i].begin(cell_k, k == 0, wall_ns_);
   }
   deliver_due();
   std::vector<std::uint32_t> syncs(drives_.size());
   for (std::size_t a = 0; a < drives_.size(); ++a) syncs[a] = drives_[a].counters().syncs;
   if (sync_enabled && controller_alive[0]) {
+    exchange(0);
     (void)nodes_[0]->send_sync(cell_k, now_ns, *ports_[0]);
+    schedules_[0].sync_sent(wall_ns_);
     deliver_due();
   }
   // The plant: an ideal servo ends each period on its setpoint.
@@ -220,8 +227,31 @@ void VirtualCell::run_cycle() {
   }
   send_sources();
   deliver_due();
+  for (std::size_t i = 0; i < nodes_.size(); ++i) {
+    if (controller_alive[i]) exchange(i);
+  }
   measure();
   ++cycle_;
+}
+
+void VirtualCell::exchange(std::size_t i) {
+  node::ControllerNode& n = *nodes_[i];
+  node::LockstepSchedule& s = schedules_[i];
+  hal::CanFrame f;
+  // Nothing more arrives within the exchange (the ticks are the cell's), so each wait ends in a
+  // give-up or a time-out: a few steps decide.
+  for (int step = 0; step < 8; ++step) {
+    while (ports_[i]->receive(f) == hal::BusStatus::kOk) (void)n.on_frame(f, f.timestamp_ns);
+    switch (s.next(n, wall_ns_)) {
+      case node::LockstepStep::kWait:
+        wall_ns_ = std::max(wall_ns_, s.wake_ns());
+        break;
+      case node::LockstepStep::kSendSync:  // (at the end of a cycle: the SYNC is off, sync_enabled)
+      case node::LockstepStep::kDone:
+      case node::LockstepStep::kStatesTimedOut:
+        return;
+    }
+  }
 }
 
 void VirtualCell::send_sources() {

@@ -13,6 +13,12 @@
 // the SYNC), tick 2k+1 the drives' states, heartbeats and EMCY, the task source's targets for
 // cycle k+1 and (every tracker_every cycles) the tracker's list. A frame delayed by d ticks is
 // delivered d ticks later, before that tick's new frames.
+//
+// Each controller runs the lockstep exchange as cfk-controller does (node::LockstepSchedule): the
+// SYNC producer sends SYNC only when the schedule says so, and every controller ends the cycle's
+// exchange when its states, targets and peers are in. The cell's wall clock is virtual: a wait
+// for what will not come (a killed peer, a silent task source, dropped states) jumps it to the
+// give-up, so the give-ups and time-outs run here as they do on a bus, without the seconds.
 
 #include <cstdint>
 #include <functional>
@@ -22,6 +28,7 @@
 #include "drive/drive_node.hpp"
 #include "linux/record/histogram.hpp"
 #include "node/controller_node.hpp"
+#include "node/lockstep.hpp"
 #include "scenario/scenario.hpp"
 #include "sources/cycle_follower.hpp"
 
@@ -123,6 +130,12 @@ class VirtualCell {
   /// The sources follow the cell's time from TIME and SYNC as cfk-task and cfk-tracker do: the
   /// cycles at which that time was not the cell's (must stay 0, across every wrap).
   [[nodiscard]] std::uint64_t clock_disagreements() const { return clock_disagreements_; }
+  /// Controller i's lockstep exchange: what it gave up waiting for.
+  [[nodiscard]] const node::LockstepCounters& lockstep(int i) const {
+    return schedules_[static_cast<std::size_t>(i)].counters();
+  }
+  /// The virtual wall clock (ns): a period a cycle, plus every wait for a give-up.
+  [[nodiscard]] std::uint64_t wall_ns() const { return wall_ns_; }
   /// Wall time (steady clock, us) of controller i's cycles (node::ControllerNode::cycle).
   [[nodiscard]] const sim::Histogram& cycle_us(int i) const { return cycle_us_[static_cast<std::size_t>(i)]; }
 
@@ -133,6 +146,9 @@ class VirtualCell {
   void deliver(const Sender& from, const hal::CanFrame& f);
   void measure();
   void send_sources();
+  /// Controller i's lockstep exchange, on the virtual clock, until its schedule says SYNC (the
+  /// producer, before it sends) or the cycle is done.
+  void exchange(std::size_t i);
 
   sim::Scenario sc_;
   double dt_;
@@ -166,6 +182,8 @@ class VirtualCell {
   double min_robot_gap_ = 1e9;
   std::uint64_t frames_on_bus_ = 0;
   std::vector<sim::Histogram> cycle_us_;
+  std::vector<node::LockstepSchedule> schedules_;
+  std::uint64_t wall_ns_ = 0;
 };
 
 }  // namespace cfk::test
