@@ -28,14 +28,14 @@ control::SetupStatus ControllerNode::configure(const control::Setup& setup, cons
   const control::SetupStatus st = controller_.configure(s);
   if (st != control::SetupStatus::kOk) return st;
   for (int a = 0; a < controller_.num_arms(); ++a) {
-    links_[static_cast<unsigned>(a)].configure(proto::node_of_arm(a), controller_.arm_model(a),
-                                               config.max_sequence_delta);
-    link_use_[static_cast<unsigned>(a)] = commands_arm(a) ? LinkUse::kStale : LinkUse::kNotOurs;
-    targets_[static_cast<unsigned>(a)].configure(proto::node_of_arm(a), config.max_sequence_delta, config.targets);
-    target_state_[static_cast<unsigned>(a)] = node::TargetState::kNone;
-    status_counter_[static_cast<unsigned>(a)] = 0;
-    targets_at_sync_[static_cast<unsigned>(a)] = 0;
-    target_awaited_[static_cast<unsigned>(a)] = true;
+    Arm& arm = arms_[static_cast<unsigned>(a)];
+    arm.link.configure(proto::node_of_arm(a), controller_.arm_model(a), config.max_sequence_delta);
+    arm.use = commands_arm(a) ? LinkUse::kStale : LinkUse::kNotOurs;
+    arm.target.configure(proto::node_of_arm(a), config.max_sequence_delta, config.targets);
+    arm.target_state = node::TargetState::kNone;
+    arm.status_counter = 0;
+    arm.targets_at_sync = 0;
+    arm.target_awaited = true;
   }
   tracker_.configure(config.max_sequence_delta, config.tracker);
   tracker_status_ = node::TrackerStatus::kNeverHeard;
@@ -64,10 +64,10 @@ void ControllerNode::note_sync(std::uint8_t counter, std::uint64_t now_ns) noexc
   clock_.counter = counter;
   clock_.ns = now_ns;
   for (int a = 0; a < controller_.num_arms(); ++a) {
-    const auto ua = static_cast<unsigned>(a);
-    counter_at_sync_[ua] = links_[ua].state().counter;
-    if (targets_[ua].counters().accepted != targets_at_sync_[ua]) target_awaited_[ua] = true;  // heard again
-    targets_at_sync_[ua] = targets_[ua].counters().accepted;
+    Arm& arm = arms_[static_cast<unsigned>(a)];
+    arm.counter_at_sync = arm.link.state().counter;
+    if (arm.target.counters().accepted != arm.targets_at_sync) arm.target_awaited = true;  // heard again
+    arm.targets_at_sync = arm.target.counters().accepted;
   }
 }
 
@@ -87,9 +87,9 @@ bool ControllerNode::on_frame(const hal::CanFrame& frame, std::uint64_t now_ns) 
   }
   for (int a = 0; a < controller_.num_arms(); ++a) {
     if (!commands_arm(a)) continue;
-    used = links_[static_cast<unsigned>(a)].on_frame(frame, now_ns) != proto::DecodeStatus::kWrongId || used;
+    used = arms_[static_cast<unsigned>(a)].link.on_frame(frame, now_ns) != proto::DecodeStatus::kWrongId || used;
     if (config_.inputs_from_bus)
-      used = targets_[static_cast<unsigned>(a)].on_frame(frame, now_ns) != proto::DecodeStatus::kWrongId || used;
+      used = arms_[static_cast<unsigned>(a)].target.on_frame(frame, now_ns) != proto::DecodeStatus::kWrongId || used;
   }
   if (config_.inputs_from_bus) used = tracker_.on_frame(frame, now_ns, clock_) != proto::DecodeStatus::kWrongId || used;
   for (Peer& p : peers_) {
@@ -102,7 +102,7 @@ bool ControllerNode::on_frame(const hal::CanFrame& frame, std::uint64_t now_ns) 
 
 bool ControllerNode::drives_ready() const noexcept {
   for (int a = 0; a < controller_.num_arms(); ++a) {
-    const node::ArmLink& l = links_[static_cast<unsigned>(a)];
+    const node::ArmLink& l = arms_[static_cast<unsigned>(a)].link;
     if (commands_arm(a) && !(l.has_state() && l.state().drive == proto::DriveState::kReady)) return false;
   }
   return true;
@@ -129,8 +129,8 @@ bool ControllerNode::take_bus_inputs(std::uint64_t now_ns, control::Inputs& inpu
   for (int a = 0; a < controller_.num_arms(); ++a) {
     const auto ua = static_cast<unsigned>(a);
     if (!commands_arm(a)) continue;
-    target_state_[ua] = targets_[ua].apply(now_ns, inputs.arms[ua]);
-    counters_.untargeted_cycles += target_state_[ua] == node::TargetState::kLive ? 0U : 1U;
+    arms_[ua].target_state = arms_[ua].target.apply(now_ns, inputs.arms[ua]);
+    counters_.untargeted_cycles += arms_[ua].target_state == node::TargetState::kLive ? 0U : 1U;
   }
   // Nobody knows where the obstacles are: slow to a stop rather than guess.
   const bool stop =
@@ -149,15 +149,15 @@ void ControllerNode::send_status(const control::Inputs& inputs, const control::O
     proto::StatusFrame s;
     s.planner = static_cast<std::uint8_t>(out.status);
     s.fault = static_cast<std::uint8_t>(out.diagnostics.input_fault);
-    const node::TargetState ts = target_state_[ua];
+    const node::TargetState ts = arms_[ua].target_state;
     s.flags =
         static_cast<std::uint8_t>((ts == node::TargetState::kLive ? proto::kStatusTargetLive : 0U) |
                                   (ts == node::TargetState::kHold ? proto::kStatusTargetHold : 0U) |
                                   (tracker_status_ == node::TrackerStatus::kFresh ? proto::kStatusTrackerFresh : 0U) |
                                   (tracker_status_ == node::TrackerStatus::kStale ? proto::kStatusTrackerStale : 0U) |
                                   (stopping_ ? proto::kStatusStopping : 0U) |
-                                  (link_use_[ua] == LinkUse::kUsable ? proto::kStatusDriveUsable : 0U));
-    s.target_sequence = targets_[ua].last_sequence();
+                                  (arms_[ua].use == LinkUse::kUsable ? proto::kStatusDriveUsable : 0U));
+    s.target_sequence = arms_[ua].target.last_sequence();
     s.has_clearance = out.diagnostics.pairs > 0 && std::isfinite(out.diagnostics.clearance_m);
     s.clearance_m = s.has_clearance ? out.diagnostics.clearance_m : 0.0;
     if (ts == node::TargetState::kLive && in.q_rad.allFinite()) {
@@ -168,7 +168,7 @@ void ControllerNode::send_status(const control::Inputs& inputs, const control::O
       s.goal_distance_m = (d.tool.p - in.target.position_m).norm();
       s.goal_angle_rad = tool.angularDistance(in.target.orientation);
     }
-    s.counter = status_counter_[ua]++;
+    s.counter = arms_[ua].status_counter++;
     hal::CanFrame f;
     if (proto::encode_arm_status(proto::node_of_arm(a), s, f) != proto::EncodeStatus::kOk) continue;
     const hal::BusStatus st = bus.send(f);
@@ -184,19 +184,19 @@ void ControllerNode::cycle(std::uint64_t cycle, std::uint64_t now_ns, control::I
   for (int a = 0; a < arms; ++a) {
     const auto ua = static_cast<unsigned>(a);
     if (!commands_arm(a)) {
-      link_use_[ua] = LinkUse::kNotOurs;
+      arms_[ua].use = LinkUse::kNotOurs;
       inputs.arms[ua].has_target = false;
       continue;
     }
     control::ArmInput& in = inputs.arms[ua];
-    const node::ArmLink& l = links_[ua];
+    const node::ArmLink& l = arms_[ua].link;
     const proto::DriveState drive = l.state().drive;
-    link_use_[ua] = !l.fresh(now_ns, config_.state_fresh_ns)                                      ? LinkUse::kStale
+    arms_[ua].use = !l.fresh(now_ns, config_.state_fresh_ns)                                      ? LinkUse::kStale
                     : drive == proto::DriveState::kFault || drive == proto::DriveState::kDisabled ? LinkUse::kNotEnabled
                                                                                                   : LinkUse::kUsable;
     in.q_rad = l.state().position_rad;
     in.qd_radps = l.state().velocity_radps;
-    if (link_use_[ua] != LinkUse::kUsable) in.has_target = false;
+    if (arms_[ua].use != LinkUse::kUsable) in.has_target = false;
   }
   inputs.peer_spheres.clear();
   bool peer_silent = false;
@@ -222,13 +222,13 @@ void ControllerNode::cycle(std::uint64_t cycle, std::uint64_t now_ns, control::I
     const auto ua = static_cast<unsigned>(a);
     if (!commands_arm(a)) continue;
     const control::ArmOutput& out = outputs.arms[ua];
-    const node::ArmLink& l = links_[ua];
+    const node::ArmLink& l = arms_[ua].link;
     ++counters_.arm_status[static_cast<unsigned>(out.status)];
-    if (link_use_[ua] == LinkUse::kStale) {
+    if (arms_[ua].use == LinkUse::kStale) {
       ++counters_.stale_cycles;
       continue;
     }
-    if (link_use_[ua] == LinkUse::kNotEnabled) {
+    if (arms_[ua].use == LinkUse::kNotEnabled) {
       ++counters_.fault_cycles;
       continue;
     }
@@ -285,7 +285,7 @@ bool ControllerNode::states_arrived(std::uint64_t cycle) const noexcept {
   if (ahead >= proto::kSyncCounterMax / 2) return false;
   for (int a = 0; a < controller_.num_arms(); ++a) {
     const auto ua = static_cast<unsigned>(a);
-    if (commands_arm(a) && links_[ua].state().counter == counter_at_sync_[ua]) return false;
+    if (commands_arm(a) && arms_[ua].link.state().counter == arms_[ua].counter_at_sync) return false;
   }
   return true;
 }
@@ -309,9 +309,9 @@ void ControllerNode::give_up_on_peers(std::uint64_t cycle) noexcept {
 bool ControllerNode::awaiting_targets() const noexcept {
   if (!config_.inputs_from_bus || !clock_.seen) return false;
   for (int a = 0; a < controller_.num_arms(); ++a) {
-    const auto ua = static_cast<unsigned>(a);
-    if (commands_arm(a) && target_awaited_[ua] && targets_[ua].streaming(clock_.ns) &&
-        targets_[ua].counters().accepted == targets_at_sync_[ua]) {
+    const Arm& arm = arms_[static_cast<unsigned>(a)];
+    if (commands_arm(a) && arm.target_awaited && arm.target.streaming(clock_.ns) &&
+        arm.target.counters().accepted == arm.targets_at_sync) {
       return true;
     }
   }
@@ -320,8 +320,8 @@ bool ControllerNode::awaiting_targets() const noexcept {
 
 void ControllerNode::give_up_on_targets() noexcept {
   for (int a = 0; a < controller_.num_arms(); ++a) {
-    const auto ua = static_cast<unsigned>(a);
-    if (targets_[ua].counters().accepted == targets_at_sync_[ua]) target_awaited_[ua] = false;
+    Arm& arm = arms_[static_cast<unsigned>(a)];
+    if (arm.target.counters().accepted == arm.targets_at_sync) arm.target_awaited = false;
   }
 }
 

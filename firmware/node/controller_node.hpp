@@ -108,17 +108,17 @@ class ControllerNode {
   [[nodiscard]] const control::Controller& controller() const noexcept { return controller_; }
   [[nodiscard]] int num_arms() const noexcept { return controller_.num_arms(); }
   [[nodiscard]] bool commands_arm(int arm) const noexcept { return controller_.plans_arm(arm); }
-  [[nodiscard]] const node::ArmLink& link(int arm) const noexcept { return links_[static_cast<unsigned>(arm)]; }
-  [[nodiscard]] LinkUse link_use(int arm) const noexcept { return link_use_[static_cast<unsigned>(arm)]; }
+  [[nodiscard]] const node::ArmLink& link(int arm) const noexcept { return arms_[static_cast<unsigned>(arm)].link; }
+  [[nodiscard]] LinkUse link_use(int arm) const noexcept { return arms_[static_cast<unsigned>(arm)].use; }
   [[nodiscard]] int num_peers() const noexcept { return peers_.size(); }
   [[nodiscard]] const node::PeerLink& peer(int i) const noexcept { return peers_[i].link; }
   [[nodiscard]] node::PeerStatus peer_status(int i) const noexcept { return peers_[i].status; }
   [[nodiscard]] const NodeCounters& counters() const noexcept { return counters_; }
   [[nodiscard]] const node::TargetLink& target_link(int arm) const noexcept {
-    return targets_[static_cast<unsigned>(arm)];
+    return arms_[static_cast<unsigned>(arm)].target;
   }
   [[nodiscard]] node::TargetState target_state(int arm) const noexcept {
-    return target_state_[static_cast<unsigned>(arm)];
+    return arms_[static_cast<unsigned>(arm)].target_state;
   }
   [[nodiscard]] const node::TrackerLink& tracker() const noexcept { return tracker_; }
   [[nodiscard]] node::TrackerStatus tracker_status() const noexcept { return tracker_status_; }
@@ -127,20 +127,25 @@ class ControllerNode {
  private:
   NodeConfig config_{};
   control::Controller controller_{};
-  std::array<node::ArmLink, kMaxArms> links_{};
-  std::array<LinkUse, kMaxArms> link_use_{};
-  std::array<std::uint8_t, kMaxArms> counter_at_sync_{};  ///< each link's state counter when the SYNC went out
-  node::SyncClock clock_{};                               ///< the last SYNC seen or sent
-  bool producing_ = false;                                ///< this node has sent SYNC: it is the cell's time base
+  /// What the node keeps of one arm: its drive's link, its target stream, and what the lockstep
+  /// exchange notes of both when the SYNC goes out.
+  struct Arm {
+    node::ArmLink link{};
+    LinkUse use{};
+    node::TargetLink target{};
+    node::TargetState target_state{};
+    std::uint8_t status_counter = 0;
+    std::uint8_t counter_at_sync = 0;   ///< the link's state counter when the SYNC went out
+    std::uint32_t targets_at_sync = 0;  ///< the stream's accepted frames when the SYNC went out
+    bool target_awaited = true;         ///< false: gave up on the stream until it sends again
+  };
+  std::array<Arm, kMaxArms> arms_{};
+  node::SyncClock clock_{};  ///< the last SYNC seen or sent
+  bool producing_ = false;   ///< this node has sent SYNC: it is the cell's time base
   void note_sync(std::uint8_t counter, std::uint64_t now_ns) noexcept;
   /// The targets and obstacles from the bus into `inputs`; true when the arms must stop.
   bool take_bus_inputs(std::uint64_t now_ns, control::Inputs& inputs) noexcept;
   void send_status(const control::Inputs& inputs, const control::Outputs& outputs, hal::CanBus& bus) noexcept;
-  std::array<node::TargetLink, kMaxArms> targets_{};
-  std::array<node::TargetState, kMaxArms> target_state_{};
-  std::array<std::uint8_t, kMaxArms> status_counter_{};
-  std::array<std::uint32_t, kMaxArms> targets_at_sync_{};  ///< each stream's accepted frames when the SYNC went out
-  std::array<bool, kMaxArms> target_awaited_{};            ///< false: gave up on the stream until it sends again
   node::TrackerLink tracker_{};
   node::TrackerStatus tracker_status_ = node::TrackerStatus::kNeverHeard;
   bool stopping_ = false;
