@@ -235,7 +235,7 @@ class Run {
         arms_(cn.num_arms()),
         first_cycle_(static_cast<std::uint64_t>(args.first_cycle)),
         k_(first_cycle_),
-        motion_(static_cast<std::size_t>(arms_), sim::MotionMeter(dt_)),
+        motion_(static_cast<std::size_t>(arms_), record::MotionMeter(dt_)),
         refused_cycles_(static_cast<std::size_t>(arms_), 0),
         targeted_(static_cast<std::size_t>(arms_), false) {}
 
@@ -271,7 +271,7 @@ class Run {
                  "cfk-controller: progress: cycle %llu, %llu cycles run, resident %ld KiB, %lld loop allocations, "
                  "cycle p99 %.0f us\n",
                  static_cast<unsigned long long>(k_), static_cast<unsigned long long>(k_ + 1 - first_cycle_),
-                 resident_kib(), counting_ ? static_cast<long long>(sim::allocations_counted()) : 0LL,
+                 resident_kib(), counting_ ? static_cast<long long>(record::allocations_counted()) : 0LL,
                  cycle_us_.quantile(0.99));
   }
   [[nodiscard]] bool dies_now() const {
@@ -296,15 +296,15 @@ class Run {
   control::Outputs outputs_{};
   std::FILE* csv_file_ = nullptr;
   std::FILE* geometry_file_ = nullptr;
-  std::unique_ptr<sim::CycleCsv> csv_;
-  std::unique_ptr<sim::GeometryCsv> geometry_;
+  std::unique_ptr<record::CycleCsv> csv_;
+  std::unique_ptr<record::GeometryCsv> geometry_;
   // Motion quality of the measured joints (the drives' states) of the arms this node commands.
-  std::vector<sim::MotionMeter> motion_;
+  std::vector<record::MotionMeter> motion_;
   std::vector<int> refused_cycles_;
   std::vector<bool> targeted_;  ///< the arm has followed a target from the bus
-  sim::Histogram cycle_us_, cycle_cpu_us_, period_error_us_, wake_latency_us_;
+  record::Histogram cycle_us_, cycle_cpu_us_, period_error_us_, wake_latency_us_;
   double last_cycle_us_ = 0.0;
-  std::optional<sim::CountingScope> counting_;  ///< the loop's allocations, from kWarmupCycles on
+  std::optional<record::CountingScope> counting_;  ///< the loop's allocations, from kWarmupCycles on
   std::uint64_t deadline_ns_ = 0, last_wake_ns_ = 0;
   std::uint64_t error_frames_ = 0, overruns_ = 0, skipped_periods_ = 0;
   node::LockstepSchedule schedule_{};
@@ -354,8 +354,8 @@ bool Run::open_logs() {
                  !csv_file_ ? args_.csv.c_str() : args_.geometry.c_str());
     return false;
   }
-  csv_ = std::make_unique<sim::CycleCsv>(csv_file_, arms_, kMaxObstacles);
-  geometry_ = std::make_unique<sim::GeometryCsv>(geometry_file_);
+  csv_ = std::make_unique<record::CycleCsv>(csv_file_, arms_, kMaxObstacles);
+  geometry_ = std::make_unique<record::GeometryCsv>(geometry_file_);
   return true;
 }
 
@@ -438,7 +438,7 @@ void Run::record(double t) {
     }
     motion_[ua].add(t, measured[ua], measured_qd[ua], at_target);
   }
-  const sim::View<JointVector> q(measured.data(), static_cast<std::size_t>(arms_)),
+  const record::View<JointVector> q(measured.data(), static_cast<std::size_t>(arms_)),
       qd(measured_qd.data(), static_cast<std::size_t>(arms_));
   csv_->row(t, controller, inputs_, outputs_, q, qd, inputs_.obstacles, std::nan(""), last_cycle_us_);
   const auto geometry_every = static_cast<std::uint64_t>(std::max(1L, std::lround(0.5 / dt_)));
@@ -476,7 +476,7 @@ void Run::cycles() {
     if (!lockstep_) keep_phase();
     if (args_.progress > 0 && (k_ + 1 - first_cycle_) % static_cast<std::uint64_t>(args_.progress) == 0) say_progress();
   }
-  loop_allocations_ = counting_ ? static_cast<long long>(sim::allocations_counted()) : -1;
+  loop_allocations_ = counting_ ? static_cast<long long>(record::allocations_counted()) : -1;
   counting_.reset();
   (void)cn_.send_nmt(proto::NmtCommand::kStop, bus_);
 }
@@ -497,7 +497,7 @@ json Run::summary() const {
   out["memory_locked"] = memory_locked;
   out["loop_allocations"] = loop_allocations_;
   out["resident_kib_at_end"] = resident_kib();
-  out["allocations_counted"] = sim::counts_malloc() ? "new and malloc" : "new";  // ASan owns malloc
+  out["allocations_counted"] = record::counts_malloc() ? "new and malloc" : "new";  // ASan owns malloc
   out["cycle_us"] = cycle_us_.json();          // wall time of a cycle (includes being preempted)
   out["cycle_cpu_us"] = cycle_cpu_us_.json();  // the thread's CPU time in a cycle
   if (!lockstep_) {
@@ -517,10 +517,10 @@ json Run::summary() const {
   out["error_frames"] = error_frames_;
   out["other_frames"] = nc.other_frames;
   out["rx_overflow"] = bus_.counters().rx_overflow;
-  out["arm_cycles"] = sim::arm_status_counts(nc.arm_status);
+  out["arm_cycles"] = record::arm_status_counts(nc.arm_status);
   json arms_json = json::array();
   std::uint64_t rejected = 0;
-  std::vector<sim::MotionSummary> tasked_motion, all_motion;
+  std::vector<record::MotionSummary> tasked_motion, all_motion;
   for (int a = 0; a < arms_; ++a) {
     if (!cn_.commands_arm(a)) continue;
     const node::ArmLink& l = cn_.link(a);
@@ -529,7 +529,7 @@ json Run::summary() const {
                          {"states", l.counters().states},
                          {"emcy", l.counters().emcy},
                          {"heartbeats", l.counters().heartbeats},
-                         {"rejected", sim::status_counts(l.counters().rejected)}});
+                         {"rejected", record::status_counts(l.counters().rejected)}});
     const node::TargetLink& tl = cn_.target_link(a);
     rejected += tl.counters().total_rejected();
     const control::ArmInput& in = inputs_.arms[static_cast<std::size_t>(a)];
@@ -543,7 +543,7 @@ json Run::summary() const {
     arms_json.back()["targets"] = {{"accepted", tl.counters().accepted},
                                    {"expired", tl.counters().expired},
                                    {"state_at_end", node::to_string(cn_.target_state(a))},
-                                   {"rejected", sim::status_counts(tl.counters().rejected)}};
+                                   {"rejected", record::status_counts(tl.counters().rejected)}};
     all_motion.push_back(motion_[static_cast<std::size_t>(a)].summary());
     if (targeted_[static_cast<std::size_t>(a)]) tasked_motion.push_back(all_motion.back());
   }
@@ -559,10 +559,10 @@ json Run::summary() const {
                     {"status_at_end", node::to_string(cn_.tracker_status())},
                     {"stale_cycles", nc.tracker_stale_cycles},
                     {"stop_cycles", nc.tracker_stop_cycles},
-                    {"rejected", sim::status_counts(tr.counters().rejected)}};
+                    {"rejected", record::status_counts(tr.counters().rejected)}};
   out["untargeted_arm_cycles"] = nc.untargeted_cycles;
   out["status_frames"] = nc.status_frames;
-  out["motion"] = sim::MotionMeter::combine(tasked_motion.empty() ? all_motion : tasked_motion).json();
+  out["motion"] = record::MotionMeter::combine(tasked_motion.empty() ? all_motion : tasked_motion).json();
   if (args_.robot >= 0) {
     json peers_json = json::array();
     for (int i = 0; i < cn_.num_peers(); ++i) {
@@ -573,7 +573,7 @@ json Run::summary() const {
                             {"fragments", p.counters().fragments},
                             {"incomplete_sets", p.counters().incomplete_sets},
                             {"status_at_end", node::to_string(cn_.peer_status(i))},
-                            {"rejected", sim::status_counts(p.counters().rejected)}});
+                            {"rejected", record::status_counts(p.counters().rejected)}});
     }
     out["peers"] = peers_json;
     out["broadcast_frames"] = nc.broadcast_frames;
@@ -630,7 +630,7 @@ int main(int argc, char** argv) {
   run->memory_locked = lock_memory();
   if (!run->start_drives() || !run->open_logs()) return cli::kExitInputError;
   run->cycles();
-  sim::write_summary(run->summary(), args.summary);
+  record::write_summary(run->summary(), args.summary);
   // A refused target is a task the run could not do: exit 1 (after the summary).
   return run->refused_a_target() ? cli::kExitInputError : cli::kExitOk;
 }

@@ -47,7 +47,7 @@ nlohmann::json EpisodeSummary::to_json() const {
                         {"max_tracking_error_m", max_tracking_error_m},
                         {"goal_reached", goal_reached},
                         {"cycle_us", {{"mean", cycle_mean_us}, {"p99", cycle_p99_us}, {"max", cycle_max_us}}},
-                        {"arm_cycles", arm_status_counts(arm_cycles)},
+                        {"arm_cycles", record::arm_status_counts(arm_cycles)},
                         {"motion", motion.json()},
                         {"arms", arms_json}};
 }
@@ -95,7 +95,7 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
   if (measured.empty()) {
     for (int a = 0; a < arms; ++a) measured.push_back(a);
   }
-  std::vector<MotionMeter> meters(measured.size(), MotionMeter(dt));
+  std::vector<record::MotionMeter> meters(measured.size(), record::MotionMeter(dt));
   auto measure_motion = [&](double t) {
     for (std::size_t i = 0; i < measured.size(); ++i) {
       const auto a = static_cast<std::size_t>(measured[i]);
@@ -116,8 +116,8 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
   };
   for (int a = 0; a < arms; ++a) tool_start[static_cast<std::size_t>(a)] = tool_of(a);
 
-  CycleCsv csv(files.csv, arms, static_cast<int>(sc.obstacles.size()));
-  GeometryCsv geometry(files.geometry);
+  record::CycleCsv csv(files.csv, arms, static_cast<int>(sc.obstacles.size()));
+  record::GeometryCsv geometry(files.geometry);
   const int geometry_every = std::max(1, static_cast<int>(0.5 / dt + 0.5));
 
   const int steps = static_cast<int>(sc.duration_s / dt + 0.5);
@@ -236,9 +236,9 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
     r.tool_offset_end_m = (tool_of(a) - tool_start[static_cast<std::size_t>(a)]).norm();
   }
   out.arms = reports;
-  std::vector<MotionSummary> per_arm;
-  for (const MotionMeter& m : meters) per_arm.push_back(m.summary());
-  out.motion = MotionMeter::combine(per_arm);
+  std::vector<record::MotionSummary> per_arm;
+  for (const record::MotionMeter& m : meters) per_arm.push_back(m.summary());
+  out.motion = record::MotionMeter::combine(per_arm);
   return out;
 }
 

@@ -45,7 +45,7 @@ struct EpisodeSummary {
   bool goal_reached = false;          ///< every tasked arm within 1 cm and 0.05 rad of its final target
   double cycle_mean_us = 0.0, cycle_p99_us = 0.0, cycle_max_us = 0.0;
   control::ArmStatusCounts arm_cycles{};
-  MotionSummary motion;  ///< of the arms with a task (every arm when none has one)
+  record::MotionSummary motion;  ///< of the arms with a task (every arm when none has one)
   std::vector<ArmReport> arms;
   [[nodiscard]] nlohmann::json to_json() const;
   [[nodiscard]] std::string json() const { return to_json().dump(); }

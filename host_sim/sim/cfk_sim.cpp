@@ -80,7 +80,7 @@ struct ArmRecord {
   JointVector last_command_q = JointVector::Zero();  ///< measured joints when the last command was applied
   double motion_after_last_command_max_rad = 0.0;    ///< how far the arm went after it, whatever happened
   double speed_at_last_command_radps = 0.0;          ///< largest joint speed then (was it moving?)
-  sim::MotionMeter motion{0.01};                     ///< the measured joints, one sample a period
+  record::MotionMeter motion{0.01};                  ///< the measured joints, one sample a period
   Eigen::Vector3d tool_start = Eigen::Vector3d::Zero();
   double tool_excursion_m = 0.0;  ///< largest distance of the tool from where it started
 
@@ -232,7 +232,7 @@ bool Sim::start() {
   for (int a = 0; a < arms_; ++a) {
     const auto ua = static_cast<std::size_t>(a);
     ArmRecord& r = records_[ua];
-    r.motion = sim::MotionMeter(period_);
+    r.motion = record::MotionMeter(period_);
     ArmData d0;
     forward_kinematics(models_[ua], d0, world_->q(a));
     r.tool_start = d0.tool.p;
@@ -417,7 +417,7 @@ json Sim::summary() const {
   out["exact_clearance"] = {{"min_m", exact_min_m_}, {"contact_periods", exact_contact_periods_}};
   bool goals = true;
   json arms_json = json::array();
-  std::vector<sim::MotionSummary> tasked_motion, all_motion;
+  std::vector<record::MotionSummary> tasked_motion, all_motion;
   for (int a = 0; a < arms_; ++a) {
     const auto ua = static_cast<std::size_t>(a);
     const drive::DriveCounters& c = drives_[ua].counters();
@@ -426,7 +426,7 @@ json Sim::summary() const {
     const sim::GoalError g = sim::goal_error(task, models_[ua], world_->q(a));
     const bool tasked = !task.waypoints.empty();
     goals = goals && (!tasked || g.reached());
-    const sim::MotionSummary m = r.motion.summary();
+    const record::MotionSummary m = r.motion.summary();
     all_motion.push_back(m);
     if (tasked) tasked_motion.push_back(m);
     json refused = json::object();
@@ -468,16 +468,16 @@ json Sim::summary() const {
                          {"emcy_sent", c.emcy_sent},
                          {"states_unsent", c.states_unsent},
                          {"rejected_total", c.rejected()},
-                         {"command_rejected", sim::status_counts(c.command_rejected)},
+                         {"command_rejected", record::status_counts(c.command_rejected)},
                          {"command_refused", refused},
-                         {"nmt_rejected", sim::status_counts(c.nmt_rejected)},
-                         {"sync_rejected", sim::status_counts(c.sync_rejected)},
+                         {"nmt_rejected", record::status_counts(c.nmt_rejected)},
+                         {"sync_rejected", record::status_counts(c.sync_rejected)},
                          {"motion", m.json()}});
   }
   out["arms"] = arms_json;
   out["goal_reached"] = goals;
   // Motion quality of the measured joints, of the arms with a task (every arm when none has one).
-  out["motion"] = sim::MotionMeter::combine(tasked_motion.empty() ? all_motion : tasked_motion).json();
+  out["motion"] = record::MotionMeter::combine(tasked_motion.empty() ? all_motion : tasked_motion).json();
   return out;
 }
 
@@ -509,6 +509,6 @@ int main(int argc, char** argv) {
   }
   Sim s(args, sc, std::move(world), std::move(models), *bus);
   if (!s.start() || !s.run()) return cli::kExitInputError;
-  sim::write_summary(s.summary(), args.summary);
+  record::write_summary(s.summary(), args.summary);
   return cli::kExitOk;
 }

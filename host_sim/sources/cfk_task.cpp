@@ -99,11 +99,11 @@ int main(int argc, char** argv) {
       }
     }
   }
-  sim::write_summary({{"scenario", sc.name},
-                      {"arms", arms},
-                      {"targets_sent", sent},
-                      {"failures", failures},
-                      {"last_cycle", clock.cycle()}},
-                     summary);
+  record::write_summary({{"scenario", sc.name},
+                         {"arms", arms},
+                         {"targets_sent", sent},
+                         {"failures", failures},
+                         {"last_cycle", clock.cycle()}},
+                        summary);
   return failures == 0 ? cli::kExitOk : cli::kExitInputError;
 }

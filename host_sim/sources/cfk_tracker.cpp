@@ -247,6 +247,6 @@ int main(int argc, char** argv) {
                    {"cycle_s", clock.period_s()},
                    {"worst_send_delay_s", 1e-9 * static_cast<double>(worst_send_delay_ns)},
                    {"last_cycle", clock.cycle()}};
-  sim::write_summary(s, a.summary);
+  record::write_summary(s, a.summary);
   return send_failures == 0 ? cli::kExitOk : cli::kExitInputError;
 }

@@ -57,7 +57,7 @@ int main(int argc, char** argv) {
       int goals = 0;
       for (int a = 0; a < cell.num_arms(); ++a) goals += cell.goal_reached(a) ? 1 : 0;
       for (int i = 0; i < cell.num_controllers(); ++i) {
-        const cfk::sim::Histogram& us = cell.cycle_us(i);
+        const cfk::record::Histogram& us = cell.cycle_us(i);
         const double mean = us.mean(), p99 = us.quantile(0.99), max = us.max();
         const std::string who = per_robot ? "robot " + std::to_string(i) : "all robots";
         std::printf("%-10s %-22s %-12s %10.0f %10.0f %10.0f %8s %3d/%-2d %9.1f\n", planner,

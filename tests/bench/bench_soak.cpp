@@ -49,7 +49,7 @@ struct Window {
   std::uint64_t end_cycle = 0;  ///< the cell's cycle at the window's end
   long rss_kib = 0;
   double min_obstacle_gap_m = 0.0, step_ratio_max = 0.0;
-  sim::MotionSummary motion;
+  record::MotionSummary motion;
   bool at_goal = false;
   double posture_drift_rad = 0.0;  ///< largest joint difference from the posture the run began in
   double cycle_p99_us = 0.0, cycle_max_us = 0.0;
@@ -104,7 +104,7 @@ int main(int argc, char** argv) {
   long done = 0;
   while (done < cycles) {
     const long n = std::min(window, cycles - done);
-    std::vector<sim::MotionMeter> meters(static_cast<std::size_t>(cell.num_arms()), sim::MotionMeter(dt));
+    std::vector<record::MotionMeter> meters(static_cast<std::size_t>(cell.num_arms()), record::MotionMeter(dt));
     std::vector<JointVector> q_last(static_cast<std::size_t>(cell.num_arms()));
     for (int a = 0; a < cell.num_arms(); ++a) q_last[static_cast<std::size_t>(a)] = cell.q(a);
     cell.reset_extremes();
@@ -124,16 +124,16 @@ int main(int argc, char** argv) {
     w.rss_kib = resident_kib();
     w.min_obstacle_gap_m = cell.min_obstacle_gap();
     w.step_ratio_max = cell.step_ratio_max();
-    std::vector<sim::MotionSummary> arms;
+    std::vector<record::MotionSummary> arms;
     for (const auto& m : meters) arms.push_back(m.summary());
-    w.motion = sim::MotionMeter::combine(arms);
+    w.motion = record::MotionMeter::combine(arms);
     w.at_goal = true;
     for (int a = 0; a < cell.num_arms(); ++a) {
       w.at_goal = w.at_goal && cell.goal_reached(a);
       w.posture_drift_rad =
           std::max(w.posture_drift_rad, (cell.q(a) - q_start[static_cast<std::size_t>(a)]).cwiseAbs().maxCoeff());
     }
-    const sim::Histogram& h = cell.cycle_us(0);
+    const record::Histogram& h = cell.cycle_us(0);
     w.cycle_p99_us = h.quantile(0.99);
     w.cycle_max_us = h.max();
     std::printf("%14llu %10ld %14.1f %10.3f %10.3f %10.1f %8s %10.3f %9.0f %9.0f\n",

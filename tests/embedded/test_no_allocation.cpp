@@ -18,14 +18,14 @@ namespace cfk {
 namespace {
 
 TEST(NoAllocation, CounterSeesAllocations) {
-  sim::CountingScope scope;
+  record::CountingScope scope;
   std::vector<int>* v = new std::vector<int>(100);
   delete v;
-  EXPECT_GE(sim::allocations_counted(), 2u);
-  if (sim::counts_malloc()) {
+  EXPECT_GE(record::allocations_counted(), 2u);
+  if (record::counts_malloc()) {
     void* volatile p = std::malloc(16);
     std::free(p);
-    EXPECT_GE(sim::allocations_counted(), 3u);
+    EXPECT_GE(record::allocations_counted(), 3u);
   }
 }
 
@@ -37,7 +37,7 @@ TEST(NoAllocation, KinematicsAllocatesNothing) {
 
   double sink = 0.0;
   {
-    sim::CountingScope scope;
+    record::CountingScope scope;
     ArmData data;
     Jacobian6 J6;
     Jacobian3 J3;
@@ -50,7 +50,7 @@ TEST(NoAllocation, KinematicsAllocatesNothing) {
       }
       sink += J6.sum() + J3.sum() + data.tool.p.sum();
     }
-    EXPECT_EQ(sim::allocations_counted(), 0u);
+    EXPECT_EQ(record::allocations_counted(), 0u);
   }
   EXPECT_TRUE(std::isfinite(sink));
 }
@@ -68,13 +68,13 @@ TEST(NoAllocation, IkAllocatesNothingInAnyModeOrOutcome) {
   targets.push_back({Eigen::Vector3d(0.5, 0.0, 0.0), Eigen::Quaterniond(2.0, 0, 0, 0)});  // invalid
   int solved = 0;
   {
-    sim::CountingScope scope;
+    record::CountingScope scope;
     for (std::size_t i = 0; i < targets.size(); ++i) {
       ik::Options options;
       options.mode = i % 10 == 1 ? ik::Mode::kDistance : i % 10 == 2 ? ik::Mode::kManipulability : ik::Mode::kSpeed;
       solved += ik::solve(model, targets[i], joint_midpoint(model), options).status == ik::Status::kSolved;
     }
-    EXPECT_EQ(sim::allocations_counted(), 0u);
+    EXPECT_EQ(record::allocations_counted(), 0u);
   }
   EXPECT_GE(solved, 95);
 }
@@ -97,7 +97,7 @@ TEST(NoAllocation, ControlCycleAllocatesNothing) {
     }
     ASSERT_TRUE(in.obstacles.resize(3));
     control::Outputs out;
-    sim::CountingScope scope;
+    record::CountingScope scope;
     for (int k = 0; k < 200; ++k) {
       for (int o = 0; o < 3; ++o) {
         in.obstacles[o] = {Eigen::Vector3d(1.2 - 0.004 * k, (o - 1) * 0.6, 0.3), 0.1, Eigen::Vector3d(-0.4, 0.0, 0.0)};
@@ -108,7 +108,7 @@ TEST(NoAllocation, ControlCycleAllocatesNothing) {
         in.arms[static_cast<unsigned>(a)].qd_radps = out.arms[static_cast<unsigned>(a)].qd_cmd_radps;
       }
     }
-    EXPECT_EQ(sim::allocations_counted(), 0u);
+    EXPECT_EQ(record::allocations_counted(), 0u);
   }
 }
 
@@ -141,7 +141,7 @@ TEST(NoAllocation, CellNodeCycleAllocatesNothing) {
   ListBus bus;
   std::array<control::WorldSphere, kMaxBroadcastSpheres> spheres{};
   std::array<hal::CanFrame, proto::kMaxSphereFragments> frames{};
-  sim::CountingScope scope;
+  record::CountingScope scope;
   for (int k = 0; k < 200; ++k) {
     const auto now = static_cast<std::uint64_t>(k) * 10'000'000ULL;
     for (int a = 0; a < 2; ++a) {
@@ -182,7 +182,7 @@ TEST(NoAllocation, CellNodeCycleAllocatesNothing) {
     n->cycle(static_cast<std::uint64_t>(k), now, *in, out, bus);
     (void)n->send_sync(static_cast<std::uint64_t>(k), now, bus);
   }
-  EXPECT_EQ(sim::allocations_counted(), 0u);
+  EXPECT_EQ(record::allocations_counted(), 0u);
   EXPECT_GT(n->counters().commands_sent, 300u);
   EXPECT_GT(n->counters().status_frames, 30u);
   EXPECT_EQ(n->peer_status(0), node::PeerStatus::kFresh);

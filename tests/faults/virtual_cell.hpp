@@ -114,7 +114,7 @@ class VirtualCell {
   void reset_extremes() {
     step_ratio_max_ = 0.0;
     min_obstacle_gap_ = min_robot_gap_ = 1e9;
-    for (sim::Histogram& h : cycle_us_) h = sim::Histogram{};
+    for (record::Histogram& h : cycle_us_) h = record::Histogram{};
   }
   /// Smallest distance between spheres of different robots' arms over the run (m).
   [[nodiscard]] double min_robot_gap() const { return min_robot_gap_; }
@@ -137,7 +137,7 @@ class VirtualCell {
   /// The virtual wall clock (ns): a period a cycle, plus every wait for a give-up.
   [[nodiscard]] std::uint64_t wall_ns() const { return wall_ns_; }
   /// Wall time (steady clock, us) of controller i's cycles (node::ControllerNode::cycle).
-  [[nodiscard]] const sim::Histogram& cycle_us(int i) const { return cycle_us_[static_cast<std::size_t>(i)]; }
+  [[nodiscard]] const record::Histogram& cycle_us(int i) const { return cycle_us_[static_cast<std::size_t>(i)]; }
 
  private:
   class Port;
@@ -181,7 +181,7 @@ class VirtualCell {
   double min_obstacle_gap_ = 1e9;
   double min_robot_gap_ = 1e9;
   std::uint64_t frames_on_bus_ = 0;
-  std::vector<sim::Histogram> cycle_us_;
+  std::vector<record::Histogram> cycle_us_;
   std::vector<node::LockstepSchedule> schedules_;
   std::uint64_t wall_ns_ = 0;
 };

@@ -11,7 +11,7 @@
 
 #include "linux/record/histogram.hpp"
 
-namespace cfk::sim {
+namespace cfk::record {
 namespace {
 
 /// The sample of rank floor(q (n - 1)), as the histogram defines its quantile.
@@ -91,4 +91,4 @@ TEST(Histogram, OutOfRangeMagnitudesLandInTheEndBinsAndTheExtremesStayExact) {
 static_assert(sizeof(Histogram) < 64 * 1024, "a histogram stays small");
 
 }  // namespace
-}  // namespace cfk::sim
+}  // namespace cfk::record

@@ -7,7 +7,7 @@
 
 #include "linux/record/motion.hpp"
 
-namespace cfk::sim {
+namespace cfk::record {
 namespace {
 
 constexpr double kDt = 0.01;
@@ -119,4 +119,4 @@ TEST(Motion, ArmsCombine) {
 }
 
 }  // namespace
-}  // namespace cfk::sim
+}  // namespace cfk::record

@@ -65,7 +65,7 @@ void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
-namespace cfk::sim {
+namespace cfk::record {
 
 std::size_t allocations_counted() { return g_count.load(); }
 
@@ -83,4 +83,4 @@ bool counts_malloc() {
 #endif
 }
 
-}  // namespace cfk::sim
+}  // namespace cfk::record

@@ -6,7 +6,7 @@
 /// malloc/calloc/realloc) is counted while a CountingScope is alive. Linked into the programs that
 /// run a cycle loop (their summaries say what the loop allocated after its first cycles) and into
 /// the firmware's no-allocation test. Host code; the replacement forwards to glibc's allocator.
-namespace cfk::sim {
+namespace cfk::record {
 
 std::size_t allocations_counted();
 
@@ -21,4 +21,4 @@ class CountingScope {
 /// Whether malloc itself is interposed (false under ASan, which owns malloc).
 bool counts_malloc();
 
-}  // namespace cfk::sim
+}  // namespace cfk::record

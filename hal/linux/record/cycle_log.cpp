@@ -5,7 +5,7 @@
 #include "generated/baxter_model.hpp"
 #include "kinematics/kinematics.hpp"
 
-namespace cfk::sim {
+namespace cfk::record {
 namespace {
 
 /// The nearest neighbour's kind, as a prefix of its index ("obstacle0", "arm3").
@@ -136,4 +136,4 @@ void GeometryCsv::snapshot(double t_s, const control::Controller& controller, Vi
   }
 }
 
-}  // namespace cfk::sim
+}  // namespace cfk::record

@@ -8,7 +8,7 @@
 /// The per-cycle CSV and the 3-D geometry snapshots that tools/plot reads. One writer for
 /// cfk-run (kinematic plant) and cfk-controller (over CAN), so both runs plot the same way.
 
-namespace cfk::sim {
+namespace cfk::record {
 
 /// A read-only view of contiguous elements (C++17 has no std::span): what the writers take, so a
 /// program's loop passes its fixed arrays or vectors as they are, allocating nothing.
@@ -58,4 +58,4 @@ class GeometryCsv {
   std::FILE* file_;
 };
 
-}  // namespace cfk::sim
+}  // namespace cfk::record

@@ -12,7 +12,7 @@
 /// its bin's centre, within half a bin, 0.6 %, of the true one's magnitude). Signed samples (a period
 /// error) fall in mirrored bins. Header-only host code; add() never allocates.
 
-namespace cfk::sim {
+namespace cfk::record {
 
 class Histogram {
  public:
@@ -92,4 +92,4 @@ class Histogram {
   double sum_ = 0.0, min_ = 0.0, max_ = 0.0;
 };
 
-}  // namespace cfk::sim
+}  // namespace cfk::record

@@ -16,7 +16,7 @@
 /// The JSON summaries of cfk-sim, cfk-controller and cfk-bench-cell: rejection counts by decode
 /// status, sample statistics, and where the summary goes. Host code (header-only; the user links cfk_json).
 
-namespace cfk::sim {
+namespace cfk::record {
 
 /// {"bad_crc": 3, ...} for every non-zero count (kOk left out).
 inline nlohmann::json status_counts(const std::array<std::uint32_t, proto::kNumDecodeStatus>& c) {
@@ -46,4 +46,4 @@ inline void write_summary(const nlohmann::json& summary, const std::string& path
   }
 }
 
-}  // namespace cfk::sim
+}  // namespace cfk::record

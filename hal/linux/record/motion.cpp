@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace cfk::sim {
+namespace cfk::record {
 
 void MotionMeter::add(double t_s, const JointVector& q, const JointVector& qd, bool at_goal) {
   if (samples_ > 0) {
@@ -94,4 +94,4 @@ nlohmann::json MotionSummary::json() const {
   return j;
 }
 
-}  // namespace cfk::sim
+}  // namespace cfk::record

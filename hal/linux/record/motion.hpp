@@ -11,7 +11,7 @@
 /// assumed". One MotionMeter per arm, fed one sample per control period; combine() sums the arms.
 /// Host code.
 
-namespace cfk::sim {
+namespace cfk::record {
 
 /// A joint's velocity reverses when its sign flips between two consecutive samples (one control
 /// period apart) whose speeds both exceed this (rad/s). A move that comes to rest and then goes
@@ -66,4 +66,4 @@ class MotionMeter {
   double last_t_ = 0.0;
 };
 
-}  // namespace cfk::sim
+}  // namespace cfk::record
