@@ -23,17 +23,25 @@ cfk_fuzz_target(frames SOURCES fuzz_frames.cpp LIBS cfk_firmware SEEDS ${CMAKE_C
 cfk_fuzz_target(drive SOURCES fuzz_drive.cpp LIBS cfk_firmware SEEDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/drive)
 cfk_fuzz_target(peer SOURCES fuzz_peer.cpp LIBS cfk_firmware SEEDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/peer)
 cfk_fuzz_target(tracker SOURCES fuzz_tracker.cpp LIBS cfk_firmware SEEDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/tracker)
-# The controller target links its own build of the firmware, instrumented for edge coverage but
-# without comparison tracing: trace-cmp took 60 % of its time (perf: the neighbour loops' integer
-# compares), and at 10 executions/s no campaign reaches 10^6. Same sources, flags and sanitizers.
+# The controller targets link their own build of the firmware, instrumented for edge coverage but
+# without comparison tracing: trace-cmp took 60 % of the time (perf: the neighbour loops' integer
+# compares), and at 10 executions/s no campaign reaches 10^6. Same sources, flags and sanitizers,
+# and two more things for speed (perf, controller_cfk on a grown corpus of two-Baxter, eight-obstacle,
+# four-cycle inputs: 181 executions/s): no coverage counters in Eigen's functions
+# (coverage_ignore.txt; libFuzzer's bookkeeping of their features took 22 %: 332/s), and a higher
+# inline threshold, because under ASan + UBSan clang kept Eigen's 3-vector arithmetic out of line
+# (the pair loop of gather_neighbours spent most of its time in calls: 689/s). ASan still checks
+# every access of the inlined code.
 get_target_property(cfk_fw_sources cfk_firmware SOURCES)
 get_target_property(cfk_fw_dir cfk_firmware SOURCE_DIR)
 list(TRANSFORM cfk_fw_sources PREPEND ${cfk_fw_dir}/)
 add_library(cfk_firmware_edges STATIC ${cfk_fw_sources})
 target_include_directories(cfk_firmware_edges PUBLIC ${cfk_fw_dir})
 target_link_libraries(cfk_firmware_edges PUBLIC Eigen3::Eigen)
+set(cfk_edges_flags -fno-sanitize-coverage=trace-cmp
+  -fsanitize-coverage-ignorelist=${CMAKE_CURRENT_SOURCE_DIR}/coverage_ignore.txt -mllvm -inline-threshold=1000)
 target_compile_options(cfk_firmware_edges PRIVATE -fno-exceptions -fno-rtti -fno-threadsafe-statics
-  -fno-sanitize-coverage=trace-cmp ${CFK_STRICT_WARNINGS})
+  ${cfk_edges_flags} ${CFK_STRICT_WARNINGS})
 # One target per planner (the same source): the paper planner's cycle costs ~20 cfk cycles, and
 # mixed in one target it took most of the time and the corpus.
 foreach(planner cfk paper)
@@ -41,7 +49,7 @@ foreach(planner cfk paper)
     SEEDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/controller_${planner})
   string(COMPARE EQUAL ${planner} paper paper)
   # (the driver too: it instantiates the same Eigen templates, and the linker may keep its copies)
-  target_compile_options(cfk-fuzz-controller_${planner} PRIVATE -fno-sanitize-coverage=trace-cmp)
+  target_compile_options(cfk-fuzz-controller_${planner} PRIVATE ${cfk_edges_flags})
   target_compile_definitions(cfk-fuzz-controller_${planner} PRIVATE CFK_FUZZ_PAPER=$<BOOL:${paper}>)
 endforeach()
 cfk_fuzz_target(scenario SOURCES fuzz_scenario.cpp LIBS cfk_scenario

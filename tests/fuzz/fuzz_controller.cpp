@@ -105,7 +105,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   setup.parameters.planner = control::Planner::kPaper;
   setup.parameters.particles = 1 + (pick & 1U);
   setup.parameters.pso_iterations = (pick >> 1U) & 1U;
-  setup.parameters.ik_iterations = 2 + static_cast<int>((pick >> 2U) & 7U) % 8;
+  setup.parameters.ik_iterations = 2 + static_cast<int>((pick >> 2U) & 7U);
   const std::uint8_t cycle_bits = static_cast<std::uint8_t>(pick >> 5U);
 #else
   setup.parameters.planner = control::Planner::kCfk;
