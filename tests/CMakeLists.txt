@@ -134,6 +134,7 @@ cfk_gtest(test_spheres LABEL unit SOURCES unit/test_spheres.cpp)
 cfk_gtest(test_controller LABEL unit SOURCES unit/test_controller.cpp)
 cfk_gtest(test_cfk_planner LABEL unit SOURCES unit/test_cfk_planner.cpp)
 cfk_gtest(test_proto LABEL unit SOURCES unit/test_proto.cpp)
+cfk_gtest(test_time LABEL unit SOURCES unit/test_time.cpp)
 cfk_gtest(test_bus_inputs LABEL unit SOURCES unit/test_bus_inputs.cpp)
 cfk_gtest(test_cycle_follower LABEL unit SOURCES unit/test_cycle_follower.cpp LIBS cfk_scenario)
 cfk_gtest(test_cell LABEL unit SOURCES unit/test_cell.cpp)
@@ -332,6 +333,10 @@ if(TARGET cfk-controller)
   cfk_add_test(hal controller_names_a_missing_bus COMMAND cfk-controller ${example_config} --iface nosuchcan0)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES
     PASS_REGULAR_EXPRESSION "cfk-controller: error: (socket\\(PF_CAN\\): .*tools/vcan-run|no CAN interface 'nosuchcan0')")
+  # --start-timeout is a span in (0, 3600] s: 0 would give up on the drives and peers at once.
+  cfk_add_test(hal controller_refuses_a_bad_start_timeout COMMAND cfk-controller ${example_config} --start-timeout 0)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES
+    PASS_REGULAR_EXPRESSION "--start-timeout must be more than 0 s and at most 3600 s")
   # --rate changes the period: the config's timings are checked again at the new rate.
   cfk_add_test(hal controller_checks_its_timings_at_the_rate_given COMMAND cfk-controller ${example_config} --rate 1000)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "tracker_silent': must be shorter than 120 control periods")

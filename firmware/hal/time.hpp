@@ -11,10 +11,15 @@ namespace cfk::hal {
 
 inline constexpr std::uint64_t kNsPerSecond = 1'000'000'000ULL;
 
-/// `s` seconds as nanoseconds, to the nearest; 0 for a negative or non-finite `s` (a config reader
-/// refuses those before they get here).
+/// The longest span ns_of gives: 2^62 ns (146 years), so that a clock reading plus a span never
+/// overflows 64 bits.
+inline constexpr std::uint64_t kMaxSpanNs = 1ULL << 62U;
+
+/// `s` seconds as nanoseconds, to the nearest: 0 for a non-positive or NaN `s`, kMaxSpanNs for
+/// +Inf or anything longer (a config reader refuses those before they get here).
 [[nodiscard]] inline std::uint64_t ns_of(double s) noexcept {
-  if (!(s > 0.0) || !std::isfinite(s)) return 0;
+  if (!(s > 0.0)) return 0;
+  if (!(s * 1e9 < static_cast<double>(kMaxSpanNs))) return kMaxSpanNs;
   return static_cast<std::uint64_t>(std::llround(s * 1e9));
 }
 

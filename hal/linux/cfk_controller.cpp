@@ -27,7 +27,8 @@
 // lockstep (node::LockstepSchedule, the same schedule the in-memory cell drives): after each SYNC,
 //   wait for every arm's next state (the simulator runs one period per SYNC) and for the next
 //   element of every live target stream (the task source sends one per SYNC; a source silent for
-//   1 s of wall time is no longer waited for until it sends again), so a run is as fast as the
+//   1 s of wall time after the SYNC — 5 s from the cycle's start on a controller that does not
+//   produce SYNC — is no longer waited for until it sends again), so a run is as fast as the
 //   machine allows and each cycle plans with the targets meant for it. The tracker's lists are not
 //   waited for (it has its own rate): each is used from the cycle it arrives in, placed in time by
 //   its stamp.
@@ -160,6 +161,8 @@ int parse_args(int argc, char** argv, Args& a) {
   if (const int rc = options.parse(); rc >= 0) return rc;
   if (a.first_cycle < 0) return cli::usage_error(kProgram, kUsage, "--first-cycle must be 0 or more");
   if (a.progress < 0) return cli::usage_error(kProgram, kUsage, "--progress must be 0 (none) or more");
+  if (!(a.start_timeout > 0.0 && a.start_timeout <= 3600.0))
+    return cli::usage_error(kProgram, kUsage, "--start-timeout must be more than 0 s and at most 3600 s");
   if (a.mode != "lockstep" && a.mode != "realtime")
     return cli::usage_error(kProgram, kUsage, "--mode must be lockstep or realtime");
   return -1;
@@ -327,7 +330,7 @@ void Run::drain() {
 }
 
 bool Run::start_drives() {
-  const std::uint64_t deadline = clock_.now_ns() + static_cast<std::uint64_t>(args_.start_timeout * 1e9);
+  const std::uint64_t deadline = clock_.now_ns() + hal::ns_of(args_.start_timeout);
   std::uint64_t next_nmt = 0;
   for (;;) {
     drain();
@@ -603,7 +606,7 @@ int main(int argc, char** argv) {
 
   // Lockstep waits for every state, so a state is never stale there; realtime allows two periods
   // at least (the config's timeouts.state otherwise).
-  const auto period_ns = static_cast<std::uint64_t>(std::llround(cfg.parameters.period_s * 1e9));
+  const std::uint64_t period_ns = hal::ns_of(cfg.parameters.period_s);
   node::NodeConfig config = cfg.node;
   config.robot = static_cast<int>(args.robot);
   config.lockstep = args.mode == "lockstep";

@@ -50,7 +50,7 @@ constexpr const char* kUsage =
     "               [--sync-grace S] [--summary FILE] [--csv FILE] [--physics-dt S] [--start-timeout S] [--rate HZ]\n"
     "               [--help] [--version]\n";
 
-double wall_s() { return 1e-9 * static_cast<double>(hal::MonotonicClock().now_ns()); }
+double wall_s() { return hal::seconds_of(hal::MonotonicClock().now_ns()); }
 
 const char* drive_name(proto::DriveState s) {
   switch (s) {
@@ -156,6 +156,7 @@ class Sim {
         bus_(bus),
         lockstep_(args.mode == "lockstep"),
         period_(sc.parameters.period_s),
+        period_ns_(hal::ns_of(period_)),
         arms_(world_->num_arms()),
         drives_(static_cast<std::size_t>(arms_)),
         records_(static_cast<std::size_t>(arms_)),
@@ -168,6 +169,9 @@ class Sim {
   bool start();
   /// Runs to the end; false (said on stderr) when no SYNC came within the start timeout.
   bool run();
+  /// The drives' clock: whole periods in integer nanoseconds, so that their watchdog and heartbeat
+  /// compare without an epsilon (t_, summed in double, drifts by rounding).
+  [[nodiscard]] std::uint64_t now_ns() const { return static_cast<std::uint64_t>(periods_) * period_ns_; }
   [[nodiscard]] json summary() const;
   ~Sim() {
     if (csv_) std::fclose(csv_);
@@ -200,6 +204,7 @@ class Sim {
   hal::SocketCan& bus_;
   const bool lockstep_;
   const double period_;
+  const std::uint64_t period_ns_;  // the drives' clock: periods_ x period_ns_, exact (t_ is the physics')
   const int arms_;
   std::vector<drive::DriveNode> drives_;
   std::vector<ArmRecord> records_;
@@ -225,7 +230,7 @@ void Sim::flush() {
 
 void Sim::report_all() {
   for (int a = 0; a < arms_; ++a)
-    drives_[static_cast<std::size_t>(a)].report(world_->q(a), world_->qd(a), world_->effort(a), hal::ns_of(t_));
+    drives_[static_cast<std::size_t>(a)].report(world_->q(a), world_->qd(a), world_->effort(a), now_ns());
 }
 
 bool Sim::start() {
@@ -239,7 +244,7 @@ bool Sim::start() {
     r.motion.add(0.0, world_->q(a), JointVector::Zero(), at_goal(a, world_->q(a)));
     drive::DriveConfig cfg;
     cfg.node = proto::node_of_arm(a);
-    cfg.period_ns = hal::ns_of(period_);
+    cfg.period_ns = period_ns_;
     cfg.command_timeout_ns = hal::ns_of(args_.timeout);
     drives_[ua].configure(cfg, models_[ua]);
     drives_[ua].boot(world_->q(a), std::uint64_t{0});
@@ -274,7 +279,7 @@ void Sim::receive(bool& sync, bool& nmt) {
     if (s != hal::BusStatus::kOk) break;
     ++frames_in_;
     for (auto& d : drives_) {
-      const drive::FrameUse use = d.on_frame(f, hal::ns_of(t_));
+      const drive::FrameUse use = d.on_frame(f, now_ns());
       if (use == drive::FrameUse::kAccepted && hal::standard_id(f) == proto::kSyncId) sync = true;
       if (use == drive::FrameUse::kAccepted && hal::standard_id(f) == proto::kNmtId) nmt = true;
     }
@@ -299,7 +304,7 @@ void Sim::advance() {
     const auto ua = static_cast<std::size_t>(a);
     const JointVector effort =
         world_->effort(a).cwiseMax(-models_[ua].effort_limit_nm).cwiseMin(models_[ua].effort_limit_nm);
-    drives_[ua].report(world_->q(a), (world_->q(a) - before[ua]) / period_, effort, hal::ns_of(t_));
+    drives_[ua].report(world_->q(a), (world_->q(a) - before[ua]) / period_, effort, now_ns());
   }
   for (int a = 0; a < arms_; ++a) {
     const auto ua = static_cast<std::size_t>(a);
@@ -364,7 +369,7 @@ bool Sim::run() {
       continue;
     }
     if (lockstep_ && !sync) {
-      for (auto& d : drives_) d.idle(hal::ns_of(t_));
+      for (auto& d : drives_) d.idle(now_ns());
       ++free_run_periods_;
       last_progress_wall = now - args_.grace + period_;  // from now on one period per period of wall time
     } else if (lockstep_) {
@@ -373,7 +378,7 @@ bool Sim::run() {
     if (!lockstep_) {
       if (sync_periods_ == 0) next_tick_wall = now;  // the first SYNC starts the world's clock
       if (!sync)
-        for (auto& d : drives_) d.idle(hal::ns_of(t_));
+        for (auto& d : drives_) d.idle(now_ns());
       next_tick_wall += period_;
     }
     sync_periods_ += sync;
