@@ -49,7 +49,7 @@ LockstepStep LockstepSchedule::next(ControllerNode& node, std::uint64_t now_ns) 
     if (targets_pending && targets_give_up_ns_ < wake_ns_) wake_ns_ = targets_give_up_ns_;
     return LockstepStep::kWait;
   }
-  wake_ns_ = now_ns;
+  wake_ns_ = now_ns;  // not reached (each give-up clears its wait): the bounded loop's exit
   return LockstepStep::kWait;
 }
 

@@ -22,8 +22,10 @@ namespace cfk::node {
 struct LockstepTiming {
   std::uint64_t peers_ns = 3'000'000'000;         ///< a peer's broadcast (rides out a stalled UML guest)
   std::uint64_t first_peers_ns = 10'000'000'000;  ///< the same in the first cycle: peers may still be starting
-  std::uint64_t targets_ns = 1'000'000'000;       ///< a target stream's next element (< cfk-sim's 2 s SYNC grace)
-  std::uint64_t states_ns = 5'000'000'000;        ///< the arms' states after the SYNC
+  /// A target stream's next element, counted from the SYNC on its producer (< cfk-sim's 2 s SYNC
+  /// grace); another controller does not see when the SYNC went and gives up with the states.
+  std::uint64_t targets_ns = 1'000'000'000;
+  std::uint64_t states_ns = 5'000'000'000;  ///< the arms' states after the SYNC
 };
 
 enum class LockstepStep : std::uint8_t {

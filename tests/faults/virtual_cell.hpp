@@ -15,10 +15,12 @@
 // delivered d ticks later, before that tick's new frames.
 //
 // Each controller runs the lockstep exchange as cfk-controller does (node::LockstepSchedule): the
-// SYNC producer sends SYNC only when the schedule says so, and every controller ends the cycle's
-// exchange when its states, targets and peers are in. The cell's wall clock is virtual: a wait
-// for what will not come (a killed peer, a silent task source, dropped states) jumps it to the
-// give-up, so the give-ups and time-outs run here as they do on a bus, without the seconds.
+// SYNC producer's exchange runs until the schedule says kSendSync (its peers' broadcasts in or
+// given up), then it sends SYNC, and every controller ends the cycle's exchange when its states,
+// targets and peers are in. The cell's wall clock is virtual and one for all: a wait for what will
+// not come (a killed peer, a silent task source, dropped states) jumps it to the give-up, so the
+// give-ups and time-outs are counted here as on a bus, without the seconds; one controller's jump
+// also passes the others' time (on a bus they would wait side by side).
 
 #include <cstdint>
 #include <functional>
