@@ -33,7 +33,10 @@ using control::InputFault;
 
 namespace {
 
-bool g_counting = false;
+// Per thread: the hooks see every thread's allocations, and libFuzzer's own threads (its RSS
+// watcher starting up as the first inputs run) allocate while step() runs on this one (a fresh
+// clone's ctest run aborted on its second input that way).
+thread_local bool g_counting = false;
 std::uint64_t g_allocations = 0;
 void on_malloc(const volatile void*, std::size_t) {
   if (g_counting) ++g_allocations;
