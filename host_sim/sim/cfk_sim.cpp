@@ -171,7 +171,7 @@ class Sim {
   bool run();
   /// The drives' clock: whole periods in integer nanoseconds, so that their watchdog and heartbeat
   /// compare without an epsilon (t_, summed in double, drifts by rounding).
-  [[nodiscard]] std::uint64_t now_ns() const { return static_cast<std::uint64_t>(periods_) * period_ns_; }
+  [[nodiscard]] std::uint64_t now_ns() const { return periods_ * period_ns_; }
   [[nodiscard]] json summary() const;
   ~Sim() {
     if (csv_) std::fclose(csv_);
@@ -215,7 +215,8 @@ class Sim {
   const sim::ExactClearance exact_;
   std::FILE* csv_ = nullptr;
   double t_ = 0.0;
-  int periods_ = 0, sync_periods_ = 0, free_run_periods_ = 0, exact_contact_periods_ = 0;
+  // 64-bit, as the controller's cycle counter: the drives' clock counts in periods_.
+  std::uint64_t periods_ = 0, sync_periods_ = 0, free_run_periods_ = 0, exact_contact_periods_ = 0;
   double exact_min_m_ = 1e9;
   bool stopped_ = false;
   std::uint64_t send_failures_ = 0, frames_in_ = 0, error_frames_ = 0;
