@@ -8,8 +8,8 @@ namespace cfk {
 /// Revolute joints per arm (Baxter: s0 s1 e0 e1 w0 w1 w2).
 inline constexpr int kNumJoints = 7;
 
-/// Arms described by one generated robot table (Baxter: left, right).
-inline constexpr int kArmsPerRobot = 2;
+/// Arms one generated robot table can describe (Baxter: left, right; Panda, iiwa: one).
+inline constexpr int kMaxArmsPerRobot = 2;
 
 /// Collision primitives attached to one moving body of an arm (a body is a revolute joint's child
 /// link together with every link fixed to it).
@@ -29,7 +29,7 @@ inline constexpr int kMaxIkIterations = 600;
 
 /// The control cycle: robots (two arms each) and obstacles one controller handles.
 inline constexpr int kMaxRobots = 3;
-inline constexpr int kMaxArms = kArmsPerRobot * kMaxRobots;
+inline constexpr int kMaxArms = kMaxArmsPerRobot * kMaxRobots;
 inline constexpr int kMaxObstacles = 8;
 
 /// A cell of several controllers (firmware/DESIGN.md §4, 0x280+k): the spheres one robot broadcasts per cycle
@@ -51,7 +51,7 @@ inline constexpr int kMaxPsoIterations = 8;
 inline constexpr int kMaxOrcaConstraints = 48;
 
 static_assert(kNumJoints == 7, "cfk's solvers and tables are written for 7-DOF arms");
-static_assert(kArmsPerRobot >= 1 && kMaxPrimitivesPerBody >= 1 && kMaxStaticPrimitives >= 1);
+static_assert(kMaxArmsPerRobot >= 1 && kMaxPrimitivesPerBody >= 1 && kMaxStaticPrimitives >= 1);
 static_assert(kMaxIkIterations >= 2, "both racing solvers need at least one iteration");
 
 }  // namespace cfk

@@ -31,4 +31,4 @@ add_executable(cfk-busload linux/cfk_busload.cpp)
 target_link_libraries(cfk-busload PRIVATE cfk_firmware cfk_json cfk_cli)
 
 add_executable(cfk-send linux/cfk_send.cpp)
-target_link_libraries(cfk-send PRIVATE cfk_socketcan cfk_cli)
+target_link_libraries(cfk-send PRIVATE cfk_socketcan cfk_config cfk_cli)

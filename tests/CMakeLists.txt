@@ -350,7 +350,7 @@ if(TARGET cfk-send)
   cfk_add_test(hal send_refuses_a_pose_beyond_the_frame COMMAND cfk-send target right 12 0 0 0 0 0)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "X = 12 m is beyond the target frame's 10 m")
   cfk_add_test(hal send_refuses_an_unknown_arm COMMAND cfk-send hold middle)
-  set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "the arm is 'left' or 'right', not 'middle'")
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "robot 0 \\(a baxter\\) has no arm 'middle'")
   cfk_add_test(hal send_names_a_missing_bus COMMAND cfk-send hold left --iface nosuchcan0)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES
     PASS_REGULAR_EXPRESSION "cfk-send: error: (socket\\(PF_CAN\\): .*tools/vcan-run|no CAN interface 'nosuchcan0')")
@@ -383,12 +383,14 @@ endif()
 if(TARGET cfk-codegen)
   cfk_gtest(test_sha256 LABEL codegen SOURCES codegen/test_sha256.cpp LIBS cfk_codegen_lib)
 
-  string(REPLACE ";" "|" codegen_args "${CFK_CODEGEN_BAXTER_ARGS}")  # a list cannot cross add_test
-  cfk_add_test(codegen baxter_model_up_to_date
-    COMMAND ${CMAKE_COMMAND} -DCODEGEN=$<TARGET_FILE:cfk-codegen> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
-            -DOUT=${CMAKE_CURRENT_BINARY_DIR}/regenerated/baxter_model.hpp
-            "-DARGS=${codegen_args}" -DCHECKED_IN=firmware/generated/baxter_model.hpp
-            -P ${CMAKE_CURRENT_SOURCE_DIR}/codegen/check_up_to_date.cmake)
+  foreach(type IN LISTS CFK_ROBOT_TYPES)
+    string(REPLACE ";" "|" codegen_args "${CFK_CODEGEN_ARGS_${type}}")  # a list cannot cross add_test
+    cfk_add_test(codegen ${type}_model_up_to_date
+      COMMAND ${CMAKE_COMMAND} -DCODEGEN=$<TARGET_FILE:cfk-codegen> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+              -DOUT=${CMAKE_CURRENT_BINARY_DIR}/regenerated/${type}_model.hpp
+              "-DARGS=${codegen_args}" -DCHECKED_IN=firmware/generated/${type}_model.hpp
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/codegen/check_up_to_date.cmake)
+  endforeach()
 
   cfk_add_test(codegen cfk_dbc_up_to_date
     COMMAND ${CMAKE_COMMAND} -DCODEGEN=$<TARGET_FILE:cfk-dbc> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
@@ -403,6 +405,11 @@ if(TARGET cfk-codegen)
     "short_chain|has 6 movable joints.*cfk needs exactly 7 revolute joints"
     "prismatic_joint|left_w1 \\(prismatic\\).*cfk needs exactly 7 revolute joints"
     "joint_without_limits|does not specify limits"
+    "mimic_joint|joint 'left_w1' mimics joint 'left_w0'. cfk needs 7 independent revolute joints"
+    "continuous_joint|left_w2 \\(continuous\\).*cfk needs exactly 7 revolute joints"
+    "neutral_beyond_limits|neutral -1.000000 rad of joint 'left_e1' is outside its limits"
+    "neutral_too_short|the neutral posture has 3 values. the arm has 7 joints"
+    "three_arms|need 1 to 2 --arm specifications, got 3"
     "joint_is_its_own_child|not a valid URDF"
     "joint_loop_above_tip|form a loop")
   foreach(entry IN LISTS bad_inputs)

@@ -105,7 +105,8 @@ std::string emit_header(const Robot& robot, const std::string& input_name, const
   o << "// Regenerate with: cmake --build --preset host --target regenerate\n"
     << "#pragma once\n\n#include \"model/tables.hpp\"\n\nnamespace cfk::generated {\n\n"
     << "inline constexpr const char* " << name << "SourceSha256 = " << quoted(input_sha256) << ";\n\n"
-    << "inline constexpr RobotTable " << name << "{\n  " << quoted(robot.name) << ",\n  {{\n";
+    << "inline constexpr RobotTable " << name << "{\n  " << quoted(robot.name) << ",\n  " << robot.arms.size()
+    << ",\n  {{\n";
   for (std::size_t a = 0; a < robot.arms.size(); ++a) {
     const Arm& arm = robot.arms[a];
     o << "    ArmTable{\n      " << quoted(arm.spec.name) << ", " << quoted(arm.spec.base_link) << ", "
@@ -128,7 +129,12 @@ std::string emit_header(const Robot& robot, const std::string& input_name, const
       primitives(o, b.primitives, kMaxPrimitivesPerBody, "        ");
       o << "}" << (k + 1 < kNumJoints ? ",\n" : "\n");
     }
-    o << "      }},\n      " << rigid(arm.tool) << "\n    }" << (a + 1 < robot.arms.size() ? ",\n" : "\n");
+    o << "      }},\n      " << rigid(arm.tool) << ",\n      {";
+    for (int k = 0; k < kNumJoints; ++k) o << (k ? ", " : "") << num(arm.neutral_rad[static_cast<std::size_t>(k)]);
+    o << "}\n    }" << (a + 1 < static_cast<std::size_t>(kMaxArmsPerRobot) ? ",\n" : "\n");
+  }
+  for (std::size_t a = robot.arms.size(); a < static_cast<std::size_t>(kMaxArmsPerRobot); ++a) {
+    o << "    ArmTable{}" << (a + 1 < static_cast<std::size_t>(kMaxArmsPerRobot) ? ",\n" : "\n");
   }
   o << "  }},\n  " << robot.static_primitives.size() << ",\n  ";
   primitives(o, robot.static_primitives, kMaxStaticPrimitives, "  ");
@@ -136,12 +142,18 @@ std::string emit_header(const Robot& robot, const std::string& input_name, const
   for (const SphereSet& set : sets) {
     o << "\ninline constexpr SphereSetTable " << name << "Spheres" << constant_name(set.name).substr(1) << "{\n  "
       << quoted(set.name) << ",\n  {{";
-    for (std::size_t a = 0; a < set.arms.size(); ++a) o << (a ? ", " : "") << set.arms[a].size();
+    for (std::size_t a = 0; a < static_cast<std::size_t>(kMaxArmsPerRobot); ++a) {
+      o << (a ? ", " : "") << (a < set.arms.size() ? set.arms[a].size() : 0);
+    }
     o << "}},\n  {{\n";
-    for (std::size_t a = 0; a < set.arms.size(); ++a) {
+    for (std::size_t a = 0; a < static_cast<std::size_t>(kMaxArmsPerRobot); ++a) {
       o << "    std::array<SphereTable, kMaxSpheresPerArm>";
-      sphere_list(o, set.arms[a], &set.static_masks[a], kMaxSpheresPerArm, "    ");
-      o << (a + 1 < set.arms.size() ? ",\n" : "\n");
+      if (a < set.arms.size()) {
+        sphere_list(o, set.arms[a], &set.static_masks[a], kMaxSpheresPerArm, "    ");
+      } else {
+        o << "{}";
+      }
+      o << (a + 1 < static_cast<std::size_t>(kMaxArmsPerRobot) ? ",\n" : "\n");
     }
     o << "  }},\n  " << set.statics.size() << ",\n  ";
     sphere_list(o, set.statics, nullptr, kMaxStaticSpheres, "  ");

@@ -122,6 +122,25 @@ Inertial lump(const std::vector<std::pair<urdf::LinkConstSharedPtr, Eigen::Isome
   return out;
 }
 
+/// The arm's neutral posture: the spec's, checked against the limits, or the limits' midpoint.
+void set_neutral(Arm& arm, const std::string& path) {
+  const std::vector<double>& given = arm.spec.neutral_rad;
+  if (!given.empty() && given.size() != static_cast<std::size_t>(kNumJoints)) {
+    throw InputError(path + ": arm '" + arm.spec.name + "': the neutral posture has " + std::to_string(given.size()) +
+                     " values; the arm has " + std::to_string(kNumJoints) + " joints");
+  }
+  for (std::size_t k = 0; k < static_cast<std::size_t>(kNumJoints); ++k) {
+    const Joint& j = arm.joints[k];
+    const double q = given.empty() ? 0.5 * (j.lower_rad + j.upper_rad) : given[k];
+    if (!(q >= j.lower_rad && q <= j.upper_rad)) {
+      throw InputError(path + ": arm '" + arm.spec.name + "': neutral " + std::to_string(q) + " rad of joint '" +
+                       j.name + "' is outside its limits [" + std::to_string(j.lower_rad) + ", " +
+                       std::to_string(j.upper_rad) + "]");
+    }
+    arm.neutral_rad[k] = q;
+  }
+}
+
 Arm extract_arm(const urdf::ModelInterface& model, const ArmSpec& spec, const std::string& path,
                 std::vector<std::string>& warnings) {
   const auto base = model.getLink(spec.base_link);
@@ -153,6 +172,12 @@ Arm extract_arm(const urdf::ModelInterface& model, const ArmSpec& spec, const st
     movable << (num_movable ? ", " : "") << joint->name << " (" << type_name(joint->type) << ")";
     ++num_movable;
     all_revolute = all_revolute && joint->type == urdf::Joint::REVOLUTE;
+  }
+  for (const auto& joint : chain) {
+    if (joint->mimic) {
+      throw InputError(path + ": arm '" + spec.name + "': joint '" + joint->name + "' mimics joint '" +
+                       joint->mimic->joint_name + "'; cfk needs 7 independent revolute joints");
+    }
   }
   if (num_movable != kNumJoints || !all_revolute) {
     throw InputError(path + ": arm '" + spec.name + "': chain " + spec.base_link + " -> " + spec.tip_link + " has " +
@@ -211,6 +236,7 @@ Arm extract_arm(const urdf::ModelInterface& model, const ArmSpec& spec, const st
     ++k;
   }
   arm.tool = pending;
+  set_neutral(arm, path);
   return arm;
 }
 
@@ -232,8 +258,8 @@ Robot extract_robot_text(const std::string& text, const std::string& urdf_path, 
                      ": not a valid URDF (malformed XML or missing elements; "
                      "urdfdom's message is above)");
   }
-  if (arms.size() != static_cast<std::size_t>(kArmsPerRobot)) {
-    throw InputError("need exactly " + std::to_string(kArmsPerRobot) + " --arm specifications, got " +
+  if (arms.empty() || arms.size() > static_cast<std::size_t>(kMaxArmsPerRobot)) {
+    throw InputError("need 1 to " + std::to_string(kMaxArmsPerRobot) + " --arm specifications, got " +
                      std::to_string(arms.size()));
   }
 

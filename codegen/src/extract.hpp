@@ -26,6 +26,8 @@ struct ArmSpec {
   std::string name;       ///< e.g. "left"
   std::string base_link;  ///< e.g. "base"
   std::string tip_link;   ///< e.g. "left_gripper"
+  /// The arm's neutral posture (rad, within the limits); empty: the limits' midpoint.
+  std::vector<double> neutral_rad;
 };
 
 struct Primitive {
@@ -59,6 +61,7 @@ struct Arm {
   std::array<Joint, kNumJoints> joints;
   std::array<Body, kNumJoints> bodies;
   Eigen::Isometry3d tool;  ///< body 6 -> tip link
+  std::array<double, kNumJoints> neutral_rad;
 };
 
 struct Robot {
@@ -68,7 +71,7 @@ struct Robot {
   std::vector<std::string> warnings;  ///< things skipped (e.g. mesh collisions), for the user
 };
 
-/// Parses `urdf_path` and extracts `arms` (exactly kArmsPerRobot). Throws InputError with a
+/// Parses `urdf_path` and extracts `arms` (1..kMaxArmsPerRobot). Throws InputError with a
 /// message that names the file, link or joint at fault.
 Robot extract_robot(const std::string& urdf_path, const std::string& robot_name, const std::vector<ArmSpec>& arms);
 /// The same on URDF text; `urdf_path` only names it in messages.

@@ -17,13 +17,14 @@ using StaticSpheres = FixedVector<WorldSphere, kMaxRobots * kMaxStaticSpheres>;
 /// One arm's spheres: the list's capacity is the model's largest sphere set.
 using ArmSpheres = FixedVector<WorldSphere, kMaxSpheresPerArm>;
 
-/// Two robots of `setup` whose base-fixed bodies (the sphere set's static spheres, at their bases)
-/// intersect: true with the first such pair (first < second). A cell cannot have them.
+/// Two robots of `setup` whose base-fixed bodies (each type's sphere set's static spheres, at their
+/// bases) intersect: true with the first such pair (first < second). A cell cannot have them.
 [[nodiscard]] bool overlapping_robots(const Setup& setup, int& first, int& second) noexcept;
 
-/// The constant part of the control cycle, built once from a Setup (Pinocchio's Model): every
-/// arm's kinematic model in the world frame, the sphere set, the base-fixed spheres of every
-/// robot, each arm's reach, and which arm sphere may meet which base-fixed one. Nothing in it
+/// The constant part of the control cycle, built once from a Setup (Pinocchio's Model): the arms
+/// of every robot by its type, each arm's kinematic model in the world frame, each robot's sphere
+/// set, the base-fixed spheres of every robot, each arm's reach, and which arm sphere may meet
+/// which base-fixed one. Nothing in it
 /// changes from cycle to cycle.
 class CellModel {
  public:
@@ -33,11 +34,15 @@ class CellModel {
   [[nodiscard]] bool built() const noexcept { return built_; }
   [[nodiscard]] const Setup& setup() const noexcept { return setup_; }
   [[nodiscard]] const Parameters& parameters() const noexcept { return setup_.parameters; }
-  [[nodiscard]] int num_arms() const noexcept { return num_arms_; }
-  [[nodiscard]] bool plans_arm(int arm) const noexcept {
-    return ((setup_.planned_robots >> (arm / kArmsPerRobot)) & 1U) != 0U;
-  }
+  [[nodiscard]] int num_arms() const noexcept { return layout_.num_arms; }
+  /// Which robot each arm belongs to, and each robot's arms.
+  [[nodiscard]] const CellLayout& layout() const noexcept { return layout_; }
+  [[nodiscard]] int robot_of(int arm) const noexcept { return layout_.robot_of[static_cast<unsigned>(arm)]; }
+  [[nodiscard]] bool plans_arm(int arm) const noexcept { return ((setup_.planned_robots >> robot_of(arm)) & 1U) != 0U; }
   [[nodiscard]] const ArmModel& arm(int arm) const noexcept { return models_[static_cast<unsigned>(arm)]; }
+
+  /// The arm's generated table (its robot type's).
+  [[nodiscard]] const ArmTable& arm_table(int arm) const noexcept;
 
   /// The arm's spheres (the table's, in body frames).
   [[nodiscard]] int num_arm_spheres(int arm) const noexcept;
@@ -63,16 +68,17 @@ class CellModel {
  private:
   Setup setup_{};
   bool built_ = false;
-  int num_arms_ = 0;
-  const SphereSetTable* spheres_ = nullptr;
+  CellLayout layout_{};
+  std::array<const SphereSetTable*, kMaxRobots> spheres_{};  ///< each robot's sphere set
   std::array<ArmModel, kMaxArms> models_{};
   std::array<Eigen::Vector3d, kMaxArms> shoulder_{};
   std::array<double, kMaxArms> reach_m_{};
   std::array<double, kMaxArms> speed_margin_mps_{};
   StaticSpheres statics_{};
   std::array<int, StaticSpheres::capacity()> static_robot_{};  ///< the robot of each of statics_
-  /// Per side and sphere: on the first joint's axis.
-  std::array<std::array<bool, kMaxSpheresPerArm>, kArmsPerRobot> on_first_axis_{};
+  std::array<int, kMaxRobots> static_first_{};                 ///< each robot's first in statics_
+  /// Per arm and sphere: on the first joint's axis.
+  std::array<std::array<bool, kMaxSpheresPerArm>, kMaxArms> on_first_axis_{};
 };
 
 /// Sphere centres of `arm` at joints q (world frame, velocities zero) into `out`; returns their

@@ -10,6 +10,7 @@
 #include "ik/ik.hpp"
 #include "model/model.hpp"
 #include "model/pose.hpp"
+#include "model/robot_types.hpp"
 #include "qp/dual_qp.hpp"
 
 /// What goes into the control cycle and what comes out of it: the planner's parameters, the
@@ -113,8 +114,9 @@ struct Parameters {
 };
 
 struct Setup {
-  int num_robots = 1;                         ///< 1..kMaxRobots, arms 2k (left) and 2k+1 (right)
-  std::array<Pose, kMaxRobots> robot_base{};  ///< each robot's base in the world frame
+  int num_robots = 1;                              ///< 1..kMaxRobots; arms numbered as CellLayout says
+  std::array<Pose, kMaxRobots> robot_base{};       ///< each robot's base in the world frame
+  std::array<RobotType, kMaxRobots> robot_type{};  ///< each robot's type (default Baxter)
   /// Robots this controller plans (bit k: robot k). In a cell of several controllers each plans its
   /// own robot; the others' arms reach it as broadcast spheres (Inputs::peer_spheres), their
   /// torsos, heads and pedestals are known from robot_base. Default: every robot.
@@ -124,8 +126,16 @@ struct Setup {
 
 /// Why a set-up was refused. kBadParameters: a rule of control::check_parameters (which says which)
 /// or a robot base that is not finite; kRobotsOverlap: two robots' base-fixed bodies (torso, head,
-/// pedestal spheres) intersect (control::overlapping_robots says which).
-enum class SetupStatus : std::uint8_t { kOk, kBadRobotCount, kBadParameters, kBadModel, kRobotsOverlap };
+/// pedestal spheres) intersect (control::overlapping_robots says which); kUnknownRobotType: a
+/// robot_type past the types the firmware is built with (model/robot_types.hpp).
+enum class SetupStatus : std::uint8_t {
+  kOk,
+  kBadRobotCount,
+  kBadParameters,
+  kBadModel,
+  kRobotsOverlap,
+  kUnknownRobotType,
+};
 
 /// What a program says when a set-up is refused.
 [[nodiscard]] constexpr const char* to_string(SetupStatus s) noexcept {
@@ -140,6 +150,8 @@ enum class SetupStatus : std::uint8_t { kOk, kBadRobotCount, kBadParameters, kBa
       return "the generated robot model";
     case SetupStatus::kRobotsOverlap:
       return "two robots' bodies overlap";
+    case SetupStatus::kUnknownRobotType:
+      return "a robot type this firmware is not built with";
   }
   return "?";
 }

@@ -12,6 +12,7 @@ inline constexpr const char* kBaxterSourceSha256 = "658a58382d5b26965dca1972f2c9
 
 inline constexpr RobotTable kBaxter{
   "baxter",
+  2,
   {{
     ArmTable{
       "left", "base", "left_gripper",
@@ -69,7 +70,8 @@ inline constexpr RobotTable kBaxter{
           PrimitiveTable{}
         }}}
       }},
-      RigidTable{{1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0}, {0, 0, 0.13855000000000001}}
+      RigidTable{{1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0}, {0, 0, 0.13855000000000001}},
+      {0, -0.55000000000000004, 0, 0.75, 0, 1.26, 0}
     },
     ArmTable{
       "right", "base", "right_gripper",
@@ -127,7 +129,8 @@ inline constexpr RobotTable kBaxter{
           PrimitiveTable{}
         }}}
       }},
-      RigidTable{{1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0}, {0, 0, 0.13855000000000001}}
+      RigidTable{{1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0}, {0, 0, 0.13855000000000001}},
+      {0, -0.55000000000000004, 0, 0.75, 0, 1.26, 0}
     }
   }},
   4,

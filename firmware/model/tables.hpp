@@ -57,6 +57,8 @@ struct BodyTable {
 };
 
 /// One arm: base link -> mount (fixed) -> 7 x (origin, revolute joint, body) -> tool (fixed).
+/// `neutral_rad`: the posture the arm rests in and reaches from (within the limits; codegen's
+/// --neutral, or the limits' midpoint).
 struct ArmTable {
   const char* name;
   const char* base_link;
@@ -65,6 +67,7 @@ struct ArmTable {
   std::array<JointTable, kNumJoints> joints;
   std::array<BodyTable, kNumJoints> bodies;
   RigidTable tool;
+  std::array<double, kNumJoints> neutral_rad;
 };
 
 /// A sphere of a collision model: centre in the frame of arm body `body` (0..6), or in the robot
@@ -79,19 +82,22 @@ struct SphereTable {
 };
 
 /// One sphere model of a robot (paper §IV): spheres that enclose every arm body's collision
-/// primitives, and spheres that enclose the base-fixed ones.
+/// primitives, and spheres that enclose the base-fixed ones. Entries past the robot's arms are
+/// empty.
 struct SphereSetTable {
   const char* name;
-  std::array<int, kArmsPerRobot> num_arm_spheres;
-  std::array<std::array<SphereTable, kMaxSpheresPerArm>, kArmsPerRobot> arm_spheres;
+  std::array<int, kMaxArmsPerRobot> num_arm_spheres;
+  std::array<std::array<SphereTable, kMaxSpheresPerArm>, kMaxArmsPerRobot> arm_spheres;
   int num_static_spheres;
   std::array<SphereTable, kMaxStaticSpheres> static_spheres;
 };
 
-/// A robot: its arms and the collision primitives fixed to its base.
+/// A robot: its arms (`num_arms`, 1..kMaxArmsPerRobot; entries past them are empty) and the
+/// collision primitives fixed to its base.
 struct RobotTable {
   const char* name;
-  std::array<ArmTable, kArmsPerRobot> arms;
+  int num_arms;
+  std::array<ArmTable, kMaxArmsPerRobot> arms;
   int num_static_primitives;
   std::array<PrimitiveTable, kMaxStaticPrimitives> static_primitives;
 };

@@ -1,9 +1,13 @@
 // cfk-send: one target or hold for one arm, typed by a person (firmware/DESIGN.md §4, target 0x300 + n), in
 // place of a task source. It prints what it sent and what the controller made of it.
 //
-//   cfk-send target left|right X Y Z ROLL PITCH YAW [--robot K] [--for S] [--iface vcan0]
-//   cfk-send hold left|right [--robot K] [--for S] [--iface vcan0]
+//   cfk-send target ARM X Y Z ROLL PITCH YAW [--robot K] [--config FILE] [--for S] [--iface vcan0]
+//   cfk-send hold ARM [--robot K] [--config FILE] [--for S] [--iface vcan0]
 //
+// ARM is the arm's name in its robot's model: a Baxter's "left" or "right", a Panda's or an
+// iiwa's "arm". Its node follows from the cell (firmware/DESIGN.md §4: the arms robot by robot):
+// --config names the controller's config to read the cell's robots from; without it the cell
+// is taken to be Baxters (robot K: left 2K+1, right 2K+2).
 // X Y Z in m, roll-pitch-yaw in rad, world frame (the tool pose as in a scenario's waypoints).
 // The target stands for --for seconds (default 30, at most 655) unless a newer one comes: the
 // controller holds the arm after it. Before sending, cfk-send listens for the arm's status
@@ -12,6 +16,7 @@
 // body: the status says which). A bad pose (not a number, not finite, beyond 10 m) is refused
 // before anything is sent.
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -22,6 +27,7 @@
 #include "control/input_checks.hpp"
 #include "linux/cli.hpp"
 #include "linux/clock.hpp"
+#include "linux/config/controller_config.hpp"
 #include "linux/socketcan.hpp"
 #include "proto/frames.hpp"
 
@@ -31,8 +37,8 @@ using namespace cfk;
 
 constexpr const char* kProgram = "cfk-send";
 constexpr const char* kUsage =
-    "usage: cfk-send target left|right X Y Z ROLL PITCH YAW [--robot K] [--for S] [--iface vcan0]\n"
-    "       cfk-send hold left|right [--robot K] [--for S] [--iface vcan0]\n"
+    "usage: cfk-send target ARM X Y Z ROLL PITCH YAW [--robot K] [--config FILE] [--for S] [--iface vcan0]\n"
+    "       cfk-send hold ARM [--robot K] [--config FILE] [--for S] [--iface vcan0]\n"
     "       (metres and radians, world frame; the target stands for --for S seconds, default 30)\n";
 constexpr std::uint64_t kListenNs = 1'000'000'000ULL;
 
@@ -57,6 +63,37 @@ const char* flags_text(std::uint8_t flags) {
   return "holding (no target)";
 }
 
+/// The node of arm `side` of robot `robot`: from the config's cell when there is one, else in a
+/// cell of Baxters; -1 (and `why`) when there is no such arm.
+int node_of(const std::string& config_path, int robot, const std::string& side, std::string& why) {
+  std::array<RobotType, kMaxRobots> types{};
+  int robots = kMaxRobots;
+  if (!config_path.empty()) {
+    try {
+      const config::ControllerConfig c = config::load_controller_config(config_path);
+      robots = static_cast<int>(c.robots.size());
+      for (int r = 0; r < robots; ++r) types[static_cast<std::size_t>(r)] = c.robots[static_cast<std::size_t>(r)].type;
+    } catch (const config::FieldError& e) {
+      why = e.what();
+      return -1;
+    }
+  }
+  CellLayout layout;
+  if (!make_cell_layout(types, robots, layout) || robot >= robots) {
+    why = "--robot " + std::to_string(robot) + ": the cell has robots 0.." + std::to_string(robots - 1);
+    return -1;
+  }
+  const RobotTable& table = *robot_model(types[static_cast<std::size_t>(robot)]).robot;
+  std::string names;
+  for (int a = 0; a < table.num_arms; ++a) {
+    if (side == table.arms[static_cast<std::size_t>(a)].name) return proto::node_of_arm(layout.arm(robot, a));
+    names += std::string(a ? "' or '" : "") + table.arms[static_cast<std::size_t>(a)].name;
+  }
+  why = "robot " + std::to_string(robot) + " (a " + table.name + ") has no arm '" + side + "': its arms are '" + names +
+        "'" + (config_path.empty() ? " (without --config the cell is taken to be Baxters)" : "");
+  return -1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -64,8 +101,6 @@ int main(int argc, char** argv) {
   const std::string command = argv[1], side = argv[2];
   if (command != "target" && command != "hold")
     return cli::usage_error(kProgram, kUsage, "the command is 'target' or 'hold', not '" + command + "'");
-  if (side != "left" && side != "right")
-    return cli::usage_error(kProgram, kUsage, "the arm is 'left' or 'right', not '" + side + "'");
   const bool hold = command == "hold";
   const int positional = hold ? 2 : 8;  // (not standard_options' check: a negative coordinate starts with '-')
   if (argc <= positional) return cli::usage_error(kProgram, kUsage, "missing argument");
@@ -87,13 +122,19 @@ int main(int argc, char** argv) {
   long robot = 0;
   double valid_for = 30.0;
   cli::Options o(argc, argv, positional + 1, kProgram, kUsage);
-  o.text("--iface", iface).integer("--robot", robot).number("--for", valid_for);
+  std::string config_path;
+  o.text("--iface", iface).integer("--robot", robot).number("--for", valid_for).text("--config", config_path);
   if (const int rc = o.parse(); rc >= 0) return rc;
   if (robot < 0 || robot >= kMaxRobots)
     return cli::usage_error(kProgram, kUsage, "--robot must be 0.." + std::to_string(kMaxRobots - 1));
   if (!(valid_for >= 0.01 && valid_for <= 655.0))
     return cli::usage_error(kProgram, kUsage, "--for must be in [0.01, 655] s");
-  const int node = proto::node_of_arm(kArmsPerRobot * static_cast<int>(robot) + (side == "left" ? 0 : 1));
+  std::string why;
+  const int node = node_of(config_path, static_cast<int>(robot), side, why);
+  if (node < 0) {
+    std::fprintf(stderr, "cfk-send: error: %s\n", why.c_str());
+    return cli::kExitInputError;
+  }
 
   std::string error;
   auto bus = hal::SocketCan::open(

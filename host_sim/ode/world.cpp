@@ -6,7 +6,6 @@
 
 #include <ode/ode.h>
 
-#include "generated/baxter_model.hpp"
 #include "kinematics/kinematics.hpp"
 
 namespace cfk::sim {
@@ -48,6 +47,7 @@ struct OdeWorld::Impl {
   dWorldID world = nullptr;
   dSpaceID space = nullptr;
   int arms = 0;
+  std::vector<int> robot_of;  ///< per arm: its robot
   std::vector<ArmModel> models;
   std::vector<std::array<dBodyID, kNumJoints>> bodies;
   std::vector<std::array<dJointID, kNumJoints>> joints;
@@ -90,7 +90,7 @@ struct OdeWorld::Impl {
       if (ob->arm == oa->arm) return;  // an arm's own bodies touch at their joints
     } else if (ob->kind == Owner::Kind::kStatic) {
       // The shoulder is mounted on its own torso: body 0 against its own robot is not a pair.
-      if (ob->index == oa->arm / kArmsPerRobot && oa->body == 0) return;
+      if (ob->index == robot_of[static_cast<std::size_t>(oa->arm)] && oa->body == 0) return;
       kind = ContactKind::kArmBody;
     } else {
       kind = ContactKind::kArmObstacle;
@@ -140,8 +140,9 @@ OdeWorld::OdeWorld(const Scenario& sc, double physics_dt_s, double servo_gain) :
   w.world = dWorldCreate();
   dWorldSetGravity(w.world, 0, 0, -kGravity_mps2);
   w.space = dSimpleSpaceCreate(nullptr);
-  const RobotTable& robot = generated::kBaxter;
-  w.arms = static_cast<int>(sc.robots.size()) * kArmsPerRobot;
+  const CellLayout layout = cell_layout(sc);
+  w.arms = layout.num_arms;
+  w.robot_of.assign(layout.robot_of.begin(), layout.robot_of.begin() + layout.num_arms);
   w.models.resize(static_cast<std::size_t>(w.arms));
   w.bodies.resize(static_cast<std::size_t>(w.arms));
   w.joints.resize(static_cast<std::size_t>(w.arms));
@@ -152,6 +153,7 @@ OdeWorld::OdeWorld(const Scenario& sc, double physics_dt_s, double servo_gain) :
 
   for (int r = 0; r < static_cast<int>(sc.robots.size()); ++r) {
     const Pose& base = sc.robots[static_cast<std::size_t>(r)].base;
+    const RobotTable& robot = *robot_model(sc.robots[static_cast<std::size_t>(r)].type).robot;
     for (int p = 0; p < robot.num_static_primitives; ++p) {
       const PrimitiveTable& prim = robot.static_primitives[static_cast<std::size_t>(p)];
       dGeomID g = w.make_geom(prim);
@@ -162,8 +164,8 @@ OdeWorld::OdeWorld(const Scenario& sc, double physics_dt_s, double servo_gain) :
       dGeomSetRotation(g, R);
       w.own(g, Owner{Owner::Kind::kStatic, -1, -1, r});
     }
-    for (int side = 0; side < kArmsPerRobot; ++side) {
-      const int a = r * kArmsPerRobot + side;
+    for (int side = 0; side < layout.arms_of(r); ++side) {
+      const int a = layout.arm(r, side);
       const auto ua = static_cast<std::size_t>(a);
       const ArmTable& table = robot.arms[static_cast<std::size_t>(side)];
       if (make_arm_model(table, w.models[ua]) != ModelStatus::kOk)

@@ -273,16 +273,15 @@ OracleResult decide_avoidability(const Scenario& scenario, const JointTrajectory
     }
     guesses.push_back({"brake", profile(world, opening, samples, a_max, [](int, int, int) { return 0.0; })});
     const int escape_joints[] = {0, 1, 3};
-    const char* joint_names[] = {"s0", "s1", "e0", "e1"};
+    const char* joint_names[] = {"joint 1", "joint 2", "joint 3", "joint 4"};
     for (int a = 0; a < world.num_arms(); ++a) {
       if (!struck[static_cast<std::size_t>(a)]) continue;
       for (const int j : escape_joints) {
         for (const double sign : {1.0, -1.0}) {
           const double v = sign * world.arm_model(a).velocity_limit_radps(j) * h;
-          guesses.push_back(
-              {std::string(a % kArmsPerRobot == 0 ? "left " : "right ") + joint_names[j] + (sign > 0 ? " +" : " -"),
-               profile(world, opening, samples, a_max,
-                       [=](int, int arm, int joint) { return arm == a && joint == j ? v : 0.0; })});
+          guesses.push_back({"arm " + std::to_string(a) + " " + joint_names[j] + (sign > 0 ? " +" : " -"),
+                             profile(world, opening, samples, a_max,
+                                     [=](int, int arm, int joint) { return arm == a && joint == j ? v : 0.0; })});
         }
       }
     }

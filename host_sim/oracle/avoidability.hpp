@@ -54,7 +54,7 @@ struct OracleResult {
   double first_contact_s = 0.0, last_contact_s = 0.0;
   double best_clearance_m = 0.0;  ///< the best verified trajectory's smallest gap (the run's when no contact)
   double window_start_s = 0.0, window_end_s = 0.0;
-  std::string found_from;  ///< the start of the best trajectory ("run", "brake", "right s1 +", ...)
+  std::string found_from;  ///< the start of the best trajectory ("run", "brake", "arm 1 joint 2 +", ...)
   int solves = 0, iterations = 0;
   double seconds = 0.0;
   /// Every arm's joints at every cycle of the episode, [cycle][arm]: the run before the window,

@@ -59,9 +59,8 @@ std::vector<std::string> refusal_messages(const EpisodeSummary& s) {
     if (r.refused_cycles == 0) continue;
     char line[256];
     std::snprintf(line, sizeof line,
-                  "arm %zu (robot %zu %s): target refused from t = %.2f s, %d of %d cycles: %s; it held and yielded", a,
-                  a / kArmsPerRobot, a % kArmsPerRobot == 0 ? "left" : "right", r.first_refusal_s, r.refused_cycles,
-                  s.cycles, control::to_string(r.first_refusal));
+                  "arm %zu (%s): target refused from t = %.2f s, %d of %d cycles: %s; it held and yielded", a,
+                  r.name.c_str(), r.first_refusal_s, r.refused_cycles, s.cycles, control::to_string(r.first_refusal));
     out.emplace_back(line);
   }
   return out;
@@ -75,12 +74,9 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
   std::vector<const ArmTask*> tasks;
   for (int a = 0; a < arms; ++a) {
     models.push_back(controller->arm_model(a));
-    tasks.push_back(
-        &sc.robots[static_cast<std::size_t>(a / kArmsPerRobot)].arms[static_cast<std::size_t>(a % kArmsPerRobot)]);
+    tasks.push_back(&arm_task(sc, a));
   }
-  std::array<Pose, kMaxRobots> bases{};
-  for (std::size_t r = 0; r < sc.robots.size(); ++r) bases[r] = sc.robots[r].base;
-  const ExactClearance exact(static_cast<int>(sc.robots.size()), bases);
+  const ExactClearance exact(controller_setup(sc));
 
   auto inputs = std::make_unique<control::Inputs>();
   auto outputs = std::make_unique<control::Outputs>();
@@ -108,6 +104,11 @@ EpisodeSummary run_episode(const Scenario& sc, const EpisodeFiles& files) {
 
   // Each arm's tool, from where it started; its refused targets.
   std::vector<ArmReport> reports(static_cast<std::size_t>(arms));
+  const CellLayout layout = cell_layout(sc);
+  for (int a = 0; a < arms; ++a) {
+    reports[static_cast<std::size_t>(a)].name =
+        "robot " + std::to_string(layout.robot_of[static_cast<std::size_t>(a)]) + " " + arm_table(sc, a).name;
+  }
   std::vector<Eigen::Vector3d> tool_start(static_cast<std::size_t>(arms));
   auto tool_of = [&](int a) {
     ArmData d;

@@ -24,6 +24,7 @@ struct EpisodeFiles {
 
 /// One arm over an episode.
 struct ArmReport {
+  std::string name;           ///< "robot 0 left", "robot 1 arm": its robot and its table name
   bool tasked = false;        ///< its task has waypoints
   bool goal_reached = false;  ///< tasked: within 1 cm and 0.05 rad of the final target at the end
   double goal_error_m = 0.0;

@@ -9,8 +9,6 @@
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/distance.h>
 
-#include "generated/baxter_model.hpp"
-
 namespace cfk::sim {
 namespace {
 
@@ -45,28 +43,32 @@ struct ExactClearance::Impl {
     Shape shape;
   };
   std::vector<Part> arm_parts;
+  std::vector<int> robot_of;                                                    ///< per arm: its robot
   std::vector<std::pair<int, std::unique_ptr<fcl::CollisionObjectd>>> statics;  // (robot, object)
 };
 
-ExactClearance::ExactClearance(int num_robots, const std::array<Pose, kMaxRobots>& bases) : impl_(new Impl) {
-  const RobotTable& robot = generated::kBaxter;
-  for (int r = 0; r < num_robots; ++r) {
-    for (int side = 0; side < kArmsPerRobot; ++side) {
+ExactClearance::ExactClearance(const control::Setup& setup) : impl_(new Impl) {
+  CellLayout layout;
+  if (!make_cell_layout(setup.robot_type, setup.num_robots, layout)) return;
+  for (int r = 0; r < setup.num_robots; ++r) {
+    const RobotTable& robot = *robot_model(setup.robot_type[static_cast<unsigned>(r)]).robot;
+    for (int side = 0; side < layout.arms_of(r); ++side) {
       const ArmTable& arm = robot.arms[static_cast<unsigned>(side)];
       for (int k = 0; k < kNumJoints; ++k) {
         const BodyTable& body = arm.bodies[static_cast<unsigned>(k)];
         for (int p = 0; p < body.num_primitives; ++p) {
           const PrimitiveTable& prim = body.primitives[static_cast<unsigned>(p)];
-          impl_->arm_parts.push_back({kArmsPerRobot * r + side, k, pose_from_table(prim.pose), shape_of(prim)});
+          impl_->arm_parts.push_back({layout.arm(r, side), k, pose_from_table(prim.pose), shape_of(prim)});
         }
       }
     }
     for (int p = 0; p < robot.num_static_primitives; ++p) {
       const PrimitiveTable& prim = robot.static_primitives[static_cast<unsigned>(p)];
-      const Pose world = bases[static_cast<unsigned>(r)] * pose_from_table(prim.pose);
+      const Pose world = setup.robot_base[static_cast<unsigned>(r)] * pose_from_table(prim.pose);
       impl_->statics.emplace_back(r, std::make_unique<fcl::CollisionObjectd>(shape_of(prim), to_fcl(world)));
     }
   }
+  impl_->robot_of.assign(layout.robot_of.begin(), layout.robot_of.begin() + layout.num_arms);
 }
 
 ExactClearance::~ExactClearance() { delete impl_; }
@@ -119,7 +121,7 @@ ClearanceReport ExactClearance::measure(const std::vector<ArmModel>& models, con
     for (const auto& s : spheres) account(*parts[i], *s);
     for (const auto& [robot, object] : impl_->statics) {
       // An arm's shoulder is mounted on its own torso: body 0 against its own robot is not a pair.
-      if (robot == pi.arm / kArmsPerRobot && pi.body == 0) continue;
+      if (robot == impl_->robot_of[static_cast<std::size_t>(pi.arm)] && pi.body == 0) continue;
       account(*parts[i], *object);
     }
     for (std::size_t j = i + 1; j < parts.size(); ++j) {

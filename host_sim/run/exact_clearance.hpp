@@ -17,8 +17,8 @@ struct ClearanceReport {
 
 class ExactClearance {
  public:
-  /// Geometry of `num_robots` Baxters at `bases`, from the generated tables.
-  ExactClearance(int num_robots, const std::array<Pose, kMaxRobots>& bases);
+  /// Geometry of the set-up's robots (their types, at their bases), from the generated tables.
+  explicit ExactClearance(const control::Setup& setup);
   ~ExactClearance();
   ExactClearance(const ExactClearance&) = delete;
   ExactClearance& operator=(const ExactClearance&) = delete;

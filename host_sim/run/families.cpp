@@ -6,7 +6,6 @@
 #include <cstdio>
 #include <memory>
 
-#include "generated/baxter_model.hpp"
 #include "kinematics/kinematics.hpp"
 
 namespace cfk::sim {
@@ -22,9 +21,14 @@ constexpr double kImmovableMargin_m = 0.05;
 /// Draws of a path before an aim is given up for another.
 constexpr int kPathTries = 60;
 
+/// The families' robot: one Baxter (the families aim at its two arms' parts and keep clear of its
+/// torso; they are not yet written for the other robot types).
+const RobotTable& baxter() { return *robot_model(RobotType::kBaxter).robot; }
+
+/// Its neutral posture (the model's, the same for both arms).
 JointVector neutral() {
   JointVector q;
-  q << 0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0;
+  for (int j = 0; j < kNumJoints; ++j) q(j) = baxter().arms[0].neutral_rad[static_cast<std::size_t>(j)];
   return q;
 }
 
@@ -44,14 +48,14 @@ struct Sphere3 {
 /// family's path runs into them (world frame, robot at the origin).
 std::vector<Sphere3> immovable_spheres() {
   std::vector<Sphere3> out;
-  const SphereSetTable& set = generated::kBaxterSpheresTight;
+  const SphereSetTable& set = *robot_model(RobotType::kBaxter).tight_spheres;
   for (int i = 0; i < set.num_static_spheres; ++i) {
     const SphereTable& t = set.static_spheres[static_cast<std::size_t>(i)];
     out.push_back({Vec3(t.center_m[0], t.center_m[1], t.center_m[2]), t.radius_m});
   }
-  for (int a = 0; a < kArmsPerRobot; ++a) {
+  for (int a = 0; a < baxter().num_arms; ++a) {
     ArmModel model;
-    if (make_arm_model(generated::kBaxter.arms[static_cast<std::size_t>(a)], model) != ModelStatus::kOk) continue;
+    if (make_arm_model(baxter().arms[static_cast<std::size_t>(a)], model) != ModelStatus::kOk) continue;
     ArmData data;
     forward_kinematics(model, data, JointVector::Zero());
     for (int i = 0; i < set.num_arm_spheres[static_cast<std::size_t>(a)]; ++i) {
@@ -88,7 +92,7 @@ RobotSpec reaching_robot(std::mt19937_64& rng) {
   RobotSpec robot;
   robot.name = "baxter";
   const JointVector spread = (JointVector() << 0.6, 0.4, 0.6, 0.5, 0.6, 0.5, 0.6).finished();
-  for (int a = 0; a < kArmsPerRobot; ++a) {
+  for (int a = 0; a < baxter().num_arms; ++a) {
     ArmTask& task = robot.arms[static_cast<std::size_t>(a)];
     task.initial_rad = neutral();
     JointVector reach = neutral();
@@ -218,7 +222,7 @@ std::string format(const char* fmt, ...) {
   return line;
 }
 
-const char* side_name(int arm) { return arm % kArmsPerRobot == 0 ? "left" : "right"; }
+const char* side_name(int arm) { return baxter().arms[static_cast<std::size_t>(arm)].name; }
 
 /// An object of radius r at speed v from a random incoming direction through a random sphere of
 /// `part` of `arm` at t_hit (within kAimRadius_m). False when no clear path was found.

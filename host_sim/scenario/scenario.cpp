@@ -11,7 +11,6 @@
 
 #include "linux/config/json_field.hpp"
 
-#include "generated/baxter_model.hpp"
 #include "ik/pose_error.hpp"
 #include "kinematics/kinematics.hpp"
 
@@ -23,11 +22,10 @@ using config::Json;
 using config::parse_json;
 using config::parse_pose;
 
-/// Joints within the URDF limits of arm side `side` (a joint configuration the arm cannot take is
-/// known to be unreachable before the run: refused, naming the joint).
-JointVector joints_within_limits(const Field& f, int side) {
+/// Joints within the URDF limits of `arm` (a joint configuration the arm cannot take is known to
+/// be unreachable before the run: refused, naming the joint).
+JointVector joints_within_limits(const Field& f, const ArmTable& arm) {
   const JointVector q = f.vector<kNumJoints>();
-  const ArmTable& arm = generated::kBaxter.arms[static_cast<std::size_t>(side)];
   for (int j = 0; j < kNumJoints; ++j) {
     const JointTable& joint = arm.joints[static_cast<std::size_t>(j)];
     if (q(j) < joint.lower_rad || q(j) > joint.upper_rad) {
@@ -40,7 +38,7 @@ JointVector joints_within_limits(const Field& f, int side) {
   return q;
 }
 
-ArmTask parse_arm(const Field& f, int side) {
+ArmTask parse_arm(const Field& f, const ArmTable& side) {
   f.keys({"initial_joints", "waypoints"});
   ArmTask task;
   task.initial_rad = joints_within_limits(f.at("initial_joints"), side);
@@ -155,22 +153,30 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
   }
   for (std::size_t i = 0; i < robots.size(); ++i) {
     const Field r = robots.at(i);
-    r.keys({"name", "base", "arms"});
+    r.keys({"name", "type", "base", "arms"});
     RobotSpec spec;
-    spec.name = r.has("name") ? r.at("name").text() : "baxter" + std::to_string(i);
+    spec.type = config::parse_robot_type(r);
+    spec.name = r.has("name") ? r.at("name").text() : to_string(spec.type) + std::to_string(i);
     spec.base = r.has("base") ? parse_pose(r.at("base")) : Pose{};
+    const RobotTable& table = *robot_model(spec.type).robot;
     const Field arms = r.at("arms");
-    arms.keys({"left", "right"});
-    const char* sides[kArmsPerRobot] = {"left", "right"};
-    for (int a = 0; a < kArmsPerRobot; ++a) {
-      if (!arms.has(sides[a])) arms.at(sides[a]).fail("is missing (give at least its initial_joints)");
-      spec.arms[static_cast<unsigned>(a)] = parse_arm(arms.at(sides[a]), a);
+    std::vector<std::string> names;
+    std::string listed;
+    for (int a = 0; a < table.num_arms; ++a) {
+      names.emplace_back(table.arms[static_cast<unsigned>(a)].name);
+      listed += (a ? "', '" : "") + names.back();
+    }
+    arms.keys(names, std::string(" (a ") + table.name + "'s arms: '" + listed + "')");
+    for (int a = 0; a < table.num_arms; ++a) {
+      const ArmTable& arm = table.arms[static_cast<unsigned>(a)];
+      if (!arms.has(arm.name)) arms.at(arm.name).fail("is missing (give at least its initial_joints)");
+      spec.arms[static_cast<unsigned>(a)] = parse_arm(arms.at(arm.name), arm);
     }
     s.robots.push_back(spec);
   }
-  std::vector<Pose> bases;
-  for (const RobotSpec& r : s.robots) bases.push_back(r.base);
-  config::check_robot_bases(robots, bases, s.parameters.spheres);
+  std::vector<config::RobotPlacement> placements;
+  for (const RobotSpec& r : s.robots) placements.push_back({r.type, r.base});
+  config::check_robot_bases(robots, placements, s.parameters.spheres);
   if (f.has("obstacles")) {
     const Field obstacles = f.at("obstacles");
     if (obstacles.size() > static_cast<std::size_t>(kMaxObstacles)) {
@@ -226,8 +232,8 @@ std::string scenario_json(const Scenario& s) {
   for (const RobotSpec& r : s.robots) {
     const Eigen::Vector3d ypr = r.base.R.eulerAngles(2, 1, 0);  // parse_pose: R = Rz(yaw) Ry(pitch) Rx(roll)
     Json arms = Json::object();
-    const char* sides[kArmsPerRobot] = {"left", "right"};
-    for (int a = 0; a < kArmsPerRobot; ++a) {
+    const RobotTable& table = *robot_model(r.type).robot;
+    for (int a = 0; a < table.num_arms; ++a) {
       const ArmTask& task = r.arms[static_cast<std::size_t>(a)];
       Json arm{{"initial_joints", vector_json<kNumJoints>(task.initial_rad)}};
       if (!task.waypoints.empty()) {
@@ -242,9 +248,10 @@ std::string scenario_json(const Scenario& s) {
         }
         arm["waypoints"] = waypoints;
       }
-      arms[sides[a]] = arm;
+      arms[table.arms[static_cast<std::size_t>(a)].name] = arm;
     }
     robots.push_back(Json{{"name", r.name},
+                          {"type", to_string(r.type)},
                           {"base", {{"xyz", vector_json<3>(r.base.p)}, {"rpy", {ypr.z(), ypr.y(), ypr.x()}}}},
                           {"arms", arms}});
   }
@@ -274,7 +281,10 @@ Scenario load_scenario(const std::string& path) {
 control::Setup controller_setup(const Scenario& sc) {
   control::Setup setup;
   setup.num_robots = static_cast<int>(sc.robots.size());
-  for (std::size_t r = 0; r < sc.robots.size() && r < kMaxRobots; ++r) setup.robot_base[r] = sc.robots[r].base;
+  for (std::size_t r = 0; r < sc.robots.size() && r < kMaxRobots; ++r) {
+    setup.robot_base[r] = sc.robots[r].base;
+    setup.robot_type[r] = sc.robots[r].type;
+  }
   setup.parameters = sc.parameters;
   return setup;
 }
@@ -317,18 +327,48 @@ ik::Target task_target_at(const Scenario& sc, const ArmModel& model, int arm, do
   return ik::Target{target.p, Eigen::Quaterniond(target.R).normalized()};
 }
 
+CellLayout cell_layout(const Scenario& scenario) {
+  const control::Setup setup = controller_setup(scenario);
+  CellLayout layout;
+  if (!make_cell_layout(setup.robot_type, setup.num_robots, layout)) {
+    throw ScenarioError(scenario.name + ": needs 1 to " + std::to_string(kMaxRobots) + " robots");
+  }
+  return layout;
+}
+
+namespace {
+
+/// The robot and side of cell arm `arm`; throws when the cell has no such arm.
+std::pair<std::size_t, std::size_t> robot_and_side(const Scenario& scenario, int arm) {
+  const CellLayout layout = cell_layout(scenario);
+  if (arm < 0 || arm >= layout.num_arms) {
+    throw ScenarioError(scenario.name + ": no arm " + std::to_string(arm) + " (the cell has " +
+                        std::to_string(layout.num_arms) + ")");
+  }
+  return {static_cast<std::size_t>(layout.robot_of[static_cast<std::size_t>(arm)]),
+          static_cast<std::size_t>(layout.side_of[static_cast<std::size_t>(arm)])};
+}
+
+}  // namespace
+
+const ArmTable& arm_table(const Scenario& scenario, int arm) {
+  const auto [robot, side] = robot_and_side(scenario, arm);
+  return robot_model(scenario.robots[robot].type).robot->arms[side];
+}
+
 ArmModel world_arm_model(const Scenario& scenario, int arm) {
   ArmModel m;
-  if (make_arm_model(generated::kBaxter.arms[static_cast<std::size_t>(arm % kArmsPerRobot)], m) != ModelStatus::kOk) {
-    throw ScenarioError("the generated Baxter model is invalid");
+  if (make_arm_model(arm_table(scenario, arm), m) != ModelStatus::kOk) {
+    throw ScenarioError(std::string("the generated ") +
+                        to_string(scenario.robots[robot_and_side(scenario, arm).first].type) + " model is invalid");
   }
-  m.mount = scenario.robots.at(static_cast<std::size_t>(arm / kArmsPerRobot)).base * m.mount;
+  m.mount = scenario.robots[robot_and_side(scenario, arm).first].base * m.mount;
   return m;
 }
 
 const ArmTask& arm_task(const Scenario& scenario, int arm) {
-  return scenario.robots.at(static_cast<std::size_t>(arm / kArmsPerRobot))
-      .arms[static_cast<std::size_t>(arm % kArmsPerRobot)];
+  const auto [robot, side] = robot_and_side(scenario, arm);
+  return scenario.robots[robot].arms[side];
 }
 
 GoalError goal_error(const ArmTask& task, const ArmModel& world_model, const JointVector& q) {

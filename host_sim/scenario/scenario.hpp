@@ -35,8 +35,11 @@ struct ArmTask {
 
 struct RobotSpec {
   std::string name;
+  RobotType type = RobotType::kBaxter;
   Pose base;
-  std::array<ArmTask, kArmsPerRobot> arms;  ///< left, right
+  /// The type's arms in its table's order (Baxter: left, right; a one-arm robot: arms[0]); the
+  /// file names each by its table name ("left", "right", "arm").
+  std::array<ArmTask, kMaxArmsPerRobot> arms;
 };
 
 /// An obstacle's centre over time; nothing of it is told to the controller but the measured
@@ -96,9 +99,14 @@ std::unique_ptr<control::Controller> make_controller(const Scenario& scenario);
 /// backward difference over the control period dt (zero at t = 0).
 control::Obstacle measured_obstacle(const ObstacleSpec& spec, double t_s, double dt_s);
 
-/// Arm `arm` of the scenario (robot arm / 2, left 0 / right 1) with its robot's base folded into
-/// the mount, so that forward kinematics gives world-frame poses. Throws on a bad generated model.
+/// How the scenario's arms are numbered: robot by robot, each robot's arms in its type's order.
+CellLayout cell_layout(const Scenario& scenario);
+
+/// Arm `arm` of the scenario's cell with its robot's base folded into the mount, so that forward
+/// kinematics gives world-frame poses. Throws on a bad generated model.
 ArmModel world_arm_model(const Scenario& scenario, int arm);
+/// The generated table of arm `arm`.
+const ArmTable& arm_table(const Scenario& scenario, int arm);
 /// The task of arm `arm`.
 const ArmTask& arm_task(const Scenario& scenario, int arm);
 

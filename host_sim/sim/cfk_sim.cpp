@@ -163,7 +163,7 @@ class Sim {
         before_(static_cast<std::size_t>(arms_)),
         q_now_(static_cast<std::size_t>(arms_)),
         obstacles_now_(sc.obstacles.size()),
-        exact_(static_cast<int>(sc.robots.size()), bases(sc)) {}
+        exact_(sim::controller_setup(sc)) {}
 
   /// Boots the drives at the world's start; false (said on stderr) when the CSV cannot be written.
   bool start();
@@ -180,11 +180,6 @@ class Sim {
   Sim& operator=(const Sim&) = delete;
 
  private:
-  static std::array<Pose, kMaxRobots> bases(const sim::Scenario& sc) {
-    std::array<Pose, kMaxRobots> b{};
-    for (std::size_t r = 0; r < sc.robots.size() && r < b.size(); ++r) b[r] = sc.robots[r].base;
-    return b;
-  }
   [[nodiscard]] bool at_goal(int a, const JointVector& q) const {
     const sim::ArmTask& task = sim::arm_task(sc_, a);
     return !task.waypoints.empty() && sim::goal_error(task, models_[static_cast<std::size_t>(a)], q).reached();

@@ -38,7 +38,7 @@ int main(int argc, char** argv) {
   try {
     const sim::Scenario sc = sim::load_scenario(argv[1]);
     c.name = sc.name;
-    for (const sim::RobotSpec& r : sc.robots) c.robots.push_back({r.name, r.base});
+    for (const sim::RobotSpec& r : sc.robots) c.robots.push_back({r.name, r.type, r.base});
     c.planner_name = sc.planner_name;
     c.parameters = sc.parameters;
   } catch (const sim::ScenarioError& e) {

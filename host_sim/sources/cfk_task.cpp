@@ -48,10 +48,11 @@ int main(int argc, char** argv) {
   if (epoch < 0) return cli::usage_error(kProgram, kUsage, "--epoch-cycle must be 0 or more");
   sim::Scenario sc;
   std::vector<ArmModel> models;
+  CellLayout layout;
   try {
     sc = sim::load_scenario(argv[1]);
-    for (int a = 0; a < kArmsPerRobot * static_cast<int>(sc.robots.size()); ++a)
-      models.push_back(sim::world_arm_model(sc, a));
+    layout = sim::cell_layout(sc);
+    for (int a = 0; a < layout.num_arms; ++a) models.push_back(sim::world_arm_model(sc, a));
   } catch (const sim::ScenarioError& e) {
     std::fprintf(stderr, "cfk-task: error: %s\n", e.what());
     return cli::kExitInputError;
@@ -62,7 +63,8 @@ int main(int argc, char** argv) {
   }
   std::vector<int> arms;  // the tasked arms this source speaks for
   for (int a = 0; a < static_cast<int>(models.size()); ++a) {
-    if ((robot < 0 || a / kArmsPerRobot == robot) && !sim::arm_task(sc, a).waypoints.empty()) arms.push_back(a);
+    if ((robot < 0 || layout.robot_of[static_cast<std::size_t>(a)] == robot) && !sim::arm_task(sc, a).waypoints.empty())
+      arms.push_back(a);
   }
   std::string error;
   auto bus = hal::SocketCan::open(

@@ -50,7 +50,7 @@ int main() {
   JointVector neutral;
   neutral << 0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0;  // baxter_interface move_to_neutral
   bool ok = true;
-  for (int a = 0; a < kArmsPerRobot; ++a) {
+  for (int a = 0; a < kMaxArmsPerRobot; ++a) {
     const ArmTable& arm = robot.arms[static_cast<unsigned>(a)];
     const ArmModel model = test::baxter_arm(a);
     std::printf("  arm '%s': %s -> %s\n", arm.name, arm.base_link, arm.tip_link);

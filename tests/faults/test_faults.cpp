@@ -53,7 +53,7 @@ FaultHook tallying(VirtualCell& cell, Tally& t, FaultHook inner) {
   t.syncs.assign(static_cast<std::size_t>(arms), 0);
   t.nmts.assign(static_cast<std::size_t>(arms), 0);
   t.link_frames.assign(static_cast<std::size_t>(arms), 0);
-  t.sphere_frames.assign(static_cast<std::size_t>(arms / kArmsPerRobot), 0);
+  t.sphere_frames.assign(static_cast<std::size_t>(cell.num_robots()), 0);
   t.target_frames.assign(static_cast<std::size_t>(arms), 0);
   t.tracker_frames = 0;
   return [&t, inner, arms](std::uint64_t tick, const Sender& from, const hal::CanFrame& f, std::vector<Delivery>& out) {
@@ -631,7 +631,7 @@ TEST(Faults, CellPeerKilledMidMotionTheOthersStop) {
     cell.run(1);
     for (int a = 0; a < cell.num_arms(); ++a) {
       const bool moved = cell.q(a) != before[static_cast<std::size_t>(a)];
-      if (a / kArmsPerRobot == 1) {
+      if (cell.robot_of(a) == 1) {
         EXPECT_FALSE(moved) << "arm " << a << " of the killed controller";
         continue;
       }

@@ -41,7 +41,8 @@ VirtualCell::VirtualCell(const sim::Scenario& scenario, bool per_robot, std::uin
       first_cycle_(first_cycle),
       follower_(first_cycle) {
   const int robots = static_cast<int>(sc_.robots.size());
-  const int arms = kArmsPerRobot * robots;
+  layout_ = sim::cell_layout(sc_);
+  const int arms = layout_.num_arms;
   const int controllers = per_robot ? robots : 1;
   for (int i = 0; i < controllers; ++i) {
     node::NodeConfig config;
@@ -302,7 +303,7 @@ void VirtualCell::measure() {
   }
   for (std::size_t a = 0; a < drives_.size(); ++a) {
     for (std::size_t b = a + 1; b < drives_.size(); ++b) {
-      if (a / kArmsPerRobot == b / kArmsPerRobot) continue;
+      if (robot_of(static_cast<int>(a)) == robot_of(static_cast<int>(b))) continue;
       for (int i = 0; i < n[a]; ++i) {
         for (int j = 0; j < n[b]; ++j) {
           const auto& x = s[a][static_cast<std::size_t>(i)];

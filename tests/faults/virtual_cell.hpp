@@ -99,6 +99,9 @@ class VirtualCell {
 
   [[nodiscard]] int cycle() const { return cycle_; }
   [[nodiscard]] int num_arms() const { return static_cast<int>(q_.size()); }
+  [[nodiscard]] int num_robots() const { return layout_.num_robots; }
+  /// The robot of cell arm `a`.
+  [[nodiscard]] int robot_of(int a) const { return layout_.robot_of[static_cast<std::size_t>(a)]; }
   [[nodiscard]] int num_controllers() const { return static_cast<int>(nodes_.size()); }
   [[nodiscard]] node::ControllerNode& node(int i) { return *nodes_[static_cast<std::size_t>(i)]; }
   [[nodiscard]] drive::DriveNode& drive(int arm) { return drives_[static_cast<std::size_t>(arm)]; }
@@ -153,6 +156,7 @@ class VirtualCell {
   void exchange(std::size_t i);
 
   sim::Scenario sc_;
+  CellLayout layout_;
   double dt_;
   std::uint64_t period_ns_;
   std::uint64_t first_cycle_;

@@ -88,8 +88,7 @@ TEST(Avoidability, ASlowObjectTheArmCanStepAwayFromIsAvoidable) {
 
   // ... the firmware's spheres against the obstacle at every cycle, and FCL's exact distance
   // between the URDF cylinders and the obstacle.
-  const std::array<Pose, kMaxRobots> bases{};
-  const ExactClearance exact(1, bases);
+  const ExactClearance exact(control::Setup{});
   const std::vector<ArmModel> models{c->arm_model(0), c->arm_model(1)};
   double sphere_gap = 1e9, exact_gap = 1e9;
   for (std::size_t k = 0; k < r.trajectory.size(); ++k) {

@@ -6,13 +6,21 @@
 
 namespace cfk::test {
 
-ArmModel baxter_arm(int arm) {
+ArmModel arm_model(RobotType type, int arm) {
+  const RobotTable& robot = *robot_model(type).robot;
   ArmModel model;
-  if (make_arm_model(generated::kBaxter.arms[static_cast<unsigned>(arm)], model) != ModelStatus::kOk) {
-    std::fprintf(stderr, "generated Baxter table %d rejected by make_arm_model\n", arm);
+  if (arm < 0 || arm >= robot.num_arms ||
+      make_arm_model(robot.arms[static_cast<unsigned>(arm)], model) != ModelStatus::kOk) {
+    std::fprintf(stderr, "generated %s arm %d missing or rejected by make_arm_model\n", robot.name, arm);
     std::abort();
   }
   return model;
+}
+
+ArmModel baxter_arm(int arm) { return arm_model(RobotType::kBaxter, arm); }
+
+std::string urdf_path(RobotType type) {
+  return std::string(CFK_SOURCE_DIR "/codegen/models/") + to_string(type) + ".urdf";
 }
 
 const char* baxter_urdf_path() { return CFK_SOURCE_DIR "/codegen/models/baxter.urdf"; }

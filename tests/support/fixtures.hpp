@@ -1,18 +1,24 @@
 #pragma once
 
 #include <random>
+#include <string>
 
 #include "generated/baxter_model.hpp"
 #include "kinematics/kinematics.hpp"
 #include "model/model.hpp"
+#include "model/robot_types.hpp"
 
 namespace cfk::test {
 
-/// The generated Baxter arm `arm` (0 left, 1 right) as a checked model; aborts the test binary
-/// when the generated table is rejected (that is a bug, not an input error).
+/// Arm `arm` of a generated robot type as a checked model; aborts the test binary when the
+/// generated table is rejected (that is a bug, not an input error).
+ArmModel arm_model(RobotType type, int arm);
+
+/// The generated Baxter arm `arm` (0 left, 1 right).
 ArmModel baxter_arm(int arm);
 
-/// The project's URDF (absolute path compiled in).
+/// The project's URDF of a robot type (codegen/models/<type>.urdf; absolute path compiled in).
+std::string urdf_path(RobotType type);
 const char* baxter_urdf_path();
 
 /// Uniform random joint vector within the model's limits.

@@ -19,7 +19,6 @@
 
 #include "collision/rvo.hpp"
 #include "control/controller.hpp"
-#include "generated/baxter_model.hpp"
 #include "workload_format.hpp"
 
 #if defined(CFK_TARGET_M7)
@@ -187,12 +186,10 @@ int run(const std::uint8_t* data, std::size_t size) {
       static_cast<unsigned long long>(u.vo), static_cast<unsigned long long>(u.neighbour_test),
       static_cast<unsigned long long>(u.qp_iteration), static_cast<unsigned long long>(u.evasion_search));
   const control::Parameters& p = setup.parameters;
-  const int spheres = p.spheres == control::SphereModel::kTight ? generated::kBaxterSpheresTight.num_arm_spheres[0]
-                                                                : generated::kBaxterSpheresPaper.num_arm_spheres[0];
-  const int statics =
-      (p.spheres == control::SphereModel::kTight ? generated::kBaxterSpheresTight : generated::kBaxterSpheresPaper)
-          .num_static_spheres *
-      setup.num_robots;
+  const RobotModelTables& baxter = robot_model(RobotType::kBaxter);  // workloads are of Baxters
+  const SphereSetTable& set = p.spheres == control::SphereModel::kTight ? *baxter.tight_spheres : *baxter.paper_spheres;
+  const int spheres = set.num_arm_spheres[0];
+  const int statics = set.num_static_spheres * setup.num_robots;
   const control::CycleWork w =
       control::worst_case_work(arms, p.particles, p.pso_iterations, p.ik_iterations, spheres,
                                static_cast<int>(h.obstacles), statics, p.planner == control::Planner::kCfk);

@@ -60,6 +60,13 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cfk-record-workload: error: --planner must be cfk, paper or none\n");
     return 1;
   }
+  for (const auto& robot : sc.robots) {
+    if (robot.type != RobotType::kBaxter) {
+      std::fprintf(stderr, "cfk-record-workload: error: robot '%s' is a %s: workloads are recorded from Baxters\n",
+                   robot.name.c_str(), to_string(robot.type));
+      return 1;
+    }
+  }
   const control::Parameters& p = sc.parameters;
   if (cycles <= 0) cycles = static_cast<int>(sc.duration_s / p.period_s + 0.5) - from;
   Writer w;
@@ -78,7 +85,7 @@ int main(int argc, char** argv) {
     }
     w.vec(robot.base.p, 3);
   }
-  const int arms = static_cast<int>(sc.robots.size()) * kArmsPerRobot;
+  const int arms = sim::cell_layout(sc).num_arms;
   int recorded = 0;
   sim::EpisodeFiles files;
   files.on_inputs = [&](int k, const control::Inputs& in) {

@@ -150,7 +150,8 @@ inline bool read_setup(Reader& r, Header& h, control::Setup& setup) noexcept {
 
 /// Reads one cycle's inputs.
 inline bool read_cycle(Reader& r, const Header& h, control::Inputs& in) noexcept {
-  const int arms = static_cast<int>(h.robots) * kArmsPerRobot;
+  // Workloads are recorded from cells of Baxters (tools/record-workload refuses others).
+  const int arms = static_cast<int>(h.robots) * robot_model(RobotType::kBaxter).robot->num_arms;
   for (int a = 0; a < arms; ++a) {
     control::ArmInput& arm = in.arms[static_cast<std::size_t>(a)];
     r.vec(arm.q_rad, kNumJoints);

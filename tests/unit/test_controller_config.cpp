@@ -12,11 +12,11 @@ namespace {
 ControllerConfig sample() {
   ControllerConfig c;
   c.name = "two Baxters";
-  c.robots.push_back({"left one", Pose{}});
+  c.robots.push_back({"left one", RobotType::kBaxter, Pose{}});
   Pose b;
   b.p = Eigen::Vector3d(1.5, 0.2, 0.0);
   b.R = Eigen::AngleAxisd(3.14159, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  c.robots.push_back({"right one", b});
+  c.robots.push_back({"right one", RobotType::kBaxter, b});
   c.planner_name = "paper";
   c.parameters.particles = 5;
   c.parameters.cfk.tau_s = 0.4;

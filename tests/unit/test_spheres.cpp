@@ -1,6 +1,6 @@
-// The generated sphere sets enclose the collision geometry they stand for: points sampled on
-// every arm body's cylinders (and the base-fixed primitives) lie inside a sphere of the same
-// body. Also reports how much volume each set adds over the cylinders (Monte Carlo, fixed seed).
+// The generated sphere sets of every robot type enclose the collision geometry they stand for:
+// points sampled on every arm body's primitives (and the base-fixed ones) lie inside a sphere of
+// the same body. Also reports how much volume each set adds over the cylinders (Monte Carlo, fixed seed).
 
 #include <cmath>
 #include <cstdio>
@@ -14,7 +14,10 @@
 namespace cfk {
 namespace {
 
-const SphereSetTable* const kSets[] = {&generated::kBaxterSpheresPaper, &generated::kBaxterSpheresTight};
+/// Both sphere sets of a robot type.
+std::vector<const SphereSetTable*> sets_of(RobotType type) {
+  return {robot_model(type).paper_spheres, robot_model(type).tight_spheres};
+}
 
 /// Points on the surface of a primitive (in the frame its pose is given in).
 std::vector<Eigen::Vector3d> surface_points(const PrimitiveTable& p, std::mt19937_64& rng, int n) {
@@ -59,57 +62,70 @@ bool covered(const Eigen::Vector3d& x, const SphereTable* spheres, int n, int bo
   return false;
 }
 
-TEST(Spheres, EveryArmBodysCylindersAreEnclosed) {
+TEST(Spheres, EveryArmBodysPrimitivesAreEnclosed) {
   std::mt19937_64 rng(41);
-  for (const SphereSetTable* set : kSets) {
-    for (int a = 0; a < kArmsPerRobot; ++a) {
-      const ArmTable& arm = generated::kBaxter.arms[static_cast<unsigned>(a)];
-      const auto& spheres = set->arm_spheres[static_cast<unsigned>(a)];
-      ASSERT_LE(set->num_arm_spheres[static_cast<unsigned>(a)], kMaxSpheresPerArm);
-      int checked = 0;
-      for (int k = 0; k < kNumJoints; ++k) {
-        const BodyTable& body = arm.bodies[static_cast<unsigned>(k)];
-        for (int p = 0; p < body.num_primitives; ++p) {
-          for (const auto& x : surface_points(body.primitives[static_cast<unsigned>(p)], rng, 4000)) {
-            EXPECT_TRUE(covered(x, spheres.data(), set->num_arm_spheres[static_cast<unsigned>(a)], k))
-                << set->name << " " << arm.name << " body " << k << " point " << x.transpose();
-            ++checked;
+  // Collision primitives per arm: Baxter's ten cylinders; the Panda's and the iiwa's as their URDFs have them.
+  const int expected_primitives[kNumRobotTypes] = {10, 12, 13};
+  for (int t = 0; t < kNumRobotTypes; ++t) {
+    const RobotTable& robot = *robot_model(robot_type_at(t)).robot;
+    for (const SphereSetTable* set : sets_of(robot_type_at(t))) {
+      for (int a = 0; a < robot.num_arms; ++a) {
+        const ArmTable& arm = robot.arms[static_cast<unsigned>(a)];
+        const auto& spheres = set->arm_spheres[static_cast<unsigned>(a)];
+        ASSERT_LE(set->num_arm_spheres[static_cast<unsigned>(a)], kMaxSpheresPerArm);
+        int checked = 0;
+        for (int k = 0; k < kNumJoints; ++k) {
+          const BodyTable& body = arm.bodies[static_cast<unsigned>(k)];
+          for (int p = 0; p < body.num_primitives; ++p) {
+            for (const auto& x : surface_points(body.primitives[static_cast<unsigned>(p)], rng, 4000)) {
+              EXPECT_TRUE(covered(x, spheres.data(), set->num_arm_spheres[static_cast<unsigned>(a)], k))
+                  << robot.name << " " << set->name << " " << arm.name << " body " << k << " point " << x.transpose();
+              ++checked;
+            }
           }
         }
+        EXPECT_EQ(checked, expected_primitives[t] * 4000) << robot.name << " " << arm.name;
       }
-      EXPECT_EQ(checked, 10 * 4000) << "10 cylinders per arm";
+      for (int a = robot.num_arms; a < kMaxArmsPerRobot; ++a) {
+        EXPECT_EQ(set->num_arm_spheres[static_cast<unsigned>(a)], 0) << robot.name << " has no arm " << a;
+      }
     }
   }
 }
 
 TEST(Spheres, BaseFixedPrimitivesAreEnclosed) {
   std::mt19937_64 rng(42);
-  const RobotTable& robot = generated::kBaxter;
-  for (const SphereSetTable* set : kSets) {
-    for (int p = 0; p < robot.num_static_primitives; ++p) {
-      for (const auto& x : surface_points(robot.static_primitives[static_cast<unsigned>(p)], rng, 4000)) {
-        EXPECT_TRUE(covered(x, set->static_spheres.data(), set->num_static_spheres, -1)) << x.transpose();
+  for (int t = 0; t < kNumRobotTypes; ++t) {
+    const RobotTable& robot = *robot_model(robot_type_at(t)).robot;
+    ASSERT_GE(robot.num_static_primitives, 1) << robot.name;
+    for (const SphereSetTable* set : sets_of(robot_type_at(t))) {
+      for (int p = 0; p < robot.num_static_primitives; ++p) {
+        for (const auto& x : surface_points(robot.static_primitives[static_cast<unsigned>(p)], rng, 4000)) {
+          EXPECT_TRUE(covered(x, set->static_spheres.data(), set->num_static_spheres, -1))
+              << robot.name << " " << x.transpose();
+        }
       }
     }
   }
 }
 
 TEST(Spheres, PaperSetHasOneSpherePerLinkAndTightSetIsSmaller) {
-  double paper_max = 0.0, tight_max = 0.0;
-  for (int a = 0; a < kArmsPerRobot; ++a) {
-    EXPECT_EQ(generated::kBaxterSpheresPaper.num_arm_spheres[static_cast<unsigned>(a)], kNumJoints);
-    for (int i = 0; i < generated::kBaxterSpheresPaper.num_arm_spheres[static_cast<unsigned>(a)]; ++i) {
-      paper_max = std::max(
-          paper_max,
-          generated::kBaxterSpheresPaper.arm_spheres[static_cast<unsigned>(a)][static_cast<unsigned>(i)].radius_m);
+  for (int t = 0; t < kNumRobotTypes; ++t) {
+    const RobotModelTables& model = robot_model(robot_type_at(t));
+    double paper_max = 0.0, tight_max = 0.0;
+    for (int a = 0; a < model.robot->num_arms; ++a) {
+      EXPECT_EQ(model.paper_spheres->num_arm_spheres[static_cast<unsigned>(a)], kNumJoints);
+      for (int i = 0; i < model.paper_spheres->num_arm_spheres[static_cast<unsigned>(a)]; ++i) {
+        paper_max = std::max(
+            paper_max, model.paper_spheres->arm_spheres[static_cast<unsigned>(a)][static_cast<unsigned>(i)].radius_m);
+      }
+      for (int i = 0; i < model.tight_spheres->num_arm_spheres[static_cast<unsigned>(a)]; ++i) {
+        tight_max = std::max(
+            tight_max, model.tight_spheres->arm_spheres[static_cast<unsigned>(a)][static_cast<unsigned>(i)].radius_m);
+      }
     }
-    for (int i = 0; i < generated::kBaxterSpheresTight.num_arm_spheres[static_cast<unsigned>(a)]; ++i) {
-      tight_max = std::max(
-          tight_max,
-          generated::kBaxterSpheresTight.arm_spheres[static_cast<unsigned>(a)][static_cast<unsigned>(i)].radius_m);
-    }
+    EXPECT_LT(tight_max, 0.5 * paper_max) << model.robot->name;
   }
-  EXPECT_LT(tight_max, 0.5 * paper_max);
 }
 
 /// Monte Carlo union volumes of one arm at the zero configuration (m^3).
@@ -117,7 +133,7 @@ TEST(Spheres, ReportVolumeAddedOverTheCylinders) {
   const ArmModel model = test::baxter_arm(0);
   ArmData data;
   forward_kinematics(model, data, joint_midpoint(model));
-  const ArmTable& arm = generated::kBaxter.arms[0];
+  const ArmTable& arm = robot_model(RobotType::kBaxter).robot->arms[0];
   std::mt19937_64 rng(43);
   std::uniform_real_distribution<double> u(-1.5, 1.5);
   constexpr int kSamples = 500000;
@@ -144,13 +160,14 @@ TEST(Spheres, ReportVolumeAddedOverTheCylinders) {
       }
     }
     in_cylinders += cyl;
-    in_paper += in_set(generated::kBaxterSpheresPaper, x);
-    in_tight += in_set(generated::kBaxterSpheresTight, x);
+    in_paper += in_set(*robot_model(RobotType::kBaxter).paper_spheres, x);
+    in_tight += in_set(*robot_model(RobotType::kBaxter).tight_spheres, x);
   }
   ASSERT_GT(in_cylinders, 500);
   std::printf("one arm: cylinders %d samples; paper set +%.0f %% volume (7 spheres), tight set +%.0f %% (%d spheres)\n",
               in_cylinders, 100.0 * (in_paper - in_cylinders) / in_cylinders,
-              100.0 * (in_tight - in_cylinders) / in_cylinders, generated::kBaxterSpheresTight.num_arm_spheres[0]);
+              100.0 * (in_tight - in_cylinders) / in_cylinders,
+              robot_model(RobotType::kBaxter).tight_spheres->num_arm_spheres[0]);
   EXPECT_GT(in_paper, in_tight);
   EXPECT_GE(in_tight, in_cylinders);
 }

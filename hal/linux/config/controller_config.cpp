@@ -9,6 +9,22 @@
 namespace cfk::config {
 namespace {
 
+/// A robot's "nodes": its arms' nodes, as the cell's arm numbering gives them.
+void check_nodes(const Field& nodes, int robot, int first_arm, int arms) {
+  std::string want;
+  for (int side = 0; side < arms; ++side)
+    want += (side ? ", " : "") + std::to_string(proto::node_of_arm(first_arm + side));
+  bool same = nodes.size() == static_cast<std::size_t>(arms);
+  for (int side = 0; same && side < arms; ++side) {
+    same =
+        nodes.at(static_cast<std::size_t>(side)).integer(1, proto::kMaxNodes) == proto::node_of_arm(first_arm + side);
+  }
+  if (!same) {
+    nodes.fail("robot " + std::to_string(robot) + "'s arms are nodes [" + want +
+               "] (firmware/DESIGN.md §4: the cell's arms robot by robot, arm a on node a + 1)");
+  }
+}
+
 using hal::ns_of;
 double s_of(std::uint64_t ns) { return hal::seconds_of(ns); }
 
@@ -65,27 +81,23 @@ ControllerConfig parse_controller_config(const std::string& text, const std::str
   const Field robots = f.at("robots");
   if (robots.size() < 1 || robots.size() > static_cast<std::size_t>(kMaxRobots))
     robots.fail("needs 1 to " + std::to_string(kMaxRobots) + " robots");
+  int first_arm = 0;
   for (std::size_t i = 0; i < robots.size(); ++i) {
     const Field r = robots.at(i);
-    r.keys({"name", "base", "nodes"});
+    r.keys({"name", "type", "base", "nodes"});
     RobotEntry e;
-    e.name = r.has("name") ? r.at("name").text() : "baxter" + std::to_string(i);
+    e.type = parse_robot_type(r);
+    e.name = r.has("name") ? r.at("name").text() : to_string(e.type) + std::to_string(i);
     e.base = r.has("base") ? parse_pose(r.at("base")) : Pose{};
-    if (r.has("nodes")) {
-      const Field nodes = r.at("nodes");
-      const int left = proto::node_of_arm(kArmsPerRobot * static_cast<int>(i));
-      if (nodes.size() != 2 || nodes.at(std::size_t{0}).integer(1, proto::kMaxNodes) != left ||
-          nodes.at(std::size_t{1}).integer(1, proto::kMaxNodes) != left + 1) {
-        nodes.fail("robot " + std::to_string(i) + "'s arms are nodes [" + std::to_string(left) + ", " +
-                   std::to_string(left + 1) + "] (firmware/DESIGN.md §4: robot k has 2k+1 and 2k+2)");
-      }
-    }
+    const int arms = robot_model(e.type).robot->num_arms;
+    if (r.has("nodes")) check_nodes(r.at("nodes"), static_cast<int>(i), first_arm, arms);
+    first_arm += arms;
     c.robots.push_back(e);
   }
   if (f.has("planner")) parse_planner(f.at("planner"), c.planner_name, c.parameters);
-  std::vector<Pose> bases;
-  for (const RobotEntry& e : c.robots) bases.push_back(e.base);
-  check_robot_bases(robots, bases, c.parameters.spheres);
+  std::vector<RobotPlacement> placements;
+  for (const RobotEntry& e : c.robots) placements.push_back({e.type, e.base});
+  check_robot_bases(robots, placements, c.parameters.spheres);
   if (f.has("timeouts")) parse_timeouts(f.at("timeouts"), c.node);
   // A list's measurement time is a SYNC counter (1..240) placed within half its range of the last
   // SYNC: a list older than 120 periods would be placed wrongly, so it must count as silent before.
@@ -136,9 +148,16 @@ ControllerConfig load_controller_config(const std::string& path) {
 
 Json config_json(const ControllerConfig& c) {
   Json robots = Json::array();
+  const CellLayout layout = cell_layout(c);
   for (std::size_t i = 0; i < c.robots.size(); ++i) {
-    const int left = proto::node_of_arm(kArmsPerRobot * static_cast<int>(i));
-    robots.push_back({{"name", c.robots[i].name}, {"base", pose_json(c.robots[i].base)}, {"nodes", {left, left + 1}}});
+    Json nodes = Json::array();
+    for (int side = 0; side < layout.arms_of(static_cast<int>(i)); ++side) {
+      nodes.push_back(proto::node_of_arm(layout.arm(static_cast<int>(i), side)));
+    }
+    robots.push_back({{"name", c.robots[i].name},
+                      {"type", to_string(c.robots[i].type)},
+                      {"base", pose_json(c.robots[i].base)},
+                      {"nodes", nodes}});
   }
   const node::NodeConfig& n = c.node;
   return Json{{"cfk_controller_config", kConfigFormat},
@@ -166,9 +185,19 @@ Json config_json(const ControllerConfig& c) {
 control::Setup controller_setup(const ControllerConfig& c) {
   control::Setup setup;
   setup.num_robots = static_cast<int>(c.robots.size());
-  for (std::size_t r = 0; r < c.robots.size() && r < kMaxRobots; ++r) setup.robot_base[r] = c.robots[r].base;
+  for (std::size_t r = 0; r < c.robots.size() && r < kMaxRobots; ++r) {
+    setup.robot_base[r] = c.robots[r].base;
+    setup.robot_type[r] = c.robots[r].type;
+  }
   setup.parameters = c.parameters;
   return setup;
+}
+
+CellLayout cell_layout(const ControllerConfig& c) {
+  const control::Setup setup = controller_setup(c);
+  CellLayout layout;
+  if (!make_cell_layout(setup.robot_type, setup.num_robots, layout)) throw FieldError(c.name + ": no robots");
+  return layout;
 }
 
 }  // namespace cfk::config

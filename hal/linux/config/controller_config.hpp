@@ -14,15 +14,18 @@
 /// message that says what it is. `cfk-config SCENARIO` writes the config of a scenario's cell.
 ///
 ///   {"cfk_controller_config": 1, "name": "...",
-///    "robots": [{"name": "baxter0", "base": {"xyz": [0, 0, 0], "rpy": [0, 0, 0]}, "nodes": [1, 2]}],
+///    "robots": [{"name": "baxter0", "type": "baxter", "base": {"xyz": [0, 0, 0], "rpy": [0, 0, 0]},
+///                "nodes": [1, 2]}],
 ///    "planner": {"type": "cfk", "rate": 100, ...},          // as in a scenario
 ///    "timeouts": {"state": 0.05, "target_stale": 0.2, "target_max_validity": 600,
 ///                 "tracker_stale": 0.15, "tracker_silent": 0.5, "peer_stale": 0.03, "peer_silent": 0.2},
 ///    "tracker": {"max_speed": 2.0, "inflation": 0.01}, "peers": {"max_sphere_speed": 3.0},
 ///    "max_sequence_delta": 3}
 ///
-/// "nodes" are fixed by the protocol (robot k: 2k+1 left, 2k+2 right, firmware/DESIGN.md §4); the file names
-/// them so a reader sees them, and a different pair is refused.
+/// "type" is a robot type the firmware is built with (model/robot_types.hpp; absent: "baxter").
+/// "nodes" are fixed by the protocol: the cell's arms are numbered robot by robot (a Baxter's left
+/// then right, a Panda's one arm) and cell arm a is node a + 1 (firmware/DESIGN.md §4); the file
+/// names them so a reader sees them, and different ones are refused.
 
 namespace cfk::config {
 
@@ -30,6 +33,7 @@ inline constexpr int kConfigFormat = 1;
 
 struct RobotEntry {
   std::string name;
+  RobotType type = RobotType::kBaxter;
   Pose base{};
 };
 
@@ -51,5 +55,8 @@ Json config_json(const ControllerConfig& config);
 
 /// The controller setup the config describes (every robot planned; the node narrows it).
 control::Setup controller_setup(const ControllerConfig& config);
+
+/// How the config's arms are numbered (and so their nodes).
+CellLayout cell_layout(const ControllerConfig& config);
 
 }  // namespace cfk::config

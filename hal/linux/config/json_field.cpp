@@ -211,18 +211,33 @@ void parse_planner(const Field& pl, std::string& planner_name, control::Paramete
     pl.fail_at(control::parameter_key(fault), control::parameter_rule(fault));
 }
 
-void check_robot_bases(const Field& robots, const std::vector<Pose>& bases, control::SphereModel spheres) {
+RobotType parse_robot_type(const Field& robot) {
+  if (!robot.has("type")) return RobotType::kBaxter;
+  const Field f = robot.at("type");
+  const std::string name = f.text();
+  RobotType type = RobotType::kBaxter;
+  if (robot_type_named(name.c_str(), type)) return type;
+  std::string known;
+  for (int i = 0; i < kNumRobotTypes; ++i) known += std::string(i ? ", " : "") + to_string(robot_type_at(i));
+  f.fail("'" + name + "' is not a robot type this build has (" + known + ")");
+}
+
+void check_robot_bases(const Field& robots, const std::vector<RobotPlacement>& placements,
+                       control::SphereModel spheres) {
   control::Setup setup;
-  setup.num_robots = static_cast<int>(std::min(bases.size(), static_cast<std::size_t>(kMaxRobots)));
-  for (int r = 0; r < setup.num_robots; ++r)
-    setup.robot_base[static_cast<std::size_t>(r)] = bases[static_cast<std::size_t>(r)];
+  setup.num_robots = static_cast<int>(std::min(placements.size(), static_cast<std::size_t>(kMaxRobots)));
+  for (int r = 0; r < setup.num_robots; ++r) {
+    setup.robot_base[static_cast<std::size_t>(r)] = placements[static_cast<std::size_t>(r)].base;
+    setup.robot_type[static_cast<std::size_t>(r)] = placements[static_cast<std::size_t>(r)].type;
+  }
   setup.parameters.spheres = spheres;
   int first = 0, second = 0;
   if (!control::overlapping_robots(setup, first, second)) return;
-  const double apart = (bases[static_cast<std::size_t>(second)].p - bases[static_cast<std::size_t>(first)].p).norm();
+  const double apart =
+      (placements[static_cast<std::size_t>(second)].base.p - placements[static_cast<std::size_t>(first)].base.p).norm();
   const std::string why = "robot " + std::to_string(second) + "'s body overlaps robot " + std::to_string(first) +
                           "'s (bases " + std::to_string(apart) +
-                          " m apart: their torso, head and pedestal spheres intersect)";
+                          " m apart: their base-fixed spheres (torso, head, pedestal, base link) intersect)";
   const Field r = robots.at(static_cast<std::size_t>(second));
   if (r.has("base")) r.at("base").fail(why);
   r.fail(why);

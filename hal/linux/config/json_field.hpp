@@ -52,13 +52,16 @@ class Field {
   const Json& json() const { return j_; }
   const std::string& path() const { return path_; }
 
-  /// Only these keys may appear (catches misspelt fields).
+  /// Only these keys may appear (catches misspelt fields); `hint` is added to the message.
   void keys(std::initializer_list<const char*> allowed) const {
+    keys(std::vector<std::string>(allowed.begin(), allowed.end()));
+  }
+  void keys(const std::vector<std::string>& allowed, const std::string& hint = "") const {
     if (!j_.is_object()) fail("must be an object");
     const std::set<std::string> ok(allowed.begin(), allowed.end());
     for (auto it = j_.begin(); it != j_.end(); ++it) {
       if (!ok.count(it.key()))
-        Field(*it, path_.empty() ? it.key() : path_ + "." + it.key(), file_).fail("unknown field");
+        Field(*it, path_.empty() ? it.key() : path_ + "." + it.key(), file_).fail("unknown field" + hint);
     }
   }
   bool has(const char* key) const { return j_.is_object() && j_.contains(key); }
@@ -123,10 +126,21 @@ Pose parse_pose(const Field& f);
 /// name and parameters.
 void parse_planner(const Field& block, std::string& planner_name, control::Parameters& p);
 
+/// A robot's "type" ("baxter", "panda", "iiwa14": the types the firmware is built with; absent:
+/// "baxter"). Another name is refused, listing the types there are.
+RobotType parse_robot_type(const Field& robot);
+
+/// A robot's place in a cell: its type and its base.
+struct RobotPlacement {
+  RobotType type = RobotType::kBaxter;
+  Pose base;
+};
+
 /// Robots whose base-fixed bodies would intersect at these bases (control::overlapping_robots,
 /// with the planner's sphere set) are refused, naming the later robot's base. `robots` is the
 /// file's robots array.
-void check_robot_bases(const Field& robots, const std::vector<Pose>& bases, control::SphereModel spheres);
+void check_robot_bases(const Field& robots, const std::vector<RobotPlacement>& placements,
+                       control::SphereModel spheres);
 
 /// Every parameter as a planner block, so that parse_planner gives them back exactly.
 Json planner_json(const std::string& planner_name, const control::Parameters& p);

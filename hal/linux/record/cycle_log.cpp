@@ -2,7 +2,6 @@
 
 #include <cmath>
 
-#include "generated/baxter_model.hpp"
 #include "kinematics/kinematics.hpp"
 
 namespace cfk::record {
@@ -109,7 +108,7 @@ void GeometryCsv::snapshot(double t_s, const control::Controller& controller, Vi
     const auto ua = static_cast<std::size_t>(a);
     ArmData d;
     forward_kinematics(controller.arm_model(a), d, q[ua]);
-    const ArmTable& table = generated::kBaxter.arms[static_cast<std::size_t>(a % kArmsPerRobot)];
+    const ArmTable& table = controller.model().arm_table(a);
     for (int b = 0; b < kNumJoints; ++b) {
       const BodyTable& body = table.bodies[static_cast<std::size_t>(b)];
       for (int p = 0; p < body.num_primitives; ++p) {
