@@ -220,6 +220,8 @@ endif()
 # --- Scenarios and the kinematic runner (host only) -------------------------------------------
 if(TARGET cfk-run)
   cfk_gtest(test_scenario LABEL scenario SOURCES scenario/test_scenario.cpp LIBS cfk_scenario)
+  cfk_gtest(test_hand_over LABEL scenario SOURCES scenario/test_hand_over.cpp LIBS cfk_episode)
+  target_compile_definitions(test_hand_over PRIVATE CFK_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/host_sim/scenarios")
   # cfk_add_run_check(<name> <scenario> [VAR=VALUE ...]): cfk-run's summary against expectations.
   function(cfk_add_run_check name scenario)
     set(defs "")
@@ -245,6 +247,11 @@ if(TARGET cfk-run)
   # baseline 0.39); contacts and goals are asserted, the reversals reported (README "Hard cases").
   cfk_add_run_check(hard_thrown_both_arms hard_thrown_both_arms EXPECT_CONTACTS=0 EXPECT_GOAL=true)
   cfk_add_run_check(hard_held_arms_struck hard_held_arms_struck EXPECT_CONTACTS=0 HELD_ARM=0 MAX_REVERSALS=0.5)
+  # The other robot types (issue 20): one arm each, a mixed cell, a hand-over.
+  foreach(typed panda_pick_and_place iiwa14_pick_and_place cell_baxter_two_pandas hand_over_iiwa_panda)
+    cfk_add_run_check(${typed} ${typed} EXPECT_CONTACTS=0 EXPECT_COLLISIONS=0 EXPECT_GOAL=true MAX_REVERSALS=0.5)
+    cfk_add_run_check(${typed}_baseline_collides ${typed} PLANNER=none MIN_CONTACTS=10)
+  endforeach()
   cfk_add_run_check(pick_and_place_right_baseline_collides pick_and_place_right PLANNER=none MIN_CONTACTS=10)
   cfk_add_run_check(pick_and_place_two_arms_baseline_collides pick_and_place_two_arms PLANNER=none MIN_CONTACTS=10)
   if(NOT CFK_SANITIZE)  # 20 s here, minutes under the sanitizers; the plain build is the one that counts

@@ -93,6 +93,68 @@ TEST(Scenario, FuzzFindingsAreClearErrors) {
                "beyond the range of a double");
 }
 
+const std::string kMixed = R"({
+  "name": "m", "duration": 1.0,
+  "robots": [{"type": "panda", "base": {"xyz": [1.2, 0, 0], "rpy": [0, 0, 3.14159]}, "arms": {
+               "arm": {"initial_joints": [0, -0.785, 0, -2.356, 0, 1.571, 0.785]}}},
+             {"arms": {"left": {"initial_joints": [0, -0.55, 0, 0.75, 0, 1.26, 0]},
+                       "right": {"initial_joints": [0, -0.55, 0, 0.75, 0, 1.26, 0]}}},
+             {"type": "iiwa14", "base": {"xyz": [0.6, 1.2, 0]}, "arms": {"arm": {"initial_joints": [0, 0, 0, 0, 0, 0, 0]}}}]
+})";
+
+// A cell of robot types: arms numbered robot by robot in each model's order, each arm its type's.
+TEST(Scenario, RobotTypesNumberTheCellsArms) {
+  const Scenario s = parse_scenario(kMixed, "mixed.json");
+  ASSERT_EQ(s.robots.size(), 3u);
+  EXPECT_EQ(s.robots[0].type, RobotType::kPanda);
+  EXPECT_EQ(s.robots[1].type, RobotType::kBaxter);
+  EXPECT_EQ(s.robots[2].type, RobotType::kIiwa14);
+  EXPECT_EQ(s.robots[0].name, "panda0");
+  const CellLayout layout = cell_layout(s);
+  EXPECT_EQ(layout.num_arms, 4);
+  const int robot_of[] = {0, 1, 1, 2}, side_of[] = {0, 0, 1, 0};
+  const char* names[] = {"arm", "left", "right", "arm"};
+  for (int a = 0; a < 4; ++a) {
+    EXPECT_EQ(layout.robot_of[static_cast<std::size_t>(a)], robot_of[a]);
+    EXPECT_EQ(layout.side_of[static_cast<std::size_t>(a)], side_of[a]);
+    EXPECT_STREQ(arm_table(s, a).name, names[a]);
+  }
+  EXPECT_EQ(layout.arm(1, 1), 2);
+  EXPECT_EQ(layout.arm(0, 1), -1);  // a Panda has one arm
+  // World models carry each robot's base and type: the Panda's first joint 0.333 m above its base.
+  const ArmModel panda = world_arm_model(s, 0);
+  EXPECT_NEAR(((panda.mount * panda.origin[0]).p - Eigen::Vector3d(1.2, 0, 0.333)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR(panda.velocity_limit_radps(6), 2.61, 1e-12);
+  // The controller builds the same cell, and the file written from it reads back the same.
+  EXPECT_EQ(make_controller(s)->num_arms(), 4);
+  const Scenario again = parse_scenario(scenario_json(s), "again.json");
+  for (std::size_t r = 0; r < 3; ++r) EXPECT_EQ(again.robots[r].type, s.robots[r].type);
+}
+
+TEST(Scenario, RobotTypeErrorsAreNamed) {
+  auto mixed = [](const std::string& from, const std::string& to) {
+    std::string t = kMixed;
+    const auto at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return t.replace(at, from.size(), to);
+  };
+  expect_error(with(R"("robots": [{)", R"("robots": [{"type": "ur5e", )"), "field 'robots[0].type'",
+               "'ur5e' is not a robot type this build has (baxter, panda, iiwa14)");
+  expect_error(with(R"("robots": [{)", R"("robots": [{"type": 3, )"), "field 'robots[0].type'", "must be");
+  // A Panda has one arm, named "arm"; Baxter's arm names are refused for it, and it needs its own.
+  expect_error(mixed(R"("arm": {"initial_joints": [0, -0.785)", R"("left": {"initial_joints": [0, -0.785)"),
+               "robots[0].arms.left", "unknown field (a panda's arms: 'arm')");
+  expect_error(mixed(R"("type": "iiwa14", "base": {"xyz": [0.6, 1.2, 0]}, "arms": {"arm": {"initial_joints": [0, 0, 0, 0, 0, 0, 0]}})",
+                     R"("type": "iiwa14", "base": {"xyz": [0.6, 1.2, 0]}, "arms": {})"),
+               "robots[2].arms.arm", "is missing");
+  // Limits are the type's: the iiwa's A2 stops at 120 deg.
+  expect_error(mixed(R"("arms": {"arm": {"initial_joints": [0, 0, 0, 0, 0, 0, 0]}})",
+                     R"("arms": {"arm": {"initial_joints": [0, 2.2, 0, 0, 0, 0, 0]}})"),
+               "robots[2].arms.arm.initial_joints[1]", "beyond iiwa14_a2's limits [-2.0944, 2.0944] rad");
+  // Two robots of different types whose bases overlap.
+  expect_error(mixed(R"("xyz": [1.2, 0, 0])", R"("xyz": [0.1, 0, 0])"), "robots[1]", "robot 1's body overlaps robot 0's");
+}
+
 TEST(Scenario, MissingFileIsAClearError) {
   try {
     load_scenario("/nonexistent/scenario.json");

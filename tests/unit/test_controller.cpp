@@ -257,6 +257,22 @@ TEST(Controller, BadInputHoldsAndSaysWhy) {
   bad.robot_base[1].p = Eigen::Vector3d(0.0, 2.0, 0.0);  // 2 m apart: the arms may meet, the bodies do not
   EXPECT_FALSE(overlapping_robots(bad, first, second));
   EXPECT_EQ(c->configure(bad), SetupStatus::kOk);
+  // A robot type past the ones the firmware is built with.
+  bad = one_baxter(Planner::kCfk);
+  bad.robot_type[0] = static_cast<RobotType>(kNumRobotTypes);
+  EXPECT_EQ(c->configure(bad), SetupStatus::kUnknownRobotType);
+  EXPECT_STREQ(to_string(SetupStatus::kUnknownRobotType), "a robot type this firmware is not built with");
+  // A Panda beside the Baxter: one arm more, numbered after the Baxter's two, with its own limits.
+  control::Setup mixed = one_baxter(Planner::kCfk);
+  mixed.num_robots = 2;
+  mixed.robot_type[1] = RobotType::kPanda;
+  mixed.robot_base[1].p = Eigen::Vector3d(1.2, 0.0, 0.0);
+  ASSERT_EQ(c->configure(mixed), SetupStatus::kOk);
+  EXPECT_EQ(c->num_arms(), 3);
+  EXPECT_EQ(c->model().robot_of(2), 1);
+  EXPECT_NEAR(c->arm_model(2).upper_rad(3), -0.0698, 1e-12);
+  EXPECT_STREQ(c->model().arm_table(2).name, "arm");
+  EXPECT_EQ(c->model().num_arm_spheres(2), robot_model(RobotType::kPanda).tight_spheres->num_arm_spheres[0]);
 }
 
 TEST(Controller, EveryParameterRuleIsItsOwnFaultWithAKeyAndARule) {

@@ -61,6 +61,21 @@ TEST(ControllerConfig, ReadsBackWhatItWrites) {
   EXPECT_EQ(s.num_robots, 2);
 }
 
+// A mixed cell: each robot's type read back, nodes by the cell's arms (Panda 1, Baxter 2 and 3).
+TEST(ControllerConfig, RobotTypesReadBackAndNumberTheNodes) {
+  ControllerConfig c = sample();
+  c.robots[0].type = RobotType::kPanda;
+  const Json j = config_json(c);
+  EXPECT_EQ(j["robots"][0]["type"], "panda");
+  EXPECT_EQ(j["robots"][0]["nodes"], Json::array({1}));
+  EXPECT_EQ(j["robots"][1]["nodes"], Json::array({2, 3}));
+  const ControllerConfig back = parse_controller_config(j.dump(), "cfg.json");
+  EXPECT_EQ(back.robots[0].type, RobotType::kPanda);
+  EXPECT_EQ(back.robots[1].type, RobotType::kBaxter);
+  EXPECT_EQ(cell_layout(back).num_arms, 3);
+  EXPECT_EQ(controller_setup(back).robot_type[0], RobotType::kPanda);
+}
+
 TEST(ControllerConfig, TheExampleFileLoads) {
   const ControllerConfig c = load_controller_config(CFK_EXAMPLE_CONFIG);
   EXPECT_EQ(c.robots.size(), 1U);
@@ -120,6 +135,19 @@ TEST(ControllerConfig, EveryFieldIsCheckedAndNamed) {
        },
        "'planner.cfk.acceleration_margin' (its default): must not be negative and must stay below acceleration_limit"},
       {[](Json& j) { j["planner"]["cfk"]["station_gain"] = 0; }, "'planner.cfk.station_gain': must be positive"},
+      // Robot types: a name the firmware is not built with, nodes by the cell's arms.
+      {[](Json& j) { j["robots"][1]["type"] = "ur5e"; },
+       "'robots[1].type': 'ur5e' is not a robot type this build has (baxter, panda, iiwa14)"},
+      {[](Json& j) {
+         j["robots"][0]["type"] = "panda";
+         j["robots"][0]["nodes"] = {1};
+       },
+       "'robots[1].nodes': robot 1's arms are nodes [2, 3] (firmware/DESIGN.md §4: the cell's arms robot by robot"},
+      {[](Json& j) {
+         j["robots"][0]["type"] = "iiwa14";
+         j["robots"][0]["nodes"] = {1, 2};
+       },
+       "'robots[0].nodes': robot 0's arms are nodes [1]"},
       // Two robots on one base: refused for what it is.
       {[](Json& j) { j["robots"][1]["base"] = j["robots"][0]["base"]; },
        "'robots[1].base': robot 1's body overlaps robot 0's (bases 0.000000 m apart"},
