@@ -152,7 +152,8 @@ TEST(Scenario, RobotTypeErrorsAreNamed) {
                      R"("arms": {"arm": {"initial_joints": [0, 2.2, 0, 0, 0, 0, 0]}})"),
                "robots[2].arms.arm.initial_joints[1]", "beyond iiwa14_a2's limits [-2.0944, 2.0944] rad");
   // Two robots of different types whose bases overlap.
-  expect_error(mixed(R"("xyz": [1.2, 0, 0])", R"("xyz": [0.1, 0, 0])"), "robots[1]", "robot 1's body overlaps robot 0's");
+  expect_error(mixed(R"("xyz": [1.2, 0, 0])", R"("xyz": [0.1, 0, 0])"), "robots[1]",
+               "robot 1's body overlaps robot 0's");
 }
 
 TEST(Scenario, MissingFileIsAClearError) {
