@@ -99,7 +99,8 @@ const std::string kMixed = R"({
                "arm": {"initial_joints": [0, -0.785, 0, -2.356, 0, 1.571, 0.785]}}},
              {"arms": {"left": {"initial_joints": [0, -0.55, 0, 0.75, 0, 1.26, 0]},
                        "right": {"initial_joints": [0, -0.55, 0, 0.75, 0, 1.26, 0]}}},
-             {"type": "iiwa14", "base": {"xyz": [0.6, 1.2, 0]}, "arms": {"arm": {"initial_joints": [0, 0, 0, 0, 0, 0, 0]}}}]
+             {"type": "iiwa14", "base": {"xyz": [0.6, 1.2, 0]},
+              "arms": {"arm": {"initial_joints": [0, 0, 0, 0, 0, 0, 0]}}}]
 })";
 
 // A cell of robot types: arms numbered robot by robot in each model's order, each arm its type's.
@@ -144,8 +145,7 @@ TEST(Scenario, RobotTypeErrorsAreNamed) {
   // A Panda has one arm, named "arm"; Baxter's arm names are refused for it, and it needs its own.
   expect_error(mixed(R"("arm": {"initial_joints": [0, -0.785)", R"("left": {"initial_joints": [0, -0.785)"),
                "robots[0].arms.left", "unknown field (a panda's arms: 'arm')");
-  expect_error(mixed(R"("type": "iiwa14", "base": {"xyz": [0.6, 1.2, 0]}, "arms": {"arm": {"initial_joints": [0, 0, 0, 0, 0, 0, 0]}})",
-                     R"("type": "iiwa14", "base": {"xyz": [0.6, 1.2, 0]}, "arms": {})"),
+  expect_error(mixed(R"("arms": {"arm": {"initial_joints": [0, 0, 0, 0, 0, 0, 0]}})", R"("arms": {})"),
                "robots[2].arms.arm", "is missing");
   // Limits are the type's: the iiwa's A2 stops at 120 deg.
   expect_error(mixed(R"("arms": {"arm": {"initial_joints": [0, 0, 0, 0, 0, 0, 0]}})",
