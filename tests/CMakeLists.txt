@@ -76,6 +76,30 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
     elseif(CFK_REQUIRE_HOST_BUILD)
       message(FATAL_ERROR "${evasion_workload} is missing: build the host preset first")
     endif()
+    # Per robot type (issue 20): a Panda controller's costliest cycle at most 0.15 M instructions (the
+    # iiwa's the same bound), deterministic, within the formula's budget, and bit-identical to the host.
+    foreach(typed panda iiwa14)
+      set(model_workload "${CFK_HOST_BUILD_DIR}/tests/workloads/model_${typed}-cfk.bin")
+      if(EXISTS "${model_workload}")
+        cfk_m7_workload_image(cfk-${typed}-m7 "${model_workload}")
+        cfk_add_test(target ${typed}_workload_m7
+          COMMAND ${CMAKE_COMMAND} "-DQEMU=${qemu}" -DIMAGE=$<TARGET_FILE:cfk-${typed}-m7>
+                  -DOUT=${CMAKE_CURRENT_BINARY_DIR}/${typed}_m7.txt -DMAX_INSTRUCTIONS=150000
+                  -P ${CMAKE_CURRENT_SOURCE_DIR}/target/check_golden_m7.cmake)
+        cfk_add_test(target ${typed}_parity_with_host
+          COMMAND ${CMAKE_COMMAND} -DHOST_PROGRAM=${CFK_HOST_BUILD_DIR}/tests/cfk-golden-host -DWORKLOAD=${model_workload}
+                  -DREQUIRE_HOST=${CFK_REQUIRE_HOST_BUILD} -DTARGET_OUTPUT=${CMAKE_CURRENT_BINARY_DIR}/${typed}_m7.txt
+                  -P ${CMAKE_CURRENT_SOURCE_DIR}/target/check_golden_parity.cmake)
+        set_tests_properties(${CFK_LAST_TEST} PROPERTIES DEPENDS cortex-m7/target.${typed}_workload_m7
+                             SKIP_REGULAR_EXPRESSION "SKIPPED:")
+        cfk_add_test(target ${typed}_memory_budget
+          COMMAND ${PROJECT_SOURCE_DIR}/tools/size-report $<TARGET_FILE:cfk-${typed}-m7>
+                  --stack-from ${CMAKE_CURRENT_BINARY_DIR}/${typed}_m7.txt --check)
+        set_tests_properties(${CFK_LAST_TEST} PROPERTIES DEPENDS cortex-m7/target.${typed}_workload_m7)
+      elseif(CFK_REQUIRE_HOST_BUILD)
+        message(FATAL_ERROR "${model_workload} is missing: build the host preset first")
+      endif()
+    endforeach()
     cfk_add_test(target memory_budget
       COMMAND ${PROJECT_SOURCE_DIR}/tools/size-report $<TARGET_FILE:cfk-golden-m7> --stack-from ${CMAKE_CURRENT_BINARY_DIR}/golden_m7.txt
               --check)
@@ -183,6 +207,20 @@ if(TARGET cfk_episode)
     DEPENDS cfk-record-workload ${PROJECT_SOURCE_DIR}/host_sim/scenarios/hard_walk_in_and_throws.json VERBATIM)
   list(APPEND bench_workloads ${out})
   add_custom_target(evasion_workload ALL DEPENDS ${out})  # the cortex-m7 preset's target.evasion_workload_m7 replays it
+  # ... and one workload per other robot type: its pick and place whole, one arm, the cfk planner
+  # (the cortex-m7 preset's target.<type>_workload_m7 and target.<type>_parity_with_host).
+  set(model_workloads "")
+  foreach(typed panda iiwa14)
+    set(out ${CMAKE_CURRENT_BINARY_DIR}/workloads/model_${typed}-cfk.bin)
+    add_custom_command(OUTPUT ${out}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/workloads
+      COMMAND cfk-record-workload ${PROJECT_SOURCE_DIR}/host_sim/scenarios/${typed}_pick_and_place.json ${out} --from 0
+              --cycles 0 --planner cfk
+      DEPENDS cfk-record-workload ${PROJECT_SOURCE_DIR}/host_sim/scenarios/${typed}_pick_and_place.json VERBATIM)
+    list(APPEND bench_workloads ${out})
+    list(APPEND model_workloads ${out})
+  endforeach()
+  add_custom_target(model_workloads ALL DEPENDS ${model_workloads})
   add_custom_target(bench_workloads DEPENDS ${bench_workloads})
   find_path(CFK_CALLGRIND_INCLUDE valgrind/callgrind.h)
   if(CFK_CALLGRIND_INCLUDE)
@@ -372,7 +410,7 @@ if(TARGET cfk-sim)
   if(NOT CFK_SANITIZE)
     foreach(hil_case one_arm two_arms kill flood flood_full_speed baseline_collides busload cell cell_peer_killed hold
                      tracker_latency tracker_killed task_killed cfk_send busload_tracker
-                     realtime_late_start thrown head_on_pass counters_wrap)
+                     realtime_late_start thrown head_on_pass counters_wrap mixed_cell hand_over)
       cfk_add_test(hil ${hil_case}
         COMMAND ${PROJECT_SOURCE_DIR}/tools/vcan-run /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/hil/hil.py ${hil_case}
                 --build ${PROJECT_BINARY_DIR} --scenarios ${PROJECT_SOURCE_DIR}/host_sim/scenarios
@@ -417,6 +455,7 @@ if(TARGET cfk-codegen)
     "neutral_beyond_limits|neutral -1.000000 rad of joint 'left_e1' is outside its limits"
     "neutral_too_short|the neutral posture has 3 values. the arm has 7 joints"
     "three_arms|need 1 to 2 --arm specifications, got 3"
+    "limit_beyond_frame|joint 'left_w2': its limits \\[-4.100000, 4.100000\\] rad.*pass what the CAN frames carry"
     "joint_is_its_own_child|not a valid URDF"
     "joint_loop_above_tip|form a loop")
   foreach(entry IN LISTS bad_inputs)

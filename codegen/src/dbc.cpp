@@ -205,9 +205,10 @@ int main(int argc, char** argv) {
   std::fprintf(
       f,
       "CM_ \"cfk: one node per arm (cell arm a, robot by robot, is node a + 1). 16-bit signals reserve 0x7FFF and "
-      "-0x8000 as "
-      "invalid. CRC-16/CCITT-FALSE over the 11-bit id (2 bytes, little-endian) and the bytes before the crc. "
-      "Commands apply at SYNC; sequence = control cycle mod 256. TIME's cycle = cycle_high x 2^32 + cycle.\";\n");
+      "-0x8000 as invalid. A joint position beyond +-3.2766 rad is sent 62832 counts (one turn) round; the "
+      "receiver takes it back within the joint's limits. CRC-16/CCITT-FALSE over the 11-bit id (2 bytes, "
+      "little-endian) and the bytes before the crc. Commands apply at SYNC; sequence = control cycle mod 256. "
+      "TIME's cycle = cycle_high x 2^32 + cycle.\";\n");
   std::fprintf(
       f,
       "BA_DEF_ BO_ \"VFrameFormat\" ENUM \"StandardCAN\",\"ExtendedCAN\",\"reserved\",\"reserved\",\"reserved\","

@@ -7,6 +7,8 @@
 
 #include <urdf_parser/urdf_parser.h>
 
+#include "proto/layout.hpp"
+
 namespace cfk::codegen {
 namespace {
 
@@ -202,6 +204,19 @@ Arm extract_arm(const urdf::ModelInterface& model, const ArmSpec& spec, const st
         !std::isfinite(lim.upper)) {
       throw InputError(path + ": joint '" + joint->name +
                        "': <limit> needs finite lower < upper and velocity, effort > 0");
+    }
+    // The CAN frames carry positions, velocities and efforts in 16 bits (firmware/DESIGN.md §4): a
+    // position beyond them goes one turn round, so a joint's range must be less than a turn.
+    constexpr double kMaxVelocity_radps = 32766.0 * proto::kVelocityLsb_radps;
+    constexpr double kMaxEffort_nm = 32766.0 * proto::kEffortLsb_nm;
+    if (lim.upper - lim.lower > proto::kMaxJointSpan_rad || std::abs(lim.lower) > proto::kMaxJointSpan_rad ||
+        std::abs(lim.upper) > proto::kMaxJointSpan_rad || lim.velocity > kMaxVelocity_radps ||
+        lim.effort > kMaxEffort_nm) {
+      throw InputError(path + ": joint '" + joint->name + "': its limits [" + std::to_string(lim.lower) + ", " +
+                       std::to_string(lim.upper) + "] rad, " + std::to_string(lim.velocity) + " rad/s, " +
+                       std::to_string(lim.effort) + " Nm pass what the CAN frames carry (a range and limits within " +
+                       std::to_string(proto::kMaxJointSpan_rad) + " rad, " + std::to_string(kMaxVelocity_radps) +
+                       " rad/s, " + std::to_string(kMaxEffort_nm) + " Nm)");
     }
     const Eigen::Vector3d axis(joint->axis.x, joint->axis.y, joint->axis.z);
     if (!(axis.norm() > 1e-12)) throw InputError(path + ": joint '" + joint->name + "' has a zero axis");

@@ -23,6 +23,42 @@ EncodeStatus quantise(double v, double lsb, std::int16_t& out) noexcept {
   return EncodeStatus::kOk;
 }
 
+/// A joint position in counts, one turn round when it is beyond the 16 bits (layout.hpp).
+EncodeStatus quantise_position(double q, std::int16_t& out) noexcept {
+  if (!std::isfinite(q)) return EncodeStatus::kNonFinite;
+  double counts = std::nearbyint(q / kPositionLsb_rad);
+  if (counts >= kInvalidHigh) counts -= kPositionTurnCounts;
+  if (counts <= kInvalidLow) counts += kPositionTurnCounts;
+  if (!(counts > kInvalidLow && counts < kInvalidHigh)) return EncodeStatus::kOutOfRange;
+  out = static_cast<std::int16_t>(counts);
+  return EncodeStatus::kOk;
+}
+
+EncodeStatus quantise_positions(const JointVector& q, std::array<std::int16_t, kNumJoints>& out) noexcept {
+  for (int j = 0; j < kNumJoints; ++j) {
+    const EncodeStatus s = quantise_position(q(j), out[static_cast<unsigned>(j)]);
+    if (s != EncodeStatus::kOk) return s;
+  }
+  return EncodeStatus::kOk;
+}
+
+/// The positions received, each taken back a turn where that puts it within the joint's limits;
+/// false when one is outside them either way.
+bool unwrap_positions(const std::array<std::int16_t, kNumJoints>& p, const JointCounts& limits,
+                      std::array<std::int32_t, kNumJoints>& out) noexcept {
+  for (unsigned j = 0; j < kNumJoints; ++j) {
+    std::int32_t c = p[j];
+    if (c < limits.position_lo[j]) {
+      c += kPositionTurnCounts;
+    } else if (c > limits.position_hi[j]) {
+      c -= kPositionTurnCounts;
+    }
+    if (c < limits.position_lo[j] || c > limits.position_hi[j]) return false;
+    out[j] = c;
+  }
+  return true;
+}
+
 template <int N>
 EncodeStatus quantise_all(const double* v, double lsb, std::array<std::int16_t, N>& out) noexcept {
   for (int i = 0; i < N; ++i) {
@@ -72,15 +108,6 @@ bool unpack_joints(const CanFrame& f, int at, std::array<std::int16_t, kNumJoint
 /// Packs 7 int16 at `at`.
 void pack_joints(CanFrame& f, int at, const std::array<std::int16_t, kNumJoints>& v) noexcept {
   for (int j = 0; j < kNumJoints; ++j) put_i16(&f.data[static_cast<unsigned>(at + 2 * j)], v[static_cast<unsigned>(j)]);
-}
-
-/// lo <= v <= hi for every joint (counts).
-bool within(const std::array<std::int16_t, kNumJoints>& v, const std::array<std::int32_t, kNumJoints>& lo,
-            const std::array<std::int32_t, kNumJoints>& hi) noexcept {
-  for (unsigned j = 0; j < kNumJoints; ++j) {
-    if (v[j] < lo[j] || v[j] > hi[j]) return false;
-  }
-  return true;
 }
 
 /// |v| <= max for every joint (counts).
@@ -248,7 +275,7 @@ JointCounts joint_counts(const ArmModel& model, double slack_rad, double velocit
 EncodeStatus encode_command(int node, const ArmCommand& c, CanFrame& frame) noexcept {
   if (!node_ok(node)) return EncodeStatus::kOutOfRange;
   std::array<std::int16_t, kNumJoints> p{}, v{};
-  EncodeStatus s = quantise_all<kNumJoints>(c.position_rad.data(), kPositionLsb_rad, p);
+  EncodeStatus s = quantise_positions(c.position_rad, p);
   if (s == EncodeStatus::kOk) s = quantise_all<kNumJoints>(c.velocity_radps.data(), kVelocityLsb_radps, v);
   if (s != EncodeStatus::kOk) return s;
   CanFrame f;
@@ -269,8 +296,8 @@ DecodeStatus decode_command(const CanFrame& f, int node, const JointCounts& limi
   if (!crc_ok(f, kCmdCrc)) return DecodeStatus::kBadCrc;
   std::array<std::int16_t, kNumJoints> p{}, v{};
   if (!unpack_joints(f, kCmdPosition, p) || !unpack_joints(f, kCmdVelocity, v)) return DecodeStatus::kReservedValue;
-  if (!within(p, limits.position_lo, limits.position_hi) || !within(v, limits.velocity_max))
-    return DecodeStatus::kOutOfLimits;
+  std::array<std::int32_t, kNumJoints> q{};
+  if (!unwrap_positions(p, limits, q) || !within(v, limits.velocity_max)) return DecodeStatus::kOutOfLimits;
   const std::uint8_t control = f.data[kCmdControl];
   if ((control & ~(kControlValidMask | kControlModeMask)) != 0U || (control & kControlModeMask) != 0U) {
     return DecodeStatus::kBadField;  // reserved bits set, or a mode other than position
@@ -278,7 +305,7 @@ DecodeStatus decode_command(const CanFrame& f, int node, const JointCounts& limi
   s = check_sequence(sequence, f.data[kCmdSequence]);
   if (s != DecodeStatus::kOk) return s;
   for (int j = 0; j < kNumJoints; ++j) {
-    out.position_rad(j) = p[static_cast<unsigned>(j)] * kPositionLsb_rad;
+    out.position_rad(j) = q[static_cast<unsigned>(j)] * kPositionLsb_rad;
     out.velocity_radps(j) = v[static_cast<unsigned>(j)] * kVelocityLsb_radps;
   }
   out.control = control;
@@ -289,7 +316,7 @@ DecodeStatus decode_command(const CanFrame& f, int node, const JointCounts& limi
 EncodeStatus encode_state(int node, const ArmState& st, CanFrame& frame) noexcept {
   if (!node_ok(node)) return EncodeStatus::kOutOfRange;
   std::array<std::int16_t, kNumJoints> p{}, v{}, e{};
-  EncodeStatus s = quantise_all<kNumJoints>(st.position_rad.data(), kPositionLsb_rad, p);
+  EncodeStatus s = quantise_positions(st.position_rad, p);
   if (s == EncodeStatus::kOk) s = quantise_all<kNumJoints>(st.velocity_radps.data(), kVelocityLsb_radps, v);
   if (s == EncodeStatus::kOk) s = quantise_all<kNumJoints>(st.effort_nm.data(), kEffortLsb_nm, e);
   if (s != EncodeStatus::kOk) return s;
@@ -317,15 +344,15 @@ DecodeStatus decode_state(const CanFrame& f, int node, const JointCounts& limits
       !unpack_joints(f, kStateEffort, e)) {
     return DecodeStatus::kReservedValue;
   }
-  if (!within(p, limits.position_lo, limits.position_hi) || !within(v, limits.velocity_max) ||
-      !within(e, limits.effort_max)) {
+  std::array<std::int32_t, kNumJoints> q{};
+  if (!unwrap_positions(p, limits, q) || !within(v, limits.velocity_max) || !within(e, limits.effort_max)) {
     return DecodeStatus::kOutOfLimits;
   }
   if (f.data[kStateDrive] >= kNumDriveStates || (f.data[kStateFaultMask] & 0x80U) != 0U) return DecodeStatus::kBadField;
   s = check_sequence(counter, f.data[kStateCounter]);
   if (s != DecodeStatus::kOk) return s;
   for (int j = 0; j < kNumJoints; ++j) {
-    out.position_rad(j) = p[static_cast<unsigned>(j)] * kPositionLsb_rad;
+    out.position_rad(j) = q[static_cast<unsigned>(j)] * kPositionLsb_rad;
     out.velocity_radps(j) = v[static_cast<unsigned>(j)] * kVelocityLsb_radps;
     out.effort_nm(j) = e[static_cast<unsigned>(j)] * kEffortLsb_nm;
   }

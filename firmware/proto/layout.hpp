@@ -42,6 +42,12 @@ inline constexpr int kArmStatusLen = 16;  // FD
 
 // Scales of the 16-bit signals; 0x7FFF and -0x8000 are reserved as invalid in every one of them.
 inline constexpr double kPositionLsb_rad = 1e-4;
+// A joint position beyond the 16 bits' +-3.2766 rad (the Panda's joint 6 reaches 3.7525) is sent
+// one turn round: kPositionTurnCounts (2 pi in counts, rounded) less, or more; the receiver, who
+// knows the joint's limits, adds it back. Exact in counts both ways, and unambiguous for a joint
+// whose range is less than a turn: codegen refuses one whose span or limits pass kMaxJointSpan_rad.
+inline constexpr std::int32_t kPositionTurnCounts = 62832;
+inline constexpr double kMaxJointSpan_rad = 6.2;
 inline constexpr double kVelocityLsb_radps = 2e-4;
 inline constexpr double kEffortLsb_nm = 0.01;
 inline constexpr double kSphereCenterLsb_m = 1e-3;

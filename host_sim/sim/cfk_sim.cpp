@@ -255,7 +255,8 @@ bool Sim::start() {
     for (int a = 0; a < arms_; ++a) {
       for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv_, ",a%d_q%d", a, j);
       for (int j = 0; j < kNumJoints; ++j) std::fprintf(csv_, ",a%d_sp%d", a, j);
-      std::fprintf(csv_, ",a%d_drive", a);
+      std::fprintf(csv_, ",a%d_drive,a%d_tool_x,a%d_tool_y,a%d_tool_z,a%d_tool_axis_x,a%d_tool_axis_y,a%d_tool_axis_z",
+                   a, a, a, a, a, a, a);
     }
     std::fprintf(csv_, ",contact_steps,min_clearance\n");
   }
@@ -332,6 +333,11 @@ void Sim::record_csv(const sim::ClearanceReport& clearance) {
     for (int j = 0; j < kNumJoints; ++j)
       std::fprintf(csv_, ",%.6f", drives_[static_cast<std::size_t>(a)].setpoint().q_to(j));
     std::fprintf(csv_, ",%s", drive_name(drives_[static_cast<std::size_t>(a)].state()));
+    // The tool at the measured joints (world frame): its point and its axis (the tool frame's z).
+    ArmData d;
+    forward_kinematics(models_[static_cast<std::size_t>(a)], d, q);
+    std::fprintf(csv_, ",%.6f,%.6f,%.6f,%.6f,%.6f,%.6f", d.tool.p.x(), d.tool.p.y(), d.tool.p.z(), d.tool.R(0, 2),
+                 d.tool.R(1, 2), d.tool.R(2, 2));
   }
   std::fprintf(csv_, ",%d,%.5f\n", world_->contacts().contact_steps, clearance.min_distance_m);
 }

@@ -2,10 +2,11 @@
 // same program and run, for KDL's ChainIkSolverPos_NR_JL looped until a 5 ms timeout exactly as
 // TRAC-IK's ik_tests.cpp does. Prints a table and writes JSON.
 //
-//   cfk-bench-ik [--samples N] [--paths N] [--json FILE]
+//   cfk-bench-ik [--samples N] [--paths N] [--robot TYPE] [--json FILE]
 //
-// Random protocol: per arm, N configurations drawn uniformly within the joint limits from a fixed
-// seed; FK gives the target; IK is seeded at the joint-limit midpoint; tolerance 1e-5.
+// Every arm of every robot type (--robot: one type's). Random protocol: per arm, N configurations
+// drawn uniformly within the joint limits from a fixed seed; FK gives the target; IK is seeded at
+// the joint-limit midpoint; tolerance 1e-5.
 // Tracking: smooth random joint-space paths (sums of sinusoids within the limits) sampled at
 // 100 Hz; FK gives the end-effector path; each IK is seeded with the previous solution.
 
@@ -189,25 +190,23 @@ std::string cpu_model() {
 }  // namespace
 
 constexpr const char* kBenchIkUsage =
-    "usage: cfk-bench-ik [--samples N] [--paths N] [--budget ITERATIONS] [--speed-only] [--json FILE] [--help] "
-    "[--version]\n";
+    "usage: cfk-bench-ik [--samples N] [--paths N] [--budget ITERATIONS] [--speed-only] [--robot TYPE] [--json FILE] "
+    "[--help] [--version]\n";
 
 int main(int argc, char** argv) {
   if (const int rc = cfk::cli::standard_options(argc, argv, "cfk-bench-ik", kBenchIkUsage); rc >= 0) return rc;
   long samples = 10000, paths = 20, budget = g_budget;
-  std::string json_path;
+  std::string json_path, robot_filter;
   bool speed_only = false;
   cfk::cli::Options options(argc, argv, 1, "cfk-bench-ik", kBenchIkUsage);
   options.integer("--samples", samples).integer("--paths", paths).integer("--budget", budget);
-  options.flag("--speed-only", speed_only).text("--json", json_path);
+  options.flag("--speed-only", speed_only).text("--json", json_path).text("--robot", robot_filter);
   if (const int rc = options.parse(); rc >= 0) return rc;
   if (samples < 1 || samples > 10'000'000 || paths < 1 || paths > 100'000 || budget < 2 || budget > kMaxIkIterations) {
     return cfk::cli::usage_error("cfk-bench-ik", kBenchIkUsage,
                                  "--samples 1..1e7, --paths 1..1e5, --budget 2.." + std::to_string(kMaxIkIterations));
   }
   g_budget = static_cast<int>(budget);
-  const char* arm_names[2] = {"left", "right"};
-  const char* tips[2] = {"left_gripper", "right_gripper"};
   const struct {
     const char* name;
     ik::Mode mode;
@@ -215,11 +214,26 @@ int main(int argc, char** argv) {
                {"cfk Distance", ik::Mode::kDistance},
                {"cfk Manip1", ik::Mode::kManipulability}};
 
+  // Every arm of every robot type; the seeds of Baxter's arms are as they were before the other types.
+  struct TypeArm {
+    RobotType type;
+    int arm;
+  };
+  std::vector<TypeArm> arms;
+  for (int t = 0; t < kNumRobotTypes; ++t) {
+    if (!robot_filter.empty() && robot_filter != to_string(robot_type_at(t))) continue;
+    for (int a = 0; a < robot_model(robot_type_at(t)).robot->num_arms; ++a) arms.push_back({robot_type_at(t), a});
+  }
+  if (arms.empty())
+    return cfk::cli::usage_error("cfk-bench-ik", kBenchIkUsage, "--robot: no type '" + robot_filter + "'");
   std::vector<Stats> table;
-  for (int a = 0; a < 2; ++a) {
-    const ArmModel model = test::baxter_arm(a);
+  for (const TypeArm& ta : arms) {
+    const ArmTable& arm_table = robot_model(ta.type).robot->arms[static_cast<unsigned>(ta.arm)];
+    const ArmModel model = test::arm_model(ta.type, ta.arm);
+    const std::string arm_name = std::string(to_string(ta.type)) + " " + arm_table.name;
+    const unsigned seed_offset = static_cast<unsigned>(ta.arm) + 100U * static_cast<unsigned>(ta.type);
     KDL::Chain chain;
-    if (!test::kdl_chain_from_urdf(test::baxter_urdf_path(), "base", tips[a], chain)) return 1;
+    if (!test::kdl_chain_from_urdf(test::urdf_path(ta.type), arm_table.base_link, arm_table.tip_link, chain)) return 1;
     KDL::JntArray lo(kNumJoints), hi(kNumJoints);
     for (int j = 0; j < kNumJoints; ++j) {
       lo(static_cast<unsigned>(j)) = model.lower_rad(j);
@@ -229,22 +243,22 @@ int main(int argc, char** argv) {
     KDL::ChainIkSolverVel_pinv kdl_vel(chain);
     KDL::ChainIkSolverPos_NR_JL kdl(chain, lo, hi, kdl_fk, kdl_vel, 1, kTolerance);
 
-    const std::vector<Sample> set = random_samples(model, samples, 0xC0FFEE + static_cast<unsigned>(a));
+    const std::vector<Sample> set = random_samples(model, samples, 0xC0FFEE + seed_offset);
     const JointVector mid = joint_midpoint(model);
     for (const auto& m : modes) {
       if (speed_only && m.mode != ik::Mode::kSpeed) continue;
       std::vector<Outcome> out;
       for (std::size_t i = 0; i < set.size(); ++i)
         out.push_back(run_cfk(model, set[i].target, mid, m.mode, i + 1, nullptr));
-      table.push_back(summarise(arm_names[a], m.name, "random", out));
+      table.push_back(summarise(arm_name, m.name, "random", out));
     }
     if (!speed_only) {
       std::vector<Outcome> out;
       for (const auto& s : set) out.push_back(run_kdl(kdl, s.target, mid, nullptr));
-      table.push_back(summarise(arm_names[a], "KDL NR_JL", "random", out));
+      table.push_back(summarise(arm_name, "KDL NR_JL", "random", out));
     }
 
-    Random path_rng(0xBEEF + static_cast<unsigned>(a));
+    Random path_rng(0xBEEF + seed_offset);
     std::vector<Outcome> cfk_track, kdl_track;
     for (int p = 0; p < paths; ++p) {
       const std::vector<Sample> path = tracking_path(model, path_rng);
@@ -258,8 +272,8 @@ int main(int argc, char** argv) {
         if (kdl_track.back().solved) q_kdl = next;
       }
     }
-    table.push_back(summarise(arm_names[a], "cfk Speed", "tracking", cfk_track));
-    if (!speed_only) table.push_back(summarise(arm_names[a], "KDL NR_JL", "tracking", kdl_track));
+    table.push_back(summarise(arm_name, "cfk Speed", "tracking", cfk_track));
+    if (!speed_only) table.push_back(summarise(arm_name, "KDL NR_JL", "tracking", kdl_track));
   }
 
   std::printf(

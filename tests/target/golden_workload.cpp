@@ -13,6 +13,7 @@
 //   cost K TICKS
 //   summary cycles N max TICKS min TICKS stack BYTES
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -186,10 +187,13 @@ int run(const std::uint8_t* data, std::size_t size) {
       static_cast<unsigned long long>(u.vo), static_cast<unsigned long long>(u.neighbour_test),
       static_cast<unsigned long long>(u.qp_iteration), static_cast<unsigned long long>(u.evasion_search));
   const control::Parameters& p = setup.parameters;
-  const RobotModelTables& baxter = robot_model(RobotType::kBaxter);  // workloads are of Baxters
-  const SphereSetTable& set = p.spheres == control::SphereModel::kTight ? *baxter.tight_spheres : *baxter.paper_spheres;
-  const int spheres = set.num_arm_spheres[0];
-  const int statics = set.num_static_spheres * setup.num_robots;
+  // The formula's spheres per arm: the cell's largest arm set; its base-fixed spheres: every robot's.
+  int spheres = 0, statics = 0;
+  for (int a = 0; a < arms; ++a) spheres = std::max(spheres, g_controller.model().num_arm_spheres(a));
+  for (int k = 0; k < setup.num_robots; ++k) {
+    const RobotModelTables& t = robot_model(setup.robot_type[static_cast<std::size_t>(k)]);
+    statics += (p.spheres == control::SphereModel::kTight ? *t.tight_spheres : *t.paper_spheres).num_static_spheres;
+  }
   const control::CycleWork w =
       control::worst_case_work(arms, p.particles, p.pso_iterations, p.ik_iterations, spheres,
                                static_cast<int>(h.obstacles), statics, p.planner == control::Planner::kCfk);

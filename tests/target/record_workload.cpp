@@ -60,13 +60,6 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cfk-record-workload: error: --planner must be cfk, paper or none\n");
     return 1;
   }
-  for (const auto& robot : sc.robots) {
-    if (robot.type != RobotType::kBaxter) {
-      std::fprintf(stderr, "cfk-record-workload: error: robot '%s' is a %s: workloads are recorded from Baxters\n",
-                   robot.name.c_str(), to_string(robot.type));
-      return 1;
-    }
-  }
   const control::Parameters& p = sc.parameters;
   if (cycles <= 0) cycles = static_cast<int>(sc.duration_s / p.period_s + 0.5) - from;
   Writer w;
@@ -80,6 +73,7 @@ int main(int argc, char** argv) {
   workload::parameter_fields(
       fields, planner_id, spheres_id, [&w](double& v) { w.f64(v); }, [&w](std::uint32_t& v) { w.u32(v); });
   for (const auto& robot : sc.robots) {
+    w.u32(static_cast<std::uint32_t>(robot.type));
     for (int i = 0; i < 3; ++i) {
       for (int j = 0; j < 3; ++j) w.f64(robot.base.R(i, j));
     }

@@ -12,13 +12,13 @@
 /// workload program on every target.
 ///
 ///   "CFKW" u32 version, u32 cycles, u32 robots, u32 obstacles
-///   parameters (see parameter_fields), robots x (R row-major 9 f64, p 3 f64)
+///   parameters (see parameter_fields), robots x (type u32, R row-major 9 f64, p 3 f64)
 ///   cycles x (arms x (q 7, qd 7, has_target, target p 3, target q xyzw 4), obstacles x (c 3, r, v 3))
 
 namespace cfk::workload {
 
 inline constexpr std::uint32_t kMagic = 0x574B4643;  // "CFKW"
-inline constexpr std::uint32_t kVersion = 4;         // 4: the cfk planner's station keeping
+inline constexpr std::uint32_t kVersion = 5;         // 5: each robot's type (4: the cfk planner's station keeping)
 
 /// Sequential reader over the byte stream; every read is bounds-checked.
 class Reader {
@@ -123,6 +123,7 @@ void parameter_fields(control::Parameters& p, std::uint32_t& planner, std::uint3
 
 struct Header {
   std::uint32_t cycles = 0, robots = 0, obstacles = 0;
+  int arms = 0;  ///< the cell's arms, from the robots' types
 };
 
 /// Reads the header, the setup; leaves `r` at the first cycle. False on a malformed stream.
@@ -139,20 +140,24 @@ inline bool read_setup(Reader& r, Header& h, control::Setup& setup) noexcept {
   setup.parameters.spheres = static_cast<control::SphereModel>(spheres);
   setup.num_robots = static_cast<int>(h.robots);
   for (std::uint32_t k = 0; k < h.robots; ++k) {
+    const std::uint32_t type = r.u32();
+    if (type >= static_cast<std::uint32_t>(kNumRobotTypes)) return false;
+    setup.robot_type[k] = static_cast<RobotType>(type);
     Pose& base = setup.robot_base[k];
     for (int i = 0; i < 3; ++i) {
       for (int j = 0; j < 3; ++j) base.R(i, j) = r.f64();
     }
     r.vec(base.p, 3);
   }
+  CellLayout layout;
+  if (!make_cell_layout(setup.robot_type, setup.num_robots, layout)) return false;
+  h.arms = layout.num_arms;
   return r.ok();
 }
 
 /// Reads one cycle's inputs.
 inline bool read_cycle(Reader& r, const Header& h, control::Inputs& in) noexcept {
-  // Workloads are recorded from cells of Baxters (tools/record-workload refuses others).
-  const int arms = static_cast<int>(h.robots) * robot_model(RobotType::kBaxter).robot->num_arms;
-  for (int a = 0; a < arms; ++a) {
+  for (int a = 0; a < h.arms; ++a) {
     control::ArmInput& arm = in.arms[static_cast<std::size_t>(a)];
     r.vec(arm.q_rad, kNumJoints);
     r.vec(arm.qd_radps, kNumJoints);

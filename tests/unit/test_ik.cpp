@@ -42,29 +42,32 @@ JointVector draw(const ArmModel& model, Random& rng) {
 }
 
 TEST(Ik, TracIkProtocolThousandSamplesPerArm) {
-  for (int arm = 0; arm < 2; ++arm) {
-    const ArmModel model = test::baxter_arm(arm);
-    Random rng(0xC0FFEE + static_cast<unsigned>(arm));  // the benchmark's sample set, first 1,000
-    int solved = 0;
-    for (int i = 0; i < 1000; ++i) {
-      const ik::Target t = target_of(model, draw(model, rng));
-      ik::Options options;
-      options.random_seed = static_cast<std::uint64_t>(i) + 1;
-      const ik::Result r = ik::solve(model, t, joint_midpoint(model), options);
-      ASSERT_TRUE(within_limits(model, r.q)) << "sample " << i;
-      if (r.status == ik::Status::kSolved) {
-        ++solved;
-        EXPECT_LT(achieved_error(model, t, r.q), kTolerance) << "sample " << i;
-        EXPECT_DOUBLE_EQ(r.error, achieved_error(model, t, r.q));
-        EXPECT_NE(r.solved_by, ik::Solver::kNone);
-      } else {
-        EXPECT_EQ(r.status, ik::Status::kNotConverged);
-        EXPECT_EQ(r.iterations, kMaxIkIterations);
+  // Every arm of every robot type, each with the benchmark's sample set (its first 1,000).
+  for (int t = 0; t < kNumRobotTypes; ++t) {
+    for (int arm = 0; arm < robot_model(robot_type_at(t)).robot->num_arms; ++arm) {
+      const ArmModel model = test::arm_model(robot_type_at(t), arm);
+      Random rng(0xC0FFEE + static_cast<unsigned>(arm) + 100U * static_cast<unsigned>(t));
+      int solved = 0;
+      for (int i = 0; i < 1000; ++i) {
+        const ik::Target t = target_of(model, draw(model, rng));
+        ik::Options options;
+        options.random_seed = static_cast<std::uint64_t>(i) + 1;
+        const ik::Result r = ik::solve(model, t, joint_midpoint(model), options);
+        ASSERT_TRUE(within_limits(model, r.q)) << "sample " << i;
+        if (r.status == ik::Status::kSolved) {
+          ++solved;
+          EXPECT_LT(achieved_error(model, t, r.q), kTolerance) << "sample " << i;
+          EXPECT_DOUBLE_EQ(r.error, achieved_error(model, t, r.q));
+          EXPECT_NE(r.solved_by, ik::Solver::kNone);
+        } else {
+          EXPECT_EQ(r.status, ik::Status::kNotConverged);
+          EXPECT_EQ(r.iterations, kMaxIkIterations);
+        }
+        EXPECT_LE(r.iterations, kMaxIkIterations);
       }
-      EXPECT_LE(r.iterations, kMaxIkIterations);
+      std::printf("%s arm %d: %d / 1000 solved\n", to_string(robot_type_at(t)), arm, solved);
+      EXPECT_GE(solved, 995) << to_string(robot_type_at(t)) << " arm " << arm << ": solve rate below 99.5 %";
     }
-    std::printf("arm %d: %d / 1000 solved\n", arm, solved);
-    EXPECT_GE(solved, 995) << "solve rate below 99.5 %";
   }
 }
 

@@ -7,6 +7,7 @@
 
 #include "drive/drive_node.hpp"
 #include "generated/baxter_model.hpp"
+#include "model/robot_types.hpp"
 #include "node/arm_link.hpp"
 #include "proto/frames.hpp"
 
@@ -33,6 +34,9 @@ ArmCommand sample_command() {
   c.sequence = 0x2A;
   return c;
 }
+
+/// A joint position as a command frame carries it (on the 1e-4 rad grid).
+double as_sent(double q_rad) { return std::nearbyint(q_rad / kPositionLsb_rad) * kPositionLsb_rad; }
 
 /// Rewrites the CRC after a test changed the payload on purpose.
 void reseal(CanFrame& f, int crc_at) {
@@ -247,10 +251,41 @@ TEST(Encode, RefusesNonFiniteAndUnrepresentable) {
   EXPECT_EQ(encode_command(2, c, f), EncodeStatus::kNonFinite);
   c.position_rad(4) = std::numeric_limits<double>::infinity();
   EXPECT_EQ(encode_command(2, c, f), EncodeStatus::kNonFinite);
-  c.position_rad(4) = 3.2767;  // would be 0x7FFF, the reserved value
+  c.position_rad(4) = 10.0;  // beyond the 16 bits even a turn round
   EXPECT_EQ(encode_command(2, c, f), EncodeStatus::kOutOfRange);
   EXPECT_EQ(f.id, 0x555U) << "nothing encoded";
 }
+// A position beyond the 16 bits (the Panda's joint 6 up to 3.7525 rad) goes one turn round and
+// comes back exactly where the receiver knows the joint's limits; where they do not reach it (a
+// Baxter's wrist), the same frame is out of limits.
+TEST(Command, APositionBeyondTheBitsGoesOneTurnRound) {
+  ArmModel panda;
+  ASSERT_EQ(make_arm_model(cfk::robot_model(cfk::RobotType::kPanda).robot->arms[0], panda), ModelStatus::kOk);
+  ArmCommand c;
+  c.position_rad << 0.0, -0.785, 0.0, -2.356, 0.0, 3.7, 0.785;
+  c.control = kControlEnable;
+  CanFrame f;
+  ASSERT_EQ(encode_command(3, c, f), EncodeStatus::kOk);
+  const auto raw = static_cast<std::int16_t>(f.data[10] | (f.data[11] << 8));
+  EXPECT_EQ(raw, 37000 - kPositionTurnCounts) << "joint 6 sent one turn round";
+  ArmCommand out;
+  ASSERT_EQ(decode_command(f, 3, joint_counts(panda, 0.0, 1.0), SequenceRule{}, out), DecodeStatus::kOk);
+  EXPECT_EQ(out.position_rad(5), 37000 * kPositionLsb_rad);
+  EXPECT_EQ(out.position_rad(3), -23560 * kPositionLsb_rad) << "the others as they were";
+  ArmCommand baxter_out;
+  f.id = kCommandBase + 2U;
+  reseal(f, kCmdCrc);
+  EXPECT_EQ(decode_command(f, 2, limits(), SequenceRule{}, baxter_out), DecodeStatus::kOutOfLimits);
+  // The state frame the same way.
+  ArmState st;
+  st.position_rad = c.position_rad;
+  st.position_rad(5) = 3.7525;
+  ASSERT_EQ(encode_state(3, st, f), EncodeStatus::kOk);
+  ArmState back;
+  ASSERT_EQ(decode_state(f, 3, joint_counts(panda, 0.02, 1.5), SequenceRule{}, back), DecodeStatus::kOk);
+  EXPECT_EQ(back.position_rad(5), 37525 * kPositionLsb_rad);
+}
+
 TEST(SmallFrames, EachFailure) {
   CanFrame f;
   Nmt n;
@@ -391,7 +426,7 @@ TEST_F(Drive, EnablesAtSyncAndFollows) {
   sync();
   EXPECT_EQ(drive_.state(), DriveState::kEnabled);
   EXPECT_TRUE(drive_.setpoint().moving);
-  EXPECT_DOUBLE_EQ(drive_.setpoint().q_to(0), q(0));
+  EXPECT_DOUBLE_EQ(drive_.setpoint().q_to(0), as_sent(q(0)));
   EXPECT_EQ(drive_.counters().commands_applied, 1U);
 }
 
@@ -421,7 +456,7 @@ TEST_F(Drive, HoldsWhenCommandsStopForTheTimeout) {
   }
   EXPECT_EQ(drive_.state(), DriveState::kHold);
   EXPECT_EQ(t_ - kPeriod_ns - last, 200'000'000U) << "hold exactly at the timeout";
-  EXPECT_DOUBLE_EQ(drive_.setpoint().q_to(0), q(0)) << "holds the last setpoint: no jump";
+  EXPECT_DOUBLE_EQ(drive_.setpoint().q_to(0), as_sent(q(0))) << "holds the last setpoint: no jump";
   EXPECT_EQ(drive_.counters().timeouts, 1U);
   // The stream restarts: a command far ahead in sequence re-arms the drive, within one step.
   seq_ = static_cast<std::uint8_t>(seq_ + 50);
