@@ -306,6 +306,17 @@ if(TARGET cfk-run)
       COMMAND ${CMAKE_COMMAND} -DSUITE=$<TARGET_FILE:cfk-suite> -DEPISODES=20 -DJSON=${CMAKE_CURRENT_BINARY_DIR}/families20.json
               "-DSHORT=near_torso|person" -DSHORT_MAX=1 -P ${CMAKE_CURRENT_SOURCE_DIR}/scenario/check_families.cmake)
     set_tests_properties(${CFK_LAST_TEST} PROPERTIES TIMEOUT 900)
+    # The same families per robot type (issue 20; pass_on needs two arms): the Panda falls short in
+    # near_torso and person as Baxter does (README "Known limits"), the iiwa in none.
+    cfk_add_test(scenario families_20_episodes_panda
+      COMMAND ${CMAKE_COMMAND} -DSUITE=$<TARGET_FILE:cfk-suite> -DEPISODES=20 -DROBOT=panda
+              -DJSON=${CMAKE_CURRENT_BINARY_DIR}/families20_panda.json "-DSHORT=near_torso|person" -DSHORT_MAX=1
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/scenario/check_families.cmake)
+    set_tests_properties(${CFK_LAST_TEST} PROPERTIES TIMEOUT 900)
+    cfk_add_test(scenario families_20_episodes_iiwa14
+      COMMAND ${CMAKE_COMMAND} -DSUITE=$<TARGET_FILE:cfk-suite> -DEPISODES=20 -DROBOT=iiwa14
+              -DJSON=${CMAKE_CURRENT_BINARY_DIR}/families20_iiwa14.json -P ${CMAKE_CURRENT_SOURCE_DIR}/scenario/check_families.cmake)
+    set_tests_properties(${CFK_LAST_TEST} PROPERTIES TIMEOUT 900)
   endif()
   cfk_add_test(scenario cfk_run_rejects_a_bad_file COMMAND cfk-run ${CMAKE_CURRENT_SOURCE_DIR}/scenario/does-not-exist.json)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "cfk-run: error: .*cannot open file")
@@ -386,7 +397,8 @@ if(TARGET cfk-controller)
   cfk_add_test(hal controller_checks_its_timings_at_the_rate_given COMMAND cfk-controller ${example_config} --rate 1000)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "tracker_silent': must be shorter than 120 control periods")
   cfk_gtest(test_controller_config LABEL unit SOURCES unit/test_controller_config.cpp LIBS cfk_config)
-  target_compile_definitions(test_controller_config PRIVATE CFK_EXAMPLE_CONFIG="${example_config}")
+  target_compile_definitions(test_controller_config PRIVATE CFK_EXAMPLE_CONFIG="${example_config}"
+                             CFK_MIXED_CONFIG="${PROJECT_SOURCE_DIR}/hal/linux/config/baxter_two_pandas.json")
 endif()
 if(TARGET cfk-send)
   # A bad pose is refused before the bus is even opened.
@@ -396,6 +408,14 @@ if(TARGET cfk-send)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "X = 12 m is beyond the target frame's 10 m")
   cfk_add_test(hal send_refuses_an_unknown_arm COMMAND cfk-send hold middle)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "robot 0 \\(a baxter\\) has no arm 'middle'")
+  # In a mixed cell the arm is named as its model names it, and its node comes from the config.
+  set(mixed_config ${PROJECT_SOURCE_DIR}/hal/linux/config/baxter_two_pandas.json)
+  cfk_add_test(hal send_refuses_a_baxter_arm_on_a_panda COMMAND cfk-send hold left --robot 1 --config ${mixed_config})
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES
+    PASS_REGULAR_EXPRESSION "robot 1 \\(a panda\\) has no arm 'left': its arms are 'arm'")
+  cfk_add_test(hal send_finds_a_panda_arm COMMAND cfk-send hold arm --robot 2 --config ${mixed_config} --iface nosuchcan0)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES
+    PASS_REGULAR_EXPRESSION "cfk-send: error: (socket\\(PF_CAN\\): .*tools/vcan-run|no CAN interface 'nosuchcan0')")
   cfk_add_test(hal send_names_a_missing_bus COMMAND cfk-send hold left --iface nosuchcan0)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES
     PASS_REGULAR_EXPRESSION "cfk-send: error: (socket\\(PF_CAN\\): .*tools/vcan-run|no CAN interface 'nosuchcan0')")
@@ -529,4 +549,6 @@ if(NOT CMAKE_CROSSCOMPILING)
   # ... and an integer option too (cfk-bench-ik read --samples with atoi: 'abc' ran 0 samples).
   cfk_add_test(unit cli_bad_integer COMMAND cfk-bench-ik --samples abc)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "option '--samples': 'abc' is not an integer")
+  cfk_add_test(unit cli_suite_refuses_pass_on_for_one_arm COMMAND cfk-suite --family pass_on --robot panda)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "pass_on needs two arms. a panda has one")
 endif()

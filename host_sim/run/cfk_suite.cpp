@@ -1,13 +1,14 @@
 // cfk-suite: randomised avoidance episodes (fixed seed) of one or every scenario family
-// (run/families.hpp): one Baxter, both arms reaching from the neutral pose to a random
-// configuration and back; `crossing` (the default) has 1-3 spheres on random crossing paths
+// (run/families.hpp): one robot (a Baxter, or --robot TYPE), every arm reaching from the neutral
+// pose to a random configuration and back; `crossing` (the default) has 1-3 spheres on random crossing paths
 // through the workspace, the others throw, run head-on, pass one arm to the other, come at an
 // arm near the torso, or walk in. Each episode runs through the same kinematic runner as cfk-run,
 // once per planner (cfk, paper, and the baseline without any collision term). Prints tables per
 // family and writes JSON.
 //
-//   cfk-suite [--family F|all] [--episodes N] [--seed S] [--planners cfk,paper,none] [--planner-settings JSON]
-//             [--json FILE] [--quiet]
+//   cfk-suite [--family F|all] [--episodes N] [--seed S] [--robot TYPE] [--planners cfk,paper,none]
+//             [--planner-settings JSON] [--json FILE] [--quiet]
+//   (a family a type cannot have, pass_on on a one-arm robot, is skipped under `all` and refused by name)
 //   cfk-suite [--family F] --replay K [--csv FILE] [--geometry FILE] [--scenario FILE] [--planners cfk]
 //             one episode, for tools/plot (--scenario writes it as a scenario file)
 //
@@ -127,10 +128,12 @@ constexpr const char* kProgram = "cfk-suite";
 constexpr const char* kUsage =
     "usage: cfk-suite [--family F|all] [--episodes N] [--seed S] [--planners cfk,paper,none] [--planner-settings "
     "JSON]\n"
-    "                 [--oracle PLANNERS] [--json FILE] [--quiet]\n"
-    "       cfk-suite [--family F] --replay K [--csv FILE] [--geometry FILE] [--scenario FILE] [--planners PLANNER]\n"
+    "                 [--robot TYPE] [--oracle PLANNERS] [--json FILE] [--quiet]\n"
+    "       cfk-suite [--family F] [--robot TYPE] --replay K [--csv FILE] [--geometry FILE] [--scenario FILE] "
+    "[--planners PLANNER]\n"
     "       cfk-suite --help | --version\n"
-    "  F: crossing (the default), thrown, head_on, pass_on, near_torso, person\n"
+    "  F: crossing (the default), thrown, head_on, pass_on (two-arm robots), near_torso, person\n"
+    "  TYPE: baxter (the default), panda, iiwa14\n"
     "  --oracle cfk,none: the avoidability oracle judges every exact-contact episode of these planners\n";
 
 namespace {
@@ -141,10 +144,11 @@ struct FamilyRun {
   std::vector<Tally> tallies;
 };
 
-void print_tables(const FamilyRun& run, int episodes, std::uint64_t seed) {
+void print_tables(const FamilyRun& run, int episodes, std::uint64_t seed, RobotType robot) {
   const std::vector<Tally>& tallies = run.tallies;
-  std::printf("Family '%s': %d episodes (seed %llu), one Baxter, both arms reaching\n\n", sim::to_string(run.family),
-              episodes, static_cast<unsigned long long>(seed));
+  const int arms = robot_model(robot).robot->num_arms;
+  std::printf("Family '%s': %d episodes (seed %llu), one %s, %s reaching\n\n", sim::to_string(run.family), episodes,
+              static_cast<unsigned long long>(seed), to_string(robot), arms == 1 ? "its arm" : "both arms");
   std::printf(
       "| planner | episodes | with sphere-model collision | with exact contact | goals reached | of goals not blocked "
       "at the end | worst clearance m | mean max tracking error m | mean cycle us |\n");
@@ -249,22 +253,32 @@ int main(int argc, char** argv) {
   long episodes_option = 1000, seed_option = 2026, replay_option = -1;
   std::string planners = "cfk,paper,none", json_path, settings, family_option = "crossing";
   bool quiet = false;
-  std::string csv_path, geometry_path, scenario_path, oracle_option;
+  std::string csv_path, geometry_path, scenario_path, oracle_option, robot_option = "baxter";
   cli::Options options(argc, argv, 1, kProgram, kUsage);
   options.integer("--episodes", episodes_option).integer("--seed", seed_option).text("--planners", planners);
   options.text("--planner-settings", settings).text("--json", json_path).flag("--quiet", quiet);
   options.integer("--replay", replay_option).text("--csv", csv_path).text("--geometry", geometry_path);
   options.text("--scenario", scenario_path).text("--family", family_option).text("--oracle", oracle_option);
+  options.text("--robot", robot_option);
   if (const int rc = options.parse(); rc >= 0) return rc;
+  RobotType robot = RobotType::kBaxter;
+  if (!robot_type_named(robot_option.c_str(), robot))
+    return cli::usage_error(kProgram, kUsage, "--robot '" + robot_option + "' is not a robot type this build has");
   if (episodes_option < 1 || seed_option < 0)
     return cli::usage_error(kProgram, kUsage, "--episodes must be >= 1, --seed >= 0");
   std::vector<sim::Family> families;
   if (family_option == "all") {
-    for (int f = 0; f < sim::kNumFamilies; ++f) families.push_back(static_cast<sim::Family>(f));
+    for (int f = 0; f < sim::kNumFamilies; ++f) {
+      if (sim::family_applies(static_cast<sim::Family>(f), robot)) families.push_back(static_cast<sim::Family>(f));
+    }
   } else {
     sim::Family f{};
     if (!sim::parse_family(family_option, f))
       return cli::usage_error(kProgram, kUsage, "--family '" + family_option + "' is not a family");
+    if (!sim::family_applies(f, robot)) {
+      return cli::usage_error(kProgram, kUsage,
+                              "--family " + family_option + " needs two arms; a " + robot_option + " has one");
+    }
     families.push_back(f);
   }
   const int episodes = static_cast<int>(episodes_option);
@@ -304,7 +318,7 @@ int main(int argc, char** argv) {
   }
   if (replay >= 0) {
     if (families.size() != 1) return cli::usage_error(kProgram, kUsage, "--replay needs one --family");
-    sim::FamilySource source(families.front(), seed);
+    sim::FamilySource source(families.front(), seed, robot);
     sim::Scenario s;
     for (int e = 0; e <= replay; ++e) s = source.next();
     (void)set_planner(s, planner_names.front());
@@ -344,7 +358,7 @@ int main(int argc, char** argv) {
       run.tallies.push_back(Tally{p});
       run.tallies.back().judged = std::find(judged.begin(), judged.end(), p) != judged.end();
     }
-    sim::FamilySource source(family, seed);
+    sim::FamilySource source(family, seed, robot);
     for (int e = 0; e < episodes; ++e) {
       std::string what;
       const sim::Scenario base = source.next(&what);
@@ -387,10 +401,11 @@ int main(int argc, char** argv) {
     }
     runs.push_back(run);
   }
-  for (const FamilyRun& run : runs) print_tables(run, episodes, seed);
+  for (const FamilyRun& run : runs) print_tables(run, episodes, seed, robot);
   if (runs.size() > 1) print_overview(runs);
   if (!json_path.empty()) {
-    nlohmann::json j{{"episodes", episodes}, {"seed", seed}, {"families", nlohmann::json::array()}};
+    nlohmann::json j{
+        {"robot", robot_option}, {"episodes", episodes}, {"seed", seed}, {"families", nlohmann::json::array()}};
     for (const FamilyRun& run : runs) {
       nlohmann::json f{{"family", sim::to_string(run.family)}, {"planners", nlohmann::json::array()}};
       for (const Tally& t : run.tallies) f["planners"].push_back(tally_json(t));

@@ -3,11 +3,15 @@
 #   - the baseline is struck in most of them (the family is a real test);
 #   - cfk has no exact contact the oracle calls avoidable, except in the families named in SHORT
 #     (known to fall short, README "Known limits"), where at most SHORT_MAX such episodes are allowed.
-#   cmake -DSUITE=<cfk-suite> -DEPISODES=20 -DJSON=<file> -DSHORT=near_torso|person -DSHORT_MAX=1 -P check_families.cmake
+#   cmake -DSUITE=<cfk-suite> -DEPISODES=20 -DJSON=<file> -DSHORT=near_torso|person -DSHORT_MAX=1 [-DROBOT=panda]
+#         -P check_families.cmake
 cmake_policy(SET CMP0057 NEW)  # if(IN_LIST)
 string(REPLACE "|" ";" SHORT "${SHORT}")
+if(NOT ROBOT)
+  set(ROBOT baxter)
+endif()
 execute_process(COMMAND "${SUITE}" --family all --episodes ${EPISODES} --planners cfk,none --oracle cfk --json "${JSON}"
-                        --quiet
+                        --quiet --robot ${ROBOT}
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out)
 message(STATUS "${out}")
 if(NOT rc EQUAL 0)

@@ -82,6 +82,15 @@ TEST(ControllerConfig, TheExampleFileLoads) {
   EXPECT_EQ(c.parameters.planner, control::Planner::kCfk);
 }
 
+TEST(ControllerConfig, TheMixedCellsFileLoads) {
+  const ControllerConfig c = load_controller_config(CFK_MIXED_CONFIG);
+  ASSERT_EQ(c.robots.size(), 3U);
+  EXPECT_EQ(c.robots[0].type, RobotType::kBaxter);
+  EXPECT_EQ(c.robots[1].type, RobotType::kPanda);
+  EXPECT_EQ(c.robots[2].type, RobotType::kPanda);
+  EXPECT_EQ(cell_layout(c).num_arms, 4);
+}
+
 TEST(ControllerConfig, AScenarioIsRefusedForWhatItIs) {
   const std::string e = error_of(R"({"name": "x", "duration": 5, "robots": [], "obstacles": []})");
   EXPECT_NE(e.find("this is a scenario"), std::string::npos) << e;
