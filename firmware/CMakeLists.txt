@@ -1,7 +1,7 @@
 # The firmware core: no heap, no exceptions, no RTTI, no OS calls. Identical on every target.
 add_library(cfk_firmware STATIC
   model/model.cpp
-  model/robot_types.cpp
+  robots/robot_types.cpp
   kinematics/kinematics.cpp
   math/trig.cpp
   ik/pose_error.cpp

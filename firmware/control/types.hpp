@@ -10,8 +10,8 @@
 #include "ik/ik.hpp"
 #include "model/model.hpp"
 #include "model/pose.hpp"
-#include "model/robot_types.hpp"
 #include "qp/dual_qp.hpp"
+#include "robots/robot_types.hpp"
 
 /// What goes into the control cycle and what comes out of it: the planner's parameters, the
 /// setup of the robots, each cycle's inputs and outputs. Plain data, no behaviour.
@@ -127,7 +127,7 @@ struct Setup {
 /// Why a set-up was refused. kBadParameters: a rule of control::check_parameters (which says which)
 /// or a robot base that is not finite; kRobotsOverlap: two robots' base-fixed bodies (torso, head,
 /// pedestal spheres) intersect (control::overlapping_robots says which); kUnknownRobotType: a
-/// robot_type past the types the firmware is built with (model/robot_types.hpp).
+/// robot_type past the types the firmware is built with (robots/robot_types.hpp).
 enum class SetupStatus : std::uint8_t {
   kOk,
   kBadRobotCount,

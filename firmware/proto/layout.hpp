@@ -11,7 +11,7 @@
 namespace cfk::proto {
 
 // Identifiers. Node n per arm: cell arm a (robot by robot, each robot's arms in its model's order,
-// model/robot_types.hpp CellLayout) is node a + 1; in a cell of Baxters robot k has 2k+1, 2k+2.
+// robots/robot_types.hpp CellLayout) is node a + 1; in a cell of Baxters robot k has 2k+1, 2k+2.
 inline constexpr std::uint32_t kNmtId = 0x000;
 inline constexpr std::uint32_t kSyncId = 0x080;
 inline constexpr std::uint32_t kEmcyBase = 0x080;       ///< + node

@@ -6,7 +6,7 @@
 #include "generated/baxter_model.hpp"
 #include "kinematics/kinematics.hpp"
 #include "model/model.hpp"
-#include "model/robot_types.hpp"
+#include "robots/robot_types.hpp"
 
 namespace cfk::test {
 

@@ -7,9 +7,9 @@
 
 #include "drive/drive_node.hpp"
 #include "generated/baxter_model.hpp"
-#include "model/robot_types.hpp"
 #include "node/arm_link.hpp"
 #include "proto/frames.hpp"
+#include "robots/robot_types.hpp"
 
 namespace cfk::proto {
 namespace {

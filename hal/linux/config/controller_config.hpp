@@ -22,7 +22,7 @@
 ///    "tracker": {"max_speed": 2.0, "inflation": 0.01}, "peers": {"max_sphere_speed": 3.0},
 ///    "max_sequence_delta": 3}
 ///
-/// "type" is a robot type the firmware is built with (model/robot_types.hpp; absent: "baxter").
+/// "type" is a robot type the firmware is built with (robots/robot_types.hpp; absent: "baxter").
 /// "nodes" are fixed by the protocol: the cell's arms are numbered robot by robot (a Baxter's left
 /// then right, a Panda's one arm) and cell arm a is node a + 1 (firmware/DESIGN.md §4); the file
 /// names them so a reader sees them, and different ones are refused.

@@ -1,4 +1,4 @@
-#include "model/robot_types.hpp"
+#include "robots/robot_types.hpp"
 
 #include "generated/baxter_model.hpp"
 #include "generated/iiwa14_model.hpp"
