@@ -318,6 +318,10 @@ if(TARGET cfk-run)
               -DJSON=${CMAKE_CURRENT_BINARY_DIR}/families20_iiwa14.json -P ${CMAKE_CURRENT_SOURCE_DIR}/scenario/check_families.cmake)
     set_tests_properties(${CFK_LAST_TEST} PROPERTIES TIMEOUT 900)
   endif()
+  cfk_add_test(scenario cfk_run_refuses_an_unknown_robot_type
+    COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:cfk-run>|${CMAKE_CURRENT_SOURCE_DIR}/hal/unknown_robot_type_scenario.json"
+            "-DEXPECT=field 'robots.0..type': 'ur5e' is not a robot type this build has"
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/support/expect_refusal.cmake)
   cfk_add_test(scenario cfk_run_rejects_a_bad_file COMMAND cfk-run ${CMAKE_CURRENT_SOURCE_DIR}/scenario/does-not-exist.json)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "cfk-run: error: .*cannot open file")
 endif()
@@ -381,6 +385,11 @@ if(TARGET cfk-controller)
   set(example_config ${PROJECT_SOURCE_DIR}/hal/linux/config/one_baxter.json)
   cfk_add_test(hal controller_rejects_a_missing_config COMMAND cfk-controller ${CMAKE_CURRENT_SOURCE_DIR}/scenario/does-not-exist.json)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "cfk-controller: error: .*cannot open file")
+  # A robot type the firmware is not built with: named, exit non-zero, nothing started.
+  cfk_add_test(hal controller_refuses_an_unknown_robot_type
+    COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:cfk-controller>|${CMAKE_CURRENT_SOURCE_DIR}/hal/unknown_robot_type.json"
+            "-DEXPECT=field 'robots.0..type': 'ur5e' is not a robot type this build has .baxter, panda, iiwa14."
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/support/expect_refusal.cmake)
   # It knows no scenario: given one, it says what it is and how to make its config (exit 1).
   cfk_add_test(hal controller_refuses_a_scenario
     COMMAND cfk-controller ${PROJECT_SOURCE_DIR}/host_sim/scenarios/pick_and_place_right.json)
