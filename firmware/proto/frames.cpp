@@ -42,16 +42,19 @@ EncodeStatus quantise_positions(const JointVector& q, std::array<std::int16_t, k
   return EncodeStatus::kOk;
 }
 
-/// The positions received, each taken back a turn where that puts it within the joint's limits;
-/// false when one is outside them either way.
+/// The positions received, each taken back a turn where that puts it within the joint's limits
+/// and beyond the 16 bits (only such a position is sent a turn round: one the bits could hold sent
+/// so is not how the encoder writes it, and is refused); false when one is outside them either way.
 bool unwrap_positions(const std::array<std::int16_t, kNumJoints>& p, const JointCounts& limits,
                       std::array<std::int32_t, kNumJoints>& out) noexcept {
   for (unsigned j = 0; j < kNumJoints; ++j) {
     std::int32_t c = p[j];
     if (c < limits.position_lo[j]) {
       c += kPositionTurnCounts;
+      if (c < kInvalidHigh) return false;
     } else if (c > limits.position_hi[j]) {
       c -= kPositionTurnCounts;
+      if (c > kInvalidLow) return false;
     }
     if (c < limits.position_lo[j] || c > limits.position_hi[j]) return false;
     out[j] = c;

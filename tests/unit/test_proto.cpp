@@ -276,6 +276,14 @@ TEST(Command, APositionBeyondTheBitsGoesOneTurnRound) {
   f.id = kCommandBase + 2U;
   reseal(f, kCmdCrc);
   EXPECT_EQ(decode_command(f, 2, limits(), SequenceRule{}, baxter_out), DecodeStatus::kOutOfLimits);
+  // A position the 16 bits can hold, sent a turn round, is not how the encoder writes it: refused
+  // (found by fuzzing: a Baxter wrist's 3.03 rad sent as -32500 counts decoded, and re-encoded
+  // differently). Here joint 6 at 3.2 rad, which the bits hold, sent as 32000 - 62832 counts.
+  f.data[10] = static_cast<std::uint8_t>((32000 - kPositionTurnCounts) & 0xFF);
+  f.data[11] = static_cast<std::uint8_t>(((32000 - kPositionTurnCounts) >> 8) & 0xFF);
+  f.id = kCommandBase + 3U;
+  reseal(f, kCmdCrc);
+  EXPECT_EQ(decode_command(f, 3, joint_counts(panda, 0.0, 1.0), SequenceRule{}, out), DecodeStatus::kOutOfLimits);
   // The state frame the same way.
   ArmState st;
   st.position_rad = c.position_rad;
