@@ -27,7 +27,7 @@ inline constexpr int kMaxStaticSpheres = 32;  // at most 32: SphereTable::static
 /// 1 + SqpSolver::kMaxLineSearch forward-kinematics evaluations), so a solve's work is bounded.
 inline constexpr int kMaxIkIterations = 600;
 
-/// The control cycle: robots (two arms each) and obstacles one controller handles.
+/// The control cycle: robots (of one or two arms each) and obstacles one controller handles.
 inline constexpr int kMaxRobots = 3;
 inline constexpr int kMaxArms = kMaxArmsPerRobot * kMaxRobots;
 inline constexpr int kMaxObstacles = 8;

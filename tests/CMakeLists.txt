@@ -485,6 +485,8 @@ if(TARGET cfk-codegen)
     "neutral_too_short|the neutral posture has 3 values. the arm has 7 joints"
     "three_arms|need 1 to 2 --arm specifications, got 3"
     "limit_beyond_frame|joint 'left_w2': its limits \\[-4.100000, 4.100000\\] rad.*pass what the CAN frames carry"
+    "limit_beyond_turn|joint 'left_w2': its limits \\[5.000000, 6.500000\\] rad.*pass what the CAN frames carry"
+    "velocity_beyond_frame|joint 'left_w2': .* 5.000000 rad/s.*pass what the CAN frames carry"
     "joint_is_its_own_child|not a valid URDF"
     "joint_loop_above_tip|form a loop")
   foreach(entry IN LISTS bad_inputs)

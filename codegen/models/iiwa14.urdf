@@ -14,7 +14,7 @@
     makes up the data sheet's 29.9 kg and is not modelled); inertias are cfk's own (solid
     cylinders of the link's first collision shape).
   - collision: cfk's own cylinders (radius 0.07 m, 0.065 at the wrist) along each link and a
-    sphere round each joint housing, sized from the offsets above; the gripper is a generic
+    sphere round the housings of A2 to A6, sized from the offsets above; the gripper is a generic
     0.1 m long, 0.04 m radius cylinder with its tool point 0.12 m past the flange. An
     approximation, not KUKA's meshes.
 -->

@@ -12,7 +12,7 @@
     5-7; torque 87 / 12 Nm). Acceleration (15 7.5 10 12.5 15 20 20 rad/s^2) and jerk
     (7500 3750 5000 6250 7500 10000 10000 rad/s^3) have no place in a URDF: cfk's planner keeps
     one acceleration limit for every joint (the config's acceleration_limit_radps2).
-  - link masses: the published identification of Gaz et al., RA-L 2019 (rounded). Inertias are
+  - link masses: the published identification of Gaz et al., RA-L 2019. Inertias are
     cfk's own: a solid cylinder of the link's mass, sized as its first collision cylinder.
   - collision: cfk's own cylinders, radius 0.06 m (0.055 at the wrist), sized from the DH link
     lengths; the hand is a 0.22 m bar across the flange and a finger block (Franka Hand: TCP

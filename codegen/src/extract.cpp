@@ -207,7 +207,8 @@ Arm extract_arm(const urdf::ModelInterface& model, const ArmSpec& spec, const st
     }
     // The CAN frames carry positions, velocities and efforts in 16 bits (firmware/DESIGN.md §4): a
     // position beyond them goes one turn round, so a joint's range must be less than a turn.
-    constexpr double kMaxVelocity_radps = 32766.0 * proto::kVelocityLsb_radps;
+    // (the controller accepts measured velocities up to 1.5 x the limit: those must fit too)
+    constexpr double kMaxVelocity_radps = 32766.0 * proto::kVelocityLsb_radps / 1.5;
     constexpr double kMaxEffort_nm = 32766.0 * proto::kEffortLsb_nm;
     if (lim.upper - lim.lower > proto::kMaxJointSpan_rad || std::abs(lim.lower) > proto::kMaxJointSpan_rad ||
         std::abs(lim.upper) > proto::kMaxJointSpan_rad || lim.velocity > kMaxVelocity_radps ||

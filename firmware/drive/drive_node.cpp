@@ -19,6 +19,7 @@ std::uint32_t DriveCounters::rejected() const noexcept {
 void DriveNode::configure(const DriveConfig& config, const ArmModel& model) noexcept {
   config_ = config;
   limits_ = joint_counts(model, 0.0, 1.0);
+  state_window_ = joint_counts(model, kMeasuredSlack_rad, 1.0);
   velocity_limit_ = model.velocity_limit_radps;
   lower_ = model.lower_rad;
   upper_ = model.upper_rad;
@@ -215,7 +216,7 @@ void DriveNode::report(const JointVector& q, const JointVector& qd, const JointV
   s.applied = applied_;
   s.counter = ++tx_counter_;
   CanFrame f;
-  if (encode_state(config_.node, s, f) == EncodeStatus::kOk) {
+  if (encode_state(config_.node, s, state_window_, f) == EncodeStatus::kOk) {
     push(f);
   } else {
     ++counters_.states_unsent;  // the controller sees the state go stale, and the count says why

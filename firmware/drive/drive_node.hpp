@@ -111,6 +111,7 @@ class DriveNode {
 
   DriveConfig config_{};
   proto::JointCounts limits_{};
+  proto::JointCounts state_window_{};  ///< where a measured position may be sent a turn round
   JointVector velocity_limit_ = JointVector::Ones();
   JointVector lower_ = JointVector::Zero(), upper_ = JointVector::Zero();
   proto::DriveState state_ = proto::DriveState::kDisabled;

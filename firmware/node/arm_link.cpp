@@ -9,6 +9,7 @@ void ArmLink::configure(int node, const ArmModel& model, std::uint8_t max_sequen
   node_ = node;
   // Measured velocities may overshoot the limit a little while the servo settles.
   limits_ = joint_counts(model, measured_slack_rad, 1.5);
+  command_window_ = joint_counts(model, 0.0, 1.0);  // a command lies within the limits
   counter_ = SequenceRule{false, 0, max_sequence_delta};
   has_state_ = false;
   has_heartbeat_ = false;
@@ -61,7 +62,7 @@ EncodeStatus ArmLink::command(const JointVector& q_rad, const JointVector& qd_ra
   c.velocity_radps = qd_radps;
   c.control = control;
   c.sequence = sequence_of(cycle);
-  return encode_command(node_, c, frame);
+  return encode_command(node_, c, command_window_, frame);
 }
 
 }  // namespace cfk::node

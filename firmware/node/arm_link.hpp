@@ -24,7 +24,7 @@ class ArmLink {
  public:
   /// `model`: the arm's limits (a measured position may lie `measured_slack_rad` beyond them).
   void configure(int node, const ArmModel& model, std::uint8_t max_sequence_delta,
-                 double measured_slack_rad = 0.02) noexcept;
+                 double measured_slack_rad = proto::kMeasuredSlack_rad) noexcept;
 
   /// Uses the frame when it is this node's state, EMCY or heartbeat; kWrongId when it is not ours.
   proto::DecodeStatus on_frame(const proto::CanFrame& frame, std::uint64_t now_ns) noexcept;
@@ -49,6 +49,7 @@ class ArmLink {
  private:
   int node_ = 1;
   proto::JointCounts limits_{};
+  proto::JointCounts command_window_{};  ///< where a command position may be sent a turn round
   proto::SequenceRule counter_{};
   proto::ArmState state_{};
   bool has_state_ = false;

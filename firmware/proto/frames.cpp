@@ -23,20 +23,27 @@ EncodeStatus quantise(double v, double lsb, std::int16_t& out) noexcept {
   return EncodeStatus::kOk;
 }
 
-/// A joint position in counts, one turn round when it is beyond the 16 bits (layout.hpp).
-EncodeStatus quantise_position(double q, std::int16_t& out) noexcept {
+/// A joint position in counts; one beyond the 16 bits goes one turn round (layout.hpp), but only
+/// when it lies within the sender's window of that joint (its limits): a value beyond them, turned,
+/// could land within the receiver's limits and be read as another angle. No window: not turned.
+EncodeStatus quantise_position(double q, const JointCounts* window, unsigned j, std::int16_t& out) noexcept {
   if (!std::isfinite(q)) return EncodeStatus::kNonFinite;
   double counts = std::nearbyint(q / kPositionLsb_rad);
-  if (counts >= kInvalidHigh) counts -= kPositionTurnCounts;
-  if (counts <= kInvalidLow) counts += kPositionTurnCounts;
-  if (!(counts > kInvalidLow && counts < kInvalidHigh)) return EncodeStatus::kOutOfRange;
+  if (!(counts > kInvalidLow && counts < kInvalidHigh)) {
+    if (window == nullptr || counts < window->position_lo[j] || counts > window->position_hi[j]) {
+      return EncodeStatus::kOutOfRange;
+    }
+    counts += counts >= kInvalidHigh ? -kPositionTurnCounts : kPositionTurnCounts;
+    if (!(counts > kInvalidLow && counts < kInvalidHigh)) return EncodeStatus::kOutOfRange;
+  }
   out = static_cast<std::int16_t>(counts);
   return EncodeStatus::kOk;
 }
 
-EncodeStatus quantise_positions(const JointVector& q, std::array<std::int16_t, kNumJoints>& out) noexcept {
-  for (int j = 0; j < kNumJoints; ++j) {
-    const EncodeStatus s = quantise_position(q(j), out[static_cast<unsigned>(j)]);
+EncodeStatus quantise_positions(const JointVector& q, const JointCounts* window,
+                                std::array<std::int16_t, kNumJoints>& out) noexcept {
+  for (unsigned j = 0; j < kNumJoints; ++j) {
+    const EncodeStatus s = quantise_position(q(static_cast<int>(j)), window, j, out[j]);
     if (s != EncodeStatus::kOk) return s;
   }
   return EncodeStatus::kOk;
@@ -275,10 +282,12 @@ JointCounts joint_counts(const ArmModel& model, double slack_rad, double velocit
   return c;
 }
 
-EncodeStatus encode_command(int node, const ArmCommand& c, CanFrame& frame) noexcept {
+namespace {
+
+EncodeStatus encode_command_within(int node, const ArmCommand& c, const JointCounts* window, CanFrame& frame) noexcept {
   if (!node_ok(node)) return EncodeStatus::kOutOfRange;
   std::array<std::int16_t, kNumJoints> p{}, v{};
-  EncodeStatus s = quantise_positions(c.position_rad, p);
+  EncodeStatus s = quantise_positions(c.position_rad, window, p);
   if (s == EncodeStatus::kOk) s = quantise_all<kNumJoints>(c.velocity_radps.data(), kVelocityLsb_radps, v);
   if (s != EncodeStatus::kOk) return s;
   CanFrame f;
@@ -290,6 +299,16 @@ EncodeStatus encode_command(int node, const ArmCommand& c, CanFrame& frame) noex
   seal(f, kCmdCrc);
   frame = f;
   return EncodeStatus::kOk;
+}
+
+}  // namespace
+
+EncodeStatus encode_command(int node, const ArmCommand& c, CanFrame& frame) noexcept {
+  return encode_command_within(node, c, nullptr, frame);
+}
+
+EncodeStatus encode_command(int node, const ArmCommand& c, const JointCounts& window, CanFrame& frame) noexcept {
+  return encode_command_within(node, c, &window, frame);
 }
 
 DecodeStatus decode_command(const CanFrame& f, int node, const JointCounts& limits, const SequenceRule& sequence,
@@ -316,10 +335,12 @@ DecodeStatus decode_command(const CanFrame& f, int node, const JointCounts& limi
   return DecodeStatus::kOk;
 }
 
-EncodeStatus encode_state(int node, const ArmState& st, CanFrame& frame) noexcept {
+namespace {
+
+EncodeStatus encode_state_within(int node, const ArmState& st, const JointCounts* window, CanFrame& frame) noexcept {
   if (!node_ok(node)) return EncodeStatus::kOutOfRange;
   std::array<std::int16_t, kNumJoints> p{}, v{}, e{};
-  EncodeStatus s = quantise_positions(st.position_rad, p);
+  EncodeStatus s = quantise_positions(st.position_rad, window, p);
   if (s == EncodeStatus::kOk) s = quantise_all<kNumJoints>(st.velocity_radps.data(), kVelocityLsb_radps, v);
   if (s == EncodeStatus::kOk) s = quantise_all<kNumJoints>(st.effort_nm.data(), kEffortLsb_nm, e);
   if (s != EncodeStatus::kOk) return s;
@@ -335,6 +356,16 @@ EncodeStatus encode_state(int node, const ArmState& st, CanFrame& frame) noexcep
   seal(f, kStateCrc);
   frame = f;
   return EncodeStatus::kOk;
+}
+
+}  // namespace
+
+EncodeStatus encode_state(int node, const ArmState& st, CanFrame& frame) noexcept {
+  return encode_state_within(node, st, nullptr, frame);
+}
+
+EncodeStatus encode_state(int node, const ArmState& st, const JointCounts& window, CanFrame& frame) noexcept {
+  return encode_state_within(node, st, &window, frame);
 }
 
 DecodeStatus decode_state(const CanFrame& f, int node, const JointCounts& limits, const SequenceRule& counter,

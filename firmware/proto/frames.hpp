@@ -156,9 +156,15 @@ struct StatusFrame {
 };
 
 // Encoders: fill `frame` completely (id, format, length, payload, CRC) or return an error and
-// leave it untouched.
+// leave it untouched. Commands and states: without a window a position beyond the 16 bits is out
+// of range; with the sender's window of the arm (its joint_counts) one beyond the bits but within
+// the window goes one turn round (layout.hpp), as the receiver, who knows the limits, reads it.
 [[nodiscard]] EncodeStatus encode_command(int node, const ArmCommand& c, CanFrame& frame) noexcept;
+[[nodiscard]] EncodeStatus encode_command(int node, const ArmCommand& c, const JointCounts& window,
+                                          CanFrame& frame) noexcept;
 [[nodiscard]] EncodeStatus encode_state(int node, const ArmState& s, CanFrame& frame) noexcept;
+[[nodiscard]] EncodeStatus encode_state(int node, const ArmState& s, const JointCounts& window,
+                                        CanFrame& frame) noexcept;
 [[nodiscard]] EncodeStatus encode_sphere_frame(int robot, const SphereFrame& s, CanFrame& frame) noexcept;
 [[nodiscard]] EncodeStatus encode_time(const TimeFrame& t, CanFrame& frame) noexcept;
 [[nodiscard]] EncodeStatus encode_obstacle_frame(const ObstacleFrame& o, CanFrame& frame) noexcept;

@@ -48,6 +48,12 @@ inline constexpr double kPositionLsb_rad = 1e-4;
 // whose range is less than a turn: codegen refuses one whose span or limits pass kMaxJointSpan_rad.
 inline constexpr std::int32_t kPositionTurnCounts = 62832;
 inline constexpr double kMaxJointSpan_rad = 6.2;
+// A measured position may lie this far beyond the limits (hard stops give a little): the state
+// decoder's slack, and the drive's window for sending one a turn round. Span + 2 x this stays
+// below a turn, so a turned position never lands within the receiver's limits.
+inline constexpr double kMeasuredSlack_rad = 0.02;
+static_assert(kMaxJointSpan_rad + 2.0 * kMeasuredSlack_rad < kPositionTurnCounts * kPositionLsb_rad,
+              "a position sent a turn round must land outside every joint's limits");
 inline constexpr double kVelocityLsb_radps = 2e-4;
 inline constexpr double kEffortLsb_nm = 0.01;
 inline constexpr double kSphereCenterLsb_m = 1e-3;

@@ -23,15 +23,15 @@ enum class Family : std::uint8_t { kCrossing, kThrown, kHeadOn, kPassOn, kNearTo
 inline constexpr int kNumFamilies = 6;
 
 /// "crossing", "thrown", "head_on", "pass_on", "near_torso", "person".
-/// (pass_on needs two arms on the robot: family_applies says whether a type has them.)
 [[nodiscard]] const char* to_string(Family f);
 /// The family of that name; false when there is none.
 [[nodiscard]] bool parse_family(const std::string& name, Family& out);
 
-/// The episodes of one family from one seed, in order: episode k is the same in every run of the
-/// same seed (crossing with seed S is the suite's seed S, episode for episode).
+/// Whether a robot of `type` can have the family's episodes (pass_on needs two arms).
 [[nodiscard]] bool family_applies(Family family, RobotType type);
 
+/// The episodes of one family from one seed, in order: episode k is the same in every run of the
+/// same seed (crossing with seed S is the suite's seed S, episode for episode).
 class FamilySource {
  public:
   /// Throws ScenarioError from next() when the family does not apply to the type.

@@ -34,10 +34,18 @@ elseif(CASE STREQUAL "joint_without_limits")
     message(FATAL_ERROR "test fixture: e1 limit not found in ${URDF}")
   endif()
   file(WRITE "${input}" "${broken}")
-elseif(CASE STREQUAL "limit_beyond_frame")
-  # left_w2's limit (the one followed by left_hand): a range of more than a turn.
+elseif(CASE MATCHES "^(limit_beyond_frame|limit_beyond_turn|velocity_beyond_frame)$")
+  # left_w2's limit (the one followed by left_hand): a range of more than a turn; a limit past
+  # 6.2 rad; a velocity whose 1.5 x the state frame cannot carry.
+  if(CASE STREQUAL "limit_beyond_frame")
+    set(limit "lower=\"-4.1\" upper=\"4.1\" velocity=\"4.0\"")
+  elseif(CASE STREQUAL "limit_beyond_turn")
+    set(limit "lower=\"5.0\" upper=\"6.5\" velocity=\"4.0\"")
+  else()
+    set(limit "lower=\"-3.059\" upper=\"3.059\" velocity=\"5.0\"")
+  endif()
   string(REPLACE "<limit lower=\"-3.059\" upper=\"3.059\" velocity=\"4.0\" effort=\"15.0\"/><dynamics damping=\"0.7\" friction=\"0\"/></joint>\n  <link name=\"left_hand\">"
-                 "<limit lower=\"-4.1\" upper=\"4.1\" velocity=\"4.0\" effort=\"15.0\"/></joint>\n  <link name=\"left_hand\">" broken "${text}")
+                 "<limit ${limit} effort=\"15.0\"/></joint>\n  <link name=\"left_hand\">" broken "${text}")
   if(broken STREQUAL text)
     message(FATAL_ERROR "test fixture: left_w2's limit not found in ${URDF}")
   endif()

@@ -10,6 +10,7 @@
 #include "generated/baxter_model.hpp"
 #include "proto/frames.hpp"
 #include "require.hpp"
+#include "robots/robot_types.hpp"
 
 using namespace cfk;
 using namespace cfk::proto;
@@ -23,6 +24,39 @@ const ArmModel& model() {
     return x;
   }();
   return m;
+}
+
+/// The Panda's arm: its joint 6 reaches past the 16 bits, so its positions may come a turn round.
+const ArmModel& panda() {
+  static ArmModel m = [] {
+    ArmModel x;
+    if (make_arm_model(robot_model(RobotType::kPanda).robot->arms[0], x) != ModelStatus::kOk) std::abort();
+    return x;
+  }();
+  return m;
+}
+
+/// Decoded against an arm's limits, a command or state lies within them and encodes (with the same
+/// window) to the very bytes it came from.
+void check_positions_round_trip(const CanFrame& f, const SequenceRule& rule, const ArmModel& arm) {
+  const JointCounts cmd_limits = joint_counts(arm, 0.0, 1.0);
+  ArmCommand c;
+  if (decode_command(f, 2, cmd_limits, rule, c) == DecodeStatus::kOk) {
+    for (int j = 0; j < kNumJoints; ++j) {
+      require(c.position_rad(j) >= arm.lower_rad(j) - kPositionLsb_rad &&
+              c.position_rad(j) <= arm.upper_rad(j) + kPositionLsb_rad);
+    }
+    CanFrame again;
+    require(encode_command(2, c, cmd_limits, again) == EncodeStatus::kOk);
+    require(std::memcmp(again.data.data(), f.data.data(), kCommandLen) == 0);
+  }
+  ArmState s;
+  const JointCounts window = joint_counts(arm, kMeasuredSlack_rad, 1.5);
+  if (decode_state(f, 2, window, rule, s) == DecodeStatus::kOk) {
+    CanFrame again;
+    require(encode_state(2, s, window, again) == EncodeStatus::kOk);
+    require(std::memcmp(again.data.data(), f.data.data(), kStateLen) == 0);
+  }
 }
 
 }  // namespace
@@ -66,6 +100,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     require(encode_state(2, s, again) == EncodeStatus::kOk);
     require(std::memcmp(again.data.data(), f.data.data(), kStateLen) == 0);
   }
+  check_positions_round_trip(f, rule, panda());
   SphereFrame sp;
   if (decode_sphere_frame(f, 1, rule, sp) == DecodeStatus::kOk) {
     require(sp.num_spheres >= 1 && sp.num_spheres <= kSpheresPerFrame && sp.fragment < sp.fragment_count);

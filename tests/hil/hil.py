@@ -9,7 +9,8 @@ table of the figures and exits non-zero on the first failed expectation.
     hil.py CASE --build DIR --scenarios DIR --out DIR
     CASE: one_arm | two_arms | kill | flood | flood_full_speed | baseline_collides | busload | cell |
           cell_peer_killed | hold | realtime_late_start | tracker_latency | tracker_killed |
-          task_killed | cfk_send | busload_tracker | thrown | head_on_pass | counters_wrap
+          task_killed | cfk_send | busload_tracker | thrown | head_on_pass | counters_wrap | mixed_cell |
+          hand_over
 """
 import argparse
 import csv

@@ -43,10 +43,10 @@ JointVector draw(const ArmModel& model, Random& rng) {
 
 TEST(Ik, TracIkProtocolThousandSamplesPerArm) {
   // Every arm of every robot type, each with the benchmark's sample set (its first 1,000).
-  for (int t = 0; t < kNumRobotTypes; ++t) {
-    for (int arm = 0; arm < robot_model(robot_type_at(t)).robot->num_arms; ++arm) {
-      const ArmModel model = test::arm_model(robot_type_at(t), arm);
-      Random rng(0xC0FFEE + static_cast<unsigned>(arm) + 100U * static_cast<unsigned>(t));
+  for (int type = 0; type < kNumRobotTypes; ++type) {
+    for (int arm = 0; arm < robot_model(robot_type_at(type)).robot->num_arms; ++arm) {
+      const ArmModel model = test::arm_model(robot_type_at(type), arm);
+      Random rng(0xC0FFEE + static_cast<unsigned>(arm) + 100U * static_cast<unsigned>(type));
       int solved = 0;
       for (int i = 0; i < 1000; ++i) {
         const ik::Target t = target_of(model, draw(model, rng));
@@ -65,8 +65,8 @@ TEST(Ik, TracIkProtocolThousandSamplesPerArm) {
         }
         EXPECT_LE(r.iterations, kMaxIkIterations);
       }
-      std::printf("%s arm %d: %d / 1000 solved\n", to_string(robot_type_at(t)), arm, solved);
-      EXPECT_GE(solved, 995) << to_string(robot_type_at(t)) << " arm " << arm << ": solve rate below 99.5 %";
+      std::printf("%s arm %d: %d / 1000 solved\n", to_string(robot_type_at(type)), arm, solved);
+      EXPECT_GE(solved, 995) << to_string(robot_type_at(type)) << " arm " << arm << ": solve rate below 99.5 %";
     }
   }
 }

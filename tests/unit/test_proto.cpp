@@ -251,8 +251,13 @@ TEST(Encode, RefusesNonFiniteAndUnrepresentable) {
   EXPECT_EQ(encode_command(2, c, f), EncodeStatus::kNonFinite);
   c.position_rad(4) = std::numeric_limits<double>::infinity();
   EXPECT_EQ(encode_command(2, c, f), EncodeStatus::kNonFinite);
-  c.position_rad(4) = 10.0;  // beyond the 16 bits even a turn round
+  c.position_rad(4) = 3.2767;  // would be 0x7FFF, the reserved value; without a window it is not turned
   EXPECT_EQ(encode_command(2, c, f), EncodeStatus::kOutOfRange);
+  // With the arm's window a value beyond the bits is turned only within the limits: a Baxter wrist
+  // at 3.3 rad (beyond its 3.059) would land at -2.98 rad within them, and is refused.
+  EXPECT_EQ(encode_command(2, c, limits(), f), EncodeStatus::kOutOfRange);
+  c.position_rad(4) = 3.3;
+  EXPECT_EQ(encode_command(2, c, limits(), f), EncodeStatus::kOutOfRange);
   EXPECT_EQ(f.id, 0x555U) << "nothing encoded";
 }
 // A position beyond the 16 bits (the Panda's joint 6 up to 3.7525 rad) goes one turn round and
@@ -265,7 +270,8 @@ TEST(Command, APositionBeyondTheBitsGoesOneTurnRound) {
   c.position_rad << 0.0, -0.785, 0.0, -2.356, 0.0, 3.7, 0.785;
   c.control = kControlEnable;
   CanFrame f;
-  ASSERT_EQ(encode_command(3, c, f), EncodeStatus::kOk);
+  EXPECT_EQ(encode_command(3, c, f), EncodeStatus::kOutOfRange) << "no window: not turned";
+  ASSERT_EQ(encode_command(3, c, joint_counts(panda, 0.0, 1.0), f), EncodeStatus::kOk);
   const auto raw = static_cast<std::int16_t>(f.data[10] | (f.data[11] << 8));
   EXPECT_EQ(raw, 37000 - kPositionTurnCounts) << "joint 6 sent one turn round";
   ArmCommand out;
@@ -288,10 +294,21 @@ TEST(Command, APositionBeyondTheBitsGoesOneTurnRound) {
   ArmState st;
   st.position_rad = c.position_rad;
   st.position_rad(5) = 3.7525;
-  ASSERT_EQ(encode_state(3, st, f), EncodeStatus::kOk);
+  ASSERT_EQ(encode_state(3, st, joint_counts(panda, kMeasuredSlack_rad, 1.0), f), EncodeStatus::kOk);
   ArmState back;
-  ASSERT_EQ(decode_state(f, 3, joint_counts(panda, 0.02, 1.5), SequenceRule{}, back), DecodeStatus::kOk);
+  ASSERT_EQ(decode_state(f, 3, joint_counts(panda, kMeasuredSlack_rad, 1.5), SequenceRule{}, back), DecodeStatus::kOk);
   EXPECT_EQ(back.position_rad(5), 37525 * kPositionLsb_rad);
+  // The other way round: a joint reaching below -3.2767 rad (the Panda's joint 6 mirrored, made up
+  // for the test) is sent a turn up and comes back down.
+  ArmModel mirrored = panda;
+  mirrored.lower_rad(5) = -3.7525;
+  mirrored.upper_rad(5) = 0.0175;
+  st.position_rad(5) = -3.7;
+  ASSERT_EQ(encode_state(3, st, joint_counts(mirrored, kMeasuredSlack_rad, 1.0), f), EncodeStatus::kOk);
+  EXPECT_EQ(static_cast<std::int16_t>(f.data[10] | (f.data[11] << 8)), -37000 + kPositionTurnCounts);
+  ASSERT_EQ(decode_state(f, 3, joint_counts(mirrored, kMeasuredSlack_rad, 1.5), SequenceRule{}, back),
+            DecodeStatus::kOk);
+  EXPECT_EQ(back.position_rad(5), -37000 * kPositionLsb_rad);
 }
 
 TEST(SmallFrames, EachFailure) {
