@@ -385,9 +385,16 @@ if(TARGET cfk-controller)
   set(example_config ${PROJECT_SOURCE_DIR}/hal/linux/config/one_baxter.json)
   cfk_add_test(hal controller_rejects_a_missing_config COMMAND cfk-controller ${CMAKE_CURRENT_SOURCE_DIR}/scenario/does-not-exist.json)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "cfk-controller: error: .*cannot open file")
-  # A robot type the firmware is not built with: named, exit non-zero, nothing started.
+  # A robot type the firmware is not built with: named, exit non-zero, nothing started. (The script
+  # runs the program itself, so a cross build's emulator goes in front, as ctest puts it before a
+  # target's own COMMAND.)
+  set(emulator_prefix "")
+  if(CMAKE_CROSSCOMPILING_EMULATOR)
+    string(REPLACE ";" "|" emulator_prefix "${CMAKE_CROSSCOMPILING_EMULATOR}|")
+  endif()
   cfk_add_test(hal controller_refuses_an_unknown_robot_type
-    COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:cfk-controller>|${CMAKE_CURRENT_SOURCE_DIR}/hal/unknown_robot_type.json"
+    COMMAND ${CMAKE_COMMAND}
+            "-DCOMMAND=${emulator_prefix}$<TARGET_FILE:cfk-controller>|${CMAKE_CURRENT_SOURCE_DIR}/hal/unknown_robot_type.json"
             "-DEXPECT=field 'robots.0..type': 'ur5e' is not a robot type this build has .baxter, panda, iiwa14."
             -P ${CMAKE_CURRENT_SOURCE_DIR}/support/expect_refusal.cmake)
   # It knows no scenario: given one, it says what it is and how to make its config (exit 1).
