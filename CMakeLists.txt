@@ -10,6 +10,14 @@ option(CFK_FIRMWARE_ONLY "Build only the firmware core and its target checks (ba
 option(CFK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CFK_REQUIRE_HOST_BUILD "Cross presets: a missing host build fails the parity tests instead of skipping them (tools/test sets it)" OFF)
 option(CFK_FUZZ "Build only the libFuzzer targets (clang), everything instrumented with ASan and UBSan" OFF)
+# The robots one controller's cell may hold (firmware/config.hpp kMaxRobots): a Linux controller's
+# DDS cell of eight; the bare-metal image, a controller on one CAN bus, three (its RAM budget).
+if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
+  set(CFK_MAX_ROBOTS 3 CACHE STRING "Robots one controller's cell may hold (kMaxRobots)")
+else()
+  set(CFK_MAX_ROBOTS 8 CACHE STRING "Robots one controller's cell may hold (kMaxRobots)")
+endif()
+add_compile_definitions(CFK_MAX_ROBOTS=${CFK_MAX_ROBOTS})
 set(CFK_PRESET "host" CACHE STRING "Name of the configure preset; prefixes test names and labels them")
 
 # Eigen is header-only; cross builds use the host's copy (fixed-size, no allocation).

@@ -27,8 +27,18 @@ inline constexpr int kMaxStaticSpheres = 32;  // at most 32: SphereTable::static
 /// 1 + SqpSolver::kMaxLineSearch forward-kinematics evaluations), so a solve's work is bounded.
 inline constexpr int kMaxIkIterations = 600;
 
-/// The control cycle: robots (of one or two arms each) and obstacles one controller handles.
-inline constexpr int kMaxRobots = 3;
+/// A cell on one CAN FD bus: three robots' commands, states, broadcasts and SYNC take 75.8 % of it
+/// at 100 Hz; a larger cell keeps each robot's drives on their own bus and coordinates over DDS
+/// (hal/linux/dds).
+inline constexpr int kMaxRobotsPerBus = 3;
+
+/// The control cycle: robots (of one or two arms each) and obstacles one controller handles. A
+/// build's capacity (CMake's CFK_MAX_ROBOTS): the Cortex-M7 image, a controller on one bus, holds
+/// kMaxRobotsPerBus; the Linux builds hold a DDS cell of eight.
+#ifndef CFK_MAX_ROBOTS
+#define CFK_MAX_ROBOTS 3
+#endif
+inline constexpr int kMaxRobots = CFK_MAX_ROBOTS;
 inline constexpr int kMaxArms = kMaxArmsPerRobot * kMaxRobots;
 inline constexpr int kMaxObstacles = 8;
 
@@ -51,6 +61,7 @@ inline constexpr int kMaxPsoIterations = 8;
 inline constexpr int kMaxOrcaConstraints = 48;
 
 static_assert(kNumJoints == 7, "cfk's solvers and tables are written for 7-DOF arms");
+static_assert(kMaxRobots >= 1 && kMaxRobots <= 16, "CFK_MAX_ROBOTS: 1 to 16 (CAN node ids 1..32)");
 static_assert(kMaxArmsPerRobot >= 1 && kMaxPrimitivesPerBody >= 1 && kMaxStaticPrimitives >= 1);
 static_assert(kMaxIkIterations >= 2, "both racing solvers need at least one iteration");
 

@@ -122,7 +122,11 @@ void plan_paper(const CellModel& model, const CycleSpheres& cycle, const Planned
   JointVector lower, upper;
   step_bounds(arm_model, p.period_s, p.acceleration_limit_radps2, q, qd_last, lower, upper);
 
-  Random rng(p.random_seed ^ (0x9E3779B97F4A7C15ull * (cycle_number * kMaxArms + ua + 1)));
+  // Each arm's stream per cycle: arms 0..5 as they were first drawn (cycle x 6 + arm + 1), later
+  // ones in the high bits, so the streams do not depend on the build's capacity (CFK_MAX_ROBOTS:
+  // the host and the Cortex-M7 draw the same numbers).
+  const std::uint64_t stream = cycle_number * 6U + ua % 6U + 1U + (static_cast<std::uint64_t>(ua / 6U) << 58U);
+  Random rng(p.random_seed ^ (0x9E3779B97F4A7C15ull * stream));
   Swarm swarm;
   swarm.reset(arm_model, q, p.particles, p.seed_spread_rad, rng);
   ArmDiagnostics& diag = out.diagnostics;

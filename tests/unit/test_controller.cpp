@@ -240,7 +240,7 @@ TEST(Controller, BadInputHoldsAndSaysWhy) {
   EXPECT_EQ(out.arms[0].status, ArmStatus::kInvalidInput);
 
   control::Setup bad = one_baxter(Planner::kCfk);
-  bad.num_robots = 4;
+  bad.num_robots = kMaxRobots + 1;
   EXPECT_EQ(c->configure(bad), SetupStatus::kBadRobotCount);
   bad = one_baxter(Planner::kCfk);
   bad.parameters.particles = kMaxParticles + 1;
