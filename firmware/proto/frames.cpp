@@ -214,12 +214,27 @@ const char* to_string(DecodeStatus s) noexcept {
   return "?";
 }
 
+namespace {
+
+/// The CRC of each byte value, shifted through the polynomial 0x1021 eight times (512 bytes of
+/// flash): one lookup per byte instead of eight shifts, the same CRC (a cell over DDS re-encodes
+/// every peer's broadcast, 15 frames a set, and the bitwise loop was its largest cost).
+constexpr std::array<std::uint16_t, 256> crc_table() noexcept {
+  std::array<std::uint16_t, 256> t{};
+  for (unsigned byte = 0; byte < 256U; ++byte) {
+    unsigned c = byte << 8U;
+    for (int bit = 0; bit < 8; ++bit) c = (c & 0x8000U) != 0U ? ((c << 1U) ^ 0x1021U) & 0xFFFFU : (c << 1U) & 0xFFFFU;
+    t[byte] = static_cast<std::uint16_t>(c);
+  }
+  return t;
+}
+constexpr std::array<std::uint16_t, 256> kCrcTable = crc_table();
+
+}  // namespace
+
 std::uint16_t crc16_ccitt(const std::uint8_t* data, int len, std::uint16_t crc) noexcept {
   unsigned c = crc;
-  for (int i = 0; i < len; ++i) {
-    c ^= static_cast<unsigned>(data[i]) << 8U;
-    for (int bit = 0; bit < 8; ++bit) c = (c & 0x8000U) != 0U ? ((c << 1U) ^ 0x1021U) & 0xFFFFU : (c << 1U) & 0xFFFFU;
-  }
+  for (int i = 0; i < len; ++i) c = ((c << 8U) & 0xFFFFU) ^ kCrcTable[((c >> 8U) ^ data[i]) & 0xFFU];
   return static_cast<std::uint16_t>(c);
 }
 
