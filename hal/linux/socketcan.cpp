@@ -2,6 +2,7 @@
 
 #include "linux/clock.hpp"
 
+#include <array>
 #include <cerrno>
 #include <cstring>
 #include <ctime>
@@ -170,6 +171,46 @@ bool SocketCan::wait(std::int64_t timeout_ns) noexcept {
   timespec ts{static_cast<time_t>(timeout_ns / 1000000000LL), static_cast<long>(timeout_ns % 1000000000LL)};
   if (timeout_ns < 0) ts = timespec{0, 0};
   return ppoll(&p, 1, &ts, nullptr) > 0 && (p.revents & POLLIN) != 0;
+}
+
+std::vector<std::string> interface_list(const std::string& text) {
+  std::vector<std::string> out;
+  std::size_t from = 0;
+  for (;;) {
+    const std::size_t comma = text.find(',', from);
+    const std::string name = text.substr(from, comma == std::string::npos ? std::string::npos : comma - from);
+    if (name.empty()) return {};
+    out.push_back(name);
+    if (comma == std::string::npos) return out;
+    from = comma + 1;
+  }
+}
+
+bool open_buses(const std::vector<std::string>& ifaces, const std::vector<IdFilter>& filters, Buses& out,
+                std::string& error) {
+  out.clear();
+  for (const std::string& name : ifaces) {
+    auto bus = SocketCan::open(name, filters, error);
+    if (!bus) {
+      error = name + ": " + error;
+      out.clear();
+      return false;
+    }
+    out.push_back(std::move(bus));
+  }
+  return !out.empty();
+}
+
+bool wait_any(const Buses& buses, std::int64_t timeout_ns, const std::vector<bool>* skip) noexcept {
+  constexpr std::size_t kMaxPolled = 16;
+  std::array<pollfd, kMaxPolled> p{};
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < buses.size() && n < kMaxPolled; ++i) {
+    if (!skip || !(*skip)[i]) p[n++] = pollfd{buses[i]->fd(), POLLIN, 0};
+  }
+  timespec ts{static_cast<time_t>(timeout_ns / 1000000000LL), static_cast<long>(timeout_ns % 1000000000LL)};
+  if (timeout_ns < 0) ts = timespec{0, 0};
+  return ppoll(p.data(), n, &ts, nullptr) > 0;
 }
 
 }  // namespace cfk::hal

@@ -56,4 +56,16 @@ class SocketCan final : public CanBus {
   SocketCanCounters counters_{};
 };
 
+/// A cell whose robots each have their own bus: "vcan0,vcan1,..." as its names, in robot order
+/// (one name: every robot on that bus). Empty names are refused by the caller (an empty result).
+[[nodiscard]] std::vector<std::string> interface_list(const std::string& text);
+
+/// Several buses opened together, each with the same filters; nullptr entries never (open fails
+/// as a whole and names the interface).
+using Buses = std::vector<std::unique_ptr<SocketCan>>;
+[[nodiscard]] bool open_buses(const std::vector<std::string>& ifaces, const std::vector<IdFilter>& filters, Buses& out,
+                              std::string& error);
+/// Waits up to timeout_ns for a frame on any of `buses` (but those `skip` marks); false on timeout.
+bool wait_any(const Buses& buses, std::int64_t timeout_ns, const std::vector<bool>* skip = nullptr) noexcept;
+
 }  // namespace cfk::hal

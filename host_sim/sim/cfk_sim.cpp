@@ -4,6 +4,12 @@
 //   cfk-sim SCENARIO [--iface vcan0] [--mode lockstep|realtime] [--duration S] [--timeout S]
 //           [--sync-grace S] [--summary FILE] [--csv FILE] [--physics-dt S] [--start-timeout S] [--rate HZ]
 //
+// --iface vcan0,vcan1,...: one bus per robot, in the scenario's robot order (a cell beyond one
+//   bus, whose controllers coordinate over DDS); each robot's drives are on its bus only, and in
+//   lockstep a period runs once every bus has had its SYNC. A bus whose SYNC has not come 3 s of
+//   wall time after another's (its controller is gone: its peers give up on it after as long) is
+//   absent: the periods run without it, its drives' clocks running on by themselves, until its
+//   SYNC comes again. One name: every drive on that bus.
 // lockstep: one period of physics per SYNC (deterministic). When no SYNC comes for --sync-grace
 //   seconds of wall time (default 2; the controller is gone), the drives' clocks run on by themselves, one
 //   period per period of wall time, so their watchdogs can act.
@@ -148,12 +154,15 @@ int parse_args(int argc, char** argv, Args& a) {
 class Sim {
  public:
   Sim(const Args& args, const sim::Scenario& sc, std::unique_ptr<sim::OdeWorld> world, std::vector<ArmModel> models,
-      hal::SocketCan& bus)
+      hal::Buses buses, std::vector<std::size_t> bus_of_arm)
       : args_(args),
         sc_(sc),
         world_(std::move(world)),
         models_(std::move(models)),
-        bus_(bus),
+        buses_(std::move(buses)),
+        bus_of_arm_(std::move(bus_of_arm)),
+        synced_(buses_.size(), false),
+        absent_(buses_.size(), false),
         lockstep_(args.mode == "lockstep"),
         period_(sc.parameters.period_s),
         period_ns_(hal::ns_of(period_)),
@@ -196,7 +205,13 @@ class Sim {
   const sim::Scenario& sc_;
   std::unique_ptr<sim::OdeWorld> world_;
   std::vector<ArmModel> models_;
-  hal::SocketCan& bus_;
+  hal::Buses buses_;                     ///< one per robot, or one for all
+  std::vector<std::size_t> bus_of_arm_;  ///< each arm's drive is on this bus
+  std::vector<bool> synced_;             ///< lockstep: the bus's SYNC of this period has come
+  std::vector<bool> absent_;             ///< lockstep: the bus's controller is gone (no SYNC for kBusGrace_s)
+  double first_sync_wall_ = 0.0;         ///< lockstep: when the period's first bus had its SYNC
+  std::uint64_t absent_bus_periods_ = 0;
+  static constexpr double kBusGrace_s = 3.0;
   const bool lockstep_;
   const double period_;
   const std::uint64_t period_ns_;  // the drives' clock: periods_ x period_ns_, exact (t_ is the physics')
@@ -218,9 +233,9 @@ class Sim {
 };
 
 void Sim::flush() {
-  for (auto& d : drives_) {
+  for (std::size_t a = 0; a < drives_.size(); ++a) {
     hal::CanFrame f;
-    while (d.pop(f)) send_failures_ += bus_.send(f) != hal::BusStatus::kOk;
+    while (drives_[a].pop(f)) send_failures_ += buses_[bus_of_arm_[a]]->send(f) != hal::BusStatus::kOk;
   }
 }
 
@@ -265,28 +280,62 @@ bool Sim::start() {
 }
 
 void Sim::receive(bool& sync, bool& nmt) {
-  hal::CanFrame f;
-  hal::BusStatus s;
-  // At most 512 frames per pass: a flood cannot hold the loop (the next pass reads on).
-  for (int batch = 0; batch < 512 && (s = bus_.receive(f)) != hal::BusStatus::kEmpty; ++batch) {
-    if (s == hal::BusStatus::kErrorFrame) {
-      ++error_frames_;
-      continue;
+  for (std::size_t b = 0; b < buses_.size(); ++b) {
+    hal::CanFrame f;
+    hal::BusStatus s;
+    bool bus_sync = false;
+    // In lockstep a bus whose SYNC has come is not read until the period has run: its frames
+    // after the SYNC belong to the next. At most 512 frames per pass: a flood cannot hold the
+    // loop (the next pass reads on).
+    for (int batch = 0;
+         batch < 512 && !(lockstep_ && synced_[b]) && (s = buses_[b]->receive(f)) != hal::BusStatus::kEmpty; ++batch) {
+      if (s == hal::BusStatus::kErrorFrame) {
+        ++error_frames_;
+        continue;
+      }
+      if (s != hal::BusStatus::kOk) break;
+      ++frames_in_;
+      for (std::size_t a = 0; a < drives_.size(); ++a) {
+        if (bus_of_arm_[a] != b) continue;
+        const drive::FrameUse use = drives_[a].on_frame(f, now_ns());
+        if (use == drive::FrameUse::kAccepted && hal::standard_id(f) == proto::kSyncId) bus_sync = true;
+        if (use == drive::FrameUse::kAccepted && hal::standard_id(f) == proto::kNmtId) nmt = true;
+      }
+      if (bus_sync && lockstep_) {
+        if (std::none_of(synced_.begin(), synced_.end(), [](bool x) { return x; })) first_sync_wall_ = wall_s();
+        synced_[b] = true;
+        absent_[b] = false;  // back (or never gone)
+      }
+      if (bus_sync && !lockstep_) sync = true;
     }
-    if (s != hal::BusStatus::kOk) break;
-    ++frames_in_;
-    for (auto& d : drives_) {
-      const drive::FrameUse use = d.on_frame(f, now_ns());
-      if (use == drive::FrameUse::kAccepted && hal::standard_id(f) == proto::kSyncId) sync = true;
-      if (use == drive::FrameUse::kAccepted && hal::standard_id(f) == proto::kNmtId) nmt = true;
-    }
-    // In lockstep the period is run at the SYNC itself: frames after it belong to the next.
-    if (sync && lockstep_) break;
+  }
+  if (!lockstep_) return;
+  // Every bus present has had its SYNC; one still missing after kBusGrace_s is counted absent.
+  bool any = false, all = true;
+  for (std::size_t b = 0; b < buses_.size(); ++b) {
+    any = any || synced_[b];
+    all = all && (synced_[b] || absent_[b]);
+  }
+  if (any && !all && wall_s() - first_sync_wall_ >= kBusGrace_s) {
+    for (std::size_t b = 0; b < buses_.size(); ++b) absent_[b] = !synced_[b];
+    all = true;
+  }
+  if (any && all) {
+    sync = true;
+    std::fill(synced_.begin(), synced_.end(), false);
   }
 }
 
 void Sim::advance() {
   std::vector<JointVector>& before = before_;
+  // The drives of an absent bus heard no SYNC: their clocks run on by themselves (watchdog, heartbeat).
+  bool absent_bus = false;
+  for (std::size_t a = 0; a < drives_.size(); ++a) {
+    if (!absent_[bus_of_arm_[a]]) continue;
+    drives_[a].idle(now_ns());
+    absent_bus = true;
+  }
+  absent_bus_periods_ += absent_bus;
   for (int a = 0; a < arms_; ++a) {
     before[static_cast<std::size_t>(a)] = world_->q(a);
     world_->set_setpoint(a, drives_[static_cast<std::size_t>(a)].setpoint());
@@ -349,11 +398,15 @@ bool Sim::run() {
   double last_progress_wall = started_wall, next_tick_wall = started_wall + period_;
   while (t_ < duration - 1e-9 && !stopped_) {
     // Before the first SYNC nothing runs: wait for frames (at most 0.1 s, to check the time-out).
-    const double deadline = sync_periods_ == 0 ? wall_s() + 0.1
-                            : lockstep_        ? last_progress_wall + args_.grace
-                                               : next_tick_wall;
+    double deadline = sync_periods_ == 0 ? wall_s() + 0.1
+                      : lockstep_        ? last_progress_wall + args_.grace
+                                         : next_tick_wall;
+    // Lockstep, some buses' SYNC in: wake for the others' grace too; the buses already in are not
+    // read (their frames are the next period's), so not waited on.
+    if (lockstep_ && std::any_of(synced_.begin(), synced_.end(), [](bool x) { return x; }))
+      deadline = std::min(deadline, first_sync_wall_ + kBusGrace_s);
     const double wait = deadline - wall_s();
-    if (wait > 0.0) bus_.wait(static_cast<std::int64_t>(wait * 1e9));
+    if (wait > 0.0) hal::wait_any(buses_, static_cast<std::int64_t>(wait * 1e9), lockstep_ ? &synced_ : nullptr);
     bool sync = false, nmt = false;
     receive(sync, nmt);
     if (nmt) report_all();  // a state frame on every NMT change, so the controller sees the drives at once
@@ -399,11 +452,15 @@ json Sim::summary() const {
   out["periods"] = periods_;
   out["sync_periods"] = sync_periods_;
   out["free_run_periods"] = free_run_periods_;
+  out["absent_bus_periods"] = absent_bus_periods_;  // periods run without a bus whose controller was gone
   out["stopped_by_nmt"] = stopped_;
   out["frames_in"] = frames_in_;
   out["error_frames"] = error_frames_;
   out["send_failures"] = send_failures_;
-  out["rx_overflow"] = bus_.counters().rx_overflow;
+  std::uint64_t rx_overflow = 0;
+  for (const auto& b : buses_) rx_overflow += b->counters().rx_overflow;
+  out["rx_overflow"] = rx_overflow;
+  out["buses"] = buses_.size();
   out["contacts"] = {{"contact_steps", contacts.contact_steps},
                      {"arm_arm", contacts.pairs_by_kind[0]},
                      {"arm_obstacle", contacts.pairs_by_kind[1]},
@@ -505,16 +562,33 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cfk-sim: error: %s\n", e.what());
     return cli::kExitInputError;
   }
-  std::vector<hal::IdFilter> filters{{proto::kNmtId, hal::kStandardIdMask}, {proto::kSyncId, hal::kStandardIdMask}};
-  for (int a = 0; a < world->num_arms(); ++a)
-    filters.push_back({proto::kCommandBase + static_cast<std::uint32_t>(proto::node_of_arm(a)), hal::kStandardIdMask});
-  std::string error;
-  auto bus = hal::SocketCan::open(args.iface, filters, error);
-  if (!bus) {
-    std::fprintf(stderr, "cfk-sim: error: %s\n", error.c_str());
+  const std::vector<std::string> ifaces = hal::interface_list(args.iface);
+  if (ifaces.size() != 1 && ifaces.size() != sc.robots.size()) {
+    std::fprintf(stderr, "cfk-sim: error: --iface %s: one bus, or one per robot (%zu)\n", args.iface.c_str(),
+                 sc.robots.size());
     return cli::kExitInputError;
   }
-  Sim s(args, sc, std::move(world), std::move(models), *bus);
+  const CellLayout layout = sim::cell_layout(sc);
+  std::vector<std::size_t> bus_of_arm(static_cast<std::size_t>(world->num_arms()), 0);
+  hal::Buses buses;
+  for (std::size_t b = 0; b < ifaces.size(); ++b) {
+    // Each bus: NMT, SYNC and the commands of its robots' arms.
+    std::vector<hal::IdFilter> filters{{proto::kNmtId, hal::kStandardIdMask}, {proto::kSyncId, hal::kStandardIdMask}};
+    for (int a = 0; a < world->num_arms(); ++a) {
+      if (ifaces.size() > 1 && static_cast<std::size_t>(layout.robot_of[static_cast<std::size_t>(a)]) != b) continue;
+      bus_of_arm[static_cast<std::size_t>(a)] = b;
+      filters.push_back(
+          {proto::kCommandBase + static_cast<std::uint32_t>(proto::node_of_arm(a)), hal::kStandardIdMask});
+    }
+    std::string error;
+    hal::Buses one;
+    if (!hal::open_buses({ifaces[b]}, filters, one, error)) {
+      std::fprintf(stderr, "cfk-sim: error: %s\n", error.c_str());
+      return cli::kExitInputError;
+    }
+    buses.push_back(std::move(one.front()));
+  }
+  Sim s(args, sc, std::move(world), std::move(models), std::move(buses), std::move(bus_of_arm));
   if (!s.start() || !s.run()) return cli::kExitInputError;
   record::write_summary(s.summary(), args.summary);
   return cli::kExitOk;

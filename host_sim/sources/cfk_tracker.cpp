@@ -18,6 +18,9 @@
 // filters by; --untracked sends none (every obstacle kNoTrack: the controller takes each list as it is).
 // --epoch-cycle N: the scenario's time 0 is the cell's cycle N (as cfk-controller --first-cycle N
 // starts it). The loop reuses its buffers: it allocates nothing once the first list is out.
+// --iface vcan0,vcan1,...: a cell with a bus per robot: every list goes out on every bus, the
+// cell's time is followed on the first (each controller there produces its bus's SYNC; in
+// lockstep they run the same cycles).
 
 #include <algorithm>
 #include <array>
@@ -115,9 +118,11 @@ int main(int argc, char** argv) {
                  reported, kMaxObstacles);
   }
   std::string error;
-  auto bus = hal::SocketCan::open(
-      a.iface, {{proto::kSyncId, hal::kStandardIdMask}, {proto::kTimeId, hal::kStandardIdMask}}, error);
-  if (!bus) {
+  hal::Buses buses;
+  const std::vector<std::string> ifaces = hal::interface_list(a.iface);
+  if (ifaces.empty()) return cli::usage_error(kProgram, kUsage, "--iface must name a bus, or several (vcan0,vcan1)");
+  if (!hal::open_buses(ifaces, {{proto::kSyncId, hal::kStandardIdMask}, {proto::kTimeId, hal::kStandardIdMask}}, buses,
+                       error)) {
     std::fprintf(stderr, "cfk-tracker: error: %s\n", error.c_str());
     return cli::kExitInputError;
   }
@@ -155,6 +160,12 @@ int main(int argc, char** argv) {
   tracks.reserve(reported);
   std::uint64_t late_sends = 0, worst_send_delay_ns = 0;
   while (!g_stop) {
+    hal::SocketCan* const bus = buses.front().get();
+    for (std::size_t b = 1; b < buses.size(); ++b) {  // the other buses' SYNCs: not followed
+      hal::CanFrame skipped;
+      while (buses[b]->receive(skipped) == hal::BusStatus::kOk) {
+      }
+    }
     bus->wait(100'000'000);
     hal::CanFrame f;
     while (bus->receive(f) == hal::BusStatus::kOk) {
@@ -205,10 +216,12 @@ int main(int argc, char** argv) {
           continue;
         }
         for (int i = 0; i < n; ++i) {
-          if (bus->send(out[static_cast<std::size_t>(i)]) == hal::BusStatus::kOk) {
-            ++frames;
-          } else {
-            ++send_failures;
+          for (const auto& b : buses) {
+            if (b->send(out[static_cast<std::size_t>(i)]) == hal::BusStatus::kOk) {
+              ++frames;
+            } else {
+              ++send_failures;
+            }
           }
         }
         ++lists;
