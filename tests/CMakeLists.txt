@@ -322,6 +322,12 @@ if(TARGET cfk-run)
     COMMAND ${CMAKE_COMMAND} "-DCOMMAND=$<TARGET_FILE:cfk-run>|${CMAKE_CURRENT_SOURCE_DIR}/hal/unknown_robot_type_scenario.json"
             "-DEXPECT=field 'robots.0..type': 'ur5e' is not a robot type this build has"
             -P ${CMAKE_CURRENT_SOURCE_DIR}/support/expect_refusal.cmake)
+  # Six robots cannot share one bus: cfk-config refuses to write that cell on CAN, and says how.
+  cfk_add_test(scenario cfk_config_refuses_six_robots_on_one_bus
+    COMMAND ${CMAKE_COMMAND}
+            "-DCOMMAND=$<TARGET_FILE:cfk-config>|${PROJECT_SOURCE_DIR}/host_sim/scenarios/cell_six_baxters.json|--transport|can"
+            "-DEXPECT=a cell on one CAN bus holds at most 3 robots .*transport.*dds"
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/support/expect_refusal.cmake)
   cfk_add_test(scenario cfk_run_rejects_a_bad_file COMMAND cfk-run ${CMAKE_CURRENT_SOURCE_DIR}/scenario/does-not-exist.json)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "cfk-run: error: .*cannot open file")
 endif()
@@ -397,6 +403,12 @@ if(TARGET cfk-controller)
             "-DCOMMAND=${emulator_prefix}$<TARGET_FILE:cfk-controller>|${CMAKE_CURRENT_SOURCE_DIR}/hal/unknown_robot_type.json"
             "-DEXPECT=field 'robots.0..type': 'ur5e' is not a robot type this build has .baxter, panda, iiwa14."
             -P ${CMAKE_CURRENT_SOURCE_DIR}/support/expect_refusal.cmake)
+  # A cell over DDS has one controller per robot: without --robot it says so, exit 1, no bus opened.
+  cfk_add_test(hal controller_of_a_dds_cell_needs_its_robot
+    COMMAND ${CMAKE_COMMAND}
+            "-DCOMMAND=${emulator_prefix}$<TARGET_FILE:cfk-controller>|${PROJECT_SOURCE_DIR}/hal/linux/config/six_baxters_dds.json"
+            "-DEXPECT=a cell over DDS has one controller per robot: give --robot K"
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/support/expect_refusal.cmake)
   # It knows no scenario: given one, it says what it is and how to make its config (exit 1).
   cfk_add_test(hal controller_refuses_a_scenario
     COMMAND cfk-controller ${PROJECT_SOURCE_DIR}/host_sim/scenarios/pick_and_place_right.json)
@@ -413,6 +425,11 @@ if(TARGET cfk-controller)
   cfk_add_test(hal controller_checks_its_timings_at_the_rate_given COMMAND cfk-controller ${example_config} --rate 1000)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "tracker_silent': must be shorter than 120 control periods")
   cfk_gtest(test_controller_config LABEL unit SOURCES unit/test_controller_config.cpp LIBS cfk_config)
+  # Cyclone DDS on the host only: under qemu-aarch64 its domain start spins at 100 % CPU after
+  # opening its sockets (measured 2026-12-18; the aarch64 controller links it, README Known limits).
+  if(NOT CMAKE_CROSSCOMPILING)
+    cfk_gtest(test_sphere_exchange LABEL unit SOURCES unit/test_sphere_exchange.cpp LIBS cfk_dds)
+  endif()
   target_compile_definitions(test_controller_config PRIVATE CFK_EXAMPLE_CONFIG="${example_config}"
                              CFK_MIXED_CONFIG="${PROJECT_SOURCE_DIR}/hal/linux/config/baxter_two_pandas.json")
 endif()
@@ -454,6 +471,22 @@ if(TARGET cfk-sim)
       set_tests_properties(${CFK_LAST_TEST} PROPERTIES TIMEOUT 900)
       # The bus-level fault cases (a controller killed, a flood, a peer killed) are also `faults`.
       if(hil_case MATCHES "^(kill|flood|flood_full_speed|cell_peer_killed|tracker_killed|task_killed)$")
+        set_tests_properties(${CFK_LAST_TEST} PROPERTIES LABELS "hil;faults;${CFK_PRESET}")
+      endif()
+    endforeach()
+    # A cell beyond one bus (issue 21): a bus per robot, the controllers meeting over DDS on the
+    # guest's loopback.
+    foreach(hil_case dds_cell:3 dds_six_robots:6 dds_peer_killed:3)
+      string(REPLACE ":" ";" parts ${hil_case})
+      list(GET parts 0 name)
+      list(GET parts 1 buses)
+      cfk_add_test(hil ${name}
+        COMMAND ${CMAKE_COMMAND} -E env CFK_VCAN_BUSES=${buses}
+                ${PROJECT_SOURCE_DIR}/tools/vcan-run /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/hil/hil.py ${name}
+                --build ${PROJECT_BINARY_DIR} --scenarios ${PROJECT_SOURCE_DIR}/host_sim/scenarios
+                --out ${CMAKE_CURRENT_BINARY_DIR}/hil)
+      set_tests_properties(${CFK_LAST_TEST} PROPERTIES TIMEOUT 900)
+      if(name STREQUAL "dds_peer_killed")
         set_tests_properties(${CFK_LAST_TEST} PROPERTIES LABELS "hil;faults;${CFK_PRESET}")
       endif()
     endforeach()
@@ -527,6 +560,12 @@ target_include_directories(cfk_virtual_cell PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 if(NOT CMAKE_CROSSCOMPILING)
   add_executable(cfk-bench-cell bench/bench_cell.cpp)
   target_link_libraries(cfk-bench-cell PRIVATE cfk_virtual_cell cfk_json cfk_cli)
+  add_executable(cfk-bench-dds bench/bench_dds.cpp)
+  target_link_libraries(cfk-bench-dds PRIVATE cfk_dds cfk_json cfk_cli)
+  target_compile_options(cfk-bench-dds PRIVATE ${CFK_STRICT_WARNINGS})
+  # Three robots at 100 Hz for 2 s: the benchmark's own run, asserted only for what it must show
+  # (no set lost, p99 under a period); tools/bench dds runs 8 robots at 1 kHz with ddsperf beside.
+  cfk_add_test(bench dds_broadcast_small COMMAND cfk-bench-dds --robots 3 --rate 100 --duration 2 --domain 43)
   add_executable(cfk-bench-soak bench/bench_soak.cpp)
   target_link_libraries(cfk-bench-soak PRIVATE cfk_virtual_cell cfk_json cfk_cli cfk_motion)
   # A short soak (4 x 10^4 cycles, 4 windows) across TIME's 2^32 wrap: memory flat after the first

@@ -43,6 +43,11 @@
 //   cycle --first-cycle + N, mid-motion, with no NMT stop and no summary; the drives must hold on their own.
 // realtime: wake at absolute deadlines (clock_nanosleep, CLOCK_MONOTONIC), use the states that
 //   arrived, command, SYNC; overruns and period jitter are recorded.
+// A cell over DDS (the config's "cell": {"transport": "dds"}; README, "A cell over DDS"): --iface
+//   is this robot's own bus, --robot K is required, the sphere broadcasts go over DDS
+//   (dds::SphereExchange behind dds::CellBus: the node sees one bus), and every controller
+//   produces its own bus's SYNC and TIME — in lockstep once every live peer's broadcast of the
+//   cycle has come over DDS, as the SYNC producer of one bus waits for them on it.
 
 #include <algorithm>
 #include <cerrno>
@@ -71,6 +76,8 @@
 #include "linux/cli.hpp"
 #include "linux/clock.hpp"
 #include "linux/config/controller_config.hpp"
+#include "linux/dds/cell_bus.hpp"
+#include "linux/dds/sphere_exchange.hpp"
 #include "linux/record/allocation_count.hpp"
 #include "linux/record/cycle_log.hpp"
 #include "linux/record/histogram.hpp"
@@ -139,6 +146,23 @@ bool lock_memory() {
 #endif
 }
 
+/// A cell over DDS: until every peer's writer and reader have matched ours (discovery; a
+/// best-effort set sent before it is lost, and a lockstep producer would wait in vain for it), at
+/// most the start timeout — a peer that is not there by then is judged as any absent peer is.
+void wait_for_dds_peers(const dds::SphereExchange& exchange, double timeout_s) {
+  const hal::MonotonicClock clock;
+  const std::uint64_t until = clock.now_ns() + hal::ns_of(timeout_s);
+  while (!exchange.peers_matched()) {
+    if (clock.now_ns() > until) {
+      std::fprintf(stderr, "cfk-controller: warning: not every peer found on DDS within %.1f s; going on without\n",
+                   timeout_s);
+      return;
+    }
+    const timespec pause{0, 10'000'000};
+    nanosleep(&pause, nullptr);
+  }
+}
+
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
@@ -203,8 +227,9 @@ bool load(Args& a, config::ControllerConfig& c) {
 
 /// The identifiers this node reads: its drives' states, EMCY and heartbeats, its arms' targets, the
 /// tracker's list, the SYNC when another controller produces it (lockstep: this cycle's SYNC, then
-/// the states), the peers' broadcasts.
-std::vector<hal::IdFilter> bus_filters(const node::ControllerNode& cn, bool sync_producer) {
+/// the states), the peers' broadcasts when they share the bus (over DDS they come from there only:
+/// a frame on the bus does not speak for a peer).
+std::vector<hal::IdFilter> bus_filters(const node::ControllerNode& cn, bool sync_producer, bool peers_on_bus) {
   std::vector<hal::IdFilter> filters;
   for (int a = 0; a < cn.num_arms(); ++a) {
     if (!cn.commands_arm(a)) continue;
@@ -216,7 +241,7 @@ std::vector<hal::IdFilter> bus_filters(const node::ControllerNode& cn, bool sync
   }
   filters.push_back({proto::kObstacleId, hal::kStandardIdMask});
   if (!sync_producer) filters.push_back({proto::kSyncId, hal::kStandardIdMask});
-  for (int i = 0; i < cn.num_peers(); ++i) {
+  for (int i = 0; i < cn.num_peers() && peers_on_bus; ++i) {
     filters.push_back({proto::kSphereBase + static_cast<std::uint32_t>(cn.peer(i).robot()), hal::kStandardIdMask});
   }
   return filters;
@@ -226,13 +251,13 @@ std::vector<hal::IdFilter> bus_filters(const node::ControllerNode& cn, bool sync
 /// Lockstep runs on the cycle's clock (k periods), realtime on the kernel's receive stamps.
 class Run {
  public:
-  Run(const Args& args, const config::ControllerConfig& cfg, node::ControllerNode& cn, hal::SocketCan& bus)
+  Run(const Args& args, const config::ControllerConfig& cfg, node::ControllerNode& cn, dds::CellBus& bus)
       : args_(args),
         cfg_(cfg),
         cn_(cn),
         bus_(bus),
         lockstep_(args.mode == "lockstep"),
-        sync_producer_(args.robot <= 0),
+        sync_producer_(args.robot <= 0 || cfg.cell.dds),
         dt_(cfg.parameters.period_s),
         period_ns_(hal::ns_of(dt_)),
         arms_(cn.num_arms()),
@@ -285,7 +310,7 @@ class Run {
   const Args& args_;
   const config::ControllerConfig& cfg_;
   node::ControllerNode& cn_;
-  hal::SocketCan& bus_;
+  dds::CellBus& bus_;
   const hal::MonotonicClock clock_{};
   const hal::ThreadCpuClock cpu_clock_{};
   const bool lockstep_, sync_producer_;
@@ -312,7 +337,8 @@ class Run {
   std::uint64_t error_frames_ = 0, overruns_ = 0, skipped_periods_ = 0;
   node::LockstepSchedule schedule_{};
   static constexpr std::size_t kGiveUpCyclesKept = 16;
-  long long loop_allocations_ = -1;            ///< allocations in the loop after kWarmupCycles (-1: it ended before)
+  long long loop_allocations_ = -1;  ///< allocations in the loop after kWarmupCycles (-1: it ended before)
+  long long library_allocations_ = -1, other_thread_allocations_ = -1;  ///< Cyclone's, in its calls and threads
   std::vector<std::uint64_t> give_up_cycles_;  // the first few cycles that went on without a peer's broadcast
 };
 
@@ -480,6 +506,8 @@ void Run::cycles() {
     if (args_.progress > 0 && (k_ + 1 - first_cycle_) % static_cast<std::uint64_t>(args_.progress) == 0) say_progress();
   }
   loop_allocations_ = counting_ ? static_cast<long long>(record::allocations_counted()) : -1;
+  library_allocations_ = counting_ ? static_cast<long long>(record::allocations_in_libraries()) : -1;
+  other_thread_allocations_ = counting_ ? static_cast<long long>(record::allocations_on_other_threads()) : -1;
   counting_.reset();
   (void)cn_.send_nmt(proto::NmtCommand::kStop, bus_);
 }
@@ -499,6 +527,25 @@ json Run::summary() const {
   out["interrupted"] = g_stop != 0;
   out["memory_locked"] = memory_locked;
   out["loop_allocations"] = loop_allocations_;
+  if (const dds::SphereExchange* x = bus_.exchange()) {
+    const dds::ExchangeCounters c = x->counters();
+    out["cell"] = {{"transport", "dds"},
+                   {"topic", dds::sphere_topic(cfg_.cell.settings.ros_namespace, static_cast<int>(args_.robot))},
+                   {"sets_published", c.sets_published},
+                   {"publish_failures", c.publish_failures},
+                   {"sets_received", c.sets_received},
+                   {"sets_refused", c.sets_refused},
+                   {"queue_full", c.queue_full},
+                   {"deadline_missed", c.deadline_missed},
+                   {"liveliness_lost", c.liveliness_lost},
+                   {"latency_us", x->latency_us().json()},  // a peer's stamp to this controller's receipt
+                   {"publish_us", x->publish_us().json()},  // dds_write in the cycle
+                   // Cyclone allocates inside dds_write and on its own threads (counted apart from the loop's).
+                   {"dds_write_allocations", library_allocations_},
+                   {"other_thread_allocations", other_thread_allocations_}};
+  } else {
+    out["cell"] = {{"transport", "can"}};
+  }
   out["resident_kib_at_end"] = resident_kib();
   out["allocations_counted"] = record::counts_malloc() ? "new and malloc" : "new";  // ASan owns malloc
   out["cycle_us"] = cycle_us_.json();          // wall time of a cycle (includes being preempted)
@@ -603,6 +650,11 @@ int main(int argc, char** argv) {
   if (const int rc = parse_args(argc, argv, args); rc >= 0) return rc;
   config::ControllerConfig cfg;
   if (!load(args, cfg)) return cli::kExitInputError;
+  if (cfg.cell.dds && args.robot < 0) {
+    std::fprintf(stderr, "cfk-controller: error: %s: a cell over DDS has one controller per robot: give --robot K\n",
+                 args.config.c_str());
+    return cli::kExitInputError;
+  }
 
   // Lockstep waits for every state, so a state is never stale there; realtime allows two periods
   // at least (the config's timeouts.state otherwise).
@@ -621,17 +673,29 @@ int main(int argc, char** argv) {
     return cli::kExitInputError;
   }
   std::string error;
-  auto bus = hal::SocketCan::open(args.iface, bus_filters(*cn, args.robot <= 0), error);
+  auto bus = hal::SocketCan::open(args.iface, bus_filters(*cn, args.robot <= 0 || cfg.cell.dds, !cfg.cell.dds), error);
   if (!bus) {
     std::fprintf(stderr, "cfk-controller: error: %s\n", error.c_str());
     return cli::kExitInputError;
   }
+  std::unique_ptr<dds::SphereExchange> exchange;
+  if (cfg.cell.dds) {
+    exchange =
+        dds::SphereExchange::open(cfg.cell.settings, static_cast<int>(args.robot), static_cast<int>(cfg.robots.size()),
+                                  config.lockstep ? nullptr : &cfg.node.peers, error);
+    if (!exchange) {
+      std::fprintf(stderr, "cfk-controller: error: %s\n", error.c_str());
+      return cli::kExitInputError;
+    }
+  }
+  dds::CellBus cell_bus(*bus, exchange.get());
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
 
-  auto run = std::make_unique<Run>(args, cfg, *cn, *bus);  // large (the inputs): on the heap
+  auto run = std::make_unique<Run>(args, cfg, *cn, cell_bus);  // large (the inputs): on the heap
   run->memory_locked = lock_memory();
   if (!run->start_drives() || !run->open_logs()) return cli::kExitInputError;
+  if (exchange) wait_for_dds_peers(*exchange, args.start_timeout);
   run->cycles();
   record::write_summary(run->summary(), args.summary);
   // A refused target is a task the run could not do: exit 1 (after the summary).

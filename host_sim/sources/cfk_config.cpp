@@ -4,8 +4,11 @@
 // controller agree on where the robots stand. Nothing of the tasks or obstacles goes into it.
 //
 //   cfk-config SCENARIO [--planner cfk|paper|none] [--rate HZ] [--tracker-stale S] [--tracker-silent S]
-//              [--out FILE]   (stdout without --out)
+//              [--transport can|dds] [--out FILE]   (stdout without --out)
 //
+// --transport: how the cell's controllers exchange their sphere broadcasts (the config's "cell"):
+// on their one CAN bus, or over DDS on loopback with a bus per robot. Default: can for up to
+// three robots, dds beyond (one bus cannot hold them).
 // The tracker timeouts default to 0.15 s and 0.5 s; at a control rate above 240 Hz the silent one
 // must be set below 120 periods (the controller refuses the config otherwise and says so).
 
@@ -22,16 +25,16 @@ namespace {
 constexpr const char* kProgram = "cfk-config";
 constexpr const char* kUsage =
     "usage: cfk-config SCENARIO [--planner cfk|paper|none] [--rate HZ] [--tracker-stale S] [--tracker-silent S]\n"
-    "                  [--out FILE] [--help] [--version]\n";
+    "                  [--transport can|dds] [--out FILE] [--help] [--version]\n";
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace cfk;
   if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
-  std::string planner, out;
+  std::string planner, out, transport;
   double rate = 0.0, tracker_stale = 0.0, tracker_silent = 0.0;
   cli::Options o(argc, argv, 2, kProgram, kUsage);
-  o.text("--planner", planner).number("--rate", rate).text("--out", out);
+  o.text("--planner", planner).number("--rate", rate).text("--out", out).text("--transport", transport);
   o.number("--tracker-stale", tracker_stale).number("--tracker-silent", tracker_silent);
   if (const int rc = o.parse(); rc >= 0) return rc;
   config::ControllerConfig c;
@@ -50,6 +53,9 @@ int main(int argc, char** argv) {
     if (!config::apply_planner(planner, c.parameters))
       return cli::usage_error(kProgram, kUsage, "--planner must be cfk, paper or none");
   }
+  if (!transport.empty() && transport != "can" && transport != "dds")
+    return cli::usage_error(kProgram, kUsage, "--transport must be can or dds");
+  c.cell.dds = transport.empty() ? c.robots.size() > static_cast<std::size_t>(kMaxRobotsPerBus) : transport == "dds";
   if (rate > 0.0) c.parameters.period_s = 1.0 / rate;
   if (tracker_stale > 0.0) c.node.tracker.stale_after_ns = static_cast<std::uint64_t>(tracker_stale * 1e9);
   if (tracker_silent > 0.0) c.node.tracker.silent_after_ns = static_cast<std::uint64_t>(tracker_silent * 1e9);

@@ -10,7 +10,8 @@ table of the figures and exits non-zero on the first failed expectation.
     CASE: one_arm | two_arms | kill | flood | flood_full_speed | baseline_collides | busload | cell |
           cell_peer_killed | hold | realtime_late_start | tracker_latency | tracker_killed |
           task_killed | cfk_send | busload_tracker | thrown | head_on_pass | counters_wrap | mixed_cell |
-          hand_over
+          hand_over | dds_cell | dds_six_robots | dds_peer_killed
+    The dds_ cases need a bus per robot (CFK_VCAN_BUSES=3 or 6 for tools/vcan-run).
 """
 import argparse
 import csv
@@ -63,11 +64,11 @@ def expect(ok, what):
         failures.append(what)
 
 
-def controller_command(args, scenario, tag):
+def controller_command(args, scenario, tag, config_extra=()):
     """cfk-controller on the config of the scenario's cell (written by cfk-config), for as long as
     the scenario lasts: the controller itself knows nothing of the scenario."""
     config = f"{args.out}/{tag}_config.json"
-    subprocess.run([f"{args.build}/host_sim/cfk-config", scenario, "--out", config], check=True)
+    subprocess.run([f"{args.build}/host_sim/cfk-config", scenario, "--out", config, *config_extra], check=True)
     duration = json.load(open(scenario))["duration"]
     return [f"{args.build}/hal/cfk-controller", config, "--duration", str(duration)]
 
@@ -76,17 +77,22 @@ class Sources:
     """cfk-tracker and cfk-task for a scenario: started before the controller, stopped (SIGINT,
     so they write their summaries) after it."""
 
-    def __init__(self, args, scenario, tag, tracker_extra=(), task=True, epoch=0):
+    def __init__(self, args, scenario, tag, tracker_extra=(), task=True, epoch=0, buses=None):
+        """`buses` (a cell with a bus per robot): the tracker sends on every one, and one task source
+        per robot speaks for its arms on its bus."""
         self.args, self.scenario, self.tag = args, scenario, tag
         self.tracker_json, self.task_json = f"{args.out}/{tag}_tracker.json", f"{args.out}/{tag}_task.json"
         for p in (self.tracker_json, self.task_json):
             if os.path.exists(p):
                 os.remove(p)
         self.epoch = ("--epoch-cycle", str(epoch))  # the cell's cycle of scenario time 0
-        self.tracker_extra = tuple(tracker_extra)
+        self.tracker_extra = tuple(tracker_extra) + (("--iface", ",".join(buses)) if buses else ())
         self.tracker = self.start_tracker()
         self.task = subprocess.Popen([f"{args.build}/host_sim/cfk-task", scenario, "--summary", self.task_json,
-                                      *self.epoch]) if task else None
+                                      *self.epoch]) if task and not buses else None
+        self.robot_tasks = [subprocess.Popen([f"{args.build}/host_sim/cfk-task", scenario, "--robot", str(k),
+                                              "--iface", bus, "--summary", f"{args.out}/{tag}_task{k}.json", *self.epoch])
+                            for k, bus in enumerate(buses or [])]
 
     def start_tracker(self):
         return subprocess.Popen([f"{self.args.build}/host_sim/cfk-tracker", self.scenario, "--summary", self.tracker_json,
@@ -95,9 +101,13 @@ class Sources:
     def stop(self):
         """Exit codes (None for one not running) and summaries of the tracker and the task source."""
         rcs = []
+        for p in self.robot_tasks:
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        task_rcs = [p.wait(timeout=60) for p in self.robot_tasks]
         for p in (self.tracker, self.task):
-            if p is None:
-                rcs.append(None)
+            if p is None:  # the task sources of a bus per robot: the first that failed, or 0
+                rcs.append(next((rc for rc in task_rcs if rc != 0), 0) if task_rcs else None)
                 continue
             if p.poll() is None:
                 p.send_signal(signal.SIGINT)
@@ -453,11 +463,13 @@ def case_baseline_collides(args):
 CELL = "cell_three_baxters"
 
 
-def run_cell(args, tag, ctl_extra=None, sim_extra=(), cell=CELL, tracker_extra=()):
-    """Starts cfk-sim for the whole cell and one cfk-controller --robot k per robot. Returns the
-    exit codes and summaries (controllers in robot order)."""
+def run_cell(args, tag, ctl_extra=None, sim_extra=(), cell=CELL, tracker_extra=(), dds=False):
+    """Starts cfk-sim for the whole cell and one cfk-controller --robot k per robot. `dds`: each
+    robot on its own bus vcan<k>, the controllers meeting over DDS on the loopback (issue 21).
+    Returns the exit codes and summaries (controllers in robot order)."""
     scenario = f"{args.scenarios}/{cell}.json"
     robots = len(json.load(open(scenario))["robots"])
+    buses = [f"vcan{k}" for k in range(robots)] if dds else ["vcan0"]
     out = args.out
     sim_json = f"{out}/{tag}_sim.json"
     ctl_json = [f"{out}/{tag}_controller{k}.json" for k in range(robots)]
@@ -467,13 +479,14 @@ def run_cell(args, tag, ctl_extra=None, sim_extra=(), cell=CELL, tracker_extra=(
     log = f"{out}/{tag}_bus.log"
     # The first 20,000 frames only (about 4 s of the cell's traffic): enough for the bus load, and
     # writing the whole run through hostfs would take CPU from the four programs.
-    dump = subprocess.Popen(["candump", "-L", "-n", "20000", "-r", "8000000", "vcan0"], stdout=open(log, "w"))
+    dump = subprocess.Popen(["candump", "-L", "-n", str(20000 * len(buses)), "-r", "8000000", *buses],
+                            stdout=open(log, "w"))
     time.sleep(0.3)
-    command = controller_command(args, scenario, tag)
-    sim = subprocess.Popen([f"{args.build}/host_sim/cfk-sim", scenario, "--summary", sim_json,
+    command = controller_command(args, scenario, tag, ("--transport", "dds" if dds else "can"))
+    sim = subprocess.Popen([f"{args.build}/host_sim/cfk-sim", scenario, "--summary", sim_json, "--iface", ",".join(buses),
                             "--csv", f"{out}/{tag}_sim.csv", "--sync-grace", "10", *sim_extra])
-    sources = Sources(args, scenario, tag, tracker_extra)
-    ctls = [subprocess.Popen([*command, "--robot", str(k), "--summary", ctl_json[k],
+    sources = Sources(args, scenario, tag, tracker_extra, buses=buses if dds else None)
+    ctls = [subprocess.Popen([*command, "--robot", str(k), "--summary", ctl_json[k], "--iface", buses[k if dds else 0],
                               "--csv", f"{out}/{tag}_controller{k}.csv", "--start-timeout", "60",
                               *((ctl_extra or {}).get(k, ()))]) for k in range(robots)]
     ctl_rc = [c.wait(timeout=900) for c in ctls]
@@ -503,11 +516,12 @@ def print_cell_cycles(ctl_s, period_us):
                   f"period {period_us:.0f} us")
 
 
-def case_cell(args, cell=CELL, tag="cell", what="the three robots", reversals_bound=True):
+def case_cell(args, cell=CELL, tag="cell", what="the three robots", reversals_bound=True, dds=False):
     """A cell of one controller per robot (three Baxters, or a Baxter and two Pandas, or an iiwa
     and a Panda handing over): no contact, every goal, every frame and broadcast. `reversals_bound`
-    False: the measured reversals are reported, not bounded (README, Known limits)."""
-    sim_rc, ctl_rc, sim_s, ctl_s = run_cell(args, tag, cell=cell)
+    False: the measured reversals are reported, not bounded (README, Known limits). `dds`: a bus
+    per robot, the broadcasts over DDS (issue 21)."""
+    sim_rc, ctl_rc, sim_s, ctl_s = run_cell(args, tag, cell=cell, dds=dds)
     expect(sim_rc == 0 and all(rc == 0 for rc in ctl_rc), f"every program exits 0 (sim {sim_rc}, controllers {ctl_rc})")
     if not sim_s or not all(ctl_s):
         return
@@ -539,6 +553,9 @@ def case_cell(args, cell=CELL, tag="cell", what="the three robots", reversals_bo
         expect(x["peer_stop_cycles"] <= 1, f"controller {k}: stopped for a silent peer only at start-up "
                f"({x['peer_stop_cycles']} cycles)")
     print_cell_cycles(ctl_s, period_us)
+    if dds:
+        check_dds_cell(args, tag, ctl_s)
+        return
     load = json.loads(subprocess.run([f"{args.build}/hal/cfk-busload", f"{args.out}/{tag}_bus.log", "--rates", "100"],
                                      check=True, capture_output=True, text=True).stdout)
     for mode in ("no_stuffing", "worst_case"):
@@ -546,6 +563,42 @@ def case_cell(args, cell=CELL, tag="cell", what="the three robots", reversals_bo
         print(f"        bus load, {mode.replace('_', ' ')}: {m['cycle_us']:.0f} us per cycle, {100 * m['load']['100_hz']:.1f} % at 100 Hz "
               f"(1 Mbit/s, 5 Mbit/s data; {arms} commands, {arms} states, {sum(x['broadcast_frames'] for x in ctl_s) // ctl_s[0]['cycles']} broadcast frames, 1 SYNC)")
     expect(load["no_stuffing"]["load"]["100_hz"] < 1.0, "the cell's traffic fits the bus at 100 Hz")
+
+
+def check_dds_cell(args, tag, ctl_s):
+    """A cell over DDS: every controller published every cycle's set and heard every peer's, none
+    refused or dropped; the latency of a broadcast (a peer's stamp to this controller's receipt) and
+    what dds_write costs in the cycle; each robot's bus carries its own traffic only."""
+    robots = len(ctl_s)
+    lat = []
+    for k, x in enumerate(ctl_s):
+        c = x["cell"]
+        expect(c["transport"] == "dds", f"controller {k}: the cell's transport is DDS ({c['transport']})")
+        expect(c["sets_published"] == x["cycles"] and c["publish_failures"] == 0,
+               f"controller {k}: published its set every cycle on {c['topic']} ({c['sets_published']} of {x['cycles']})")
+        expect(c["sets_refused"] == 0 and c["queue_full"] == 0,
+               f"controller {k}: heard {c['sets_received']} peer sets, refused none, dropped none")
+        lat.append(c["latency_us"])
+        print(f"        controller {k}: broadcast latency p50 {c['latency_us']['p50']:.0f} us, p99 {c['latency_us']['p99']:.0f} us, "
+              f"max {c['latency_us']['max']:.0f} us; dds_write in the cycle mean {c['publish_us']['mean']:.0f} us, "
+              f"p99 {c['publish_us']['p99']:.0f} us; DDS deadline misses {c['deadline_missed']}, "
+              f"liveliness lost {c['liveliness_lost']}; Cyclone's allocations: {c['dds_write_allocations']} in dds_write, "
+              f"{c['other_thread_allocations']} on its threads")
+    # Each bus: its robot's commands, states, SYNC and TIME, the tracker's lists; no broadcast.
+    log = open(f"{args.out}/{tag}_bus.log").read().splitlines()
+    for k in range(robots):
+        bus = f"vcan{k}"
+        lines = [l for l in log if l.split()[1:2] == [bus]]
+        on_bus = f"{args.out}/{tag}_{bus}.log"
+        open(on_bus, "w").write("\n".join(lines) + "\n")
+        spheres = sum(1 for l in lines if 0x280 <= int(l.split()[2].split("#")[0], 16) < 0x2C0)
+        load = json.loads(subprocess.run([f"{args.build}/hal/cfk-busload", on_bus, "--rates", "100,1000"],
+                                         check=True, capture_output=True, text=True).stdout)
+        m = load["worst_case"]
+        print(f"        {bus}: {len(lines)} frames logged, {100 * load['no_stuffing']['load']['100_hz']:.1f} % at 100 Hz "
+              f"({100 * m['load']['100_hz']:.1f} % with worst-case stuffing; {100 * m['load']['1000_hz']:.1f} % at 1 kHz)")
+        expect(spheres == 0 and len(lines) > 0, f"{bus}: robot {k}'s traffic only, no sphere broadcast on it ({spheres})")
+        expect(m["load"]["1000_hz"] < 1.0, f"{bus}: robot {k}'s traffic would fit its bus at 1 kHz")
 
 
 def check_hand_over(args):
@@ -563,11 +616,12 @@ def check_hand_over(args):
     expect(facing < 0.1, f"and point at each other ({facing:.3f} from antiparallel)")
 
 
-def case_cell_peer_killed(args):
+def case_cell_peer_killed(args, tag="cell_killed", dds=False):
     """Robot 1's controller dies mid-motion: its drives hold on their own; the other two see its
-    broadcast go stale (static, inflated spheres), then silent, and slow to a stop."""
+    broadcast go stale (static, inflated spheres), then silent, and slow to a stop. `dds`: each
+    robot on its own bus, the broadcasts over DDS: the same semantics (issue 21)."""
     kill_cycle = 300  # 3 s: every arm is crossing (the others then wait 3 s of wall time for it, once)
-    sim_rc, ctl_rc, sim_s, ctl_s = run_cell(args, "cell_killed", ctl_extra={1: ("--die-at-cycle", str(kill_cycle))})
+    sim_rc, ctl_rc, sim_s, ctl_s = run_cell(args, tag, ctl_extra={1: ("--die-at-cycle", str(kill_cycle))}, dds=dds)
     expect(ctl_rc[1] == -signal.SIGKILL, f"robot 1's controller was killed (exit {ctl_rc[1]})")
     expect(sim_rc == 0 and ctl_rc[0] == 0 and ctl_rc[2] == 0, f"the others and the simulator run on (sim {sim_rc}, controllers {ctl_rc})")
     if not sim_s or not ctl_s[0] or not ctl_s[2]:
@@ -915,7 +969,8 @@ def main():
     p.add_argument("case", choices=["one_arm", "two_arms", "kill", "flood", "flood_full_speed", "baseline_collides",
                                     "busload", "cell", "cell_peer_killed", "hold", "realtime_late_start",
                                     "tracker_latency", "tracker_killed", "task_killed", "cfk_send", "busload_tracker", "counters_wrap",
-                                    "thrown", "head_on_pass", "mixed_cell", "hand_over"])
+                                    "thrown", "head_on_pass", "mixed_cell", "hand_over", "dds_cell",
+                                    "dds_six_robots", "dds_peer_killed"])
     p.add_argument("--build", required=True)
     p.add_argument("--scenarios", required=True)
     p.add_argument("--out", required=True)
@@ -938,6 +993,12 @@ def main():
         case_busload(args)
     elif args.case == "cell":
         case_cell(args)
+    elif args.case == "dds_cell":
+        case_cell(args, "cell_three_baxters", "dds_cell", "the three robots", dds=True)
+    elif args.case == "dds_peer_killed":
+        case_cell_peer_killed(args, "dds_killed", dds=True)
+    elif args.case == "dds_six_robots":
+        case_cell(args, "cell_six_baxters", "dds_six_robots", "the six robots", dds=True)
     elif args.case == "mixed_cell":
         # The Pandas and the Baxter dodge each other through the broadcasts, and joints that creep
         # after a waypoint step by the frames' 1e-4 rad: 0.73 reversals per joint and second

@@ -98,15 +98,48 @@ TEST(ControllerConfig, AScenarioIsRefusedForWhatItIs) {
   EXPECT_NE(error_of(R"({"robots": []})").find("'cfk_controller_config': is missing"), std::string::npos);
 }
 
+/// `n` Baxters 3 m apart along y.
+Json baxters_in_a_row(int n) {
+  Json j = config_json(sample());
+  j["robots"] = Json::array();
+  for (int k = 0; k < n; ++k) {
+    j["robots"].push_back({{"name", "baxter" + std::to_string(k)},
+                           {"base", {{"xyz", {0.0, 3.0 * k, 0.0}}, {"rpy", {0, 0, 0}}}},
+                           {"nodes", {2 * k + 1, 2 * k + 2}}});
+  }
+  return j;
+}
+
+TEST(ControllerConfig, ACellBeyondOneBusGoesOverDds) {
+  // Three Baxters share one CAN bus; a fourth does not fit it (README, "A cell over DDS").
+  EXPECT_EQ(error_of(baxters_in_a_row(kMaxRobotsPerBus).dump()), "");
+  Json four = baxters_in_a_row(kMaxRobotsPerBus + 1);
+  EXPECT_NE(error_of(four.dump()).find("'robots': a cell on one CAN bus holds at most 3 robots"), std::string::npos)
+      << error_of(four.dump());
+  four["cell"] = {{"transport", "dds"}};
+  const ControllerConfig c = parse_controller_config(four.dump(), "cfg.json");
+  EXPECT_TRUE(c.cell.dds);
+  EXPECT_EQ(c.cell.settings.ros_namespace, "cfk");
+  EXPECT_EQ(c.cell.settings.interface, "lo");
+  // What it writes reads back, the DDS settings with it.
+  four["cell"]["dds"] = {{"domain", 7}, {"namespace", "plant/cell_1"}, {"interface", "veth0"}, {"peers", {"10.0.0.2"}}};
+  const ControllerConfig d = parse_controller_config(four.dump(), "cfg.json");
+  EXPECT_EQ(d.cell.settings.domain, 7);
+  EXPECT_EQ(d.cell.settings.ros_namespace, "plant/cell_1");
+  EXPECT_EQ(d.cell.settings.peers, std::vector<std::string>{"10.0.0.2"});
+  EXPECT_EQ(config_json(parse_controller_config(config_json(d).dump(), "cfg.json")), config_json(d));
+  EXPECT_FALSE(parse_controller_config(config_json(sample()).dump(), "cfg.json").cell.dds);
+}
+
 TEST(ControllerConfig, EveryFieldIsCheckedAndNamed) {
   struct Case {
     std::function<void(Json&)> change;
-    const char* message;
+    std::string message;
   };
   const Case cases[] = {
       {[](Json& j) { j["cfk_controller_config"] = 2; }, "'cfk_controller_config': must be in [1, 1]"},
       {[](Json& j) { j["colour"] = "red"; }, "'colour': unknown field"},
-      {[](Json& j) { j["robots"] = Json::array(); }, "'robots': needs 1 to 3 robots"},
+      {[](Json& j) { j["robots"] = Json::array(); }, "'robots': needs 1 to " + std::to_string(kMaxRobots) + " robots"},
       {[](Json& j) {
          j["robots"][1]["nodes"] = {1, 2};
        },
@@ -164,6 +197,39 @@ TEST(ControllerConfig, EveryFieldIsCheckedAndNamed) {
          j["robots"][1]["base"]["xyz"] = {0.3, 0.0, 0.0};
        },
        "'robots[1].base': robot 1's body overlaps"},
+      // How the cell's controllers meet: one CAN bus, or DDS (hal/linux/dds).
+      {[](Json& j) {
+         j["cell"] = {{"transport", "udp"}};
+       },
+       "'cell.transport': must be \"can\" or \"dds\""},
+      {[](Json& j) {
+         j["cell"] = {{"transport", "can"}, {"dds", Json::object()}};
+       },
+       "'cell.dds': is for \"transport\": \"dds\""},
+      {[](Json& j) {
+         j["cell"] = {{"transport", "dds"}, {"dds", {{"domain", 300}}}};
+       },
+       "'cell.dds.domain': must be in [0, 232]"},
+      {[](Json& j) {
+         j["cell"] = {{"transport", "dds"}, {"dds", {{"namespace", "/cfk"}}}};
+       },
+       "'cell.dds.namespace': must be a ROS 2 namespace"},
+      {[](Json& j) {
+         j["cell"] = {{"transport", "dds"}, {"dds", {{"namespace", "cell/1st"}}}};
+       },
+       "'cell.dds.namespace': must be a ROS 2 namespace"},
+      {[](Json& j) {
+         j["cell"] = {{"transport", "dds"}, {"dds", {{"peers", Json::array()}}}};
+       },
+       "'cell.dds.peers': needs at least one host"},
+      {[](Json& j) {
+         j["cell"] = {{"transport", "dds"}, {"dds", {{"interface", "lo<"}}}};
+       },
+       "'cell.dds.interface': must be a non-empty name"},
+      {[](Json& j) {
+         j["cell"] = {{"transport", "dds"}, {"dds", {{"colour", 1}}}};
+       },
+       "'cell.dds.colour': unknown field"},
   };
   for (const Case& c : cases) {
     const std::string e = error_of(with(c.change));

@@ -59,6 +59,57 @@ void parse_timeouts(const Field& f, node::NodeConfig& n) {
     f.at("target_max_validity").fail("must be at most 655.35 s (the target frame's validity field)");
 }
 
+/// A ROS 2 namespace: tokens of letters, digits and '_' (not starting with a digit) joined by '/'.
+bool ros_namespace_ok(const std::string& ns) {
+  bool token_start = true;
+  for (const char c : ns) {
+    if (c == '/') {
+      if (token_start) return false;
+      token_start = true;
+      continue;
+    }
+    const bool digit = c >= '0' && c <= '9';
+    if (!(digit || c == '_' || (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z')) || (token_start && digit))
+      return false;
+    token_start = false;
+  }
+  return !ns.empty() && !token_start;
+}
+
+/// A name Cyclone's XML configuration can carry as it is.
+std::string plain_text(const Field& f) {
+  const std::string s = f.text();
+  if (s.empty() || s.find_first_of("<>&\"' ") != std::string::npos)
+    f.fail("must be a non-empty name without spaces or <>&\"'");
+  return s;
+}
+
+void parse_cell(const Field& f, dds::CellTransport& cell) {
+  f.keys({"transport", "dds"});
+  const std::string transport = f.has("transport") ? f.at("transport").text() : "can";
+  if (transport != "can" && transport != "dds") f.at("transport").fail("must be \"can\" or \"dds\"");
+  cell.dds = transport == "dds";
+  if (!cell.dds && f.has("dds")) f.at("dds").fail("is for \"transport\": \"dds\"");
+  if (cell.dds && f.has("dds")) {
+    const Field d = f.at("dds");
+    d.keys({"domain", "namespace", "interface", "peers"});
+    dds::DdsSettings& s = cell.settings;
+    if (d.has("domain")) s.domain = static_cast<int>(d.at("domain").integer(0, 232));
+    if (d.has("namespace")) {
+      s.ros_namespace = d.at("namespace").text();
+      if (!ros_namespace_ok(s.ros_namespace))
+        d.at("namespace").fail("must be a ROS 2 namespace without the leading '/' (\"cfk\", \"plant/cell_1\")");
+    }
+    if (d.has("interface")) s.interface = plain_text(d.at("interface"));
+    if (d.has("peers")) {
+      const Field p = d.at("peers");
+      if (p.size() < 1) p.fail("needs at least one host (\"127.0.0.1\")");
+      s.peers.clear();
+      for (std::size_t i = 0; i < p.size(); ++i) s.peers.push_back(plain_text(p.at(i)));
+    }
+  }
+}
+
 }  // namespace
 
 ControllerConfig parse_controller_config(const std::string& text, const std::string& file) {
@@ -74,7 +125,8 @@ ControllerConfig parse_controller_config(const std::string& text, const std::str
                        file + "`");
     f.at("cfk_controller_config").fail("is missing (a controller config begins with \"cfk_controller_config\": 1)");
   }
-  f.keys({"cfk_controller_config", "name", "robots", "planner", "timeouts", "tracker", "peers", "max_sequence_delta"});
+  f.keys({"cfk_controller_config", "name", "robots", "planner", "timeouts", "tracker", "peers", "max_sequence_delta",
+          "cell"});
   if (f.at("cfk_controller_config").integer(kConfigFormat, kConfigFormat) != kConfigFormat) f.fail("unknown format");
   ControllerConfig c;
   c.name = f.has("name") ? f.at("name").text() : file;
@@ -135,6 +187,12 @@ ControllerConfig parse_controller_config(const std::string& text, const std::str
   }
   if (f.has("max_sequence_delta"))
     c.node.max_sequence_delta = static_cast<std::uint8_t>(f.at("max_sequence_delta").integer(1, 127));
+  if (f.has("cell")) parse_cell(f.at("cell"), c.cell);
+  if (!c.cell.dds && c.robots.size() > static_cast<std::size_t>(kMaxRobotsPerBus)) {
+    f.at("robots").fail("a cell on one CAN bus holds at most " + std::to_string(kMaxRobotsPerBus) +
+                        " robots (the bus is full); a larger one keeps each robot's drives on their own bus: "
+                        "\"cell\": {\"transport\": \"dds\"}");
+  }
   return c;
 }
 
@@ -145,6 +203,18 @@ ControllerConfig load_controller_config(const std::string& path) {
   text << in.rdbuf();
   return parse_controller_config(text.str(), path);
 }
+
+namespace {
+
+Json cell_json(const dds::CellTransport& cell) {
+  if (!cell.dds) return Json{{"transport", "can"}};
+  const dds::DdsSettings& s = cell.settings;
+  return Json{
+      {"transport", "dds"},
+      {"dds", {{"domain", s.domain}, {"namespace", s.ros_namespace}, {"interface", s.interface}, {"peers", s.peers}}}};
+}
+
+}  // namespace
 
 Json config_json(const ControllerConfig& c) {
   Json robots = Json::array();
@@ -179,7 +249,8 @@ Json config_json(const ControllerConfig& c) {
                 {"velocity_noise", n.tracker.filter.velocity_sigma_mps},
                 {"acceleration_noise", n.tracker.filter.acceleration_sigma_mps2}}},
               {"peers", {{"max_sphere_speed", n.peers.max_sphere_speed_mps}}},
-              {"max_sequence_delta", n.max_sequence_delta}};
+              {"max_sequence_delta", n.max_sequence_delta},
+              {"cell", cell_json(c.cell)}};
 }
 
 control::Setup controller_setup(const ControllerConfig& c) {

@@ -5,6 +5,7 @@
 
 #include "control/types.hpp"
 #include "linux/config/json_field.hpp"
+#include "linux/dds/dds_settings.hpp"
 #include "node/controller_node.hpp"
 
 /// The controller's own configuration file (JSON): the cell's robots and their bases, the
@@ -20,7 +21,13 @@
 ///    "timeouts": {"state": 0.05, "target_stale": 0.2, "target_max_validity": 600,
 ///                 "tracker_stale": 0.15, "tracker_silent": 0.5, "peer_stale": 0.03, "peer_silent": 0.2},
 ///    "tracker": {"max_speed": 2.0, "inflation": 0.01}, "peers": {"max_sphere_speed": 3.0},
-///    "max_sequence_delta": 3}
+///    "max_sequence_delta": 3,
+///    "cell": {"transport": "dds", "dds": {"domain": 0, "namespace": "cfk", "interface": "lo",
+///                                         "peers": ["127.0.0.1"]}}}
+///
+/// "cell" (absent: {"transport": "can"}): how the cell's controllers exchange their sphere
+/// broadcasts — on the one CAN bus they share (at most kMaxRobotsPerBus robots), or over DDS with
+/// each robot's drives on their own bus (README, "A cell over DDS").
 ///
 /// "type" is a robot type the firmware is built with (robots/robot_types.hpp; absent: "baxter").
 /// "nodes" are fixed by the protocol: the cell's arms are numbered robot by robot (a Baxter's left
@@ -44,6 +51,7 @@ struct ControllerConfig {
   control::Parameters parameters{};
   /// Timings and limits; `robot` and `lockstep` are the program's to set.
   node::NodeConfig node{};
+  dds::CellTransport cell{};
 };
 
 /// Reads and checks a config file. Throws FieldError naming the field at fault.

@@ -7,10 +7,15 @@
 namespace {
 
 std::atomic<bool> g_armed{false};
-std::atomic<std::size_t> g_count{0};
+std::atomic<std::size_t> g_count{0}, g_library{0}, g_other{0};
+// Constant-initialised, in the executable: reading them allocates nothing (no lazy TLS set-up).
+thread_local bool t_counting = false;  // this thread made the CountingScope
+thread_local int t_library = 0;        // LibraryScopes open on this thread
 
 void note() {
-  if (g_armed.load(std::memory_order_relaxed)) g_count.fetch_add(1, std::memory_order_relaxed);
+  if (!g_armed.load(std::memory_order_relaxed)) return;
+  std::atomic<std::size_t>& counter = !t_counting ? g_other : t_library > 0 ? g_library : g_count;
+  counter.fetch_add(1, std::memory_order_relaxed);
 }
 
 }  // namespace
@@ -68,12 +73,23 @@ void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::f
 namespace cfk::record {
 
 std::size_t allocations_counted() { return g_count.load(); }
+std::size_t allocations_in_libraries() { return g_library.load(); }
+std::size_t allocations_on_other_threads() { return g_other.load(); }
 
 CountingScope::CountingScope() {
   g_count.store(0);
+  g_library.store(0);
+  g_other.store(0);
+  t_counting = true;
   g_armed.store(true);
 }
-CountingScope::~CountingScope() { g_armed.store(false); }
+CountingScope::~CountingScope() {
+  g_armed.store(false);
+  t_counting = false;
+}
+
+LibraryScope::LibraryScope() { ++t_library; }
+LibraryScope::~LibraryScope() { --t_library; }
 
 bool counts_malloc() {
 #if defined(__SANITIZE_ADDRESS__)

@@ -1,0 +1,341 @@
+#include "linux/dds/sphere_exchange.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <ctime>
+
+#include <pthread.h>
+#include <sys/eventfd.h>
+#include <unistd.h>
+
+#include <dds/dds.h>
+
+#include "cfk_msgs/msg/SphereSet.h"
+#include "linux/clock.hpp"
+#include "linux/record/allocation_count.hpp"
+
+namespace cfk::dds {
+
+namespace {
+
+using Sample = cfk_msgs_msg_dds__SphereSet_;
+using SampleSphere = cfk_msgs_msg_dds__Sphere_;
+
+std::string escaped(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    if (c == '<' || c == '>' || c == '&' || c == '"') return "";  // refused by the config reader already
+    out += c;
+  }
+  return out;
+}
+
+std::uint64_t wall_ns() { return static_cast<std::uint64_t>(dds_time()); }
+
+constexpr std::size_t kThreadStack = 512U * 1024U;
+
+}  // namespace
+
+std::string cyclone_xml(const DdsSettings& s) {
+  std::string peers;
+  for (const std::string& p : s.peers) peers += "<Peer address=\"" + escaped(p) + "\"/>";
+  return "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"" + escaped(s.interface) +
+         "\"/></Interfaces><AllowMulticast>" + std::string(s.multicast ? "true" : "false") +
+         "</AllowMulticast></General><Discovery><ParticipantIndex>auto"
+         "</ParticipantIndex><MaxAutoParticipantIndex>" +
+         std::to_string(s.max_participants - 1) + "</MaxAutoParticipantIndex><Peers>" + peers +
+         "</Peers></Discovery></Domain></CycloneDDS>";
+}
+
+std::string sphere_topic(const std::string& ros_namespace, int robot) {
+  return "rt/" + ros_namespace + "/robot_" + std::to_string(robot) + "/spheres";
+}
+
+/// Cyclone's entities, and one listener context per peer reader (the robot it hears).
+struct SphereExchange::Impl {
+  struct Reader {
+    SphereExchange* owner = nullptr;
+    int robot = 0;
+    dds_entity_t reader = 0;
+    // The sequence is bounded (<= 60, the IDL): Cyclone drops a longer set on receipt, so it never
+    // grows this buffer. Its frame_id string is Cyclone's (allocated once, then reused).
+    std::array<SampleSphere, kMaxBroadcastSpheres> spheres{};
+    Sample sample{};
+    Reader() {
+      sample.spheres._buffer = spheres.data();
+      sample.spheres._maximum = kMaxBroadcastSpheres;
+      sample.spheres._release = false;
+    }
+    ~Reader() { dds_free(sample.header.frame_id); }
+    Reader(const Reader&) = delete;
+    Reader& operator=(const Reader&) = delete;
+  };
+  dds_entity_t domain = 0, participant = 0, writer = 0;
+  std::vector<std::unique_ptr<Reader>> readers;
+  // The outgoing sample, its spheres in fixed storage (Cyclone serialises it in dds_write).
+  std::array<SampleSphere, kMaxBroadcastSpheres> spheres{};
+  Sample sample{};
+
+  static void on_data(dds_entity_t reader, void* arg) {
+    auto* r = static_cast<Reader*>(arg);
+    // Taken into the reader's own sample: its sphere buffer holds the largest set, so Cyclone
+    // deserialises into it without allocating (a loan would allocate and free one per set).
+    void* samples[1] = {&r->sample};
+    dds_sample_info_t info[1];
+    for (;;) {
+      const dds_return_t n = dds_take(reader, samples, info, 1, 1);
+      if (n <= 0) return;
+      if (info[0].valid_data) {
+        const auto* s = static_cast<const Sample*>(samples[0]);
+        std::array<proto::BroadcastSphere, kMaxBroadcastSpheres> spheres{};
+        const std::uint32_t count = s->spheres._length;
+        const std::uint64_t stamp =
+            static_cast<std::uint64_t>(s->header.stamp.sec) * 1'000'000'000ULL + s->header.stamp.nanosec;
+        if (s->robot != r->robot || count < 1 || count > kMaxBroadcastSpheres) {
+          r->owner->on_sample(r->robot, s->counter, nullptr, 0, stamp);  // refused
+        } else {
+          for (std::uint32_t i = 0; i < count; ++i) {
+            const SampleSphere& x = s->spheres._buffer[i];
+            spheres[i] = proto::BroadcastSphere{
+                {x.center.x, x.center.y, x.center.z}, {x.velocity.x, x.velocity.y, x.velocity.z}, x.radius};
+          }
+          r->owner->on_sample(r->robot, s->counter, spheres.data(), static_cast<int>(count), stamp);
+        }
+      }
+    }
+  }
+  static void on_deadline(dds_entity_t, const dds_requested_deadline_missed_status_t status, void* arg) {
+    auto* r = static_cast<Reader*>(arg);
+    std::lock_guard<std::mutex> lock(r->owner->mutex_);
+    r->owner->counters_.deadline_missed += status.total_count_change;
+  }
+  static void on_liveliness(dds_entity_t, const dds_liveliness_changed_status_t status, void* arg) {
+    auto* r = static_cast<Reader*>(arg);
+    if (status.not_alive_count_change <= 0) return;
+    std::lock_guard<std::mutex> lock(r->owner->mutex_);
+    r->owner->counters_.liveliness_lost += static_cast<std::uint64_t>(status.not_alive_count_change);
+  }
+};
+
+std::unique_ptr<SphereExchange> SphereExchange::open(const DdsSettings& settings, int robot, int num_robots,
+                                                     const node::PeerTiming* timing, std::string& error) {
+  if (robot < 0 || robot >= num_robots || num_robots > kMaxRobots) {
+    error = "DDS: robot " + std::to_string(robot) + " of " + std::to_string(num_robots) + " is not in the cell";
+    return nullptr;
+  }
+  std::unique_ptr<SphereExchange> x(new SphereExchange());
+  x->robot_ = robot;
+  x->impl_ = std::make_unique<Impl>();
+  Impl& im = *x->impl_;
+  x->event_fd_ = eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+  if (x->event_fd_ < 0) {
+    error = std::string("DDS: eventfd: ") + std::strerror(errno);
+    return nullptr;
+  }
+  // Cyclone's threads (receive, timed events, lease, garbage collection, delivery) get stacks of
+  // kThreadStack rather than the 8 MiB default: a controller locks its memory (mlockall), and
+  // every page of every stack would be resident — 60 MB a controller, a second of page faults at
+  // start-up in a loaded guest. The process's other threads (it has none) would get the same.
+  pthread_attr_t attr;
+  if (pthread_getattr_default_np(&attr) == 0) {
+    (void)pthread_attr_setstacksize(&attr, kThreadStack);
+    (void)pthread_setattr_default_np(&attr);
+    pthread_attr_destroy(&attr);
+  }
+  const auto domain_id = static_cast<dds_domainid_t>(settings.domain);
+  im.domain = dds_create_domain(domain_id, cyclone_xml(settings).c_str());
+  // A second exchange in one process (a test's two robots) joins the domain the first configured.
+  if (im.domain == DDS_RETCODE_PRECONDITION_NOT_MET) im.domain = 0;
+  if (im.domain < 0) {
+    error = "DDS: cannot create domain " + std::to_string(settings.domain) + " on interface '" + settings.interface +
+            "': " + dds_strretcode(im.domain);
+    return nullptr;
+  }
+  im.participant = dds_create_participant(domain_id, nullptr, nullptr);
+  if (im.participant < 0) {
+    error = std::string("DDS: cannot create a participant: ") + dds_strretcode(im.participant);
+    return nullptr;
+  }
+  dds_qos_t* qos = dds_create_qos();
+  dds_qset_reliability(qos, DDS_RELIABILITY_BEST_EFFORT, 0);
+  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
+  if (timing) {
+    dds_qset_deadline(qos, static_cast<dds_duration_t>(timing->stale_after_ns));
+    dds_qset_liveliness(qos, DDS_LIVELINESS_AUTOMATIC, static_cast<dds_duration_t>(timing->silent_after_ns));
+  }
+  for (int k = 0; k < num_robots && error.empty(); ++k) {
+    const dds_entity_t topic = dds_create_topic(im.participant, &cfk_msgs_msg_dds__SphereSet__desc,
+                                                sphere_topic(settings.ros_namespace, k).c_str(), nullptr, nullptr);
+    if (topic < 0) {
+      error = "DDS: cannot create topic " + sphere_topic(settings.ros_namespace, k) + ": " + dds_strretcode(topic);
+      break;
+    }
+    if (k == robot) {
+      im.writer = dds_create_writer(im.participant, topic, qos, nullptr);
+      if (im.writer < 0) error = std::string("DDS: cannot create the writer: ") + dds_strretcode(im.writer);
+      continue;
+    }
+    auto r = std::make_unique<Impl::Reader>();
+    r->owner = x.get();
+    r->robot = k;
+    dds_listener_t* listener = dds_create_listener(r.get());
+    dds_lset_data_available(listener, &Impl::on_data);
+    dds_lset_requested_deadline_missed(listener, &Impl::on_deadline);
+    dds_lset_liveliness_changed(listener, &Impl::on_liveliness);
+    r->reader = dds_create_reader(im.participant, topic, qos, listener);
+    dds_delete_listener(listener);
+    if (r->reader < 0) error = std::string("DDS: cannot create a reader: ") + dds_strretcode(r->reader);
+    im.readers.push_back(std::move(r));
+  }
+  dds_delete_qos(qos);
+  if (!error.empty()) return nullptr;
+  im.sample.header.frame_id = const_cast<char*>("world");
+  im.sample.robot = static_cast<std::uint8_t>(robot);
+  im.sample.spheres._buffer = im.spheres.data();
+  im.sample.spheres._maximum = kMaxBroadcastSpheres;
+  im.sample.spheres._release = false;
+  return x;
+}
+
+SphereExchange::~SphereExchange() {
+  // Cyclone's entities first: their listeners stop before what they write to goes.
+  if (impl_ && impl_->domain > 0) {
+    dds_delete(impl_->domain);
+  } else if (impl_ && impl_->participant > 0) {
+    dds_delete(impl_->participant);
+  }
+  if (event_fd_ >= 0) close(event_fd_);
+}
+
+bool SphereExchange::peers_matched() const noexcept {
+  dds_publication_matched_status_t pub{};
+  if (dds_get_publication_matched_status(impl_->writer, &pub) != DDS_RETCODE_OK ||
+      pub.current_count < impl_->readers.size())
+    return false;
+  for (const auto& r : impl_->readers) {
+    dds_subscription_matched_status_t sub{};
+    if (dds_get_subscription_matched_status(r->reader, &sub) != DDS_RETCODE_OK || sub.current_count < 1) return false;
+  }
+  return true;
+}
+
+bool SphereExchange::is_broadcast(const hal::CanFrame& frame) const noexcept {
+  const std::uint32_t id = hal::standard_id(frame);
+  return id >= proto::kSphereBase && id < proto::kSphereBase + static_cast<std::uint32_t>(kMaxRobots);
+}
+
+hal::BusStatus SphereExchange::send(const hal::CanFrame& frame) noexcept {
+  proto::SphereFrame f;
+  const proto::SequenceRule any{};
+  if (proto::decode_sphere_frame(frame, robot_, any, f) != proto::DecodeStatus::kOk) {
+    ++counters_.publish_failures;
+    return hal::BusStatus::kBadFrame;
+  }
+  if (f.fragment == 0) {
+    outgoing_n_ = 0;
+    outgoing_next_ = 0;
+    outgoing_counter_ = f.sequence;
+  }
+  if (f.fragment != outgoing_next_ || f.sequence != outgoing_counter_ ||
+      outgoing_n_ + f.num_spheres > kMaxBroadcastSpheres) {
+    ++counters_.publish_failures;  // a fragment out of order: the set is not sent
+    outgoing_next_ = -1;
+    return hal::BusStatus::kBadFrame;
+  }
+  for (int i = 0; i < f.num_spheres; ++i)
+    outgoing_[static_cast<unsigned>(outgoing_n_++)] = f.spheres[static_cast<unsigned>(i)];
+  ++outgoing_next_;
+  if (f.fragment + 1 < f.fragment_count) return hal::BusStatus::kOk;
+
+  Impl& im = *impl_;
+  for (int i = 0; i < outgoing_n_; ++i) {
+    const proto::BroadcastSphere& b = outgoing_[static_cast<unsigned>(i)];
+    im.spheres[static_cast<unsigned>(i)] = SampleSphere{{b.center_m[0], b.center_m[1], b.center_m[2]},
+                                                        {b.velocity_mps[0], b.velocity_mps[1], b.velocity_mps[2]},
+                                                        b.radius_m};
+  }
+  im.sample.spheres._length = static_cast<std::uint32_t>(outgoing_n_);
+  im.sample.counter = outgoing_counter_;
+  const std::uint64_t now = wall_ns();
+  im.sample.header.stamp.sec = static_cast<std::int32_t>(now / 1'000'000'000ULL);
+  im.sample.header.stamp.nanosec = static_cast<std::uint32_t>(now % 1'000'000'000ULL);
+  const std::uint64_t t0 = hal::linux_clock::read(CLOCK_MONOTONIC);
+  dds_return_t rc = 0;
+  {
+    const record::LibraryScope library;  // Cyclone's allocations are its own (counted apart)
+    rc = dds_write(im.writer, &im.sample);
+  }
+  publish_us_.add(1e-3 * static_cast<double>(hal::linux_clock::read(CLOCK_MONOTONIC) - t0));
+  if (rc != DDS_RETCODE_OK) {
+    ++counters_.publish_failures;
+    return hal::BusStatus::kIoError;
+  }
+  ++counters_.sets_published;
+  return hal::BusStatus::kOk;
+}
+
+void SphereExchange::on_sample(int robot, std::uint8_t counter, const proto::BroadcastSphere* spheres, int n,
+                               std::uint64_t stamp_ns) noexcept {
+  std::array<hal::CanFrame, proto::kMaxSphereFragments> frames{};
+  const int count = (n + proto::kSpheresPerFrame - 1) / proto::kSpheresPerFrame;
+  bool ok = spheres != nullptr && n >= 1;
+  for (int k = 0; ok && k < count; ++k) {
+    proto::SphereFrame f;
+    f.sequence = counter;
+    f.fragment = static_cast<std::uint8_t>(k);
+    f.fragment_count = static_cast<std::uint8_t>(count);
+    f.num_spheres = std::min(proto::kSpheresPerFrame, n - k * proto::kSpheresPerFrame);
+    for (int i = 0; i < f.num_spheres; ++i)
+      f.spheres[static_cast<unsigned>(i)] = spheres[k * proto::kSpheresPerFrame + i];
+    ok = proto::encode_sphere_frame(robot, f, frames[static_cast<unsigned>(k)]) == proto::EncodeStatus::kOk;
+  }
+  const std::uint64_t now_wall = wall_ns();
+  const std::uint64_t now = hal::linux_clock::read(CLOCK_MONOTONIC);
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!ok) {
+    ++counters_.sets_refused;
+    return;
+  }
+  if (size_ + static_cast<std::size_t>(count) > kQueue) {
+    counters_.queue_full += static_cast<std::uint64_t>(count);
+    return;
+  }
+  for (int k = 0; k < count; ++k) {
+    hal::CanFrame& slot = queue_[(head_ + size_++) % kQueue];
+    slot = frames[static_cast<unsigned>(k)];
+    slot.timestamp_ns = now;
+  }
+  ++counters_.sets_received;
+  latency_us_.add(now_wall > stamp_ns ? 1e-3 * static_cast<double>(now_wall - stamp_ns) : 0.0);
+  if (size_ == static_cast<std::size_t>(count)) {  // the queue was empty: wake the controller
+    const std::uint64_t one = 1;
+    (void)!write(event_fd_, &one, sizeof one);
+  }
+}
+
+hal::BusStatus SphereExchange::receive(hal::CanFrame& frame) noexcept {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (size_ == 0) {
+    std::uint64_t n = 0;
+    (void)!read(event_fd_, &n, sizeof n);  // readable again only when a set comes
+    return hal::BusStatus::kEmpty;
+  }
+  frame = queue_[head_];
+  head_ = (head_ + 1) % kQueue;
+  --size_;
+  return hal::BusStatus::kOk;
+}
+
+ExchangeCounters SphereExchange::counters() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return counters_;
+}
+
+record::Histogram SphereExchange::latency_us() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return latency_us_;
+}
+
+}  // namespace cfk::dds

@@ -1,0 +1,134 @@
+// A cell over DDS (issue 21): the sphere broadcast through real Cyclone DDS on loopback. What one
+// controller's node sends as CAN frames reaches the other as the same frames, byte for byte (the
+// quantised values round-trip through the SI message); a peer's set is judged by PeerLink as a
+// bus's is; a frame that is not this robot's broadcast is refused; the config's XML names the
+// interface and no multicast.
+
+#include <chrono>
+#include <cstring>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "linux/dds/cell_bus.hpp"
+#include "linux/dds/sphere_exchange.hpp"
+#include "node/peer_link.hpp"
+
+namespace cfk::dds {
+namespace {
+
+std::array<control::WorldSphere, kMaxBroadcastSpheres> some_spheres(int n) {
+  std::array<control::WorldSphere, kMaxBroadcastSpheres> s{};
+  for (int i = 0; i < n; ++i) {
+    s[static_cast<unsigned>(i)].center_m = Eigen::Vector3d(0.3 + 0.01 * i, -0.2 - 0.0013 * i, 0.1 + 0.0007 * i);
+    s[static_cast<unsigned>(i)].velocity_mps = Eigen::Vector3d(0.1, -0.05 * (i % 3), 0.02);
+    s[static_cast<unsigned>(i)].radius_m = 0.05 + 0.001 * i;
+  }
+  return s;
+}
+
+/// A domain of its own per test run, so parallel tests do not hear each other.
+DdsSettings settings() {
+  DdsSettings s;
+  s.domain = 100 + static_cast<int>(::getpid() % 100);
+  s.ros_namespace = "cfk_test";
+  return s;
+}
+
+/// Frames from `x` until `n` have come or 10 s pass.
+std::vector<hal::CanFrame> receive_frames(SphereExchange& x, std::size_t n) {
+  std::vector<hal::CanFrame> out;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (out.size() < n && std::chrono::steady_clock::now() < until) {
+    hal::CanFrame f;
+    if (x.receive(f) == hal::BusStatus::kOk) {
+      out.push_back(f);
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+  }
+  return out;
+}
+
+TEST(SphereExchange, TheCyclonesConfigurationNamesTheInterfaceAndNoMulticast) {
+  DdsSettings s;
+  s.interface = "veth1";
+  s.peers = {"10.0.0.1", "10.0.0.2"};
+  const std::string xml = cyclone_xml(s);
+  EXPECT_NE(xml.find("<NetworkInterface name=\"veth1\"/>"), std::string::npos) << xml;
+  EXPECT_NE(xml.find("<AllowMulticast>false</AllowMulticast>"), std::string::npos) << xml;
+  EXPECT_NE(xml.find("<Peer address=\"10.0.0.2\"/>"), std::string::npos) << xml;
+  EXPECT_EQ(sphere_topic("plant/cell_1", 3), "rt/plant/cell_1/robot_3/spheres");
+}
+
+TEST(SphereExchange, ABroadcastArrivesAsTheSameFramesAndPeerLinkTakesIt) {
+  std::string error;
+  const node::PeerTiming timing{};
+  auto robot0 = SphereExchange::open(settings(), 0, 2, &timing, error);
+  ASSERT_TRUE(robot0) << error;
+  auto robot1 = SphereExchange::open(settings(), 1, 2, &timing, error);
+  ASSERT_TRUE(robot1) << error;
+
+  // Discovery takes a moment: send until robot 1 has heard a set, then one more to compare.
+  const auto spheres = some_spheres(kMaxBroadcastSpheres);
+  std::array<hal::CanFrame, proto::kMaxSphereFragments> frames{};
+  std::vector<hal::CanFrame> got;
+  std::uint64_t cycle = 1;
+  for (; cycle < 2000 && got.empty(); ++cycle) {
+    const int n = node::encode_broadcast(0, spheres.data(), kMaxBroadcastSpheres, cycle, frames);
+    ASSERT_EQ(n, proto::kMaxSphereFragments);
+    for (int i = 0; i < n; ++i) ASSERT_EQ(robot0->send(frames[static_cast<unsigned>(i)]), hal::BusStatus::kOk);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    hal::CanFrame f;
+    if (robot1->receive(f) == hal::BusStatus::kOk) got.push_back(f);
+  }
+  ASSERT_FALSE(got.empty()) << "robot 1 never heard robot 0 over DDS";
+  (void)receive_frames(*robot1, proto::kMaxSphereFragments - 1);  // the rest of the first set heard
+  const int n = node::encode_broadcast(0, spheres.data(), kMaxBroadcastSpheres, cycle, frames);
+  for (int i = 0; i < n; ++i) ASSERT_EQ(robot0->send(frames[static_cast<unsigned>(i)]), hal::BusStatus::kOk);
+  const std::vector<hal::CanFrame> same = receive_frames(*robot1, static_cast<std::size_t>(n));
+  ASSERT_EQ(same.size(), static_cast<std::size_t>(n));
+  node::PeerLink link;
+  link.configure(0, 3, timing);
+  for (int i = 0; i < n; ++i) {
+    const hal::CanFrame& a = frames[static_cast<unsigned>(i)];
+    const hal::CanFrame& b = same[static_cast<unsigned>(i)];
+    EXPECT_EQ(a.id, b.id);
+    EXPECT_EQ(a.len, b.len);
+    EXPECT_EQ(a.flags, b.flags);
+    EXPECT_EQ(std::memcmp(a.data.data(), b.data.data(), a.len), 0) << "fragment " << i;
+    EXPECT_EQ(link.on_frame(b, 1'000'000), proto::DecodeStatus::kOk);
+  }
+  EXPECT_TRUE(link.has_set());
+  EXPECT_EQ(link.set_size(), kMaxBroadcastSpheres);
+  EXPECT_EQ(link.status(1'000'000), node::PeerStatus::kFresh);
+  const ExchangeCounters c0 = robot0->counters(), c1 = robot1->counters();
+  EXPECT_EQ(c0.sets_published, cycle);
+  EXPECT_EQ(c0.publish_failures, 0U);
+  EXPECT_GE(c1.sets_received, 2U);
+  EXPECT_EQ(c1.sets_refused, 0U);
+  EXPECT_GE(robot1->latency_us().count(), 2U);
+}
+
+TEST(SphereExchange, AFrameThatIsNotThisRobotsBroadcastIsRefused) {
+  std::string error;
+  auto robot0 = SphereExchange::open(settings(), 0, 2, nullptr, error);
+  ASSERT_TRUE(robot0) << error;
+  const auto spheres = some_spheres(8);
+  std::array<hal::CanFrame, proto::kMaxSphereFragments> frames{};
+  // Robot 1's broadcast is not robot 0's to send; a fragment out of order sends nothing.
+  ASSERT_EQ(node::encode_broadcast(1, spheres.data(), 8, 5, frames), 2);
+  EXPECT_EQ(robot0->send(frames[0]), hal::BusStatus::kBadFrame);
+  ASSERT_EQ(node::encode_broadcast(0, spheres.data(), 8, 5, frames), 2);
+  EXPECT_EQ(robot0->send(frames[1]), hal::BusStatus::kBadFrame);
+  hal::CanFrame corrupt = frames[0];
+  corrupt.data[10] ^= 0x40U;  // the CRC no longer holds
+  EXPECT_EQ(robot0->send(corrupt), hal::BusStatus::kBadFrame);
+  EXPECT_EQ(robot0->counters().publish_failures, 3U);
+  EXPECT_EQ(robot0->counters().sets_published, 0U);
+  EXPECT_FALSE(SphereExchange::open(settings(), 2, 2, nullptr, error));
+  EXPECT_NE(error.find("robot 2 of 2 is not in the cell"), std::string::npos) << error;
+}
+
+}  // namespace
+}  // namespace cfk::dds
