@@ -489,6 +489,12 @@ if(TARGET cfk-sim)
       if(name STREQUAL "dds_peer_killed")
         set_tests_properties(${CFK_LAST_TEST} PROPERTIES LABELS "hil;faults;${CFK_PRESET}")
       endif()
+      # Fourteen processes on the guest's one CPU: beside the other tests (a fresh clone's ctest -j2)
+      # its lockstep cycles stalled past the peers' 3 s wait, the controllers stopped for "silent"
+      # peers and obstacles struck the stopped arms (README, Known limits). It runs alone.
+      if(name STREQUAL "dds_six_robots")
+        set_tests_properties(${CFK_LAST_TEST} PROPERTIES RUN_SERIAL TRUE)
+      endif()
     endforeach()
   endif()
 endif()
