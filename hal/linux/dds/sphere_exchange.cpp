@@ -159,7 +159,10 @@ std::unique_ptr<SphereExchange> SphereExchange::open(const DdsSettings& settings
     return nullptr;
   }
   dds_qos_t* qos = dds_create_qos();
-  dds_qset_reliability(qos, DDS_RELIABILITY_BEST_EFFORT, 0);
+  // Realtime: best effort (a late set is worth nothing, the next one comes a period later).
+  // Lockstep: reliable — the cell waits for every set of every cycle, and a lost one would stall
+  // it for the peers' give-up time; keep last 1 never blocks the writer.
+  dds_qset_reliability(qos, timing ? DDS_RELIABILITY_BEST_EFFORT : DDS_RELIABILITY_RELIABLE, DDS_MSECS(10));
   dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
   if (timing) {
     dds_qset_deadline(qos, static_cast<dds_duration_t>(timing->stale_after_ns));
