@@ -7,8 +7,6 @@
 #include <ctime>
 
 #include <pthread.h>
-#include <sys/eventfd.h>
-#include <unistd.h>
 
 #include <dds/dds.h>
 
@@ -129,8 +127,7 @@ std::unique_ptr<SphereExchange> SphereExchange::open(const DdsSettings& settings
   x->robot_ = robot;
   x->impl_ = std::make_unique<Impl>();
   Impl& im = *x->impl_;
-  x->event_fd_ = eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
-  if (x->event_fd_ < 0) {
+  if (x->queue_.event_fd() < 0) {
     error = std::string("DDS: eventfd: ") + std::strerror(errno);
     return nullptr;
   }
@@ -209,8 +206,9 @@ SphereExchange::~SphereExchange() {
   } else if (impl_ && impl_->participant > 0) {
     dds_delete(impl_->participant);
   }
-  if (event_fd_ >= 0) close(event_fd_);
 }
+
+std::int32_t SphereExchange::participant() const noexcept { return impl_->participant; }
 
 bool SphereExchange::peers_matched() const noexcept {
   dds_publication_matched_status_t pub{};
@@ -295,41 +293,22 @@ void SphereExchange::on_sample(int robot, std::uint8_t counter, const proto::Bro
     ok = proto::encode_sphere_frame(robot, f, frames[static_cast<unsigned>(k)]) == proto::EncodeStatus::kOk;
   }
   const std::uint64_t now_wall = wall_ns();
-  const std::uint64_t now = hal::linux_clock::read(CLOCK_MONOTONIC);
+  const bool queued = ok && queue_.push(frames.data(), static_cast<std::size_t>(count),
+                                        hal::linux_clock::read(CLOCK_MONOTONIC));
   std::lock_guard<std::mutex> lock(mutex_);
   if (!ok) {
     ++counters_.sets_refused;
     return;
   }
-  if (size_ + static_cast<std::size_t>(count) > kQueue) {
+  if (!queued) {
     counters_.queue_full += static_cast<std::uint64_t>(count);
     return;
   }
-  for (int k = 0; k < count; ++k) {
-    hal::CanFrame& slot = queue_[(head_ + size_++) % kQueue];
-    slot = frames[static_cast<unsigned>(k)];
-    slot.timestamp_ns = now;
-  }
   ++counters_.sets_received;
   latency_us_.add(now_wall > stamp_ns ? 1e-3 * static_cast<double>(now_wall - stamp_ns) : 0.0);
-  if (size_ == static_cast<std::size_t>(count)) {  // the queue was empty: wake the controller
-    const std::uint64_t one = 1;
-    (void)!write(event_fd_, &one, sizeof one);
-  }
 }
 
-hal::BusStatus SphereExchange::receive(hal::CanFrame& frame) noexcept {
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (size_ == 0) {
-    std::uint64_t n = 0;
-    (void)!read(event_fd_, &n, sizeof n);  // readable again only when a set comes
-    return hal::BusStatus::kEmpty;
-  }
-  frame = queue_[head_];
-  head_ = (head_ + 1) % kQueue;
-  --size_;
-  return hal::BusStatus::kOk;
-}
+hal::BusStatus SphereExchange::receive(hal::CanFrame& frame) noexcept { return queue_.take(frame); }
 
 ExchangeCounters SphereExchange::counters() const {
   std::lock_guard<std::mutex> lock(mutex_);

@@ -9,6 +9,7 @@
 
 #include "hal/can_bus.hpp"
 #include "linux/dds/dds_settings.hpp"
+#include "linux/dds/frame_queue.hpp"
 #include "linux/record/histogram.hpp"
 #include "node/peer_link.hpp"
 
@@ -30,7 +31,7 @@
 ///
 /// Host code: allocates at open(); after that Cyclone allocates inside its own calls (a sample's
 /// serialised form), nothing of ours does. Samples arrive on Cyclone's receive thread and wait in
-/// a fixed queue (a mutex, an eventfd the controller's wait polls).
+/// a FrameQueue (hal/linux/dds/frame_queue.hpp).
 
 namespace cfk::dds {
 
@@ -68,11 +69,13 @@ class SphereExchange {
   [[nodiscard]] hal::BusStatus send(const hal::CanFrame& frame) noexcept;
   /// The next frame of a peer's broadcast (kEmpty when none waits).
   [[nodiscard]] hal::BusStatus receive(hal::CanFrame& frame) noexcept;
+  /// The domain's participant (a dds_entity_t), which the plant's topics join (PlantPort).
+  [[nodiscard]] std::int32_t participant() const noexcept;
   /// Every peer's reader has matched this robot's writer and every peer's writer a reader here
   /// (DDS discovery is done: a best-effort set sent before it would be lost).
   [[nodiscard]] bool peers_matched() const noexcept;
   /// Readable when frames wait (poll with the bus's socket).
-  [[nodiscard]] int event_fd() const noexcept { return event_fd_; }
+  [[nodiscard]] int event_fd() const noexcept { return queue_.event_fd(); }
   [[nodiscard]] bool is_broadcast(const hal::CanFrame& frame) const noexcept;
 
   [[nodiscard]] ExchangeCounters counters() const;
@@ -91,7 +94,6 @@ class SphereExchange {
 
   std::unique_ptr<Impl> impl_;
   int robot_ = 0;
-  int event_fd_ = -1;
   // This robot's set being gathered from its frames.
   std::array<proto::BroadcastSphere, kMaxBroadcastSpheres> outgoing_{};
   int outgoing_n_ = 0;
@@ -99,10 +101,8 @@ class SphereExchange {
   std::uint8_t outgoing_counter_ = 0;
   record::Histogram publish_us_{};
   // The peers' frames, waiting for the controller (written on Cyclone's thread).
-  static constexpr std::size_t kQueue = 2U * (kMaxRobots - 1) * proto::kMaxSphereFragments;
-  mutable std::mutex mutex_;
-  std::array<hal::CanFrame, kQueue> queue_{};
-  std::size_t head_ = 0, size_ = 0;
+  FrameQueue<2U * (kMaxRobots - 1) * proto::kMaxSphereFragments> queue_;
+  mutable std::mutex mutex_;  ///< the counters and the latency histogram
   ExchangeCounters counters_{};
   record::Histogram latency_us_{};
 };
