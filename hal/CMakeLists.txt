@@ -61,7 +61,8 @@ endif()
 set(CFK_MSG_DIR ${CMAKE_CURRENT_SOURCE_DIR}/linux/dds/msg)
 set(CFK_MSG_OUT ${CMAKE_CURRENT_BINARY_DIR}/dds-msg)
 set(CFK_MSGS builtin_interfaces/msg/Time std_msgs/msg/Header geometry_msgs/msg/Point geometry_msgs/msg/Vector3
-             cfk_msgs/msg/Sphere cfk_msgs/msg/SphereSet)
+             geometry_msgs/msg/Quaternion geometry_msgs/msg/Pose geometry_msgs/msg/PoseStamped
+             sensor_msgs/msg/JointState cfk_msgs/msg/Sphere cfk_msgs/msg/SphereSet cfk_msgs/msg/ArmStatus)
 set(CFK_MSG_SOURCES "")
 foreach(msg ${CFK_MSGS})
   add_custom_command(
@@ -77,7 +78,7 @@ add_library(cfk_msgs STATIC ${CFK_MSG_SOURCES})
 target_include_directories(cfk_msgs PUBLIC ${CFK_MSG_OUT})
 target_link_libraries(cfk_msgs PUBLIC cfk_ddsc)
 
-add_library(cfk_dds STATIC linux/dds/sphere_exchange.cpp)
+add_library(cfk_dds STATIC linux/dds/sphere_exchange.cpp linux/dds/plant_port.cpp)
 target_include_directories(cfk_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cfk_dds PUBLIC cfk_firmware cfk_socketcan cfk_json PRIVATE cfk_msgs cfk_allocation_count)
 target_compile_options(cfk_dds PRIVATE ${CFK_STRICT_WARNINGS})

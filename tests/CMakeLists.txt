@@ -429,6 +429,7 @@ if(TARGET cfk-controller)
   # opening its sockets (measured 2026-12-18; the aarch64 controller links it, README Known limits).
   if(NOT CMAKE_CROSSCOMPILING)
     cfk_gtest(test_sphere_exchange LABEL unit SOURCES unit/test_sphere_exchange.cpp LIBS cfk_dds)
+    cfk_gtest(test_plant_port LABEL unit SOURCES unit/test_plant_port.cpp LIBS cfk_dds cfk_msgs)
   endif()
   target_compile_definitions(test_controller_config PRIVATE CFK_EXAMPLE_CONFIG="${example_config}"
                              CFK_MIXED_CONFIG="${PROJECT_SOURCE_DIR}/hal/linux/config/baxter_two_pandas.json")
@@ -476,7 +477,7 @@ if(TARGET cfk-sim)
     endforeach()
     # A cell beyond one bus (issue 21): a bus per robot, the controllers meeting over DDS on the
     # guest's loopback.
-    foreach(hil_case dds_cell:3 dds_six_robots:6 dds_peer_killed:3)
+    foreach(hil_case dds_cell:3 dds_six_robots:6 dds_peer_killed:3 dds_ros2:3)
       string(REPLACE ":" ";" parts ${hil_case})
       list(GET parts 0 name)
       list(GET parts 1 buses)
@@ -572,6 +573,35 @@ if(NOT CMAKE_CROSSCOMPILING)
   # Three robots at 100 Hz for 2 s: the benchmark's own run, asserted only for what it must show
   # (no set lost, p99 under a period); tools/bench dds runs 8 robots at 1 kHz with ddsperf beside.
   cfk_add_test(bench dds_broadcast_small COMMAND cfk-bench-dds --robots 3 --rate 100 --duration 2 --domain 43)
+  # The plant's side of a DDS cell: a ROS 2 client built from ROS 2's message definitions
+  # (ros2_client/msg, its own transcription), cfk's published cfk_msgs/ArmStatus and Cyclone's
+  # idlc and C API — none of cfk's code (README, "A cell over DDS").
+  set(client_msg ${CMAKE_CURRENT_SOURCE_DIR}/ros2_client/msg)
+  set(client_out ${CMAKE_CURRENT_BINARY_DIR}/ros2-client-msg)
+  set(client_sources "")
+  foreach(msg builtin_interfaces/msg/Time std_msgs/msg/Header geometry_msgs/msg/Point geometry_msgs/msg/Quaternion
+              geometry_msgs/msg/Pose geometry_msgs/msg/PoseStamped sensor_msgs/msg/JointState cfk_msgs/msg/ArmStatus)
+    set(dir ${client_msg})
+    if(msg MATCHES "^cfk_msgs/")
+      set(dir ${PROJECT_SOURCE_DIR}/hal/linux/dds/msg)
+    endif()
+    add_custom_command(
+      OUTPUT ${client_out}/${msg}.c ${client_out}/${msg}.h
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${client_out}
+      COMMAND ${CFK_IDLC} -x final -I ${client_msg} -b ${dir} -o ${client_out} ${dir}/${msg}.idl
+      DEPENDS ${dir}/${msg}.idl
+      COMMENT "idlc ${msg}.idl (the ROS 2 client's)"
+      VERBATIM)
+    list(APPEND client_sources ${client_out}/${msg}.c)
+  endforeach()
+  add_executable(cfk-ros2-client ros2_client/cfk_ros2_client.c ${client_sources})
+  target_include_directories(cfk-ros2-client PRIVATE ${client_out})
+  target_link_libraries(cfk-ros2-client PRIVATE cfk_ddsc m)
+  set_target_properties(cfk-ros2-client PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON)
+  cfk_add_test(hal ros2_client_needs_a_target COMMAND cfk-ros2-client --robot 0)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES WILL_FAIL FALSE PASS_REGULAR_EXPRESSION "give at least one --target")
+  cfk_add_test(hal ros2_client_refuses_a_bad_pose COMMAND cfk-ros2-client --target left 0.5 nan 0.2 0 0 0 1)
+  set_tests_properties(${CFK_LAST_TEST} PROPERTIES PASS_REGULAR_EXPRESSION "a pose value is not a finite number")
   add_executable(cfk-bench-soak bench/bench_soak.cpp)
   target_link_libraries(cfk-bench-soak PRIVATE cfk_virtual_cell cfk_json cfk_cli cfk_motion)
   # A short soak (4 x 10^4 cycles, 4 windows) across TIME's 2^32 wrap: memory flat after the first

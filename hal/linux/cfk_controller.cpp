@@ -77,6 +77,7 @@
 #include "linux/clock.hpp"
 #include "linux/config/controller_config.hpp"
 #include "linux/dds/cell_bus.hpp"
+#include "linux/dds/plant_port.hpp"
 #include "linux/dds/sphere_exchange.hpp"
 #include "linux/record/allocation_count.hpp"
 #include "linux/record/cycle_log.hpp"
@@ -512,6 +513,22 @@ void Run::cycles() {
   (void)cn_.send_nmt(proto::NmtCommand::kStop, bus_);
 }
 
+/// The plant's topics and what went through them (the summary's cell.plant).
+json plant_json(const dds::PlantPort& port) {
+  const dds::PlantCounters c = port.counters();
+  json arms = json::array();
+  for (const dds::PlantArm& a : port.arms()) arms.push_back({{"name", a.name}, {"node", a.cell_arm + 1}});
+  return {{"targets", port.targets_from_dds() ? "dds" : "can"},
+          {"arms", arms},
+          {"targets_received", c.targets_received},
+          {"targets_refused", c.targets_refused},
+          {"queue_full", c.queue_full},
+          {"can_targets_ignored", c.can_targets_ignored},
+          {"status_published", c.status_published},
+          {"joint_states_published", c.joint_states_published},
+          {"publish_failures", c.publish_failures}};
+}
+
 json Run::summary() const {
   const node::NodeCounters& nc = cn_.counters();
   json out;
@@ -543,6 +560,7 @@ json Run::summary() const {
                    // Cyclone allocates inside dds_write and on its own threads (counted apart from the loop's).
                    {"dds_write_allocations", library_allocations_},
                    {"other_thread_allocations", other_thread_allocations_}};
+    if (const dds::PlantPort* port = bus_.port()) out["cell"]["plant"] = plant_json(*port);
   } else {
     out["cell"] = {{"transport", "can"}};
   }
@@ -643,6 +661,37 @@ json Run::summary() const {
   return out;
 }
 
+/// The plant's view of this controller's arms: their names and joints from the robot's model.
+std::vector<dds::PlantArm> plant_arms(const config::ControllerConfig& cfg, int robot) {
+  const CellLayout layout = config::cell_layout(cfg);
+  const RobotTable& table = *robot_model(cfg.robots[static_cast<std::size_t>(robot)].type).robot;
+  std::vector<dds::PlantArm> arms;
+  for (int side = 0; side < layout.arms_of(robot); ++side) {
+    const ArmTable& arm = table.arms[static_cast<unsigned>(side)];
+    dds::PlantArm a;
+    a.cell_arm = layout.arm(robot, side);
+    a.name = arm.name;
+    for (int j = 0; j < kNumJoints; ++j) a.joints[static_cast<unsigned>(j)] = arm.joints[static_cast<unsigned>(j)].name;
+    arms.push_back(a);
+  }
+  return arms;
+}
+
+/// The sphere exchange and the plant's topics of a DDS cell (both null on one CAN bus); false
+/// when Cyclone refused (said on stderr).
+bool open_dds(const config::ControllerConfig& cfg, const node::NodeConfig& config, const node::ControllerNode& cn,
+              std::unique_ptr<dds::SphereExchange>& exchange, std::unique_ptr<dds::PlantPort>& port) {
+  if (!cfg.cell.dds) return true;
+  std::string error;
+  exchange = dds::SphereExchange::open(cfg.cell.settings, config.robot, static_cast<int>(cfg.robots.size()),
+                                       config.lockstep ? nullptr : &cfg.node.peers, error);
+  if (exchange)
+    port = dds::PlantPort::open(cfg.cell.settings, exchange->participant(), config.robot,
+                                plant_arms(cfg, config.robot), cn, error);
+  if (!port) std::fprintf(stderr, "cfk-controller: error: %s\n", error.c_str());
+  return port != nullptr;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -679,16 +728,10 @@ int main(int argc, char** argv) {
     return cli::kExitInputError;
   }
   std::unique_ptr<dds::SphereExchange> exchange;
-  if (cfg.cell.dds) {
-    exchange =
-        dds::SphereExchange::open(cfg.cell.settings, static_cast<int>(args.robot), static_cast<int>(cfg.robots.size()),
-                                  config.lockstep ? nullptr : &cfg.node.peers, error);
-    if (!exchange) {
-      std::fprintf(stderr, "cfk-controller: error: %s\n", error.c_str());
-      return cli::kExitInputError;
-    }
-  }
+  std::unique_ptr<dds::PlantPort> port;
+  if (!open_dds(cfg, config, *cn, exchange, port)) return cli::kExitInputError;
   dds::CellBus cell_bus(*bus, exchange.get());
+  cell_bus.attach(port.get());
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
 

@@ -25,16 +25,18 @@ namespace {
 constexpr const char* kProgram = "cfk-config";
 constexpr const char* kUsage =
     "usage: cfk-config SCENARIO [--planner cfk|paper|none] [--rate HZ] [--tracker-stale S] [--tracker-silent S]\n"
-    "                  [--transport can|dds] [--out FILE] [--help] [--version]\n";
+    "                  [--transport can|dds] [--targets can|dds] [--out FILE] [--help] [--version]\n"
+    "--targets dds: a DDS cell's arms take their targets from the plant's PoseStamped topics\n";
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace cfk;
   if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
-  std::string planner, out, transport;
+  std::string planner, out, transport, targets;
   double rate = 0.0, tracker_stale = 0.0, tracker_silent = 0.0;
   cli::Options o(argc, argv, 2, kProgram, kUsage);
   o.text("--planner", planner).number("--rate", rate).text("--out", out).text("--transport", transport);
+  o.text("--targets", targets);
   o.number("--tracker-stale", tracker_stale).number("--tracker-silent", tracker_silent);
   if (const int rc = o.parse(); rc >= 0) return rc;
   config::ControllerConfig c;
@@ -56,6 +58,11 @@ int main(int argc, char** argv) {
   if (!transport.empty() && transport != "can" && transport != "dds")
     return cli::usage_error(kProgram, kUsage, "--transport must be can or dds");
   c.cell.dds = transport.empty() ? c.robots.size() > static_cast<std::size_t>(kMaxRobotsPerBus) : transport == "dds";
+  if (!targets.empty() && targets != "can" && targets != "dds")
+    return cli::usage_error(kProgram, kUsage, "--targets must be can or dds");
+  if (targets == "dds" && !c.cell.dds)
+    return cli::usage_error(kProgram, kUsage, "--targets dds needs a cell over DDS (--transport dds)");
+  c.cell.settings.targets_from_dds = targets == "dds";
   if (rate > 0.0) c.parameters.period_s = 1.0 / rate;
   if (tracker_stale > 0.0) c.node.tracker.stale_after_ns = static_cast<std::uint64_t>(tracker_stale * 1e9);
   if (tracker_silent > 0.0) c.node.tracker.silent_after_ns = static_cast<std::uint64_t>(tracker_silent * 1e9);

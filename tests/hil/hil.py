@@ -77,9 +77,9 @@ class Sources:
     """cfk-tracker and cfk-task for a scenario: started before the controller, stopped (SIGINT,
     so they write their summaries) after it."""
 
-    def __init__(self, args, scenario, tag, tracker_extra=(), task=True, epoch=0, buses=None):
+    def __init__(self, args, scenario, tag, tracker_extra=(), task=True, epoch=0, buses=None, untasked=()):
         """`buses` (a cell with a bus per robot): the tracker sends on every one, and one task source
-        per robot speaks for its arms on its bus."""
+        per robot speaks for its arms on its bus (none for the robots in `untasked`)."""
         self.args, self.scenario, self.tag = args, scenario, tag
         self.tracker_json, self.task_json = f"{args.out}/{tag}_tracker.json", f"{args.out}/{tag}_task.json"
         for p in (self.tracker_json, self.task_json):
@@ -92,7 +92,7 @@ class Sources:
                                       *self.epoch]) if task and not buses else None
         self.robot_tasks = [subprocess.Popen([f"{args.build}/host_sim/cfk-task", scenario, "--robot", str(k),
                                               "--iface", bus, "--summary", f"{args.out}/{tag}_task{k}.json", *self.epoch])
-                            for k, bus in enumerate(buses or [])]
+                            for k, bus in enumerate(buses or []) if k not in untasked]
 
     def start_tracker(self):
         return subprocess.Popen([f"{self.args.build}/host_sim/cfk-tracker", self.scenario, "--summary", self.tracker_json,
@@ -463,10 +463,11 @@ def case_baseline_collides(args):
 CELL = "cell_three_baxters"
 
 
-def run_cell(args, tag, ctl_extra=None, sim_extra=(), cell=CELL, tracker_extra=(), dds=False):
+def run_cell(args, tag, ctl_extra=None, sim_extra=(), cell=CELL, tracker_extra=(), dds=False, ros2_robots=()):
     """Starts cfk-sim for the whole cell and one cfk-controller --robot k per robot. `dds`: each
     robot on its own bus vcan<k>, the controllers meeting over DDS on the loopback (issue 21).
-    Returns the exit codes and summaries (controllers in robot order)."""
+    `ros2_robots`: the robots whose controllers take their targets from DDS (cfk-config --targets
+    dds) and have no cfk-task. Returns the exit codes and summaries (controllers in robot order)."""
     scenario = f"{args.scenarios}/{cell}.json"
     robots = len(json.load(open(scenario))["robots"])
     buses = [f"vcan{k}" for k in range(robots)] if dds else ["vcan0"]
@@ -482,17 +483,19 @@ def run_cell(args, tag, ctl_extra=None, sim_extra=(), cell=CELL, tracker_extra=(
     dump = subprocess.Popen(["candump", "-L", "-n", str(20000 * len(buses)), "-r", "8000000", *buses],
                             stdout=open(log, "w"))
     time.sleep(0.3)
-    command = controller_command(args, scenario, tag, ("--transport", "dds" if dds else "can"))
+    transport = ("--transport", "dds" if dds else "can")
+    commands = [controller_command(args, scenario, f"{tag}_ros2" if k in ros2_robots else tag,
+                                   transport + (("--targets", "dds") if k in ros2_robots else ())) for k in range(robots)]
     sim = subprocess.Popen([f"{args.build}/host_sim/cfk-sim", scenario, "--summary", sim_json, "--iface", ",".join(buses),
                             "--csv", f"{out}/{tag}_sim.csv", "--sync-grace", "10", *sim_extra])
-    sources = Sources(args, scenario, tag, tracker_extra, buses=buses if dds else None)
-    ctls = [subprocess.Popen([*command, "--robot", str(k), "--summary", ctl_json[k], "--iface", buses[k if dds else 0],
+    sources = Sources(args, scenario, tag, tracker_extra, buses=buses if dds else None, untasked=ros2_robots)
+    ctls = [subprocess.Popen([*commands[k], "--robot", str(k), "--summary", ctl_json[k], "--iface", buses[k if dds else 0],
                               "--csv", f"{out}/{tag}_controller{k}.csv", "--start-timeout", "60",
                               *((ctl_extra or {}).get(k, ()))]) for k in range(robots)]
     ctl_rc = [c.wait(timeout=900) for c in ctls]
     sim_rc = sim.wait(timeout=900)
     rcs = sources.stop()[0]
-    expect(all(rc == 0 for rc in rcs), f"the tracker and the task source exit 0 ({rcs})")
+    expect(all(rc in (0, None) for rc in rcs), f"the tracker and the task sources exit 0 ({rcs}; None: none ran)")
     time.sleep(0.3)
     if dump.poll() is None:
         dump.terminate()
@@ -599,6 +602,86 @@ def check_dds_cell(args, tag, ctl_s):
               f"({100 * m['load']['100_hz']:.1f} % with worst-case stuffing; {100 * m['load']['1000_hz']:.1f} % at 1 kHz)")
         expect(spheres == 0 and len(lines) > 0, f"{bus}: robot {k}'s traffic only, no sphere broadcast on it ({spheres})")
         expect(m["load"]["1000_hz"] < 1.0, f"{bus}: robot {k}'s traffic would fit its bus at 1 kHz")
+
+# What a plant's ROS 2 node gives Cyclone DDS to find the cell (CYCLONEDDS_URI): the guest's
+# loopback, unicast discovery of the participants on 127.0.0.1 — the controllers' own settings
+# (hal/linux/config/six_baxters_dds.json's "cell"), written as an integrator writes them.
+ROS2_CYCLONE_XML = ("<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>"
+                    "<AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
+                    "<MaxAutoParticipantIndex>31</MaxAutoParticipantIndex><Peers><Peer address=\"127.0.0.1\"/></Peers>"
+                    "</Discovery></Domain></CycloneDDS>")
+
+
+def quaternion_xyzw(rpy):
+    """ROS's (x, y, z, w) of fixed-axis roll, pitch, yaw."""
+    r, p, y = (a / 2 for a in rpy)
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
+
+
+def case_dds_ros2(args, cell="cell_three_baxters", tag="dds_ros2", ros2_robots=(0,)):
+    """The plant's ROS 2 interface (issue 21): the three-Baxter cell over DDS, robot 0's targets
+    from cfk-ros2-client (built from ROS 2's message definitions and Cyclone's tools, none of
+    cfk's code) as a geometry_msgs PoseStamped — each arm's last waypoint, sent once (a goal, not
+    the scenario's schedule) — and the other two robots' from cfk-task on their buses, as before. Every arm reaches its last target
+    with no contact; the client reads the status that says so, and the robot's sensor_msgs
+    JointState. (Robots 1 and 2 stay on cfk-task: sent their last waypoints as goals at once,
+    robot 1's arms drive an elbow into its own torso, on one CAN bus as over DDS — README, Known
+    limits.)"""
+    scenario = json.load(open(f"{args.scenarios}/{cell}.json"))
+    env = dict(os.environ, CYCLONEDDS_URI=ROS2_CYCLONE_XML)
+    clients, client_json = [], []
+    for k in ros2_robots:
+        robot = scenario["robots"][k]
+        targets = []
+        for arm, task in robot["arms"].items():
+            for w in task["waypoints"][-1:]:
+                targets += ["--target", arm, *(f"{v:.6f}" for v in w["xyz"]), *(f"{v:.9f}" for v in quaternion_xyzw(w["rpy"]))]
+        client_json.append(f"{args.out}/{tag}_client{k}.json")
+        if os.path.exists(client_json[-1]):
+            os.remove(client_json[-1])
+        clients.append(subprocess.Popen([f"{args.build}/tests/cfk-ros2-client", "--robot", str(k), "--namespace", "cfk",
+                                         "--timeout", "600", "--summary", client_json[-1], *targets], env=env))
+    sim_rc, ctl_rc, sim_s, ctl_s = run_cell(args, tag, cell=cell, dds=True, ros2_robots=ros2_robots)
+    client_rc = [c.wait(timeout=30) for c in clients]  # each ends within 5 s of its controller
+    expect(sim_rc == 0 and all(rc == 0 for rc in ctl_rc), f"every program exits 0 (sim {sim_rc}, controllers {ctl_rc})")
+    expect(all(rc == 0 for rc in client_rc), f"every ROS 2 client saw its arms at their targets ({client_rc})")
+    if not sim_s or not all(ctl_s):
+        return
+    c = sim_s["contacts"]
+    expect(c["contact_steps"] == 0, f"ODE reports no contact (contact steps {c['contact_steps']}, "
+           f"arm-arm {c['arm_arm']}, arm-obstacle {c['arm_obstacle']}, arm-body {c['arm_body']})")
+    expect(sim_s["goal_reached"], "every arm reached its goal: robot 0's the ROS 2 client's (1 cm, 0.05 rad)")
+    check_exact_clearance(sim_s)
+    for a in sim_s["arms"]:
+        print(f"        node {a['node']}: goal error {1000 * a['goal_position_error_m']:.2f} mm, "
+              f"{a['goal_orientation_error_rad']:.3f} rad")
+    for k in ros2_robots:
+        x = ctl_s[k]
+        pl = x["cell"]["plant"]
+        arms = len(pl["arms"])
+        goals = arms  # one goal per arm
+        expect(pl["targets"] == "dds" and pl["targets_received"] == goals and pl["targets_refused"] == 0,
+               f"controller {k}: took the {pl['targets_received']} PoseStamped targets of its {arms} arms ({goals} sent), refused none")
+        expect(pl["can_targets_ignored"] == 0 and pl["queue_full"] == 0 and pl["publish_failures"] == 0,
+               f"controller {k}: nothing dropped, every status and joint state published "
+               f"({pl['status_published']} statuses, {pl['joint_states_published']} joint states)")
+        expect(pl["status_published"] >= arms * (x["cycles"] // 10) - arms,
+               f"controller {k}: a status per arm every 10 cycles ({pl['status_published']} in {x['cycles']} cycles)")
+    for k, path in zip(ros2_robots, client_json):
+        if not os.path.exists(path):
+            expect(False, f"client {k} wrote its summary")
+            continue
+        cl = json.load(open(path))
+        for a in cl["arms"]:
+            expect(a["reached"] and a["status_arm"] == a["arm"] and a["status_robot"] == k and a["target_sequence"] >= 1,
+                   f"robot {k} {a['arm']}: its status said the target was reached after {a['reached_after_s']:.1f} s "
+                   f"({a['statuses']} statuses read; planner {a['planner']}, fault {a['fault']}, "
+                   f"{1000 * a['goal_distance_m']:.1f} mm, {a['goal_angle_rad']:.3f} rad)")
+        names = sorted(js["name"][0] for js in cl["joint_states"])
+        expect(len(cl["joint_states"]) == len(cl["arms"]) and
+               all(len(js["name"]) == 7 and all(math.isfinite(q) for q in js["position"]) for js in cl["joint_states"]),
+               f"robot {k}: a JointState of 7 named joints per arm ({names}, {cl['joint_state_samples']} samples)")
 
 
 def check_hand_over(args):
@@ -970,7 +1053,7 @@ def main():
                                     "busload", "cell", "cell_peer_killed", "hold", "realtime_late_start",
                                     "tracker_latency", "tracker_killed", "task_killed", "cfk_send", "busload_tracker", "counters_wrap",
                                     "thrown", "head_on_pass", "mixed_cell", "hand_over", "dds_cell",
-                                    "dds_six_robots", "dds_peer_killed"])
+                                    "dds_six_robots", "dds_peer_killed", "dds_ros2"])
     p.add_argument("--build", required=True)
     p.add_argument("--scenarios", required=True)
     p.add_argument("--out", required=True)
@@ -999,6 +1082,8 @@ def main():
         case_cell_peer_killed(args, "dds_killed", dds=True)
     elif args.case == "dds_six_robots":
         case_cell(args, "cell_six_baxters", "dds_six_robots", "the six robots", dds=True)
+    elif args.case == "dds_ros2":
+        case_dds_ros2(args)
     elif args.case == "mixed_cell":
         # The Pandas and the Baxter dodge each other through the broadcasts, and joints that creep
         # after a waypoint step by the frames' 1e-4 rad: 0.73 reversals per joint and second

@@ -122,9 +122,15 @@ TEST(ControllerConfig, ACellBeyondOneBusGoesOverDds) {
   EXPECT_EQ(c.cell.settings.ros_namespace, "cfk");
   EXPECT_EQ(c.cell.settings.interface, "lo");
   // What it writes reads back, the DDS settings with it.
-  four["cell"]["dds"] = {{"domain", 7}, {"namespace", "plant/cell_1"}, {"interface", "veth0"}, {"peers", {"10.0.0.2"}}};
+  EXPECT_FALSE(c.cell.settings.targets_from_dds);  // the targets stay on each robot's bus by default
+  four["cell"]["dds"] = {{"domain", 7},
+                         {"namespace", "plant/cell_1"},
+                         {"interface", "veth0"},
+                         {"peers", {"10.0.0.2"}},
+                         {"targets", "dds"}};
   const ControllerConfig d = parse_controller_config(four.dump(), "cfg.json");
   EXPECT_EQ(d.cell.settings.domain, 7);
+  EXPECT_TRUE(d.cell.settings.targets_from_dds);
   EXPECT_EQ(d.cell.settings.ros_namespace, "plant/cell_1");
   EXPECT_EQ(d.cell.settings.peers, std::vector<std::string>{"10.0.0.2"});
   EXPECT_EQ(config_json(parse_controller_config(config_json(d).dump(), "cfg.json")), config_json(d));
@@ -210,6 +216,10 @@ TEST(ControllerConfig, EveryFieldIsCheckedAndNamed) {
          j["cell"] = {{"transport", "dds"}, {"dds", {{"domain", 300}}}};
        },
        "'cell.dds.domain': must be in [0, 232]"},
+      {[](Json& j) {
+         j["cell"] = {{"transport", "dds"}, {"dds", {{"targets", "ros"}}}};
+       },
+       "'cell.dds.targets': must be \"can\" (each robot's bus) or \"dds\""},
       {[](Json& j) {
          j["cell"] = {{"transport", "dds"}, {"dds", {{"namespace", "/cfk"}}}};
        },

@@ -92,7 +92,7 @@ void parse_cell(const Field& f, dds::CellTransport& cell) {
   if (!cell.dds && f.has("dds")) f.at("dds").fail("is for \"transport\": \"dds\"");
   if (cell.dds && f.has("dds")) {
     const Field d = f.at("dds");
-    d.keys({"domain", "namespace", "interface", "peers"});
+    d.keys({"domain", "namespace", "interface", "peers", "targets"});
     dds::DdsSettings& s = cell.settings;
     if (d.has("domain")) s.domain = static_cast<int>(d.at("domain").integer(0, 232));
     if (d.has("namespace")) {
@@ -106,6 +106,12 @@ void parse_cell(const Field& f, dds::CellTransport& cell) {
       if (p.size() < 1) p.fail("needs at least one host (\"127.0.0.1\")");
       s.peers.clear();
       for (std::size_t i = 0; i < p.size(); ++i) s.peers.push_back(plain_text(p.at(i)));
+    }
+    if (d.has("targets")) {
+      const std::string targets = d.at("targets").text();
+      if (targets != "can" && targets != "dds")
+        d.at("targets").fail("must be \"can\" (each robot's bus) or \"dds\" (the plant's PoseStamped topics)");
+      s.targets_from_dds = targets == "dds";
     }
   }
 }
@@ -211,7 +217,12 @@ Json cell_json(const dds::CellTransport& cell) {
   const dds::DdsSettings& s = cell.settings;
   return Json{
       {"transport", "dds"},
-      {"dds", {{"domain", s.domain}, {"namespace", s.ros_namespace}, {"interface", s.interface}, {"peers", s.peers}}}};
+      {"dds",
+       {{"domain", s.domain},
+        {"namespace", s.ros_namespace},
+        {"interface", s.interface},
+        {"peers", s.peers},
+        {"targets", s.targets_from_dds ? "dds" : "can"}}}};
 }
 
 }  // namespace

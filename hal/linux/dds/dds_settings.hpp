@@ -18,6 +18,10 @@ struct DdsSettings {
   /// Multicast for discovery and data (one send reaches every reader; the interface must have
   /// MULTICAST, which Linux's loopback has not by default). false: unicast to each reader.
   bool multicast = false;
+  /// Where the arms' targets come from: false, their robot's CAN bus (0x300 + n, cfk-task and
+  /// cfk-send); true, the plant's DDS topics rt/<namespace>/robot_<k>/<arm>/target
+  /// (geometry_msgs PoseStamped, hal/linux/dds/plant_port.hpp), target frames on the bus ignored.
+  bool targets_from_dds = false;
 };
 
 struct CellTransport {
