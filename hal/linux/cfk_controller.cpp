@@ -686,8 +686,8 @@ bool open_dds(const config::ControllerConfig& cfg, const node::NodeConfig& confi
   exchange = dds::SphereExchange::open(cfg.cell.settings, config.robot, static_cast<int>(cfg.robots.size()),
                                        config.lockstep ? nullptr : &cfg.node.peers, error);
   if (exchange)
-    port = dds::PlantPort::open(cfg.cell.settings, exchange->participant(), config.robot,
-                                plant_arms(cfg, config.robot), cn, error);
+    port = dds::PlantPort::open(cfg.cell.settings, exchange->participant(), config.robot, plant_arms(cfg, config.robot),
+                                cn, error);
   if (!port) std::fprintf(stderr, "cfk-controller: error: %s\n", error.c_str());
   return port != nullptr;
 }

@@ -215,14 +215,13 @@ namespace {
 Json cell_json(const dds::CellTransport& cell) {
   if (!cell.dds) return Json{{"transport", "can"}};
   const dds::DdsSettings& s = cell.settings;
-  return Json{
-      {"transport", "dds"},
-      {"dds",
-       {{"domain", s.domain},
-        {"namespace", s.ros_namespace},
-        {"interface", s.interface},
-        {"peers", s.peers},
-        {"targets", s.targets_from_dds ? "dds" : "can"}}}};
+  return Json{{"transport", "dds"},
+              {"dds",
+               {{"domain", s.domain},
+                {"namespace", s.ros_namespace},
+                {"interface", s.interface},
+                {"peers", s.peers},
+                {"targets", s.targets_from_dds ? "dds" : "can"}}}};
 }
 
 }  // namespace

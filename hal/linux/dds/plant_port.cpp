@@ -134,8 +134,8 @@ std::unique_ptr<PlantPort> PlantPort::open(const DdsSettings& settings, std::int
     if (a->status_writer < 0) fail("the status writer of " + arm.name, a->status_writer);
     if (pp.targets_ && error.empty()) {
       const std::string target_name = target_topic(settings.ros_namespace, robot, arm.name);
-      const dds_entity_t tt =
-          dds_create_topic(participant, &geometry_msgs_msg_dds__PoseStamped__desc, target_name.c_str(), nullptr, nullptr);
+      const dds_entity_t tt = dds_create_topic(participant, &geometry_msgs_msg_dds__PoseStamped__desc,
+                                               target_name.c_str(), nullptr, nullptr);
       if (tt < 0) fail("topic " + target_name, tt);
       dds_listener_t* listener = dds_create_listener(a.get());
       dds_lset_data_available(listener, &Impl::on_data);
@@ -147,7 +147,8 @@ std::unique_ptr<PlantPort> PlantPort::open(const DdsSettings& settings, std::int
     a->status.robot = static_cast<std::uint8_t>(robot);
     a->status.arm = arm.name.data();
     a->joints.header.frame_id = const_cast<char*>("");
-    for (int j = 0; j < kNumJoints; ++j) a->names[static_cast<unsigned>(j)] = arm.joints[static_cast<unsigned>(j)].data();
+    for (int j = 0; j < kNumJoints; ++j)
+      a->names[static_cast<unsigned>(j)] = arm.joints[static_cast<unsigned>(j)].data();
     a->joints.name._buffer = a->names.data();
     a->joints.name._length = a->joints.name._maximum = kNumJoints;
     a->joints.name._release = false;

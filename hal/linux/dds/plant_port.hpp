@@ -38,15 +38,15 @@ namespace cfk::dds {
 
 /// One arm of the controller's robot.
 struct PlantArm {
-  int cell_arm = 0;  ///< the node's index of it (its CAN node is cell_arm + 1)
-  std::string name;  ///< the arm's name in its robot's model ("left", "right", "arm")
+  int cell_arm = 0;                              ///< the node's index of it (its CAN node is cell_arm + 1)
+  std::string name;                              ///< the arm's name in its robot's model ("left", "right", "arm")
   std::array<std::string, kNumJoints> joints{};  ///< its URDF joint names
 };
 
 struct PlantCounters {
-  std::uint64_t targets_received = 0;  ///< samples forwarded to the node as target frames
-  std::uint64_t targets_refused = 0;   ///< samples refused here (frame, position, orientation)
-  std::uint64_t queue_full = 0;        ///< targets dropped: the controller had not read the queue
+  std::uint64_t targets_received = 0;     ///< samples forwarded to the node as target frames
+  std::uint64_t targets_refused = 0;      ///< samples refused here (frame, position, orientation)
+  std::uint64_t queue_full = 0;           ///< targets dropped: the controller had not read the queue
   std::uint64_t can_targets_ignored = 0;  ///< target frames on the robot's bus while targets come from DDS
   std::uint64_t status_published = 0;
   std::uint64_t joint_states_published = 0;

@@ -293,8 +293,8 @@ void SphereExchange::on_sample(int robot, std::uint8_t counter, const proto::Bro
     ok = proto::encode_sphere_frame(robot, f, frames[static_cast<unsigned>(k)]) == proto::EncodeStatus::kOk;
   }
   const std::uint64_t now_wall = wall_ns();
-  const bool queued = ok && queue_.push(frames.data(), static_cast<std::size_t>(count),
-                                        hal::linux_clock::read(CLOCK_MONOTONIC));
+  const bool queued =
+      ok && queue_.push(frames.data(), static_cast<std::size_t>(count), hal::linux_clock::read(CLOCK_MONOTONIC));
   std::lock_guard<std::mutex> lock(mutex_);
   if (!ok) {
     ++counters_.sets_refused;
