@@ -552,6 +552,8 @@ json Run::summary() const {
                    {"publish_failures", c.publish_failures},
                    {"sets_received", c.sets_received},
                    {"sets_refused", c.sets_refused},
+                   {"security", cfg_.cell.settings.security.empty() ? "none" : "DDS Security"},
+                   {"peer_writers_matched", x->peer_writers_matched()},
                    {"queue_full", c.queue_full},
                    {"deadline_missed", c.deadline_missed},
                    {"liveliness_lost", c.liveliness_lost},

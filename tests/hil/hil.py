@@ -463,11 +463,13 @@ def case_baseline_collides(args):
 CELL = "cell_three_baxters"
 
 
-def run_cell(args, tag, ctl_extra=None, sim_extra=(), cell=CELL, tracker_extra=(), dds=False, ros2_robots=()):
+def run_cell(args, tag, ctl_extra=None, sim_extra=(), cell=CELL, tracker_extra=(), dds=False, ros2_robots=(),
+             security=None):
     """Starts cfk-sim for the whole cell and one cfk-controller --robot k per robot. `dds`: each
     robot on its own bus vcan<k>, the controllers meeting over DDS on the loopback (issue 21).
     `ros2_robots`: the robots whose controllers take their targets from DDS (cfk-config --targets
-    dds) and have no cfk-task. Returns the exit codes and summaries (controllers in robot order)."""
+    dds) and have no cfk-task; `security`: the cell's DDS Security folder (tools/cell-certs).
+    Returns the exit codes and summaries (controllers in robot order)."""
     scenario = f"{args.scenarios}/{cell}.json"
     robots = len(json.load(open(scenario))["robots"])
     buses = [f"vcan{k}" for k in range(robots)] if dds else ["vcan0"]
@@ -483,7 +485,7 @@ def run_cell(args, tag, ctl_extra=None, sim_extra=(), cell=CELL, tracker_extra=(
     dump = subprocess.Popen(["candump", "-L", "-n", str(20000 * len(buses)), "-r", "8000000", *buses],
                             stdout=open(log, "w"))
     time.sleep(0.3)
-    transport = ("--transport", "dds" if dds else "can")
+    transport = ("--transport", "dds" if dds else "can") + (("--security", security) if security else ())
     commands = [controller_command(args, scenario, f"{tag}_ros2" if k in ros2_robots else tag,
                                    transport + (("--targets", "dds") if k in ros2_robots else ())) for k in range(robots)]
     sim = subprocess.Popen([f"{args.build}/host_sim/cfk-sim", scenario, "--summary", sim_json, "--iface", ",".join(buses),
@@ -519,15 +521,15 @@ def print_cell_cycles(ctl_s, period_us):
                   f"period {period_us:.0f} us")
 
 
-def case_cell(args, cell=CELL, tag="cell", what="the three robots", reversals_bound=True, dds=False):
+def case_cell(args, cell=CELL, tag="cell", what="the three robots", reversals_bound=True, dds=False, security=None):
     """A cell of one controller per robot (three Baxters, or a Baxter and two Pandas, or an iiwa
     and a Panda handing over): no contact, every goal, every frame and broadcast. `reversals_bound`
     False: the measured reversals are reported, not bounded (README, Known limits). `dds`: a bus
     per robot, the broadcasts over DDS (issue 21)."""
-    sim_rc, ctl_rc, sim_s, ctl_s = run_cell(args, tag, cell=cell, dds=dds)
+    sim_rc, ctl_rc, sim_s, ctl_s = run_cell(args, tag, cell=cell, dds=dds, security=security)
     expect(sim_rc == 0 and all(rc == 0 for rc in ctl_rc), f"every program exits 0 (sim {sim_rc}, controllers {ctl_rc})")
     if not sim_s or not all(ctl_s):
-        return
+        return None
     expect(sim_s["stopped_by_nmt"], "the controllers stopped every drive (NMT stop) at the end")
     c = sim_s["contacts"]
     expect(c["contact_steps"] == 0, f"ODE reports no contact (contact steps {c['contact_steps']}, "
@@ -558,7 +560,7 @@ def case_cell(args, cell=CELL, tag="cell", what="the three robots", reversals_bo
     print_cell_cycles(ctl_s, period_us)
     if dds:
         check_dds_cell(args, tag, ctl_s)
-        return
+        return ctl_s
     load = json.loads(subprocess.run([f"{args.build}/hal/cfk-busload", f"{args.out}/{tag}_bus.log", "--rates", "100"],
                                      check=True, capture_output=True, text=True).stdout)
     for mode in ("no_stuffing", "worst_case"):
@@ -682,6 +684,81 @@ def case_dds_ros2(args, cell="cell_three_baxters", tag="dds_ros2", ros2_robots=(
         expect(len(cl["joint_states"]) == len(cl["arms"]) and
                all(len(js["name"]) == 7 and all(math.isfinite(q) for q in js["position"]) for js in cl["joint_states"]),
                f"robot {k}: a JointState of 7 named joints per arm ({names}, {cl['joint_state_samples']} samples)")
+
+
+TOOLS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools")
+
+
+def secure_cyclone_xml(identity_ca, cert, key, permissions_ca, governance, permissions):
+    """ROS2_CYCLONE_XML with DDS Security as a participant of these files (Cyclone's built-in plugins)."""
+    sec = (f"<Security><Authentication><IdentityCA>file:{identity_ca}</IdentityCA><IdentityCertificate>file:{cert}"
+           f"</IdentityCertificate><PrivateKey>file:{key}</PrivateKey></Authentication><AccessControl><PermissionsCA>"
+           f"file:{permissions_ca}</PermissionsCA><Governance>file:{governance}</Governance><Permissions>file:{permissions}"
+           f"</Permissions></AccessControl></Security>")
+    return ROS2_CYCLONE_XML.replace("</Domain>", sec + "</Domain>")
+
+
+def case_dds_secure(args, cell="cell_three_baxters", tag="dds_secure"):
+    """Authenticated peers (issue 21): the three-Baxter DDS cell with DDS Security (tools/cell-certs:
+    one CA, an identity and signed permissions per controller), and three participants that say
+    they are robot 1 and publish sphere sets in front of robot 0 all run long: one with no
+    certificate; one with robot 2's valid certificate and permissions it signed itself with another
+    CA (allowing robot 1's topic); one with robot 2's valid certificate and permissions (which do
+    not). The cell runs as without them (every check of dds_cell); none of their sets reaches a
+    controller: no controller's reader ever matched a writer beyond its peers, the first two
+    rogues' writers never matched a reader, the third's writer was refused at once."""
+    out = os.path.abspath(args.out)
+    certs, rogue_ca = f"{out}/{tag}_certs", f"{out}/{tag}_rogue_ca"
+    for d, what in ((certs, "the cell's"), (rogue_ca, "a rogue CA's")):
+        rc = subprocess.run([f"{TOOLS}/cell-certs", d, "--robots", "3"], capture_output=True, text=True)
+        expect(rc.returncode == 0, f"tools/cell-certs made {what} files ({rc.stdout.strip()}{rc.stderr.strip()})")
+    # Permissions for robot 2's real subject that allow robot 1's topic, signed by the rogue CA.
+    forged = open(f"{rogue_ca}/robot_2.permissions.xml").read().replace("<topic>rt/cfk/robot_2/spheres</topic>",
+                                                                         "<topic>rt/cfk/robot_1/spheres</topic>")
+    open(f"{rogue_ca}/forged.permissions.xml", "w").write(forged)
+    subprocess.run(["openssl", "smime", "-sign", "-text", "-in", f"{rogue_ca}/forged.permissions.xml", "-out",
+                    f"{rogue_ca}/forged.permissions.p7s", "-signer", f"{rogue_ca}/ca.cert.pem", "-inkey",
+                    f"{rogue_ca}/ca.key.pem"], check=True)
+    c = lambda f: f"{certs}/{f}"
+    rogues = {
+        "no certificate": ROS2_CYCLONE_XML,
+        "robot 2's certificate, permissions signed by another CA": secure_cyclone_xml(
+            c("ca.cert.pem"), c("robot_2.cert.pem"), c("robot_2.key.pem"), f"{rogue_ca}/ca.cert.pem",
+            f"{rogue_ca}/governance.p7s", f"{rogue_ca}/forged.permissions.p7s"),
+        "robot 2's certificate and permissions": secure_cyclone_xml(
+            c("ca.cert.pem"), c("robot_2.cert.pem"), c("robot_2.key.pem"), c("ca.cert.pem"), c("governance.p7s"),
+            c("robot_2.permissions.p7s")),
+    }
+    procs = {}
+    for k, (what, xml) in enumerate(rogues.items()):
+        summary = f"{out}/{tag}_rogue{k}.json"
+        if os.path.exists(summary):
+            os.remove(summary)
+        procs[what] = (subprocess.Popen([f"{args.build}/tests/cfk-dds-rogue", "--robot", "1", "--duration", "600",
+                                         "--summary", summary], env=dict(os.environ, CYCLONEDDS_URI=xml),
+                                        stderr=subprocess.DEVNULL), summary)
+    ctl_s = case_cell(args, cell, tag, "the three robots", dds=True, security=certs)
+    for p, _ in procs.values():
+        p.send_signal(signal.SIGTERM)
+    for p, _ in procs.values():
+        p.wait(timeout=30)
+    if ctl_s:
+        for k, x in enumerate(ctl_s):
+            cl = x["cell"]
+            expect(cl["security"] == "DDS Security" and cl["peer_writers_matched"] == len(ctl_s) - 1,
+                   f"controller {k}: DDS Security; its readers matched {cl['peer_writers_matched']} writers, its "
+                   f"{len(ctl_s) - 1} peers' only")
+    for what, (_, summary) in procs.items():
+        r = json.load(open(summary)) if os.path.exists(summary) else None
+        if r is None:
+            expect(False, f"the rogue with {what} wrote its summary")
+        elif what == "robot 2's certificate and permissions":
+            expect(not r["writer_made"] and "Security" in r["writer_error"],
+                   f"the rogue with {what}: its writer on robot 1's topic refused ({r['writer_error']})")
+        else:
+            expect(r["writer_made"] and r["sets_published"] > 0 and r["matched_readers_max"] == 0 and r["heard_sets"] == 0,
+                   f"the rogue with {what}: {r['sets_published']} sets sent as robot 1, matched "
+                   f"{r['matched_readers_max']} readers, heard {r['heard_sets']} sets")
 
 
 def check_hand_over(args):
@@ -1053,7 +1130,7 @@ def main():
                                     "busload", "cell", "cell_peer_killed", "hold", "realtime_late_start",
                                     "tracker_latency", "tracker_killed", "task_killed", "cfk_send", "busload_tracker", "counters_wrap",
                                     "thrown", "head_on_pass", "mixed_cell", "hand_over", "dds_cell",
-                                    "dds_six_robots", "dds_peer_killed", "dds_ros2"])
+                                    "dds_six_robots", "dds_peer_killed", "dds_ros2", "dds_secure"])
     p.add_argument("--build", required=True)
     p.add_argument("--scenarios", required=True)
     p.add_argument("--out", required=True)
@@ -1082,6 +1159,8 @@ def main():
         case_cell_peer_killed(args, "dds_killed", dds=True)
     elif args.case == "dds_six_robots":
         case_cell(args, "cell_six_baxters", "dds_six_robots", "the six robots", dds=True)
+    elif args.case == "dds_secure":
+        case_dds_secure(args)
     elif args.case == "dds_ros2":
         case_dds_ros2(args)
     elif args.case == "mixed_cell":

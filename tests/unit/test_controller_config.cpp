@@ -2,7 +2,11 @@
 // and an error names it, and a scenario is refused with a message that says what it is.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
 #include <string>
+
+#include <unistd.h>
 
 #include "linux/config/controller_config.hpp"
 
@@ -137,6 +141,29 @@ TEST(ControllerConfig, ACellBeyondOneBusGoesOverDds) {
   EXPECT_FALSE(parse_controller_config(config_json(sample()).dump(), "cfg.json").cell.dds);
 }
 
+TEST(ControllerConfig, ACellsSecurityFolderIsTheConfigsOwnAndNeedsTheCellsFiles) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("cfk_security_" + std::to_string(::getpid()));
+  fs::create_directories(dir / "certs");
+  for (const char* f : {"ca.cert.pem", "governance.p7s"}) std::ofstream(dir / "certs" / f) << "x";
+  Json cell = baxters_in_a_row(2);
+  cell["cell"] = {{"transport", "dds"}, {"dds", {{"security", "certs"}}}};
+  const std::string file = (dir / "cfg.json").string();
+  const ControllerConfig c = parse_controller_config(cell.dump(), file);
+  EXPECT_EQ(c.cell.settings.security, (dir / "certs").string());  // beside the config, wherever it is read from
+  EXPECT_EQ(config_json(parse_controller_config(config_json(c).dump(), file)), config_json(c));
+  // Cyclone reads a governance's domains up to 230 only.
+  cell["cell"]["dds"]["domain"] = 231;
+  try {
+    (void)parse_controller_config(cell.dump(), file);
+    ADD_FAILURE() << "domain 231 with security was taken";
+  } catch (const FieldError& e) {
+    EXPECT_NE(std::string(e.what()).find("'cell.dds.domain': must be at most 230 with \"security\""), std::string::npos)
+        << e.what();
+  }
+  fs::remove_all(dir);
+}
+
 TEST(ControllerConfig, EveryFieldIsCheckedAndNamed) {
   struct Case {
     std::function<void(Json&)> change;
@@ -216,6 +243,10 @@ TEST(ControllerConfig, EveryFieldIsCheckedAndNamed) {
          j["cell"] = {{"transport", "dds"}, {"dds", {{"domain", 300}}}};
        },
        "'cell.dds.domain': must be in [0, 232]"},
+      {[](Json& j) {
+         j["cell"] = {{"transport", "dds"}, {"dds", {{"security", "no_such_folder"}}}};
+       },
+       "'cell.dds.security': has no ca.cert.pem in"},
       {[](Json& j) {
          j["cell"] = {{"transport", "dds"}, {"dds", {{"targets", "ros"}}}};
        },

@@ -59,6 +59,26 @@ TEST(SphereExchange, TheCyclonesConfigurationNamesTheInterfaceAndNoMulticast) {
   EXPECT_NE(xml.find("<AllowMulticast>false</AllowMulticast>"), std::string::npos) << xml;
   EXPECT_NE(xml.find("<Peer address=\"10.0.0.2\"/>"), std::string::npos) << xml;
   EXPECT_EQ(sphere_topic("plant/cell_1", 3), "rt/plant/cell_1/robot_3/spheres");
+  EXPECT_EQ(xml.find("<Security>"), std::string::npos) << xml;
+}
+
+TEST(SphereExchange, ASecuredCellsConfigurationNamesTheParticipantsOwnFiles) {
+  DdsSettings s;
+  s.security = "/etc/cfk/cell";
+  const std::string xml = cyclone_xml(s, "robot_2");
+  for (const char* part : {"<IdentityCA>file:/etc/cfk/cell/ca.cert.pem</IdentityCA>",
+                           "<IdentityCertificate>file:/etc/cfk/cell/robot_2.cert.pem</IdentityCertificate>",
+                           "<PrivateKey>file:/etc/cfk/cell/robot_2.key.pem</PrivateKey>",
+                           "<PermissionsCA>file:/etc/cfk/cell/ca.cert.pem</PermissionsCA>",
+                           "<Governance>file:/etc/cfk/cell/governance.p7s</Governance>",
+                           "<Permissions>file:/etc/cfk/cell/robot_2.permissions.p7s</Permissions>"})
+    EXPECT_NE(xml.find(part), std::string::npos) << part << " in " << xml;
+  // A robot whose files are not there cannot join, and says which file it lacks.
+  EXPECT_EQ(missing_security_file(s, "robot_2"), "/etc/cfk/cell/ca.cert.pem");
+  std::string error;
+  s.domain = 100 + static_cast<int>(::getpid() % 100);
+  EXPECT_FALSE(SphereExchange::open(s, 2, 3, nullptr, error));
+  EXPECT_NE(error.find("robot_2 cannot join the cell: no /etc/cfk/cell/ca.cert.pem"), std::string::npos) << error;
 }
 
 TEST(SphereExchange, ABroadcastArrivesAsTheSameFramesAndPeerLinkTakesIt) {

@@ -1,6 +1,7 @@
 #include "linux/config/controller_config.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -84,7 +85,22 @@ std::string plain_text(const Field& f) {
   return s;
 }
 
-void parse_cell(const Field& f, dds::CellTransport& cell) {
+/// "security": the folder of the cell's DDS Security files, relative to the config's own folder.
+std::string security_folder(const Field& f, const std::string& file) {
+  namespace fs = std::filesystem;
+  const std::string text = plain_text(f);
+  fs::path dir(text);
+  if (dir.is_relative()) dir = fs::path(file).parent_path() / dir;
+  for (const char* name : {"ca.cert.pem", "governance.p7s"}) {
+    std::error_code ec;
+    if (!fs::is_regular_file(dir / name, ec))
+      f.fail("has no " + std::string(name) + " in " + dir.string() + " (tools/cell-certs " + text +
+             " --robots N makes the cell's files)");
+  }
+  return dir.lexically_normal().string();
+}
+
+void parse_cell(const Field& f, const std::string& file, dds::CellTransport& cell) {
   f.keys({"transport", "dds"});
   const std::string transport = f.has("transport") ? f.at("transport").text() : "can";
   if (transport != "can" && transport != "dds") f.at("transport").fail("must be \"can\" or \"dds\"");
@@ -92,7 +108,7 @@ void parse_cell(const Field& f, dds::CellTransport& cell) {
   if (!cell.dds && f.has("dds")) f.at("dds").fail("is for \"transport\": \"dds\"");
   if (cell.dds && f.has("dds")) {
     const Field d = f.at("dds");
-    d.keys({"domain", "namespace", "interface", "peers", "targets"});
+    d.keys({"domain", "namespace", "interface", "peers", "targets", "security"});
     dds::DdsSettings& s = cell.settings;
     if (d.has("domain")) s.domain = static_cast<int>(d.at("domain").integer(0, 232));
     if (d.has("namespace")) {
@@ -112,6 +128,11 @@ void parse_cell(const Field& f, dds::CellTransport& cell) {
       if (targets != "can" && targets != "dds")
         d.at("targets").fail("must be \"can\" (each robot's bus) or \"dds\" (the plant's PoseStamped topics)");
       s.targets_from_dds = targets == "dds";
+    }
+    if (d.has("security")) {
+      s.security = security_folder(d.at("security"), file);
+      // Cyclone reads a governance's domain ids up to 230 only.
+      if (s.domain > 230) d.at("domain").fail("must be at most 230 with \"security\" (DDS Security's governance)");
     }
   }
 }
@@ -193,7 +214,7 @@ ControllerConfig parse_controller_config(const std::string& text, const std::str
   }
   if (f.has("max_sequence_delta"))
     c.node.max_sequence_delta = static_cast<std::uint8_t>(f.at("max_sequence_delta").integer(1, 127));
-  if (f.has("cell")) parse_cell(f.at("cell"), c.cell);
+  if (f.has("cell")) parse_cell(f.at("cell"), file, c.cell);
   if (!c.cell.dds && c.robots.size() > static_cast<std::size_t>(kMaxRobotsPerBus)) {
     f.at("robots").fail("a cell on one CAN bus holds at most " + std::to_string(kMaxRobotsPerBus) +
                         " robots (the bus is full); a larger one keeps each robot's drives on their own bus: "
@@ -215,13 +236,13 @@ namespace {
 Json cell_json(const dds::CellTransport& cell) {
   if (!cell.dds) return Json{{"transport", "can"}};
   const dds::DdsSettings& s = cell.settings;
-  return Json{{"transport", "dds"},
-              {"dds",
-               {{"domain", s.domain},
-                {"namespace", s.ros_namespace},
-                {"interface", s.interface},
-                {"peers", s.peers},
-                {"targets", s.targets_from_dds ? "dds" : "can"}}}};
+  Json dds = {{"domain", s.domain},
+              {"namespace", s.ros_namespace},
+              {"interface", s.interface},
+              {"peers", s.peers},
+              {"targets", s.targets_from_dds ? "dds" : "can"}};
+  if (!s.security.empty()) dds["security"] = s.security;
+  return Json{{"transport", "dds"}, {"dds", dds}};
 }
 
 }  // namespace

@@ -22,6 +22,10 @@ struct DdsSettings {
   /// cfk-send); true, the plant's DDS topics rt/<namespace>/robot_<k>/<arm>/target
   /// (geometry_msgs PoseStamped, hal/linux/dds/plant_port.hpp), target frames on the bus ignored.
   bool targets_from_dds = false;
+  /// DDS Security (README, "A cell over DDS"): the folder tools/cell-certs made — the CA, the
+  /// signed governance, robot_<k>.{key,cert}.pem and robot_<k>.permissions.p7s per robot. Empty:
+  /// no security (any participant on the domain may speak for a peer).
+  std::string security;
 };
 
 struct CellTransport {

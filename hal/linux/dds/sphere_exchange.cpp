@@ -7,6 +7,7 @@
 #include <ctime>
 
 #include <pthread.h>
+#include <unistd.h>
 
 #include <dds/dds.h>
 
@@ -36,15 +37,50 @@ constexpr std::size_t kThreadStack = 512U * 1024U;
 
 }  // namespace
 
-std::string cyclone_xml(const DdsSettings& s) {
+namespace {
+
+/// The files of one participant of a secured cell, as tools/cell-certs names them.
+std::array<std::string, 5> security_files(const std::string& identity) {
+  return {"ca.cert.pem", "governance.p7s", identity + ".cert.pem", identity + ".key.pem",
+          identity + ".permissions.p7s"};
+}
+
+/// DDS Security with Cyclone's built-in plugins (Debian's libddsc finds them by these names):
+/// authentication by the cell's CA, access control by its governance and this participant's
+/// permissions, both signed by the same CA.
+std::string security_xml(const DdsSettings& s, const std::string& identity) {
+  const std::string dir = "file:" + escaped(s.security) + "/";
+  const std::array<std::string, 5> f = security_files(escaped(identity));
+  return "<Security><Authentication><Library path=\"dds_security_auth\" initFunction=\"init_authentication\" "
+         "finalizeFunction=\"finalize_authentication\"/><IdentityCA>" +
+         dir + f[0] + "</IdentityCA><IdentityCertificate>" + dir + f[2] + "</IdentityCertificate><PrivateKey>" + dir +
+         f[3] +
+         "</PrivateKey></Authentication><AccessControl><Library path=\"dds_security_ac\" "
+         "initFunction=\"init_access_control\" finalizeFunction=\"finalize_access_control\"/><PermissionsCA>" +
+         dir + f[0] + "</PermissionsCA><Governance>" + dir + f[1] + "</Governance><Permissions>" + dir + f[4] +
+         "</Permissions></AccessControl><Cryptographic><Library path=\"dds_security_crypto\" "
+         "initFunction=\"init_crypto\" finalizeFunction=\"finalize_crypto\"/></Cryptographic></Security>";
+}
+
+}  // namespace
+
+std::string cyclone_xml(const DdsSettings& s, const std::string& identity) {
   std::string peers;
   for (const std::string& p : s.peers) peers += "<Peer address=\"" + escaped(p) + "\"/>";
   return "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"" + escaped(s.interface) +
          "\"/></Interfaces><AllowMulticast>" + std::string(s.multicast ? "true" : "false") +
          "</AllowMulticast></General><Discovery><ParticipantIndex>auto"
          "</ParticipantIndex><MaxAutoParticipantIndex>" +
-         std::to_string(s.max_participants - 1) + "</MaxAutoParticipantIndex><Peers>" + peers +
-         "</Peers></Discovery></Domain></CycloneDDS>";
+         std::to_string(s.max_participants - 1) + "</MaxAutoParticipantIndex><Peers>" + peers + "</Peers></Discovery>" +
+         (s.security.empty() || identity.empty() ? "" : security_xml(s, identity)) + "</Domain></CycloneDDS>";
+}
+
+std::string missing_security_file(const DdsSettings& s, const std::string& identity) {
+  if (s.security.empty()) return "";
+  for (const std::string& f : security_files(identity)) {
+    if (access((s.security + "/" + f).c_str(), R_OK) != 0) return s.security + "/" + f;
+  }
+  return "";
 }
 
 std::string sphere_topic(const std::string& ros_namespace, int robot) {
@@ -141,8 +177,14 @@ std::unique_ptr<SphereExchange> SphereExchange::open(const DdsSettings& settings
     (void)pthread_setattr_default_np(&attr);
     pthread_attr_destroy(&attr);
   }
+  const std::string identity = "robot_" + std::to_string(robot);
+  if (const std::string missing = missing_security_file(settings, identity); !missing.empty()) {
+    error = "DDS Security: " + identity + " cannot join the cell: no " + missing +
+            " (tools/cell-certs DIR --robots N makes every robot's files)";
+    return nullptr;
+  }
   const auto domain_id = static_cast<dds_domainid_t>(settings.domain);
-  im.domain = dds_create_domain(domain_id, cyclone_xml(settings).c_str());
+  im.domain = dds_create_domain(domain_id, cyclone_xml(settings, identity).c_str());
   // A second exchange in one process (a test's two robots) joins the domain the first configured.
   if (im.domain == DDS_RETCODE_PRECONDITION_NOT_MET) im.domain = 0;
   if (im.domain < 0) {
@@ -152,7 +194,10 @@ std::unique_ptr<SphereExchange> SphereExchange::open(const DdsSettings& settings
   }
   im.participant = dds_create_participant(domain_id, nullptr, nullptr);
   if (im.participant < 0) {
-    error = std::string("DDS: cannot create a participant: ") + dds_strretcode(im.participant);
+    error = std::string("DDS: cannot create a participant: ") + dds_strretcode(im.participant) +
+            (settings.security.empty() ? ""
+                                       : " (DDS Security: Cyclone's log above says which of " + identity +
+                                             "'s certificate, key, permissions or the governance it refused)");
     return nullptr;
   }
   dds_qos_t* qos = dds_create_qos();
@@ -220,6 +265,15 @@ bool SphereExchange::peers_matched() const noexcept {
     if (dds_get_subscription_matched_status(r->reader, &sub) != DDS_RETCODE_OK || sub.current_count < 1) return false;
   }
   return true;
+}
+
+std::uint64_t SphereExchange::peer_writers_matched() const noexcept {
+  std::uint64_t n = 0;
+  for (const auto& r : impl_->readers) {
+    dds_subscription_matched_status_t sub{};
+    if (dds_get_subscription_matched_status(r->reader, &sub) == DDS_RETCODE_OK) n += sub.total_count;
+  }
+  return n;
 }
 
 bool SphereExchange::is_broadcast(const hal::CanFrame& frame) const noexcept {

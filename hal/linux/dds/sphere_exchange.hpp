@@ -36,8 +36,14 @@
 namespace cfk::dds {
 
 /// Cyclone's configuration for these settings (what CYCLONEDDS_URI may hold, and ddsperf is given
-/// beside cfk): the interface, no multicast, unicast discovery of each peer host's participants.
-[[nodiscard]] std::string cyclone_xml(const DdsSettings& settings);
+/// beside cfk): the interface, no multicast, unicast discovery of each peer host's participants;
+/// with settings.security, DDS Security as participant `identity` ("robot_<k>", "plant") of the
+/// cell's files (tools/cell-certs).
+[[nodiscard]] std::string cyclone_xml(const DdsSettings& settings, const std::string& identity = "");
+
+/// The first of `identity`'s security files missing from settings.security ("" when all are there,
+/// or the cell has no security).
+[[nodiscard]] std::string missing_security_file(const DdsSettings& settings, const std::string& identity);
 
 /// "rt/<namespace>/robot_<k>/spheres".
 [[nodiscard]] std::string sphere_topic(const std::string& ros_namespace, int robot);
@@ -74,6 +80,10 @@ class SphereExchange {
   /// Every peer's reader has matched this robot's writer and every peer's writer a reader here
   /// (DDS discovery is done: a best-effort set sent before it would be lost).
   [[nodiscard]] bool peers_matched() const noexcept;
+  /// Writers ever matched on the peers' topics, over all of them: one per peer in a cell where only
+  /// the peers speak for themselves (with DDS Security, a participant that cannot prove it is
+  /// that peer never matches).
+  [[nodiscard]] std::uint64_t peer_writers_matched() const noexcept;
   /// Readable when frames wait (poll with the bus's socket).
   [[nodiscard]] int event_fd() const noexcept { return queue_.event_fd(); }
   [[nodiscard]] bool is_broadcast(const hal::CanFrame& frame) const noexcept;
