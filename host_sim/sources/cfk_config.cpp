@@ -27,7 +27,8 @@ namespace {
 constexpr const char* kProgram = "cfk-config";
 constexpr const char* kUsage =
     "usage: cfk-config SCENARIO [--planner cfk|paper|none] [--rate HZ] [--tracker-stale S] [--tracker-silent S]\n"
-    "                  [--transport can|dds] [--targets can|dds] [--security DIR] [--out FILE] [--help] [--version]\n"
+    "                  [--transport can|dds] [--targets can|dds] [--security DIR] [--namespace NS] [--out FILE]\n"
+    "                  [--help] [--version]\n"
     "--targets dds: a DDS cell's arms take their targets from the plant's PoseStamped topics\n"
     "--security DIR: a DDS cell with DDS Security, the files tools/cell-certs made in DIR\n";
 }  // namespace
@@ -35,11 +36,11 @@ constexpr const char* kUsage =
 int main(int argc, char** argv) {
   using namespace cfk;
   if (const int rc = cli::standard_options(argc, argv, kProgram, kUsage, 1); rc >= 0) return rc;
-  std::string planner, out, transport, targets, security;
+  std::string planner, out, transport, targets, security, ros_namespace;
   double rate = 0.0, tracker_stale = 0.0, tracker_silent = 0.0;
   cli::Options o(argc, argv, 2, kProgram, kUsage);
   o.text("--planner", planner).number("--rate", rate).text("--out", out).text("--transport", transport);
-  o.text("--targets", targets).text("--security", security);
+  o.text("--targets", targets).text("--security", security).text("--namespace", ros_namespace);
   o.number("--tracker-stale", tracker_stale).number("--tracker-silent", tracker_silent);
   if (const int rc = o.parse(); rc >= 0) return rc;
   config::ControllerConfig c;
@@ -66,6 +67,9 @@ int main(int argc, char** argv) {
   if (targets == "dds" && !c.cell.dds)
     return cli::usage_error(kProgram, kUsage, "--targets dds needs a cell over DDS (--transport dds)");
   c.cell.settings.targets_from_dds = targets == "dds";
+  if (!ros_namespace.empty() && !c.cell.dds)
+    return cli::usage_error(kProgram, kUsage, "--namespace needs a cell over DDS (--transport dds)");
+  if (!ros_namespace.empty()) c.cell.settings.ros_namespace = ros_namespace;  // checked with the config below
   if (!security.empty() && !c.cell.dds)
     return cli::usage_error(kProgram, kUsage, "--security needs a cell over DDS (--transport dds)");
   if (!security.empty()) c.cell.settings.security = std::filesystem::absolute(security).lexically_normal().string();

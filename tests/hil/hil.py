@@ -464,11 +464,12 @@ CELL = "cell_three_baxters"
 
 
 def run_cell(args, tag, ctl_extra=None, sim_extra=(), cell=CELL, tracker_extra=(), dds=False, ros2_robots=(),
-             security=None):
+             security=None, namespaces=None):
     """Starts cfk-sim for the whole cell and one cfk-controller --robot k per robot. `dds`: each
     robot on its own bus vcan<k>, the controllers meeting over DDS on the loopback (issue 21).
     `ros2_robots`: the robots whose controllers take their targets from DDS (cfk-config --targets
-    dds) and have no cfk-task; `security`: the cell's DDS Security folder (tools/cell-certs).
+    dds) and have no cfk-task; `security`: the cell's DDS Security folder (tools/cell-certs);
+    `namespaces`: {robot: namespace} for controllers on a namespace of their own (behind a relay).
     Returns the exit codes and summaries (controllers in robot order)."""
     scenario = f"{args.scenarios}/{cell}.json"
     robots = len(json.load(open(scenario))["robots"])
@@ -486,8 +487,10 @@ def run_cell(args, tag, ctl_extra=None, sim_extra=(), cell=CELL, tracker_extra=(
                             stdout=open(log, "w"))
     time.sleep(0.3)
     transport = ("--transport", "dds" if dds else "can") + (("--security", security) if security else ())
-    commands = [controller_command(args, scenario, f"{tag}_ros2" if k in ros2_robots else tag,
-                                   transport + (("--targets", "dds") if k in ros2_robots else ())) for k in range(robots)]
+    namespaces = namespaces or {}
+    commands = [controller_command(args, scenario, f"{tag}_{k}" if k in ros2_robots or k in namespaces else tag,
+                                   transport + (("--targets", "dds") if k in ros2_robots else ())
+                                   + (("--namespace", namespaces[k]) if k in namespaces else ())) for k in range(robots)]
     sim = subprocess.Popen([f"{args.build}/host_sim/cfk-sim", scenario, "--summary", sim_json, "--iface", ",".join(buses),
                             "--csv", f"{out}/{tag}_sim.csv", "--sync-grace", "10", *sim_extra])
     sources = Sources(args, scenario, tag, tracker_extra, buses=buses if dds else None, untasked=ros2_robots)
@@ -814,6 +817,65 @@ def case_cell_peer_killed(args, tag="cell_killed", dds=False):
             expect(a["final_speed_radps"] <= 1e-3, f"node {a['node']}: at rest at the end ({a['final_speed_radps']:.2e} rad/s)")
 
 
+def case_dds_partition(args, tag="dds_partition"):
+    """A network partition (issue 21): robot 1's controller reaches the cell only through
+    cfk-dds-relay (its own namespace, forwarded both ways), which stops forwarding after robot 1's
+    300th set (cycle 300, 3 s: every arm is crossing). Both sides are alive and cut off: robots 0
+    and 2 see robot 1 stale (static, inflated), then silent, and stop; robot 1 sees them so and
+    stops too; every arm is at rest at the end, and none is touched but robot 1's, by its own
+    torso (the known defect: see below). (UML's kernel has no veth or netem: the link is a
+    process.)"""
+    cut = 300
+    relay_json = f"{args.out}/{tag}_relay.json"
+    if os.path.exists(relay_json):
+        os.remove(relay_json)
+    relay = subprocess.Popen([f"{args.build}/tests/cfk-dds-relay", "--robot", "1", "--robots", "3", "--outer", "cfk",
+                              "--inner", "cfk_r1", "--cut-after", str(cut), "--summary", relay_json],
+                             env=dict(os.environ, CYCLONEDDS_URI=ROS2_CYCLONE_XML))
+    sim_rc, ctl_rc, sim_s, ctl_s = run_cell(args, tag, dds=True, namespaces={1: "cfk_r1"})
+    relay.send_signal(signal.SIGTERM)
+    relay.wait(timeout=30)
+    expect(sim_rc == 0 and all(rc == 0 for rc in ctl_rc), f"every program exits 0 (sim {sim_rc}, controllers {ctl_rc})")
+    r = json.load(open(relay_json)) if os.path.exists(relay_json) else None
+    if r:
+        out = next(l for l in r["links"] if l["direction"] == "out")
+        expect(out["forwarded"] == cut and out["dropped"] > 0,
+               f"the relay forwarded robot 1's first {out['forwarded']} sets, then dropped {out['dropped']}; "
+               f"in: {[(l['robot'], l['forwarded'], l['dropped']) for l in r['links'] if l['direction'] == 'in']}")
+    if not sim_s or not all(ctl_s):
+        return
+    # Every contact but one kind: robot 1's arms against robot 1's own body. After the cut the other
+    # side's spheres, stale, grow by 3 m/s x age and swallow robot 1's right arm within 0.15 s; the
+    # QP cannot meet every row and, all rows sharing one slack, the arm flees at 1 rad/s with its
+    # elbow into its torso (measured 2026-12-18: 212-268 contact steps, exact clearance -10 to
+    # -17 mm). That is the planner's defect in README's Known limits, reported here, not passed
+    # over: any other contact fails the case.
+    c = sim_s["contacts"]
+    own = [x for x in c["first"] if x["kind"] == "arm_body" and x["arm"] in (2, 3) and x["other"] == 1]
+    expect(c["arm_arm"] == 0 and c["arm_obstacle"] == 0 and len(own) == len(c["first"]),
+           f"ODE reports no contact but robot 1's arms on its own body (contact steps {c['contact_steps']}, "
+           f"arm-arm {c['arm_arm']}, arm-obstacle {c['arm_obstacle']}, arm-body {c['arm_body']})")
+    for a in sim_s["arms"]:
+        if a["node"] not in (3, 4):
+            expect(a["contact_pairs"] == 0, f"node {a['node']}: no contact ({a['contact_pairs']} pairs)")
+    if c["contact_steps"]:
+        print(f"        KNOWN DEFECT (README, Known limits): robot 1's arms on its own torso after the cut: "
+              f"{c['arm_body']} contact pairs from {c['first'][0]['t']:.2f} s, exact clearance "
+              f"{1000 * sim_s['exact_clearance']['min_m']:.1f} mm")
+    for k, x in enumerate(ctl_s):
+        peers = [p for p in x["peers"] if (p["robot"] == 1) != (k == 1)]  # the other side of the cut
+        for p in peers:
+            expect(p["status_at_end"] == "silent", f"controller {k}: robot {p['robot']} (across the cut) is silent at the "
+                   f"end ({p['status_at_end']}), its sets {p['sets']} of {x['cycles']}")
+        expect(x["stale_peer_cycles"] > 0 and x["peer_stop_cycles"] > 1,
+               f"controller {k}: the other side stale for {x['stale_peer_cycles']} peer-cycles, then stopped for "
+               f"{x['peer_stop_cycles']} cycles")
+        expect(x["frames_rejected"] == 0, f"controller {k}: rejected no frame")
+    for a in sim_s["arms"]:
+        expect(a["final_speed_radps"] <= 1e-3 and a["step_ratio_max"] <= STEP_RATIO_BOUND and a["faults"] == 0,
+               f"node {a['node']}: at rest at the end ({a['final_speed_radps']:.2e} rad/s), no jump, no fault")
+
+
 def canbusload_totals(path):
     frames = bits = 0
     for line in open(path).read().replace("\r", "\n").splitlines():
@@ -1130,7 +1192,7 @@ def main():
                                     "busload", "cell", "cell_peer_killed", "hold", "realtime_late_start",
                                     "tracker_latency", "tracker_killed", "task_killed", "cfk_send", "busload_tracker", "counters_wrap",
                                     "thrown", "head_on_pass", "mixed_cell", "hand_over", "dds_cell",
-                                    "dds_six_robots", "dds_peer_killed", "dds_ros2", "dds_secure"])
+                                    "dds_six_robots", "dds_peer_killed", "dds_ros2", "dds_secure", "dds_partition"])
     p.add_argument("--build", required=True)
     p.add_argument("--scenarios", required=True)
     p.add_argument("--out", required=True)
@@ -1159,6 +1221,8 @@ def main():
         case_cell_peer_killed(args, "dds_killed", dds=True)
     elif args.case == "dds_six_robots":
         case_cell(args, "cell_six_baxters", "dds_six_robots", "the six robots", dds=True)
+    elif args.case == "dds_partition":
+        case_dds_partition(args)
     elif args.case == "dds_secure":
         case_dds_secure(args)
     elif args.case == "dds_ros2":
