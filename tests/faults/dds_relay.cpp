@@ -122,6 +122,7 @@ int main(int argc, char** argv) {
       (void)dds_create_reader(participant, from, qos, nullptr);
     if (from < 0 || to < 0 || l->writer < 0 || l->reader < 0) {
       std::fprintf(stderr, "cfk-dds-relay: error: cannot relay robot %d's topic\n", k);
+      dds_delete(participant);  // its listeners stop before the links go
       return 1;
     }
     links.push_back(std::move(l));

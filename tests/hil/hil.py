@@ -679,7 +679,7 @@ def case_dds_ros2(args, cell="cell_three_baxters", tag="dds_ros2", ros2_robots=(
             continue
         cl = json.load(open(path))
         for a in cl["arms"]:
-            expect(a["reached"] and a["status_arm"] == a["arm"] and a["status_robot"] == k and a["target_sequence"] >= 1,
+            expect(a["reached"] and a["status_arm"] == a["arm"] and a["status_robot"] == k and a["target_sequence"] == a["goals"],
                    f"robot {k} {a['arm']}: its status said the target was reached after {a['reached_after_s']:.1f} s "
                    f"({a['statuses']} statuses read; planner {a['planner']}, fault {a['fault']}, "
                    f"{1000 * a['goal_distance_m']:.1f} mm, {a['goal_angle_rad']:.3f} rad)")
@@ -748,9 +748,11 @@ def case_dds_secure(args, cell="cell_three_baxters", tag="dds_secure"):
     if ctl_s:
         for k, x in enumerate(ctl_s):
             cl = x["cell"]
-            expect(cl["security"] == "DDS Security" and cl["peer_writers_matched"] == len(ctl_s) - 1,
-                   f"controller {k}: DDS Security; its readers matched {cl['peer_writers_matched']} writers, its "
-                   f"{len(ctl_s) - 1} peers' only")
+            # Ever matched (a re-discovery would count a peer twice): the rogues' own counts below
+            # are the proof that none of them matched.
+            expect(cl["security"] == "DDS Security" and cl["peer_writers_matched"] >= len(ctl_s) - 1,
+                   f"controller {k}: DDS Security; its readers matched {cl['peer_writers_matched']} writers "
+                   f"({len(ctl_s) - 1} peers)")
     for what, (_, summary) in procs.items():
         r = json.load(open(summary)) if os.path.exists(summary) else None
         if r is None:

@@ -16,6 +16,7 @@
 #include "geometry_msgs/msg/PoseStamped.h"
 #include "linux/dds/plant_port.hpp"
 #include "linux/dds/sphere_exchange.hpp"
+#include "node/target_link.hpp"
 
 namespace cfk::dds {
 namespace {
@@ -143,6 +144,31 @@ TEST_F(PlantPortTest, ATargetInAnotherFrameNonFiniteOrOffUnitIsRefusedAndNeverFo
   hal::CanFrame f;
   EXPECT_EQ(port->receive(f), hal::BusStatus::kEmpty);
   EXPECT_EQ(port->counters().targets_received, 0U);
+}
+
+TEST_F(PlantPortTest, TargetsDroppedOnAFullQueueSpendNoNumberTheNodeWouldMiss) {
+  // A sender faster than the controller reads: the queue holds 4 frames, the rest are dropped
+  // (counted). The next target the node reads must still follow the last it accepted.
+  for (int i = 0; i < 8; ++i) plant->send("world", 0.6 + 0.01 * i, -0.4, 0.3, 0.0, 0.0, 0.0, 1.0);
+  ASSERT_TRUE(eventually([&] {
+    const PlantCounters c = port->counters();
+    return c.targets_received + c.queue_full == 8;
+  }));
+  EXPECT_GT(port->counters().queue_full, 0U);
+  node::TargetLink link;
+  link.configure(2, 3, node::TargetTiming{});
+  const auto drain = [&] {
+    int accepted = 0;
+    hal::CanFrame f;
+    while (port->receive(f) == hal::BusStatus::kOk) accepted += link.on_frame(f, 1000) == proto::DecodeStatus::kOk;
+    return accepted;
+  };
+  EXPECT_EQ(drain(), static_cast<int>(port->counters().targets_received));
+  plant->send("world", 0.7, -0.4, 0.3, 0.0, 0.0, 0.0, 1.0);
+  int accepted = 0;
+  ASSERT_TRUE(eventually([&] { return (accepted += drain()) > 0 || port->counters().queue_full > 8; }));
+  EXPECT_EQ(accepted, 1) << "the node refused the target after the drops";
+  EXPECT_EQ(link.counters().total_rejected(), 0U);
 }
 
 TEST_F(PlantPortTest, TheArmsStatusFrameIsPublishedInSiUnits) {

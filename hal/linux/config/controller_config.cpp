@@ -94,10 +94,11 @@ std::string security_folder(const Field& f, const std::string& file) {
   for (const char* name : {"ca.cert.pem", "governance.p7s"}) {
     std::error_code ec;
     if (!fs::is_regular_file(dir / name, ec))
-      f.fail("has no " + std::string(name) + " in " + dir.string() + " (tools/cell-certs " + text +
+      f.fail("has no " + std::string(name) + " in " + dir.string() + " (tools/cell-certs " + dir.string() +
              " --robots N makes the cell's files)");
   }
-  return dir.lexically_normal().string();
+  // Absolute: a config read again (cfk-controller --rate) or written back names the same folder.
+  return fs::absolute(dir).lexically_normal().string();
 }
 
 void parse_cell(const Field& f, const std::string& file, dds::CellTransport& cell) {

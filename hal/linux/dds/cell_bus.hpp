@@ -28,8 +28,9 @@ class CellBus final : public hal::CanBus {
 
   [[nodiscard]] hal::BusStatus send(const hal::CanFrame& frame) noexcept override {
     if (exchange_ && exchange_->is_broadcast(frame)) return exchange_->send(frame);
-    if (port_) port_->on_sent(frame);
-    return can_.send(frame);
+    const hal::BusStatus s = can_.send(frame);  // the bus first: DDS's write must not delay it
+    if (port_ && s == hal::BusStatus::kOk) port_->on_sent(frame);
+    return s;
   }
   /// The peers' broadcast frames first (they wait in the exchange's queue), the plant's targets,
   /// then the bus's (at most kSkipped ignored targets in one call, the rest the next).

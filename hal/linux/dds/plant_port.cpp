@@ -187,9 +187,11 @@ void PlantPort::on_target(std::size_t index, const char* frame_id, const std::ar
     // A standing order as long as the frame can say (the node caps it at target_max_validity).
     t.valid_for_s = proto::kTargetValidityLsb_s * 65535.0;
     pose_ok = proto::encode_target(arms_[index].cell_arm + 1, t, frame) == proto::EncodeStatus::kOk;
-    if (pose_ok) sequence_[index] = t.sequence;
   }
   const bool queued = pose_ok && queue_.push(&frame, 1, hal::linux_clock::read(CLOCK_MONOTONIC));
+  // The number is spent only on a target the node will read: TargetLink takes the next one only
+  // within max_sequence_delta of the last it accepted.
+  if (queued) sequence_[index] = static_cast<std::uint8_t>(sequence_[index] + 1U);
   std::lock_guard<std::mutex> lock(mutex_);
   if (!pose_ok) {
     ++counters_.targets_refused;
