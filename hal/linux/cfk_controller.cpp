@@ -555,6 +555,7 @@ json Run::summary() const {
                    {"security", cfg_.cell.settings.security.empty() ? "none" : "DDS Security"},
                    {"peer_writers_matched", x->peer_writers_matched()},
                    {"queue_full", c.queue_full},
+                   {"sets_late", c.sets_late},  // older than peer_stale on arrival (by the sender's stamp)
                    {"deadline_missed", c.deadline_missed},
                    {"liveliness_lost", c.liveliness_lost},
                    {"latency_us", x->latency_us().json()},  // a peer's stamp to this controller's receipt

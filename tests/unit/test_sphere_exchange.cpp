@@ -8,8 +8,11 @@
 #include <cstring>
 #include <thread>
 
+#include <dds/dds.h>
 #include <gtest/gtest.h>
 
+#include "cfk_msgs/msg/SphereSet.h"
+#include "linux/clock.hpp"
 #include "linux/dds/cell_bus.hpp"
 #include "linux/dds/sphere_exchange.hpp"
 #include "node/peer_link.hpp"
@@ -128,6 +131,84 @@ TEST(SphereExchange, ABroadcastArrivesAsTheSameFramesAndPeerLinkTakesIt) {
   EXPECT_GE(c1.sets_received, 2U);
   EXPECT_EQ(c1.sets_refused, 0U);
   EXPECT_GE(robot1->latency_us().count(), 2U);
+}
+
+/// A set of robot 0's written by a plain Cyclone writer, stamped `age_ns` before now (negative: after).
+void write_stamped(const DdsSettings& s, const std::array<control::WorldSphere, kMaxBroadcastSpheres>& spheres,
+                   std::uint8_t counter, std::int64_t age_ns, dds_entity_t writer) {
+  std::array<cfk_msgs_msg_dds__Sphere_, 8> out{};
+  for (unsigned i = 0; i < out.size(); ++i) {
+    const proto::BroadcastSphere b = node::broadcast_sphere_of(spheres[i]);
+    out[i] = {{b.center_m[0], b.center_m[1], b.center_m[2]},
+              {b.velocity_mps[0], b.velocity_mps[1], b.velocity_mps[2]},
+              b.radius_m};
+  }
+  cfk_msgs_msg_dds__SphereSet_ sample{};
+  sample.header.frame_id = const_cast<char*>("world");
+  const std::int64_t stamp = dds_time() - age_ns;
+  sample.header.stamp.sec = static_cast<std::int32_t>(stamp / 1'000'000'000);
+  sample.header.stamp.nanosec = static_cast<std::uint32_t>(stamp % 1'000'000'000);
+  sample.robot = 0;
+  sample.counter = counter;
+  sample.spheres._buffer = out.data();
+  sample.spheres._length = sample.spheres._maximum = static_cast<std::uint32_t>(out.size());
+  ASSERT_EQ(dds_write(writer, &sample), DDS_RETCODE_OK) << s.domain;
+}
+
+TEST(SphereExchange, ALateSetIsAsOldAsItsSendersStampAndPeerLinkUsesItStale) {
+  // A slow peer (issue 21): its set arrives 100 ms after it was stamped. Its frames carry the time
+  // it was sent, so PeerLink finds it stale (static, inflated by 3 m/s x its age), not fresh.
+  std::string error;
+  const node::PeerTiming timing{};
+  const DdsSettings s = settings();
+  auto robot1 = SphereExchange::open(s, 1, 2, &timing, error);
+  ASSERT_TRUE(robot1) << error;
+  dds_qos_t* qos = dds_create_qos();
+  dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_MSECS(10));
+  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
+  dds_qset_deadline(qos, static_cast<dds_duration_t>(timing.stale_after_ns));  // what robot 1 asks of a peer
+  dds_qset_liveliness(qos, DDS_LIVELINESS_AUTOMATIC, static_cast<dds_duration_t>(timing.silent_after_ns));
+  const dds_entity_t participant = dds_create_participant(static_cast<dds_domainid_t>(s.domain), nullptr, nullptr);
+  const dds_entity_t topic = dds_create_topic(participant, &cfk_msgs_msg_dds__SphereSet__desc,
+                                              sphere_topic(s.ros_namespace, 0).c_str(), nullptr, nullptr);
+  const dds_entity_t writer = dds_create_writer(participant, topic, qos, nullptr);
+  dds_delete_qos(qos);
+  ASSERT_GT(writer, 0);
+  const auto matched = [&] {
+    dds_publication_matched_status_t m{};
+    return dds_get_publication_matched_status(writer, &m) == DDS_RETCODE_OK && m.current_count > 0;
+  };
+  for (int i = 0; i < 1000 && !matched(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_TRUE(matched()) << "robot 1's reader never matched";
+
+  const auto spheres = some_spheres(8);
+  const auto heard = [&](std::uint8_t counter, std::int64_t age_ns) {
+    write_stamped(s, spheres, counter, age_ns, writer);
+    const std::vector<hal::CanFrame> f = receive_frames(*robot1, 2);
+    const std::uint64_t now = hal::linux_clock::read(CLOCK_MONOTONIC);
+    EXPECT_EQ(f.size(), 2U);
+    node::PeerLink link;
+    link.configure(0, 3, timing);
+    for (const hal::CanFrame& x : f) EXPECT_EQ(link.on_frame(x, x.timestamp_ns), proto::DecodeStatus::kOk);
+    return std::make_pair(f.empty() ? 0.0 : 1e-9 * static_cast<double>(now - f[0].timestamp_ns), link.status(now));
+  };
+  const auto [late_s, late] = heard(1, 100'000'000);
+  EXPECT_GE(late_s, 0.100);
+  EXPECT_LT(late_s, 0.500);
+  EXPECT_EQ(late, node::PeerStatus::kStale);
+  EXPECT_EQ(robot1->counters().sets_late, 1U);
+  const auto [on_time_s, on_time] = heard(2, 0);
+  EXPECT_LT(on_time_s, 0.025);
+  EXPECT_EQ(on_time, node::PeerStatus::kFresh);
+  const auto [future_s, future] = heard(3, -5'000'000'000);  // a clock ahead of this one: as of now
+  EXPECT_LT(future_s, 0.025);
+  EXPECT_EQ(future, node::PeerStatus::kFresh);
+  const auto [old_s, old] = heard(4, 300'000'000);  // older than peer_silent: as good as none
+  EXPECT_GE(old_s, 0.300);
+  EXPECT_EQ(old, node::PeerStatus::kSilent);
+  EXPECT_EQ(robot1->counters().sets_late, 2U);
+  EXPECT_EQ(robot1->counters().sets_received, 4U);
+  dds_delete(participant);
 }
 
 TEST(SphereExchange, AFrameThatIsNotThisRobotsBroadcastIsRefused) {

@@ -161,6 +161,7 @@ std::unique_ptr<SphereExchange> SphereExchange::open(const DdsSettings& settings
   }
   std::unique_ptr<SphereExchange> x(new SphereExchange());
   x->robot_ = robot;
+  x->stale_after_ns_ = timing ? timing->stale_after_ns : 0;
   x->impl_ = std::make_unique<Impl>();
   Impl& im = *x->impl_;
   if (x->queue_.event_fd() < 0) {
@@ -346,9 +347,14 @@ void SphereExchange::on_sample(int robot, std::uint8_t counter, const proto::Bro
       f.spheres[static_cast<unsigned>(i)] = spheres[k * proto::kSpheresPerFrame + i];
     ok = proto::encode_sphere_frame(robot, f, frames[static_cast<unsigned>(k)]) == proto::EncodeStatus::kOk;
   }
+  // The set is as old as its sender's stamp says (the cell's clocks agree: one clock in HIL, PTP or
+  // NTP on a real cell's network): its frames carry the controller's clock at the moment it was
+  // sent, so PeerLink ages, and inflates, a late set from when it was true rather than from when it
+  // came. A stamp ahead of this clock counts as now.
   const std::uint64_t now_wall = wall_ns();
-  const bool queued =
-      ok && queue_.push(frames.data(), static_cast<std::size_t>(count), hal::linux_clock::read(CLOCK_MONOTONIC));
+  const std::uint64_t age_ns = now_wall > stamp_ns ? now_wall - stamp_ns : 0;
+  const std::uint64_t now = hal::linux_clock::read(CLOCK_MONOTONIC);
+  const bool queued = ok && queue_.push(frames.data(), static_cast<std::size_t>(count), now - std::min(age_ns, now));
   std::lock_guard<std::mutex> lock(mutex_);
   if (!ok) {
     ++counters_.sets_refused;
@@ -359,7 +365,8 @@ void SphereExchange::on_sample(int robot, std::uint8_t counter, const proto::Bro
     return;
   }
   ++counters_.sets_received;
-  latency_us_.add(now_wall > stamp_ns ? 1e-3 * static_cast<double>(now_wall - stamp_ns) : 0.0);
+  counters_.sets_late += stale_after_ns_ > 0 && age_ns > stale_after_ns_ ? 1U : 0U;
+  latency_us_.add(1e-3 * static_cast<double>(age_ns));
 }
 
 hal::BusStatus SphereExchange::receive(hal::CanFrame& frame) noexcept { return queue_.take(frame); }

@@ -20,8 +20,9 @@
 /// ControllerNode sends the broadcast's CAN frames as on one bus, and hears the peers' as frames
 /// (CellBus routes them here). Outgoing, the frames of one set are decoded into one sample, their
 /// quantised values in SI units; incoming, a sample is encoded back into the same frames (the
-/// quantisation round-trips exactly), and the node's PeerLink judges them as it judges a bus's:
-/// fresh, stale (static, inflated) or silent (stop).
+/// quantisation round-trips exactly), stamped with the time its sender stamped it (not when it
+/// came: a set 100 ms late is 100 ms old), and the node's PeerLink judges them as it judges a
+/// bus's: fresh, stale (static, inflated) or silent (stop).
 ///
 /// QoS as the peer rules read (firmware/DESIGN.md §2 and firmware/DESIGN.md §4): keep last 1 per
 /// topic; in realtime best effort (a late set is worth nothing), deadline = the config's
@@ -54,6 +55,7 @@ struct ExchangeCounters {
   std::uint64_t sets_received = 0;     ///< peer samples turned into frames
   std::uint64_t sets_refused = 0;      ///< a sample that cannot be a broadcast (robot, count, value): dropped
   std::uint64_t queue_full = 0;        ///< frames dropped: the controller had not read the queue
+  std::uint64_t sets_late = 0;         ///< realtime: sets older than peer_stale when they came (used stale)
   std::uint64_t deadline_missed = 0;   ///< DDS: a peer's topic missed its deadline (peer_stale)
   std::uint64_t liveliness_lost = 0;   ///< DDS: a peer's writer lost its liveliness (peer_silent)
 };
@@ -104,6 +106,7 @@ class SphereExchange {
 
   std::unique_ptr<Impl> impl_;
   int robot_ = 0;
+  std::uint64_t stale_after_ns_ = 0;  ///< realtime: peer_stale (a set that old on arrival is late); lockstep: 0
   // This robot's set being gathered from its frames.
   std::array<proto::BroadcastSphere, kMaxBroadcastSpheres> outgoing_{};
   int outgoing_n_ = 0;
