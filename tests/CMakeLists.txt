@@ -428,7 +428,7 @@ if(TARGET cfk-controller)
   # Cyclone DDS on the host only: under qemu-aarch64 its domain start spins at 100 % CPU after
   # opening its sockets (measured 2026-12-18; the aarch64 controller links it, README Known limits).
   if(NOT CMAKE_CROSSCOMPILING)
-    cfk_gtest(test_sphere_exchange LABEL unit SOURCES unit/test_sphere_exchange.cpp LIBS cfk_dds)
+    cfk_gtest(test_sphere_exchange LABEL unit SOURCES unit/test_sphere_exchange.cpp LIBS cfk_dds cfk_msgs)
     cfk_gtest(test_plant_port LABEL unit SOURCES unit/test_plant_port.cpp LIBS cfk_dds cfk_msgs)
   endif()
   target_compile_definitions(test_controller_config PRIVATE CFK_EXAMPLE_CONFIG="${example_config}"
@@ -606,6 +606,10 @@ if(NOT CMAKE_CROSSCOMPILING)
   add_executable(cfk-dds-relay faults/dds_relay.cpp)
   target_link_libraries(cfk-dds-relay PRIVATE cfk_msgs)
   target_compile_options(cfk-dds-relay PRIVATE ${CFK_STRICT_WARNINGS})
+  # A slow peer: the relay holds robot 1's sets 100 ms, real time on the host's loopback.
+  cfk_gtest(test_dds_slow_peer LABEL faults SOURCES faults/test_dds_slow_peer.cpp LIBS cfk_dds)
+  target_compile_definitions(test_dds_slow_peer PRIVATE CFK_DDS_RELAY="$<TARGET_FILE:cfk-dds-relay>")
+  add_dependencies(test_dds_slow_peer cfk-dds-relay)
   cfk_add_test(hal ros2_client_needs_a_target COMMAND cfk-ros2-client --robot 0)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES WILL_FAIL FALSE PASS_REGULAR_EXPRESSION "give at least one --target")
   cfk_add_test(hal ros2_client_refuses_a_bad_pose COMMAND cfk-ros2-client --target left 0.5 nan 0.2 0 0 0 1)
