@@ -606,10 +606,13 @@ if(NOT CMAKE_CROSSCOMPILING)
   add_executable(cfk-dds-relay faults/dds_relay.cpp)
   target_link_libraries(cfk-dds-relay PRIVATE cfk_msgs)
   target_compile_options(cfk-dds-relay PRIVATE ${CFK_STRICT_WARNINGS})
-  # A slow peer: the relay holds robot 1's sets 100 ms, real time on the host's loopback.
-  cfk_gtest(test_dds_slow_peer LABEL faults SOURCES faults/test_dds_slow_peer.cpp LIBS cfk_dds)
-  target_compile_definitions(test_dds_slow_peer PRIVATE CFK_DDS_RELAY="$<TARGET_FILE:cfk-dds-relay>")
-  add_dependencies(test_dds_slow_peer cfk-dds-relay)
+  # A slow peer (the relay holds robot 1's sets 100 ms, in real time) and the participants DDS
+  # Security refuses (the rogue, with no certificate or another CA's permissions), on the host's loopback.
+  cfk_gtest(test_dds_faults LABEL faults SOURCES faults/test_dds_faults.cpp LIBS cfk_dds)
+  target_compile_definitions(test_dds_faults PRIVATE CFK_DDS_RELAY="$<TARGET_FILE:cfk-dds-relay>"
+                             CFK_DDS_ROGUE="$<TARGET_FILE:cfk-dds-rogue>"
+                             CFK_CELL_CERTS="${PROJECT_SOURCE_DIR}/tools/cell-certs")
+  add_dependencies(test_dds_faults cfk-dds-relay cfk-dds-rogue)
   cfk_add_test(hal ros2_client_needs_a_target COMMAND cfk-ros2-client --robot 0)
   set_tests_properties(${CFK_LAST_TEST} PROPERTIES WILL_FAIL FALSE PASS_REGULAR_EXPRESSION "give at least one --target")
   cfk_add_test(hal ros2_client_refuses_a_bad_pose COMMAND cfk-ros2-client --target left 0.5 nan 0.2 0 0 0 1)

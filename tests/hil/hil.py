@@ -753,6 +753,10 @@ def case_dds_secure(args, cell="cell_three_baxters", tag="dds_secure"):
             expect(cl["security"] == "DDS Security" and cl["peer_writers_matched"] >= len(ctl_s) - 1,
                    f"controller {k}: DDS Security; its readers matched {cl['peer_writers_matched']} writers "
                    f"({len(ctl_s) - 1} peers)")
+            # Counted where Cyclone logs a refusal (README): the second rogue's permissions, which
+            # another CA signed, always; no more participants than there are rogues.
+            expect(1 <= cl["participants_refused"] <= len(rogues),
+                   f"controller {k}: counted {cl['participants_refused']} participants refused ({len(rogues)} rogues)")
     for what, (_, summary) in procs.items():
         r = json.load(open(summary)) if os.path.exists(summary) else None
         if r is None:

@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <ctime>
+#include <string_view>
 
 #include <pthread.h>
 #include <unistd.h>
@@ -34,6 +36,61 @@ std::string escaped(const std::string& text) {
 std::uint64_t wall_ns() { return static_cast<std::uint64_t>(dds_time()); }
 
 constexpr std::size_t kThreadStack = 512U * 1024U;
+
+/// The remote participants DDS Security refused, each once by its GUID. Cyclone 0.10 gives an
+/// application no count of them, only its log ("Remote secure participant <guid> not allowed": a
+/// secure participant whose security attributes no local one shares, another cell's governance;
+/// "Could not get remote participant <guid> permissions": permissions the cell's CA did not sign),
+/// so this is the process's log sink: it counts those lines and writes every line to stderr as
+/// Cyclone's own sink does. A participant with no certificate at all is dropped at discovery
+/// without a log line, and is not counted. Remembers kRemembered GUIDs; past them each line counts.
+class RefusalLog {
+ public:
+  static RefusalLog& instance() {
+    static RefusalLog log;
+    return log;
+  }
+  void install() {
+    std::call_once(installed_, [this] { dds_set_log_sink(&RefusalLog::sink, this); });
+  }
+  [[nodiscard]] std::uint64_t count() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return count_;
+  }
+
+ private:
+  static constexpr std::size_t kRemembered = 64;
+  static constexpr std::size_t kGuidChars = 40;  ///< "xxxxxxxx:xxxxxxxx:xxxxxxxx:xxxxxxxx" and a margin
+  static void sink(void* self, const dds_log_data_t* data) {
+    (void)!std::fwrite(data->message, 1, data->size, stderr);
+    static_cast<RefusalLog*>(self)->note(std::string_view(data->message, data->size));
+  }
+  void note(std::string_view line) {
+    for (const std::string_view marker :
+         {std::string_view("Remote secure participant "), std::string_view("Could not get remote participant ")}) {
+      const std::size_t at = line.find(marker);
+      if (at == std::string_view::npos) continue;
+      std::string_view guid = line.substr(at + marker.size());
+      guid = guid.substr(0, std::min(guid.find(' '), kGuidChars));
+      std::lock_guard<std::mutex> lock(mutex_);
+      for (std::size_t k = 0; k < remembered_; ++k) {
+        if (std::string_view(guids_[k].data()) == guid) return;  // this one is counted already
+      }
+      ++count_;
+      if (remembered_ < kRemembered) {
+        std::array<char, kGuidChars + 1>& slot = guids_[remembered_++];
+        guid.copy(slot.data(), guid.size());
+        slot[guid.size()] = '\0';
+      }
+      return;
+    }
+  }
+  std::once_flag installed_;
+  mutable std::mutex mutex_;
+  std::array<std::array<char, kGuidChars + 1>, kRemembered> guids_{};
+  std::size_t remembered_ = 0;
+  std::uint64_t count_ = 0;
+};
 
 }  // namespace
 
@@ -184,6 +241,7 @@ std::unique_ptr<SphereExchange> SphereExchange::open(const DdsSettings& settings
             " (tools/cell-certs DIR --robots N makes every robot's files)";
     return nullptr;
   }
+  RefusalLog::instance().install();  // before Cyclone logs anything of this domain
   const auto domain_id = static_cast<dds_domainid_t>(settings.domain);
   im.domain = dds_create_domain(domain_id, cyclone_xml(settings, identity).c_str());
   // A second exchange in one process (a test's two robots) joins the domain the first configured.
@@ -276,6 +334,8 @@ std::uint64_t SphereExchange::peer_writers_matched() const noexcept {
   }
   return n;
 }
+
+std::uint64_t SphereExchange::participants_refused() { return RefusalLog::instance().count(); }
 
 bool SphereExchange::is_broadcast(const hal::CanFrame& frame) const noexcept {
   const std::uint32_t id = hal::standard_id(frame);

@@ -86,6 +86,9 @@ class SphereExchange {
   /// the peers speak for themselves (with DDS Security, a participant that cannot prove it is
   /// that peer never matches).
   [[nodiscard]] std::uint64_t peer_writers_matched() const noexcept;
+  /// Remote participants DDS Security refused in this process, each once (no valid identity, or
+  /// permissions not signed by the cell's CA); read from Cyclone's log, the only place it says so.
+  [[nodiscard]] static std::uint64_t participants_refused();
   /// Readable when frames wait (poll with the bus's socket).
   [[nodiscard]] int event_fd() const noexcept { return queue_.event_fd(); }
   [[nodiscard]] bool is_broadcast(const hal::CanFrame& frame) const noexcept;
