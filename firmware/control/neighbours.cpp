@@ -77,6 +77,43 @@ double pair_window(const Lookahead& l, bool is_anticipated, double escape_s) noe
   return t > l.tau_s ? t : l.tau_s;
 }
 
+namespace {
+
+/// Keeps the smallest keys in `list`, sorted (insertion from the back); when full, the last (least
+/// critical) item makes room. False when `nb` is not kept.
+template <int N>
+bool keep_smallest(FixedVector<Neighbour, N>& list, const Neighbour& nb) noexcept {
+  if (list.full()) {
+    if (nb.key_m >= list.back().key_m) return false;
+  } else if (!list.resize(list.size() + 1)) {
+    return false;
+  }
+  int k = list.size() - 1;
+  for (; k > 0 && list[k - 1].key_m > nb.key_m; --k) list[k] = list[k - 1];
+  list[k] = nb;
+  return true;
+}
+
+/// The body's most critical pairs among the kept ones (kBodyRows reserved): each one missing takes
+/// the place of the least critical pair that is not the body's.
+void keep_body_pairs(const CycleSpheres& cycle, const FixedVector<Neighbour, kBodyRows>& body,
+                     FixedVector<Neighbour, kMaxOrcaConstraints>& items) noexcept {
+  for (int b = 0; b < body.size(); ++b) {
+    const Neighbour& nb = body[b];
+    bool kept = false;
+    for (int k = 0; k < items.size() && !kept; ++k) kept = items[k].sphere == nb.sphere && items[k].other == nb.other;
+    if (kept) continue;
+    int last = items.size() - 1;  // items is full: the pair was crowded out
+    while (last >= 0 && cycle.others[items[last].other].source == SphereSource::kStatic) --last;
+    if (last < 0) return;
+    for (int k = last; k + 1 < items.size(); ++k) items[k] = items[k + 1];
+    (void)items.resize(items.size() - 1);
+    (void)keep_smallest(items, nb);
+  }
+}
+
+}  // namespace
+
 void gather_neighbours(const CellModel& model, const CycleSpheres& cycle, int arm, const Lookahead& look,
                        Neighbours& out) noexcept {
   const double tau_s = look.tau_s, margin_m = look.margin_m;
@@ -90,6 +127,7 @@ void gather_neighbours(const CellModel& model, const CycleSpheres& cycle, int ar
   out.nearest_other = -1;
   const double grow = model.speed_margin(arm);
   const FixedVector<Sphere, kMaxSpheresPerArm>& spheres = cycle.arm[ua];
+  FixedVector<Neighbour, kBodyRows> body{};
   for (int m = 0; m < spheres.size(); ++m) {
     const Sphere& s = spheres[m];
     const double own_speed = s.velocity_mps.norm() + grow;
@@ -118,19 +156,12 @@ void gather_neighbours(const CellModel& model, const CycleSpheres& cycle, int ar
         out.clearance_min_m = clearance;
         out.nearest_other = i;
       }
-      // Keep the kMaxOrcaConstraints smallest keys, sorted (insertion from the back).
-      // When full, the last (least critical) item makes room.
-      if (out.items.full()) {
-        if (key >= out.items.back().key_m) continue;
-      } else if (!out.items.resize(out.items.size() + 1)) {
-        continue;
-      }
-      int k = out.items.size() - 1;
-      for (; k > 0 && out.items[k - 1].key_m > key; --k) out.items[k] = out.items[k - 1];
-      out.items[k] =
-          Neighbour{key, clearance, window, escape_s, static_cast<std::int16_t>(m), static_cast<std::int16_t>(i)};
+      const Neighbour nb{key, clearance, window, escape_s, static_cast<std::int16_t>(m), static_cast<std::int16_t>(i)};
+      (void)keep_smallest(out.items, nb);
+      if (o.source == SphereSource::kStatic) (void)keep_smallest(body, nb);
     }
   }
+  keep_body_pairs(cycle, body, out.items);
 }
 
 }  // namespace cfk::control

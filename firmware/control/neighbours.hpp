@@ -84,10 +84,17 @@ struct Neighbour {
   std::int16_t other = 0;    ///< in CycleSpheres::others
 };
 
+/// Of an arm's kMaxOrcaConstraints rows, at most this many are kept for its most critical pairs
+/// with the robot's own body (base-fixed spheres) whatever else crowds in: a large sphere near the
+/// arm (a stale peer's, grown by its age) makes a pair with every sphere of the arm, and its pairs
+/// alone would fill the rows and leave the arm free to move into its own torso.
+inline constexpr int kBodyRows = 8;
+
 /// An arm's neighbours this cycle (RVO2-3D's computeNeighbors, for all of an arm's spheres at
 /// once): every pair of one of its spheres and another sphere inside paper §VI's region R_m
 /// (they could meet within the pair's window at their speeds, the arm's grown by what one
-/// period's acceleration adds), the kMaxOrcaConstraints most critical kept, sorted by key.
+/// period's acceleration adds), the kMaxOrcaConstraints most critical kept, sorted by key — among
+/// them the kBodyRows most critical with the body, even when more critical pairs would crowd them out.
 struct Neighbours {
   FixedVector<Neighbour, kMaxOrcaConstraints> items{};
   int in_region = 0;             ///< pairs inside R_m, kept or not

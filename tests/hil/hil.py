@@ -631,8 +631,7 @@ def case_dds_ros2(args, cell="cell_three_baxters", tag="dds_ros2", ros2_robots=(
     the scenario's schedule) — and the other two robots' from cfk-task on their buses, as before. Every arm reaches its last target
     with no contact; the client reads the status that says so, and the robot's sensor_msgs
     JointState. (Robots 1 and 2 stay on cfk-task: sent their last waypoints as goals at once,
-    robot 1's arms drive an elbow into its own torso, on one CAN bus as over DDS — README, Known
-    limits.)"""
+    robot 1's left elbow touches its own torso, −12.5 mm on 2026-12-21 — README, Known limits.)"""
     scenario = json.load(open(f"{args.scenarios}/{cell}.json"))
     env = dict(os.environ, CYCLONEDDS_URI=ROS2_CYCLONE_XML)
     clients, client_json = [], []
@@ -828,9 +827,8 @@ def case_dds_partition(args, tag="dds_partition"):
     cfk-dds-relay (its own namespace, forwarded both ways), which stops forwarding after robot 1's
     300th set (cycle 300, 3 s: every arm is crossing). Both sides are alive and cut off: robots 0
     and 2 see robot 1 stale (static, inflated), then silent, and stop; robot 1 sees them so and
-    stops too; every arm is at rest at the end, and none is touched but robot 1's, by its own
-    torso (the known defect: see below). (UML's kernel has no veth or netem: the link is a
-    process.)"""
+    stops too; every arm is at rest at the end, and nothing is touched. (UML's kernel has no veth
+    or netem: the link is a process.)"""
     cut = 300
     relay_json = f"{args.out}/{tag}_relay.json"
     if os.path.exists(relay_json):
@@ -850,24 +848,13 @@ def case_dds_partition(args, tag="dds_partition"):
                f"in: {[(l['robot'], l['forwarded'], l['dropped']) for l in r['links'] if l['direction'] == 'in']}")
     if not sim_s or not all(ctl_s):
         return
-    # Every contact but one kind: robot 1's arms against robot 1's own body. After the cut the other
-    # side's spheres, stale, grow by 3 m/s x age and swallow robot 1's right arm within 0.15 s; the
-    # QP cannot meet every row and, all rows sharing one slack, the arm flees at 1 rad/s with its
-    # elbow into its torso (measured 2026-12-18: 212-268 contact steps, exact clearance -10 to
-    # -17 mm). That is the planner's defect in README's Known limits, reported here, not passed
-    # over: any other contact fails the case.
+    # Until 2026-12-21 the other side's stale spheres, grown by 3 m/s x age, swallowed robot 1's
+    # right arm within 0.15 s, their pairs crowded its torso's out of the rows, and the arm fled
+    # them with its elbow into its torso (211-268 contact steps, -10 to -17 mm; README).
     c = sim_s["contacts"]
-    own = [x for x in c["first"] if x["kind"] == "arm_body" and x["arm"] in (2, 3) and x["other"] == 1]
-    expect(c["arm_arm"] == 0 and c["arm_obstacle"] == 0 and len(own) == len(c["first"]),
-           f"ODE reports no contact but robot 1's arms on its own body (contact steps {c['contact_steps']}, "
+    expect(c["contact_steps"] == 0, f"ODE reports no contact (contact steps {c['contact_steps']}, "
            f"arm-arm {c['arm_arm']}, arm-obstacle {c['arm_obstacle']}, arm-body {c['arm_body']})")
-    for a in sim_s["arms"]:
-        if a["node"] not in (3, 4):
-            expect(a["contact_pairs"] == 0, f"node {a['node']}: no contact ({a['contact_pairs']} pairs)")
-    if c["contact_steps"]:
-        print(f"        KNOWN DEFECT (README, Known limits): robot 1's arms on its own torso after the cut: "
-              f"{c['arm_body']} contact pairs from {c['first'][0]['t']:.2f} s, exact clearance "
-              f"{1000 * sim_s['exact_clearance']['min_m']:.1f} mm")
+    check_exact_clearance(sim_s)
     for k, x in enumerate(ctl_s):
         peers = [p for p in x["peers"] if (p["robot"] == 1) != (k == 1)]  # the other side of the cut
         for p in peers:

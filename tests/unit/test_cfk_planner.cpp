@@ -218,6 +218,65 @@ TEST(CfkPlanner, NeighboursAreTheMostCriticalPairsInTheRegionSortedAndCapped) {
   for (int k = 0; k < nb.items.size(); ++k) EXPECT_NEAR(nb.items[k].key_m, keys[static_cast<std::size_t>(k)], 1e-12);
 }
 
+TEST(CfkPlanner, ALargeSphereOverTheArmDoesNotCrowdTheBodysPairsOutOfTheRows) {
+  // A stale peer's sphere, grown by its age, over the whole arm, and more of them around it: their
+  // pairs are all more critical than the arm's with its own body, and would fill every row. The
+  // body's most critical pairs (up to kBodyRows) are kept all the same, in key order.
+  Controller c;
+  ASSERT_EQ(c.configure(one_baxter(Planner::kCfk)), SetupStatus::kOk);
+  const CellModel& model = c.model();
+  auto cycle = std::make_unique<CycleSpheres>();
+  for (int a = 0; a < 2; ++a) set_arm_spheres(model, a, true, neutral(), JointVector::Constant(1.0), *cycle);
+  auto in = std::make_unique<Inputs>();
+  const FixedVector<Sphere, kMaxSpheresPerArm>& arm = cycle->arm[1];
+  for (int i = 0; i < 4; ++i) {
+    PeerSphere& p = *in->peer_spheres.append();
+    p.center_m = arm[(i * 7) % arm.size()].center_m;
+    p.radius_m = 1.0;  // grown by 3 m/s x 0.33 s: every arm sphere deep inside it
+    p.velocity_mps.setZero();
+    p.reciprocal = false;
+  }
+  collect_others(model, *in, *cycle);
+  const double tau = 1.0, margin = 0.01;  // a long window: the torso and the pedestal are in the region
+  Neighbours nb;
+  gather_neighbours(model, *cycle, 1, Lookahead{tau, margin}, nb);
+  // The body's pairs in the region, by the same definitions, most critical first.
+  std::vector<std::pair<double, int>> body;
+  std::vector<double> peer_keys;
+  for (int m = 0; m < arm.size(); ++m) {
+    const Sphere& s = arm[m];
+    for (int i = 0; i < cycle->others.size(); ++i) {
+      const OtherSphere& o = cycle->others[i];
+      if (o.source == SphereSource::kArm && o.arm == 1) continue;
+      if (o.source == SphereSource::kStatic && model.masked(1, m, o.index)) continue;
+      const Eigen::Vector3d p = o.sphere.center_m - s.center_m;
+      const double d = p.norm();
+      if (d >
+          s.radius_m + margin + o.sphere.radius_m + tau * (s.velocity_mps.norm() + model.speed_margin(1) + o.speed_mps))
+        continue;
+      const double closing = (s.velocity_mps - o.sphere.velocity_mps).dot(p) / d;
+      const double key = d - s.radius_m - o.sphere.radius_m - margin - tau * std::max(0.0, closing);
+      if (o.source == SphereSource::kStatic) body.emplace_back(key, m * 1000 + i);
+      if (o.source == SphereSource::kPeer) peer_keys.push_back(key);
+    }
+  }
+  std::sort(body.begin(), body.end());
+  std::sort(peer_keys.begin(), peer_keys.end());
+  ASSERT_GT(body.size(), static_cast<std::size_t>(kBodyRows)) << "more pairs with the body than it keeps";
+  ASSERT_GE(peer_keys.size(), static_cast<std::size_t>(kMaxOrcaConstraints));
+  ASSERT_LT(peer_keys[kMaxOrcaConstraints - 1], body[0].first) << "the large spheres' pairs alone would fill the rows";
+  const std::size_t expected = std::min<std::size_t>(kBodyRows, body.size());
+  std::vector<int> kept;
+  for (int k = 0; k < nb.items.size(); ++k) {
+    if (cycle->others[nb.items[k].other].source == SphereSource::kStatic)
+      kept.push_back(nb.items[k].sphere * 1000 + nb.items[k].other);
+    if (k > 0) EXPECT_LE(nb.items[k - 1].key_m, nb.items[k].key_m);
+  }
+  EXPECT_EQ(nb.items.size(), kMaxOrcaConstraints);
+  ASSERT_EQ(kept.size(), expected);
+  for (std::size_t k = 0; k < expected; ++k) EXPECT_EQ(kept[k], body[k].second) << "the body's pair " << k;
+}
+
 TEST(CfkPlanner, APairNoJointCanMoveIsCountedNotDropped) {
   // An obstacle driven into the right shoulder's sphere on the first joint's axis: no step of
   // the arm changes that pair; it is counted and the arm reports the violation.
