@@ -346,15 +346,16 @@ HalfSpace pair_half_space(const CfkParameters& c, const Neighbour& nb, const Sph
     const double distance = apart.norm();
     vo.normal = distance > 0.0 ? Eigen::Vector3d(apart / distance) : Eigen::Vector3d::UnitZ();
     // (At tau, not the pair's longer window: a pair already touching separates as fast as any.)
-    // A stale peer's sphere is where the peer may be, grown by 3 m/s x its age, not where it is:
-    // overlapping it says nothing of a contact, and fleeing it at speed would drive the arm into
-    // whatever else is near (its own torso). Such a pair only goes no deeper.
-    const bool uncertain = o.source == SphereSource::kPeer && !o.reciprocal;
-    const double speed = uncertain ? 0.0 : (s.radius_m + o.sphere.radius_m + c.margin_m - distance) / c.tau_s;
+    const double speed = (s.radius_m + o.sphere.radius_m + c.margin_m - distance) / c.tau_s;
     vo.omega = (speed - vo.normal.dot(v_rel)) * vo.normal;
   }
-  return orca_half_space(vo, s.velocity_mps,
-                         (o.reciprocal ? reciprocal_share(s.velocity_mps.norm(), o.speed_mps) : 1.0) * kappa);
+  HalfSpace h = orca_half_space(vo, s.velocity_mps,
+                                (o.reciprocal ? reciprocal_share(s.velocity_mps.norm(), o.speed_mps) : 1.0) * kappa);
+  // A stale peer's sphere is where the peer may be, grown by 3 m/s x its age, not where it is:
+  // overlapping it says nothing of a contact, and fleeing it at speed drove the arm into whatever
+  // else was near (its own torso). Such a pair asks for no motion away: only none deeper.
+  if (vo.overlapping && o.source == SphereSource::kPeer && !o.reciprocal && h.offset > 0.0) h.offset = 0.0;
+  return h;
 }
 
 /// The rows: ORCA's half-space of every kept neighbour pair through its sphere's position

@@ -34,7 +34,8 @@ class FragmentAssembly {
   }
   /// A sender silent for longer than `silent_after_ns` may have restarted: its sequence counts from anew.
   void restart_if_silent(std::uint64_t now_ns, std::uint64_t silent_after_ns) noexcept {
-    if (sequence_rule_.has_last && now_ns - last_accepted_ns_ > silent_after_ns) {
+    // (A DDS peer's frames carry their sender's time, which need not grow from set to set.)
+    if (sequence_rule_.has_last && now_ns > last_accepted_ns_ && now_ns - last_accepted_ns_ > silent_after_ns) {
       sequence_rule_.has_last = false;
       active_ = false;
     }

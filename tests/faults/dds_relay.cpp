@@ -2,11 +2,11 @@
 // can cut it (issue 21, a network partition; User-Mode Linux's kernel has no veth or netem, so the
 // link is this process). Robot K's controller runs on its own namespace (--inner, e.g. cfk_r1):
 // its set on rt/<inner>/robot_<K>/spheres is forwarded to rt/<outer>/robot_<K>/spheres, and every
-// other robot's set the other way. After --cut-after robot K's sets forwarded, nothing is forwarded
-// either way any more (the partition), and what it drops is counted. With --delay-ms D robot K's
-// sets go out D ms after they came, their stamps unchanged (a slow peer: its sets reach the cell D
-// ms late). --mode: the controllers' (their QoS). Cyclone's configuration comes from CYCLONEDDS_URI. Ends on
-// SIGINT/SIGTERM and writes its summary.
+// other robot's set the other way. After --cut-after robot K's sets let through (forwarded, or
+// held to be with --delay-ms), nothing is let through either way any more (the partition), and what it drops is
+// counted. With --delay-ms D robot K's sets go out D ms after they came, their stamps unchanged (a slow peer: its sets
+// reach the cell D ms late). --mode: the controllers' (their QoS). Cyclone's configuration comes from CYCLONEDDS_URI.
+// Ends on SIGINT/SIGTERM and writes its summary.
 
 #include <atomic>
 #include <chrono>
@@ -39,8 +39,8 @@ using Sample = cfk_msgs_msg_dds__SphereSet_;
 /// One direction of one robot's topic: read on one namespace, written on the other.
 struct Link {
   dds_entity_t reader = 0, writer = 0;
-  bool from_isolated = false;  ///< robot K's own set, going out to the cell
-  std::atomic<long>* isolated_forwarded = nullptr;
+  bool from_isolated = false;                    ///< robot K's own set, going out to the cell
+  std::atomic<long>* isolated_passed = nullptr;  ///< robot K's sets let through the cut (forwarded or held)
   long cut_after = -1;
   std::atomic<long> forwarded{0}, dropped{0};
   // --delay-ms: the sets taken, each written when it is due (a test tool: allocates per set).
@@ -56,7 +56,6 @@ void forward(Link& l, const void* sample) {
     return;
   }
   ++l.forwarded;
-  if (l.from_isolated) ++*l.isolated_forwarded;
 }
 
 /// The held sets now due, written in the order they came.
@@ -80,7 +79,8 @@ void on_data(dds_entity_t reader, void* arg) {
   dds_sample_info_t info[1];
   while (dds_take(reader, samples, info, 1, 1) > 0) {
     if (info[0].valid_data) {
-      const bool cut = l->cut_after >= 0 && l->isolated_forwarded->load() >= l->cut_after;
+      const bool cut = l->cut_after >= 0 && l->isolated_passed->load() >= l->cut_after;
+      if (!cut && l->from_isolated) ++*l->isolated_passed;
       if (cut) {
         ++l->dropped;
       } else if (l->delay.count() > 0) {
@@ -161,7 +161,7 @@ int main(int argc, char** argv) {
     dds_qset_deadline(qos, DDS_MSECS(30));
     dds_qset_liveliness(qos, DDS_LIVELINESS_AUTOMATIC, DDS_MSECS(200));
   }
-  std::atomic<long> isolated_forwarded{0};
+  std::atomic<long> isolated_passed{0};
   std::vector<std::unique_ptr<Link>> links;
   const auto topic = [&](const std::string& ns, int k) {
     const std::string name = "rt/" + ns + "/robot_" + std::to_string(k) + "/spheres";
@@ -170,7 +170,7 @@ int main(int argc, char** argv) {
   for (int k = 0; k < robots; ++k) {
     auto l = std::make_unique<Link>();
     l->from_isolated = k == robot;
-    l->isolated_forwarded = &isolated_forwarded;
+    l->isolated_passed = &isolated_passed;
     l->cut_after = cut_after;
     if (k == robot) l->delay = std::chrono::milliseconds(delay_ms);
     const dds_entity_t from = topic(k == robot ? inner : outer, k), to = topic(k == robot ? outer : inner, k);

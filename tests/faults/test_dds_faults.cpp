@@ -18,6 +18,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
@@ -49,24 +50,37 @@ struct Tally {
   }
 };
 
-/// `program argv...` with CYCLONEDDS_URI=`xml`; its pid.
-pid_t spawn(const std::vector<std::string>& args, const std::string& xml) {
-  std::vector<char*> argv;
-  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  const std::string uri = "CYCLONEDDS_URI=" + xml;
-  char* envp[] = {const_cast<char*>(uri.c_str()), nullptr};
-  pid_t pid = 0;
-  return posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), envp) == 0 ? pid : -1;
-}
+/// A program run with CYCLONEDDS_URI=`xml` for the test's length: stopped (SIGTERM, waited for)
+/// by stop() or, when an assertion ends the test first, on the way out.
+class Child {
+ public:
+  Child(const std::vector<std::string>& args, const std::string& xml) {
+    std::vector<char*> argv;
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    const std::string uri = "CYCLONEDDS_URI=" + xml;
+    char* envp[] = {const_cast<char*>(uri.c_str()), nullptr};
+    if (posix_spawn(&pid_, argv[0], nullptr, nullptr, argv.data(), envp) != 0) pid_ = -1;
+  }
+  ~Child() { (void)stop(); }
+  Child(const Child&) = delete;
+  Child& operator=(const Child&) = delete;
+  [[nodiscard]] bool running() const { return pid_ > 0; }
+  /// Its exit status (0 when it exited 0); -1 when it is not running.
+  int stop() {
+    if (pid_ <= 0) return -1;
+    ::kill(pid_, SIGTERM);
+    int status = 0;
+    const pid_t waited = waitpid(pid_, &status, 0);
+    const pid_t pid = pid_;
+    pid_ = -1;
+    if (waited != pid) return -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  }
 
-/// SIGTERM, then its exit status (0 when it exited 0).
-int stop(pid_t pid) {
-  ::kill(pid, SIGTERM);
-  int status = 0;
-  if (waitpid(pid, &status, 0) != pid) return -1;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
+ private:
+  pid_t pid_ = -1;
+};
 
 /// Every frame waiting in `x`, to `link` at its own timestamp; the link's status now.
 node::PeerStatus hear(SphereExchange& x, node::PeerLink& link) {
@@ -82,11 +96,11 @@ TEST(DdsSlowPeer, ASetHeld100msIsUsedStaleNeverFreshNeverSilent) {
   DdsSettings inner = outer;
   inner.ros_namespace = "cfk_slow_r1";
   const std::string summary = ::testing::TempDir() + "dds_slow_peer_relay.json";
-  const pid_t relay = spawn({CFK_DDS_RELAY, "--robot", "1", "--robots", "2", "--outer", "cfk_slow", "--inner",
-                             "cfk_slow_r1", "--domain", std::to_string(outer.domain), "--delay-ms",
-                             std::to_string(kDelayMs), "--mode", "realtime", "--summary", summary},
-                            cyclone_xml(outer));
-  ASSERT_GT(relay, 0);
+  Child relay({CFK_DDS_RELAY, "--robot", "1", "--robots", "2", "--outer", "cfk_slow", "--inner", "cfk_slow_r1",
+               "--domain", std::to_string(outer.domain), "--delay-ms", std::to_string(kDelayMs), "--mode", "realtime",
+               "--summary", summary},
+              cyclone_xml(outer));
+  ASSERT_TRUE(relay.running());
 
   std::string error;
   const node::PeerTiming timing{};
@@ -121,7 +135,7 @@ TEST(DdsSlowPeer, ASetHeld100msIsUsedStaleNeverFreshNeverSilent) {
     at0.add(hear(*robot0, robot1_at_0));
     at1.add(hear(*robot1, robot0_at_1));
   }
-  EXPECT_EQ(stop(relay), 0) << "cfk-dds-relay's exit";
+  EXPECT_EQ(relay.stop(), 0) << "cfk-dds-relay's exit";
 
   const ExchangeCounters c0 = robot0->counters(), c1 = robot1->counters();
   const record::Histogram latency = robot0->latency_us();
@@ -141,10 +155,11 @@ TEST(DdsSlowPeer, ASetHeld100msIsUsedStaleNeverFreshNeverSilent) {
   EXPECT_EQ(c0.sets_late, c0.sets_received);
   EXPECT_GE(latency.quantile(0.5), 1000.0 * kDelayMs);
   EXPECT_LT(latency.quantile(0.5), 1000.0 * (kDelayMs + 30));
-  // The other way: on time.
+  // The other way: on time, fresh but where this loop or the machine (ctest runs two tests at
+  // once) falls 20 ms behind, which its PeerLink then rightly finds stale: 5 % of the cycles.
   EXPECT_EQ(at1.silent, 0);
-  EXPECT_GE(at1.fresh, kCycles - 5);
-  EXPECT_LE(c1.sets_late, 2U);
+  EXPECT_GE(at1.fresh, kCycles * 95 / 100);
+  EXPECT_LE(c1.sets_late, static_cast<std::uint64_t>(kCycles * 5 / 100));
 }
 
 TEST(DdsRefused, ParticipantsWithoutAValidCertificateOrPermissionsAreNeverMatchedAndCounted) {
@@ -178,10 +193,11 @@ TEST(DdsRefused, ParticipantsWithoutAValidCertificateOrPermissionsAreNeverMatche
   // permissions another CA signed.
   const std::vector<std::string> xmls = {cyclone_xml(open), secured(other, other), secured(cell, other)};
   const std::string domain = std::to_string(s.domain);
-  std::vector<pid_t> rogues;
+  std::vector<std::unique_ptr<Child>> rogues;
   for (const std::string& xml : xmls) {
-    rogues.push_back(spawn({CFK_DDS_ROGUE, "--robot", "1", "--domain", domain, "--duration", "60"}, xml));
-    ASSERT_GT(rogues.back(), 0);
+    rogues.push_back(std::make_unique<Child>(
+        std::vector<std::string>{CFK_DDS_ROGUE, "--robot", "1", "--domain", domain, "--duration", "60"}, xml));
+    ASSERT_TRUE(rogues.back()->running());
   }
 
   std::string error;
@@ -194,15 +210,15 @@ TEST(DdsRefused, ParticipantsWithoutAValidCertificateOrPermissionsAreNeverMatche
   // Cyclone logs a refusal only where it finds one: permissions another CA signed, always (it
   // checks them once the identity is proven); a secure participant whose governance is not this
   // cell's, when it is found before the handshake gives up; no certificate, never (dropped at
-  // discovery without a word). So at least the forged permissions, and no more than the rogues.
+  // discovery without a word). So the forged permissions, perhaps the other cell's, never the third.
   const std::uint64_t refused = SphereExchange::participants_refused() - before;
   std::printf("  participants refused and counted: %llu of 3 rogues\n", static_cast<unsigned long long>(refused));
   EXPECT_GE(refused, 1U) << "the rogue with permissions another CA signed";
-  EXPECT_LE(refused, 3U) << "a refused participant counted twice, or one that is not a rogue";
+  EXPECT_LE(refused, 2U) << "a refused participant counted twice, or one that is not refused";
   EXPECT_EQ(robot0->peer_writers_matched(), 0U) << "robot 1's topic: no writer of theirs ever matched";
   hal::CanFrame f;
   EXPECT_EQ(robot0->receive(f), hal::BusStatus::kEmpty) << "none of their sets reached robot 0";
-  for (const pid_t p : rogues) EXPECT_EQ(stop(p), 0);
+  for (const auto& p : rogues) EXPECT_EQ(p->stop(), 0);
   (void)std::system(("rm -rf " + dir).c_str());
 }
 

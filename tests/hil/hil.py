@@ -752,10 +752,11 @@ def case_dds_secure(args, cell="cell_three_baxters", tag="dds_secure"):
             expect(cl["security"] == "DDS Security" and cl["peer_writers_matched"] >= len(ctl_s) - 1,
                    f"controller {k}: DDS Security; its readers matched {cl['peer_writers_matched']} writers "
                    f"({len(ctl_s) - 1} peers)")
-            # Counted where Cyclone logs a refusal (README): the second rogue's permissions, which
-            # another CA signed, always; no more participants than there are rogues.
-            expect(1 <= cl["participants_refused"] <= len(rogues),
-                   f"controller {k}: counted {cl['participants_refused']} participants refused ({len(rogues)} rogues)")
+            # Counted where Cyclone logs a refusal (README): the second rogue, whose permissions
+            # another CA signed, once; the first (no certificate) is dropped without a word, the
+            # third's participant is valid (its writer is what is refused).
+            expect(cl["participants_refused"] == 1,
+                   f"controller {k}: counted {cl['participants_refused']} participant refused (the second rogue)")
     for what, (_, summary) in procs.items():
         r = json.load(open(summary)) if os.path.exists(summary) else None
         if r is None:

@@ -277,6 +277,37 @@ TEST(CfkPlanner, ALargeSphereOverTheArmDoesNotCrowdTheBodysPairsOutOfTheRows) {
   for (std::size_t k = 0; k < expected; ++k) EXPECT_EQ(kept[k], body[k].second) << "the body's pair " << k;
 }
 
+TEST(CfkPlanner, AnArmInsideAStalePeersSphereGoesNoDeeperButDoesNotFleeIt) {
+  // The same sphere over a held arm's forearm: as a stale peer's (where the peer may be, grown by
+  // its age) the arm stays; as an obstacle (where something is) it gets out.
+  const auto run = [](bool stale_peer) {
+    Plant p(one_baxter(Planner::kCfk));
+    ArmData d;
+    forward_kinematics(p.c->arm_model(1), d, p.in.arms[1].q_rad);
+    const Eigen::Vector3d at = d.body[4].p;  // the right forearm
+    const JointVector start = p.in.arms[1].q_rad;
+    for (int k = 0; k < 100; ++k) {
+      if (stale_peer) {
+        EXPECT_TRUE(p.in.peer_spheres.resize(1));
+        p.in.peer_spheres[0] = PeerSphere{};
+        p.in.peer_spheres[0].center_m = at;
+        p.in.peer_spheres[0].radius_m = 0.25;
+        p.in.peer_spheres[0].reciprocal = false;
+      } else {
+        EXPECT_TRUE(p.in.obstacles.resize(1));
+        p.in.obstacles[0] = Obstacle{at, 0.25, Eigen::Vector3d::Zero()};
+      }
+      p.step();
+    }
+    return (p.in.arms[1].q_rad - start).norm();
+  };
+  const double inside_peer = run(true), inside_obstacle = run(false);
+  std::printf("  joint motion in 1 s: inside a stale peer's sphere %.4f rad, inside an obstacle %.4f rad\n",
+              inside_peer, inside_obstacle);
+  EXPECT_LT(inside_peer, 0.005);
+  EXPECT_GT(inside_obstacle, 0.05);
+}
+
 TEST(CfkPlanner, APairNoJointCanMoveIsCountedNotDropped) {
   // An obstacle driven into the right shoulder's sphere on the first joint's axis: no step of
   // the arm changes that pair; it is counted and the arm reports the violation.

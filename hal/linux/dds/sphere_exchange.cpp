@@ -53,6 +53,12 @@ class RefusalLog {
   void install() {
     std::call_once(installed_, [this] { dds_set_log_sink(&RefusalLog::sink, this); });
   }
+  /// Counts only while an exchange's participant is there: before it the domain's discovery may
+  /// find a real peer no local participant matches yet ("not allowed", for now).
+  void arm(bool on) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    armed_ += on ? 1 : -1;
+  }
   [[nodiscard]] std::uint64_t count() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return count_;
@@ -62,7 +68,9 @@ class RefusalLog {
   static constexpr std::size_t kRemembered = 64;
   static constexpr std::size_t kGuidChars = 40;  ///< "xxxxxxxx:xxxxxxxx:xxxxxxxx:xxxxxxxx" and a margin
   static void sink(void* self, const dds_log_data_t* data) {
+    // Cyclone's own sink ends each piece with a newline (its size leaves it out).
     (void)!std::fwrite(data->message, 1, data->size, stderr);
+    (void)!std::fputc('\n', stderr);
     static_cast<RefusalLog*>(self)->note(std::string_view(data->message, data->size));
   }
   void note(std::string_view line) {
@@ -73,6 +81,7 @@ class RefusalLog {
       std::string_view guid = line.substr(at + marker.size());
       guid = guid.substr(0, std::min(guid.find(' '), kGuidChars));
       std::lock_guard<std::mutex> lock(mutex_);
+      if (armed_ <= 0) return;
       for (std::size_t k = 0; k < remembered_; ++k) {
         if (std::string_view(guids_[k].data()) == guid) return;  // this one is counted already
       }
@@ -90,6 +99,7 @@ class RefusalLog {
   std::array<std::array<char, kGuidChars + 1>, kRemembered> guids_{};
   std::size_t remembered_ = 0;
   std::uint64_t count_ = 0;
+  int armed_ = 0;  ///< exchanges whose participant is there
 };
 
 }  // namespace
@@ -259,6 +269,8 @@ std::unique_ptr<SphereExchange> SphereExchange::open(const DdsSettings& settings
                                              "'s certificate, key, permissions or the governance it refused)");
     return nullptr;
   }
+  RefusalLog::instance().arm(true);
+  x->counting_refusals_ = true;
   dds_qos_t* qos = dds_create_qos();
   // Realtime: best effort (a late set is worth nothing, the next one comes a period later).
   // Lockstep: reliable — the cell waits for every set of every cycle, and a lost one would stall
@@ -304,6 +316,7 @@ std::unique_ptr<SphereExchange> SphereExchange::open(const DdsSettings& settings
 }
 
 SphereExchange::~SphereExchange() {
+  if (counting_refusals_) RefusalLog::instance().arm(false);  // what going away logs is no refusal
   // Cyclone's entities first: their listeners stop before what they write to goes.
   if (impl_ && impl_->domain > 0) {
     dds_delete(impl_->domain);
@@ -414,8 +427,9 @@ void SphereExchange::on_sample(int robot, std::uint8_t counter, const proto::Bro
   const std::uint64_t now_wall = wall_ns();
   const std::uint64_t age_ns = now_wall > stamp_ns ? now_wall - stamp_ns : 0;
   const std::uint64_t now = hal::linux_clock::read(CLOCK_MONOTONIC);
-  const bool queued = ok && queue_.push(frames.data(), static_cast<std::size_t>(count), now - std::min(age_ns, now));
+  // The counters are locked before the frames are queued: whoever takes them reads counts that include them.
   std::lock_guard<std::mutex> lock(mutex_);
+  const bool queued = ok && queue_.push(frames.data(), static_cast<std::size_t>(count), now - std::min(age_ns, now));
   if (!ok) {
     ++counters_.sets_refused;
     return;

@@ -110,6 +110,7 @@ class SphereExchange {
   std::unique_ptr<Impl> impl_;
   int robot_ = 0;
   std::uint64_t stale_after_ns_ = 0;  ///< realtime: peer_stale (a set that old on arrival is late); lockstep: 0
+  bool counting_refusals_ = false;    ///< its participant made: DDS Security's refusals count
   // This robot's set being gathered from its frames.
   std::array<proto::BroadcastSphere, kMaxBroadcastSpheres> outgoing_{};
   int outgoing_n_ = 0;
