@@ -41,9 +41,10 @@ constexpr std::size_t kThreadStack = 512U * 1024U;
 /// application no count of them, only its log ("Remote secure participant <guid> not allowed": a
 /// secure participant whose security attributes no local one shares, another cell's governance;
 /// "Could not get remote participant <guid> permissions": permissions the cell's CA did not sign),
-/// so this is the process's log sink: it counts those lines and writes every line to stderr as
-/// Cyclone's own sink does. A participant with no certificate at all is dropped at discovery
-/// without a log line, and is not counted. Remembers kRemembered GUIDs; past them each line counts.
+/// so this is the process's log sink: it counts those lines, once an exchange's participant is
+/// there, and writes every line on to stderr (without Cyclone's time stamp header). A participant
+/// with no certificate at all is dropped at discovery without a log line, and is not counted.
+/// Remembers kRemembered GUIDs; past them each line counts.
 class RefusalLog {
  public:
   static RefusalLog& instance() {
