@@ -3,10 +3,11 @@
 // link is this process). Robot K's controller runs on its own namespace (--inner, e.g. cfk_r1):
 // its set on rt/<inner>/robot_<K>/spheres is forwarded to rt/<outer>/robot_<K>/spheres, and every
 // other robot's set the other way. After --cut-after robot K's sets let through (forwarded, or
-// held to be with --delay-ms), nothing is let through either way any more (the partition), and what it drops is
-// counted. With --delay-ms D robot K's sets go out D ms after they came, their stamps unchanged (a slow peer: its sets
-// reach the cell D ms late). --mode: the controllers' (their QoS). Cyclone's configuration comes from CYCLONEDDS_URI.
-// Ends on SIGINT/SIGTERM and writes its summary.
+// held to be with --delay-ms), nothing is let through either way any more (the partition), and
+// what it drops is counted. With --delay-ms D robot K's sets go out D ms after they came, their
+// stamps unchanged (a slow peer: its sets reach the cell D ms late). --mode: the controllers'
+// (their QoS). Cyclone's configuration comes from CYCLONEDDS_URI. Ends on SIGINT/SIGTERM and
+// writes its summary.
 
 #include <atomic>
 #include <chrono>
