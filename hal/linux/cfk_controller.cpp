@@ -83,6 +83,7 @@
 #include "linux/record/cycle_log.hpp"
 #include "linux/record/histogram.hpp"
 #include "linux/record/json_summary.hpp"
+#include "linux/record/memory.hpp"
 #include "linux/record/motion.hpp"
 #include "linux/socketcan.hpp"
 #include "node/controller_node.hpp"
@@ -108,19 +109,6 @@ constexpr int kDrainBatch = 512;
 /// The cycles after which the loop's allocations are counted (the C library's first writes to
 /// the logs and the first frames allocate; nothing after them may).
 constexpr std::uint64_t kWarmupCycles = 10;
-
-/// This process's resident memory in KiB (/proc/self/statm's second field), read with open/read
-/// into a fixed buffer so that the loop allocates nothing; -1 when it cannot be read.
-long resident_kib() {
-  const int fd = open("/proc/self/statm", O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return -1;
-  char text[128] = {};
-  const ssize_t n = read(fd, text, sizeof text - 1);
-  close(fd);
-  long size = 0, resident = 0;
-  if (n <= 0 || std::sscanf(text, "%ld %ld", &size, &resident) != 2) return -1;
-  return resident * (sysconf(_SC_PAGESIZE) / 1024);
-}
 
 /// Locks every page the process has and will have (mlockall), as a real-time task must: no page
 /// fault in the loop, and its resident memory is what it maps from the start (a path first run
@@ -300,8 +288,8 @@ class Run {
                  "cfk-controller: progress: cycle %llu, %llu cycles run, resident %ld KiB, %lld loop allocations, "
                  "cycle p99 %.0f us\n",
                  static_cast<unsigned long long>(k_), static_cast<unsigned long long>(k_ + 1 - first_cycle_),
-                 resident_kib(), counting_ ? static_cast<long long>(record::allocations_counted()) : 0LL,
-                 cycle_us_.quantile(0.99));
+                 record::resident_memory().total_kib,
+                 counting_ ? static_cast<long long>(record::allocations_counted()) : 0LL, cycle_us_.quantile(0.99));
   }
   [[nodiscard]] bool dies_now() const {
     return args_.die_at_cycle >= 0 && k_ == first_cycle_ + static_cast<std::uint64_t>(args_.die_at_cycle);
@@ -568,7 +556,7 @@ json Run::summary() const {
   } else {
     out["cell"] = {{"transport", "can"}};
   }
-  out["resident_kib_at_end"] = resident_kib();
+  out["resident_kib_at_end"] = record::resident_memory().total_kib;
   out["allocations_counted"] = record::counts_malloc() ? "new and malloc" : "new";  // ASan owns malloc
   out["cycle_us"] = cycle_us_.json();          // wall time of a cycle (includes being preempted)
   out["cycle_cpu_us"] = cycle_cpu_us_.json();  // the thread's CPU time in a cycle

@@ -8,9 +8,9 @@
 // closest approach of any arm's spheres to the true obstacles (0 contacts: never below 0), its
 // largest per-period step, motion (reversals, travel), whether every arm is at its goal at the
 // window's end, the controller's cycle time; then the wraps the run crossed. The first window is
-// the short run the others are compared with. Exits 1 when memory grew by more than 1 % after the
-// first window, an arm's spheres touched an obstacle, the sources' clock disagreed with the
-// cell's, or an arm was not at its goal at a window's end.
+// the short run the others are compared with. Exits 1 when anonymous memory (heap, stacks, static
+// data; not the code paged in as paths first run) grew by more than 1 % after the first window, an arm's spheres
+// touched an obstacle, the sources' clock disagreed with the cell's, or an arm was not at its goal at a window's end.
 
 #include <algorithm>
 #include <cmath>
@@ -19,13 +19,12 @@
 #include <string>
 #include <vector>
 
-#include <unistd.h>
-
 #include <nlohmann/json.hpp>
 
 #include "faults/virtual_cell.hpp"
 #include "linux/cli.hpp"
 #include "linux/record/json_summary.hpp"
+#include "linux/record/memory.hpp"
 #include "linux/record/motion.hpp"
 
 namespace {
@@ -37,17 +36,9 @@ constexpr const char* kProgram = "cfk-bench-soak";
 constexpr const char* kUsage =
     "usage: cfk-bench-soak SCENARIO [--cycles N] [--first-cycle N] [--window N] [--json FILE] [--help] [--version]\n";
 
-/// This process's resident memory (KiB), from /proc/self/statm.
-long resident_kib() {
-  std::ifstream statm("/proc/self/statm");
-  long size = 0, resident = 0;
-  statm >> size >> resident;
-  return resident * (sysconf(_SC_PAGESIZE) / 1024);
-}
-
 struct Window {
-  std::uint64_t end_cycle = 0;  ///< the cell's cycle at the window's end
-  long rss_kib = 0;
+  std::uint64_t end_cycle = 0;    ///< the cell's cycle at the window's end
+  record::ResidentMemory memory;  ///< at the window's end
   double min_obstacle_gap_m = 0.0, step_ratio_max = 0.0;
   record::MotionSummary motion;
   bool at_goal = false;
@@ -57,7 +48,8 @@ struct Window {
 
 json window_json(const Window& w) {
   return {{"end_cycle", w.end_cycle},
-          {"rss_kib", w.rss_kib},
+          {"rss_kib", w.memory.total_kib},
+          {"anonymous_kib", w.memory.anonymous_kib},
           {"min_obstacle_gap_m", w.min_obstacle_gap_m},
           {"step_ratio_max", w.step_ratio_max},
           {"reversals_per_joint_s", w.motion.reversals_per_joint_s},
@@ -96,8 +88,8 @@ int main(int argc, char** argv) {
   const double dt = sc.parameters.period_s;
   std::printf("%s: %s, %ld cycles (%.1f days at %.0f Hz) from cycle %ld, a row every %ld\n", kProgram, sc.name.c_str(),
               cycles, static_cast<double>(cycles) * dt / 86400.0, 1.0 / dt, first, window);
-  std::printf("%14s %10s %14s %10s %10s %10s %8s %10s %9s %9s\n", "cell cycle", "RSS KiB", "min gap mm", "step max",
-              "rev/j/s", "travel", "at goal", "drift rad", "p99 us", "max us");
+  std::printf("%14s %10s %10s %14s %10s %10s %10s %8s %10s %9s %9s\n", "cell cycle", "RSS KiB", "anon KiB",
+              "min gap mm", "step max", "rev/j/s", "travel", "at goal", "drift rad", "p99 us", "max us");
   std::vector<Window> windows;
   std::vector<JointVector> q_start;
   for (int a = 0; a < cell.num_arms(); ++a) q_start.push_back(cell.q(a));
@@ -121,7 +113,7 @@ int main(int argc, char** argv) {
     done += n;
     Window w;
     w.end_cycle = cell.cell_cycle();
-    w.rss_kib = resident_kib();
+    w.memory = record::resident_memory();
     w.min_obstacle_gap_m = cell.min_obstacle_gap();
     w.step_ratio_max = cell.step_ratio_max();
     std::vector<record::MotionSummary> arms;
@@ -136,10 +128,10 @@ int main(int argc, char** argv) {
     const record::Histogram& h = cell.cycle_us(0);
     w.cycle_p99_us = h.quantile(0.99);
     w.cycle_max_us = h.max();
-    std::printf("%14llu %10ld %14.1f %10.3f %10.3f %10.1f %8s %10.3f %9.0f %9.0f\n",
-                static_cast<unsigned long long>(w.end_cycle), w.rss_kib, 1000 * w.min_obstacle_gap_m, w.step_ratio_max,
-                w.motion.reversals_per_joint_s, w.motion.travel_rad, w.at_goal ? "yes" : "NO", w.posture_drift_rad,
-                w.cycle_p99_us, w.cycle_max_us);
+    std::printf("%14llu %10ld %10ld %14.1f %10.3f %10.3f %10.1f %8s %10.3f %9.0f %9.0f\n",
+                static_cast<unsigned long long>(w.end_cycle), w.memory.total_kib, w.memory.anonymous_kib,
+                1000 * w.min_obstacle_gap_m, w.step_ratio_max, w.motion.reversals_per_joint_s, w.motion.travel_rad,
+                w.at_goal ? "yes" : "NO", w.posture_drift_rad, w.cycle_p99_us, w.cycle_max_us);
     std::fflush(stdout);
     windows.push_back(w);
   }
@@ -148,8 +140,12 @@ int main(int argc, char** argv) {
   const json wraps{{"sync_counter", (to - 1) / proto::kSyncCounterMax - from / proto::kSyncCounterMax},
                    {"sequences_mod_256", (to - 1) / 256 - from / 256},
                    {"time_low_word", (to - 1) >> 32U != from >> 32U}};
-  const long rss_ref = windows.front().rss_kib, rss_end = windows.back().rss_kib;
-  const double growth = static_cast<double>(rss_end - rss_ref) / static_cast<double>(rss_ref);
+  // Judged on the anonymous pages (record::ResidentMemory: the code paged in when a path first runs
+  // is file-backed, and grows the total once whatever leaks); both are printed.
+  const record::ResidentMemory ref = windows.front().memory, end = windows.back().memory;
+  const double growth =
+      static_cast<double>(end.anonymous_kib - ref.anonymous_kib) / static_cast<double>(ref.anonymous_kib);
+  const double rss_growth = static_cast<double>(end.total_kib - ref.total_kib) / static_cast<double>(ref.total_kib);
   double min_gap = 1e9;
   bool goals = true;
   for (const Window& w : windows) {
@@ -163,9 +159,11 @@ int main(int argc, char** argv) {
       wraps["time_low_word"].get<bool>() ? "crossed 2^32" : "not crossed",
       static_cast<unsigned long long>(cell.clock_disagreements()));
   std::printf(
-      "resident memory: %ld KiB after the first window, %ld KiB at the end (%+.2f %%); closest approach %.1f mm\n",
-      rss_ref, rss_end, 100 * growth, 1000 * min_gap);
-  const bool ok = growth <= 0.01 && min_gap >= 0.0 && goals && cell.clock_disagreements() == 0;
+      "anonymous memory: %ld KiB after the first window, %ld KiB at the end (%+.2f %%; resident in all %ld -> %ld KiB, "
+      "%+.2f %%); closest approach %.1f mm\n",
+      ref.anonymous_kib, end.anonymous_kib, 100 * growth, ref.total_kib, end.total_kib, 100 * rss_growth,
+      1000 * min_gap);
+  const bool ok = ref.anonymous_kib > 0 && growth <= 0.01 && min_gap >= 0.0 && goals && cell.clock_disagreements() == 0;
   json out{{"scenario", sc.name},
            {"cycles", cycles},
            {"first_cycle", first},
@@ -174,7 +172,8 @@ int main(int argc, char** argv) {
            {"windows", json::array()},
            {"wraps", wraps},
            {"clock_disagreements", cell.clock_disagreements()},
-           {"rss_growth", growth},
+           {"anonymous_growth", growth},
+           {"rss_growth", rss_growth},
            {"min_obstacle_gap_m", min_gap},
            {"goals_at_every_window", goals},
            {"ok", ok}};
