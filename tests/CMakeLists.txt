@@ -600,11 +600,11 @@ if(NOT CMAKE_CROSSCOMPILING)
   set_target_properties(cfk-ros2-client PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON)
   # A participant that says it is robot K (hil.dds_secure): Cyclone's security, or none, from CYCLONEDDS_URI.
   add_executable(cfk-dds-rogue faults/dds_rogue.cpp)
-  target_link_libraries(cfk-dds-rogue PRIVATE cfk_msgs)
+  target_link_libraries(cfk-dds-rogue PRIVATE cfk_msgs cfk_dds)
   target_compile_options(cfk-dds-rogue PRIVATE ${CFK_STRICT_WARNINGS})
   # The one link between a robot's controller and the rest of its cell, which hil.dds_partition cuts.
   add_executable(cfk-dds-relay faults/dds_relay.cpp)
-  target_link_libraries(cfk-dds-relay PRIVATE cfk_msgs)
+  target_link_libraries(cfk-dds-relay PRIVATE cfk_msgs cfk_dds)
   target_compile_options(cfk-dds-relay PRIVATE ${CFK_STRICT_WARNINGS})
   # A slow peer (the relay holds robot 1's sets 100 ms, in real time) and the participants DDS
   # Security refuses (the rogue, with no certificate or another CA's permissions), on the host's loopback.

@@ -24,6 +24,7 @@
 #include <dds/dds.h>
 
 #include "cfk_msgs/msg/SphereSet.h"
+#include "linux/dds/sphere_qos.hpp"
 
 namespace {
 
@@ -152,16 +153,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cfk-dds-relay: error: no participant: %s\n", dds_strretcode(participant));
     return 1;
   }
-  // The controllers' QoS (hal/linux/dds/sphere_exchange.cpp, the config's default peer timing), or
-  // their readers would not match the relay's writers.
-  dds_qos_t* qos = dds_create_qos();
-  const bool realtime = mode == "realtime";
-  dds_qset_reliability(qos, realtime ? DDS_RELIABILITY_BEST_EFFORT : DDS_RELIABILITY_RELIABLE, DDS_MSECS(10));
-  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
-  if (realtime) {
-    dds_qset_deadline(qos, DDS_MSECS(30));
-    dds_qset_liveliness(qos, DDS_LIVELINESS_AUTOMATIC, DDS_MSECS(200));
-  }
+  // The controllers' QoS (hal/linux/dds/sphere_qos.hpp; realtime: the config's default peer
+  // timing), or their readers would not match the relay's writers.
+  const cfk::node::PeerTiming timing{};
+  const cfk::dds::Qos qos = cfk::dds::sphere_qos(mode == "realtime" ? &timing : nullptr);
   std::atomic<long> isolated_passed{0};
   std::vector<std::unique_ptr<Link>> links;
   const auto topic = [&](const std::string& ns, int k) {
@@ -175,15 +170,15 @@ int main(int argc, char** argv) {
     l->cut_after = cut_after;
     if (k == robot) l->delay = std::chrono::milliseconds(delay_ms);
     const dds_entity_t from = topic(k == robot ? inner : outer, k), to = topic(k == robot ? outer : inner, k);
-    l->writer = dds_create_writer(participant, to, qos, nullptr);
+    l->writer = dds_create_writer(participant, to, qos.get(), nullptr);
     dds_listener_t* listener = dds_create_listener(l.get());
     dds_lset_data_available(listener, &on_data);
-    l->reader = dds_create_reader(participant, from, qos, listener);
+    l->reader = dds_create_reader(participant, from, qos.get(), listener);
     dds_delete_listener(listener);
     // Robot K's controller waits until as many readers as it has peers have matched its writer:
     // the relay stands in for each (the extra readers are never read).
     for (int extra = 0; k == robot && extra < robots - 2; ++extra)
-      (void)dds_create_reader(participant, from, qos, nullptr);
+      (void)dds_create_reader(participant, from, qos.get(), nullptr);
     if (from < 0 || to < 0 || l->writer < 0 || l->reader < 0) {
       std::fprintf(stderr, "cfk-dds-relay: error: cannot relay robot %d's topic\n", k);
       dds_delete(participant);  // its listeners stop before the links go
@@ -191,7 +186,6 @@ int main(int argc, char** argv) {
     }
     links.push_back(std::move(l));
   }
-  dds_delete_qos(qos);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   while (!g_stop) {

@@ -22,6 +22,7 @@
 #include <dds/dds.h>
 
 #include "cfk_msgs/msg/SphereSet.h"
+#include "linux/dds/sphere_qos.hpp"
 
 namespace {
 
@@ -96,17 +97,23 @@ int main(int argc, char** argv) {
     write_summary(s, summary);
     return 0;
   }
-  dds_qos_t* qos = dds_create_qos();
-  // Reliable: it matches the cell's reliable (lockstep) and best-effort (realtime) readers alike.
-  dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_MSECS(10));
-  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
-  // Its reader hears others only, its writer reaches others only.
-  dds_qset_ignorelocal(qos, DDS_IGNORELOCAL_PARTICIPANT);
+  // Its writer offers what every cell reader asks (hal/linux/dds/sphere_qos.hpp: the realtime
+  // cell's deadline and lease at the config's default peer timing, the lockstep cell's reliability
+  // and durability), its reader asks nothing a cell writer lacks: QoS never keeps it from matching,
+  // only security can. Its reader hears others only, its writer reaches others only.
+  const cfk::node::PeerTiming timing{};
+  const cfk::dds::Qos offer = cfk::dds::sphere_qos(&timing);
+  dds_qset_reliability(offer.get(), DDS_RELIABILITY_RELIABLE, DDS_MSECS(10));
+  dds_qset_durability(offer.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
+  dds_qset_ignorelocal(offer.get(), DDS_IGNORELOCAL_PARTICIPANT);
+  const cfk::dds::Qos ask(dds_create_qos(), &dds_delete_qos);
+  dds_qset_reliability(ask.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
+  dds_qset_history(ask.get(), DDS_HISTORY_KEEP_LAST, 1);
+  dds_qset_ignorelocal(ask.get(), DDS_IGNORELOCAL_PARTICIPANT);
   const dds_entity_t topic =
       dds_create_topic(participant, &cfk_msgs_msg_dds__SphereSet__desc, s.topic.c_str(), nullptr, nullptr);
-  const dds_entity_t writer = topic < 0 ? topic : dds_create_writer(participant, topic, qos, nullptr);
-  const dds_entity_t reader = topic < 0 ? topic : dds_create_reader(participant, topic, qos, nullptr);
-  dds_delete_qos(qos);
+  const dds_entity_t writer = topic < 0 ? topic : dds_create_writer(participant, topic, offer.get(), nullptr);
+  const dds_entity_t reader = topic < 0 ? topic : dds_create_reader(participant, topic, ask.get(), nullptr);
   if (writer < 0) s.writer_error = dds_strretcode(writer);
 
   std::array<cfk_msgs_msg_dds__Sphere_, 10> spheres{};

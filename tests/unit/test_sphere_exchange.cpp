@@ -15,6 +15,7 @@
 #include "linux/clock.hpp"
 #include "linux/dds/cell_bus.hpp"
 #include "linux/dds/sphere_exchange.hpp"
+#include "linux/dds/sphere_qos.hpp"
 #include "node/peer_link.hpp"
 
 namespace cfk::dds {
@@ -133,6 +134,32 @@ TEST(SphereExchange, ABroadcastArrivesAsTheSameFramesAndPeerLinkTakesIt) {
   EXPECT_GE(robot1->latency_us().count(), 2U);
 }
 
+TEST(SphereExchange, InLockstepAPeersSetReachesAControllerWhoseReaderMatchedItAfterItWasSent) {
+  // Discovery is not symmetric: a peer may find this controller's reader, start its first cycle and
+  // send its set before this controller's reader has found the peer's writer (once in CI's
+  // hil.dds_cell: 1,099 of 1,100 sets). The lockstep cell's writer keeps its last set for a reader
+  // that comes late (transient-local); here the reader does not exist yet when the set is sent.
+  std::string error;
+  auto robot0 = SphereExchange::open(settings(), 0, 2, nullptr, error);
+  ASSERT_TRUE(robot0) << error;
+  const auto spheres = some_spheres(12);
+  std::array<hal::CanFrame, proto::kMaxSphereFragments> frames{};
+  const int n = node::encode_broadcast(0, spheres.data(), 12, 1, frames);
+  for (int i = 0; i < n; ++i) ASSERT_EQ(robot0->send(frames[static_cast<unsigned>(i)]), hal::BusStatus::kOk);
+  ASSERT_EQ(robot0->counters().sets_published, 1U);
+
+  auto robot1 = SphereExchange::open(settings(), 1, 2, nullptr, error);
+  ASSERT_TRUE(robot1) << error;
+  const std::vector<hal::CanFrame> got = receive_frames(*robot1, static_cast<std::size_t>(n));
+  ASSERT_EQ(got.size(), static_cast<std::size_t>(n)) << "the set sent before robot 1 joined was lost";
+  for (int i = 0; i < n; ++i)
+    EXPECT_EQ(std::memcmp(got[static_cast<unsigned>(i)].data.data(), frames[static_cast<unsigned>(i)].data.data(),
+                          frames[static_cast<unsigned>(i)].len),
+              0)
+        << "fragment " << i;
+  EXPECT_EQ(robot1->counters().sets_received, 1U);
+}
+
 /// A set of robot 0's written by a plain Cyclone writer, stamped `age_ns` before now (negative: after).
 void write_stamped(const DdsSettings& s, const std::array<control::WorldSphere, kMaxBroadcastSpheres>& spheres,
                    std::uint8_t counter, std::int64_t age_ns, dds_entity_t writer) {
@@ -163,16 +190,11 @@ TEST(SphereExchange, ALateSetIsAsOldAsItsSendersStampAndPeerLinkUsesItStale) {
   const DdsSettings s = settings();
   auto robot1 = SphereExchange::open(s, 1, 2, &timing, error);
   ASSERT_TRUE(robot1) << error;
-  dds_qos_t* qos = dds_create_qos();
-  dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_MSECS(10));
-  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
-  dds_qset_deadline(qos, static_cast<dds_duration_t>(timing.stale_after_ns));  // what robot 1 asks of a peer
-  dds_qset_liveliness(qos, DDS_LIVELINESS_AUTOMATIC, static_cast<dds_duration_t>(timing.silent_after_ns));
+  const Qos qos = sphere_qos(&timing);  // robot 0's, as its controller would write
   const dds_entity_t participant = dds_create_participant(static_cast<dds_domainid_t>(s.domain), nullptr, nullptr);
   const dds_entity_t topic = dds_create_topic(participant, &cfk_msgs_msg_dds__SphereSet__desc,
                                               sphere_topic(s.ros_namespace, 0).c_str(), nullptr, nullptr);
-  const dds_entity_t writer = dds_create_writer(participant, topic, qos, nullptr);
-  dds_delete_qos(qos);
+  const dds_entity_t writer = dds_create_writer(participant, topic, qos.get(), nullptr);
   ASSERT_GT(writer, 0);
   const auto matched = [&] {
     dds_publication_matched_status_t m{};

@@ -15,6 +15,7 @@
 
 #include "cfk_msgs/msg/SphereSet.h"
 #include "linux/clock.hpp"
+#include "linux/dds/sphere_qos.hpp"
 #include "linux/record/allocation_count.hpp"
 
 namespace cfk::dds {
@@ -272,16 +273,7 @@ std::unique_ptr<SphereExchange> SphereExchange::open(const DdsSettings& settings
   }
   RefusalLog::instance().arm(true);
   x->counting_refusals_ = true;
-  dds_qos_t* qos = dds_create_qos();
-  // Realtime: best effort (a late set is worth nothing, the next one comes a period later).
-  // Lockstep: reliable — the cell waits for every set of every cycle, and a lost one would stall
-  // it for the peers' give-up time; keep last 1 never blocks the writer.
-  dds_qset_reliability(qos, timing ? DDS_RELIABILITY_BEST_EFFORT : DDS_RELIABILITY_RELIABLE, DDS_MSECS(10));
-  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
-  if (timing) {
-    dds_qset_deadline(qos, static_cast<dds_duration_t>(timing->stale_after_ns));
-    dds_qset_liveliness(qos, DDS_LIVELINESS_AUTOMATIC, static_cast<dds_duration_t>(timing->silent_after_ns));
-  }
+  const Qos qos = sphere_qos(timing);  // hal/linux/dds/sphere_qos.hpp: which, and why
   for (int k = 0; k < num_robots && error.empty(); ++k) {
     const dds_entity_t topic = dds_create_topic(im.participant, &cfk_msgs_msg_dds__SphereSet__desc,
                                                 sphere_topic(settings.ros_namespace, k).c_str(), nullptr, nullptr);
@@ -290,7 +282,7 @@ std::unique_ptr<SphereExchange> SphereExchange::open(const DdsSettings& settings
       break;
     }
     if (k == robot) {
-      im.writer = dds_create_writer(im.participant, topic, qos, nullptr);
+      im.writer = dds_create_writer(im.participant, topic, qos.get(), nullptr);
       if (im.writer < 0) error = std::string("DDS: cannot create the writer: ") + dds_strretcode(im.writer);
       continue;
     }
@@ -301,12 +293,11 @@ std::unique_ptr<SphereExchange> SphereExchange::open(const DdsSettings& settings
     dds_lset_data_available(listener, &Impl::on_data);
     dds_lset_requested_deadline_missed(listener, &Impl::on_deadline);
     dds_lset_liveliness_changed(listener, &Impl::on_liveliness);
-    r->reader = dds_create_reader(im.participant, topic, qos, listener);
+    r->reader = dds_create_reader(im.participant, topic, qos.get(), listener);
     dds_delete_listener(listener);
     if (r->reader < 0) error = std::string("DDS: cannot create a reader: ") + dds_strretcode(r->reader);
     im.readers.push_back(std::move(r));
   }
-  dds_delete_qos(qos);
   if (!error.empty()) return nullptr;
   im.sample.header.frame_id = const_cast<char*>("world");
   im.sample.robot = static_cast<std::uint8_t>(robot);

@@ -24,11 +24,12 @@
 /// came: a set 100 ms late is 100 ms old), and the node's PeerLink judges them as it judges a
 /// bus's: fresh, stale (static, inflated) or silent (stop).
 ///
-/// QoS as the peer rules read (firmware/DESIGN.md §2 and firmware/DESIGN.md §4): keep last 1 per
-/// topic; in realtime best effort (a late set is worth nothing), deadline = the config's
-/// peer_stale, liveliness (automatic) lease = peer_silent, DDS's own deadline and liveliness
-/// events counted beside the PeerLink's verdict, which stays the one the planner follows; in
-/// lockstep reliable (the cell waits for every set: a lost one would stall it).
+/// QoS as the peer rules read (firmware/DESIGN.md §2 and firmware/DESIGN.md §4; sphere_qos.hpp):
+/// keep last 1 per topic; in realtime best effort (a late set is worth nothing), deadline = the
+/// config's peer_stale, liveliness (automatic) lease = peer_silent, DDS's own deadline and
+/// liveliness events counted beside the PeerLink's verdict, which stays the one the planner
+/// follows; in lockstep reliable and transient-local (the cell waits for every set: a lost one
+/// would stall it, and a reader that matches late still gets the first).
 ///
 /// Host code: allocates at open(); after that Cyclone allocates inside its own calls (a sample's
 /// serialised form), nothing of ours does. Samples arrive on Cyclone's receive thread and wait in
