@@ -60,9 +60,9 @@ endif()
 # The messages (ROS 2's DDS mapping: package::msg::dds_::Type_), one C file and header per IDL.
 set(CFK_MSG_DIR ${CMAKE_CURRENT_SOURCE_DIR}/linux/dds/msg)
 set(CFK_MSG_OUT ${CMAKE_CURRENT_BINARY_DIR}/dds-msg)
-set(CFK_MSGS builtin_interfaces/msg/Time std_msgs/msg/Header geometry_msgs/msg/Point geometry_msgs/msg/Vector3
+set(CFK_MSGS builtin_interfaces/msg/Time std_msgs/msg/Header geometry_msgs/msg/Point
              geometry_msgs/msg/Quaternion geometry_msgs/msg/Pose geometry_msgs/msg/PoseStamped
-             sensor_msgs/msg/JointState cfk_msgs/msg/Sphere cfk_msgs/msg/SphereSet cfk_msgs/msg/ArmStatus)
+             sensor_msgs/msg/JointState cfk_msgs/msg/SphereSet cfk_msgs/msg/ArmStatus)
 set(CFK_MSG_SOURCES "")
 foreach(msg ${CFK_MSGS})
   add_custom_command(

@@ -542,7 +542,8 @@ json Run::summary() const {
                    {"sets_refused", c.sets_refused},
                    {"security", cfg_.cell.settings.security.empty() ? "none" : "DDS Security"},
                    {"peer_writers_matched", x->peer_writers_matched()},
-                   {"participants_refused", dds::SphereExchange::participants_refused()},
+                   {"participants_refused", x->participants_refused()},
+                   {"peer_participants", x->peer_participants()},
                    {"queue_full", c.queue_full},
                    {"sets_late", c.sets_late},  // older than peer_stale on arrival (by the sender's stamp)
                    {"deadline_missed", c.deadline_missed},

@@ -91,8 +91,7 @@ void on_data(dds_entity_t reader, void* arg) {
         auto* copy = static_cast<Sample*>(dds_alloc(sizeof(Sample)));
         *copy = *s;  // the header and the counts; the string and the sequence deep-copied next
         copy->header.frame_id = dds_string_dup(s->header.frame_id);
-        copy->spheres._buffer =
-            static_cast<cfk_msgs_msg_dds__Sphere_*>(dds_alloc(sizeof(cfk_msgs_msg_dds__Sphere_) * s->spheres._length));
+        copy->spheres._buffer = static_cast<double*>(dds_alloc(sizeof(double) * s->spheres._length));
         copy->spheres._maximum = s->spheres._length;
         copy->spheres._release = true;
         for (std::uint32_t i = 0; i < s->spheres._length; ++i) copy->spheres._buffer[i] = s->spheres._buffer[i];

@@ -23,6 +23,7 @@
 
 #include "cfk_msgs/msg/SphereSet.h"
 #include "linux/dds/sphere_qos.hpp"
+#include "linux/dds/sphere_set.hpp"
 
 namespace {
 
@@ -116,14 +117,16 @@ int main(int argc, char** argv) {
   const dds_entity_t reader = topic < 0 ? topic : dds_create_reader(participant, topic, ask.get(), nullptr);
   if (writer < 0) s.writer_error = dds_strretcode(writer);
 
-  std::array<cfk_msgs_msg_dds__Sphere_, 10> spheres{};
-  for (std::size_t i = 0; i < spheres.size(); ++i)
-    spheres[i] = {{0.45 + 0.03 * static_cast<double>(i), -0.2 + 0.04 * static_cast<double>(i), 0.3}, {0, 0, 0}, 0.3};
+  constexpr int kSpheres = 10;
+  std::array<double, kSpheres * cfk::dds::kValuesPerSphere> values{};
+  for (int i = 0; i < kSpheres; ++i)
+    cfk::dds::put_sphere({{0.45 + 0.03 * i, -0.2 + 0.04 * i, 0.3}, {0, 0, 0}, 0.3},
+                         values.data() + cfk::dds::kValuesPerSphere * i);
   cfk_msgs_msg_dds__SphereSet_ set{};
   set.header.frame_id = const_cast<char*>("world");
   set.robot = static_cast<std::uint8_t>(robot);
-  set.spheres._buffer = spheres.data();
-  set.spheres._length = set.spheres._maximum = static_cast<std::uint32_t>(spheres.size());
+  set.spheres._buffer = values.data();
+  set.spheres._length = set.spheres._maximum = static_cast<std::uint32_t>(values.size());
   set.spheres._release = false;
 
   const auto period = std::chrono::duration<double>(1.0 / rate);

@@ -201,17 +201,17 @@ TEST(DdsRefused, ParticipantsWithoutAValidCertificateOrPermissionsAreNeverMatche
   }
 
   std::string error;
-  const std::uint64_t before = SphereExchange::participants_refused();
   auto robot0 = SphereExchange::open(s, 0, 2, nullptr, error);
   ASSERT_TRUE(robot0) << error;
-  for (int i = 0; i < 3000 && SphereExchange::participants_refused() < before + 1; ++i)
+  // Counted in the process from its start: no test before this one meets a secured participant.
+  for (int i = 0; i < 3000 && robot0->participants_refused() < 1; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   std::this_thread::sleep_for(std::chrono::seconds(2));  // a second refusal of any would count now
   // Cyclone logs a refusal only where it finds one: permissions another CA signed, always (it
   // checks them once the identity is proven); a secure participant whose governance is not this
   // cell's, when it is found before the handshake gives up; no certificate, never (dropped at
   // discovery without a word). So the forged permissions, perhaps the other cell's, never the third.
-  const std::uint64_t refused = SphereExchange::participants_refused() - before;
+  const std::uint64_t refused = robot0->participants_refused();
   std::printf("  participants refused and counted: %llu of 3 rogues\n", static_cast<unsigned long long>(refused));
   EXPECT_GE(refused, 1U) << "the rogue with permissions another CA signed";
   EXPECT_LE(refused, 2U) << "a refused participant counted twice, or one that is not refused";

@@ -16,6 +16,7 @@
 #include "linux/dds/cell_bus.hpp"
 #include "linux/dds/sphere_exchange.hpp"
 #include "linux/dds/sphere_qos.hpp"
+#include "linux/dds/sphere_set.hpp"
 #include "node/peer_link.hpp"
 
 namespace cfk::dds {
@@ -163,13 +164,8 @@ TEST(SphereExchange, InLockstepAPeersSetReachesAControllerWhoseReaderMatchedItAf
 /// A set of robot 0's written by a plain Cyclone writer, stamped `age_ns` before now (negative: after).
 void write_stamped(const DdsSettings& s, const std::array<control::WorldSphere, kMaxBroadcastSpheres>& spheres,
                    std::uint8_t counter, std::int64_t age_ns, dds_entity_t writer) {
-  std::array<cfk_msgs_msg_dds__Sphere_, 8> out{};
-  for (unsigned i = 0; i < out.size(); ++i) {
-    const proto::BroadcastSphere b = node::broadcast_sphere_of(spheres[i]);
-    out[i] = {{b.center_m[0], b.center_m[1], b.center_m[2]},
-              {b.velocity_mps[0], b.velocity_mps[1], b.velocity_mps[2]},
-              b.radius_m};
-  }
+  std::array<double, 8 * kValuesPerSphere> out{};
+  for (unsigned i = 0; i < 8; ++i) put_sphere(node::broadcast_sphere_of(spheres[i]), out.data() + kValuesPerSphere * i);
   cfk_msgs_msg_dds__SphereSet_ sample{};
   sample.header.frame_id = const_cast<char*>("world");
   const std::int64_t stamp = dds_time() - age_ns;
@@ -230,6 +226,52 @@ TEST(SphereExchange, ALateSetIsAsOldAsItsSendersStampAndPeerLinkUsesItStale) {
   EXPECT_EQ(old, node::PeerStatus::kSilent);
   EXPECT_EQ(robot1->counters().sets_late, 2U);
   EXPECT_EQ(robot1->counters().sets_received, 4U);
+  dds_delete(participant);
+}
+
+TEST(SphereExchange, ASampleThatIsNotAWholeSetOfThatRobotsIsRefusedOnReceipt) {
+  // A peer's sample must hold 1..60 whole spheres (7 values each) and be the robot of its topic.
+  std::string error;
+  const node::PeerTiming timing{};
+  const DdsSettings s = settings();
+  auto robot1 = SphereExchange::open(s, 1, 2, &timing, error);
+  ASSERT_TRUE(robot1) << error;
+  const Qos qos = sphere_qos(&timing);
+  const dds_entity_t participant = dds_create_participant(static_cast<dds_domainid_t>(s.domain), nullptr, nullptr);
+  const dds_entity_t topic = dds_create_topic(participant, &cfk_msgs_msg_dds__SphereSet__desc,
+                                              sphere_topic(s.ros_namespace, 0).c_str(), nullptr, nullptr);
+  const dds_entity_t writer = dds_create_writer(participant, topic, qos.get(), nullptr);
+  ASSERT_GT(writer, 0);
+  for (int i = 0; i < 1000; ++i) {
+    dds_publication_matched_status_t m{};
+    if (dds_get_publication_matched_status(writer, &m) == DDS_RETCODE_OK && m.current_count > 0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::array<double, 3 * kValuesPerSphere> values{};
+  for (int i = 0; i < 3; ++i) put_sphere({{0.5, 0.1 * i, 0.2}, {0, 0, 0}, 0.05}, values.data() + kValuesPerSphere * i);
+  const auto write = [&](std::uint8_t robot, std::uint32_t length) {
+    cfk_msgs_msg_dds__SphereSet_ sample{};
+    sample.header.frame_id = const_cast<char*>("world");
+    const dds_time_t now = dds_time();
+    sample.header.stamp.sec = static_cast<std::int32_t>(now / DDS_NSECS_IN_SEC);
+    sample.header.stamp.nanosec = static_cast<std::uint32_t>(now % DDS_NSECS_IN_SEC);
+    sample.robot = robot;
+    sample.spheres._buffer = values.data();
+    sample.spheres._length = length;
+    sample.spheres._maximum = static_cast<std::uint32_t>(values.size());
+    ASSERT_EQ(dds_write(writer, &sample), DDS_RETCODE_OK);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));  // one at a time (keep last 1)
+  };
+  write(0, 2 * kValuesPerSphere + 3);  // not whole spheres
+  write(0, 0);                         // no sphere
+  write(1, 2 * kValuesPerSphere);      // robot 1's own number on robot 0's topic
+  write(0, 3 * kValuesPerSphere);      // a set
+  const std::vector<hal::CanFrame> frames = receive_frames(*robot1, 1);
+  ASSERT_EQ(frames.size(), 1U);  // three spheres: one fragment
+  EXPECT_EQ(robot1->counters().sets_refused, 3U);
+  EXPECT_EQ(robot1->counters().sets_received, 1U);
+  hal::CanFrame extra;
+  EXPECT_EQ(robot1->receive(extra), hal::BusStatus::kEmpty);
   dds_delete(participant);
 }
 

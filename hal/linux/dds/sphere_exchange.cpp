@@ -16,6 +16,7 @@
 #include "cfk_msgs/msg/SphereSet.h"
 #include "linux/clock.hpp"
 #include "linux/dds/sphere_qos.hpp"
+#include "linux/dds/sphere_set.hpp"
 #include "linux/record/allocation_count.hpp"
 
 namespace cfk::dds {
@@ -23,7 +24,6 @@ namespace cfk::dds {
 namespace {
 
 using Sample = cfk_msgs_msg_dds__SphereSet_;
-using SampleSphere = cfk_msgs_msg_dds__Sphere_;
 
 std::string escaped(const std::string& text) {
   std::string out;
@@ -61,9 +61,16 @@ class RefusalLog {
     std::lock_guard<std::mutex> lock(mutex_);
     armed_ += on ? 1 : -1;
   }
-  [[nodiscard]] std::uint64_t count() const {
+  /// The participants refused, less those of `admitted` (a participant refused at one moment and
+  /// matched at another — a peer whose handshake ran as this participant was still starting — is
+  /// no rogue).
+  [[nodiscard]] std::uint64_t count_except(const std::vector<std::string>& admitted) const {
     std::lock_guard<std::mutex> lock(mutex_);
-    return count_;
+    std::uint64_t n = count_;
+    for (std::size_t k = 0; k < remembered_; ++k) {
+      if (std::find(admitted.begin(), admitted.end(), std::string(guids_[k].data())) != admitted.end()) --n;
+    }
+    return n;
   }
 
  private:
@@ -162,13 +169,13 @@ struct SphereExchange::Impl {
     SphereExchange* owner = nullptr;
     int robot = 0;
     dds_entity_t reader = 0;
-    // The sequence is bounded (<= 60, the IDL): Cyclone drops a longer set on receipt, so it never
-    // grows this buffer. Its frame_id string is Cyclone's (allocated once, then reused).
-    std::array<SampleSphere, kMaxBroadcastSpheres> spheres{};
+    // The sequence is bounded (<= 420 values, the IDL): Cyclone drops a longer set on receipt, so
+    // it never grows this buffer. Its frame_id string is Cyclone's (allocated once, then reused).
+    std::array<double, kMaxSphereValues> values{};
     Sample sample{};
     Reader() {
-      sample.spheres._buffer = spheres.data();
-      sample.spheres._maximum = kMaxBroadcastSpheres;
+      sample.spheres._buffer = values.data();
+      sample.spheres._maximum = kMaxSphereValues;
       sample.spheres._release = false;
     }
     ~Reader() { dds_free(sample.header.frame_id); }
@@ -177,8 +184,13 @@ struct SphereExchange::Impl {
   };
   dds_entity_t domain = 0, participant = 0, writer = 0;
   std::vector<std::unique_ptr<Reader>> readers;
+  // The participants (GUIDs as Cyclone's log writes them) whose writers a reader here ever matched:
+  // admitted peers, at most kMaxAdmitted (written on Cyclone's thread).
+  static constexpr std::size_t kMaxAdmitted = 64;
+  std::mutex admitted_mutex;
+  std::vector<std::string> admitted;
   // The outgoing sample, its spheres in fixed storage (Cyclone serialises it in dds_write).
-  std::array<SampleSphere, kMaxBroadcastSpheres> spheres{};
+  std::array<double, kMaxSphereValues> values{};
   Sample sample{};
 
   static void on_data(dds_entity_t reader, void* arg) {
@@ -193,21 +205,34 @@ struct SphereExchange::Impl {
       if (info[0].valid_data) {
         const auto* s = static_cast<const Sample*>(samples[0]);
         std::array<proto::BroadcastSphere, kMaxBroadcastSpheres> spheres{};
-        const std::uint32_t count = s->spheres._length;
+        const int count = spheres_in(s->spheres._length);
         const std::uint64_t stamp =
             static_cast<std::uint64_t>(s->header.stamp.sec) * 1'000'000'000ULL + s->header.stamp.nanosec;
-        if (s->robot != r->robot || count < 1 || count > kMaxBroadcastSpheres) {
+        if (s->robot != r->robot || count < 1) {
           r->owner->on_sample(r->robot, s->counter, nullptr, 0, stamp);  // refused
         } else {
-          for (std::uint32_t i = 0; i < count; ++i) {
-            const SampleSphere& x = s->spheres._buffer[i];
-            spheres[i] = proto::BroadcastSphere{
-                {x.center.x, x.center.y, x.center.z}, {x.velocity.x, x.velocity.y, x.velocity.z}, x.radius};
-          }
-          r->owner->on_sample(r->robot, s->counter, spheres.data(), static_cast<int>(count), stamp);
+          for (int i = 0; i < count; ++i)
+            spheres[static_cast<unsigned>(i)] = get_sphere(s->spheres._buffer + kValuesPerSphere * i);
+          r->owner->on_sample(r->robot, s->counter, spheres.data(), count, stamp);
         }
       }
     }
+  }
+  static void on_matched(dds_entity_t reader, const dds_subscription_matched_status_t status, void* arg) {
+    if (status.current_count_change <= 0) return;
+    dds_builtintopic_endpoint_t* w = dds_get_matched_publication_data(reader, status.last_publication_handle);
+    if (w == nullptr) return;
+    // Cyclone's log prints a GUID as four 32-bit words in hex (PGUIDFMT); dds_guid_t holds them big-endian.
+    std::array<std::uint32_t, 4> word{};
+    for (std::size_t i = 0; i < 16; ++i) word[i / 4] = (word[i / 4] << 8U) | w->participant_key.v[i];
+    dds_builtintopic_free_endpoint(w);
+    char text[48];
+    (void)std::snprintf(text, sizeof text, "%x:%x:%x:%x", word[0], word[1], word[2], word[3]);
+    Impl& im = *static_cast<Reader*>(arg)->owner->impl_;
+    std::lock_guard<std::mutex> lock(im.admitted_mutex);
+    if (im.admitted.size() < kMaxAdmitted &&
+        std::find(im.admitted.begin(), im.admitted.end(), text) == im.admitted.end())
+      im.admitted.emplace_back(text);
   }
   static void on_deadline(dds_entity_t, const dds_requested_deadline_missed_status_t status, void* arg) {
     auto* r = static_cast<Reader*>(arg);
@@ -293,6 +318,7 @@ std::unique_ptr<SphereExchange> SphereExchange::open(const DdsSettings& settings
     dds_lset_data_available(listener, &Impl::on_data);
     dds_lset_requested_deadline_missed(listener, &Impl::on_deadline);
     dds_lset_liveliness_changed(listener, &Impl::on_liveliness);
+    dds_lset_subscription_matched(listener, &Impl::on_matched);
     r->reader = dds_create_reader(im.participant, topic, qos.get(), listener);
     dds_delete_listener(listener);
     if (r->reader < 0) error = std::string("DDS: cannot create a reader: ") + dds_strretcode(r->reader);
@@ -301,8 +327,8 @@ std::unique_ptr<SphereExchange> SphereExchange::open(const DdsSettings& settings
   if (!error.empty()) return nullptr;
   im.sample.header.frame_id = const_cast<char*>("world");
   im.sample.robot = static_cast<std::uint8_t>(robot);
-  im.sample.spheres._buffer = im.spheres.data();
-  im.sample.spheres._maximum = kMaxBroadcastSpheres;
+  im.sample.spheres._buffer = im.values.data();
+  im.sample.spheres._maximum = kMaxSphereValues;
   im.sample.spheres._release = false;
   return x;
 }
@@ -340,7 +366,14 @@ std::uint64_t SphereExchange::peer_writers_matched() const noexcept {
   return n;
 }
 
-std::uint64_t SphereExchange::participants_refused() { return RefusalLog::instance().count(); }
+std::vector<std::string> SphereExchange::peer_participants() const {
+  std::lock_guard<std::mutex> lock(impl_->admitted_mutex);
+  return impl_->admitted;
+}
+
+std::uint64_t SphereExchange::participants_refused() const {
+  return RefusalLog::instance().count_except(peer_participants());
+}
 
 bool SphereExchange::is_broadcast(const hal::CanFrame& frame) const noexcept {
   const std::uint32_t id = hal::standard_id(frame);
@@ -371,13 +404,9 @@ hal::BusStatus SphereExchange::send(const hal::CanFrame& frame) noexcept {
   if (f.fragment + 1 < f.fragment_count) return hal::BusStatus::kOk;
 
   Impl& im = *impl_;
-  for (int i = 0; i < outgoing_n_; ++i) {
-    const proto::BroadcastSphere& b = outgoing_[static_cast<unsigned>(i)];
-    im.spheres[static_cast<unsigned>(i)] = SampleSphere{{b.center_m[0], b.center_m[1], b.center_m[2]},
-                                                        {b.velocity_mps[0], b.velocity_mps[1], b.velocity_mps[2]},
-                                                        b.radius_m};
-  }
-  im.sample.spheres._length = static_cast<std::uint32_t>(outgoing_n_);
+  for (int i = 0; i < outgoing_n_; ++i)
+    put_sphere(outgoing_[static_cast<unsigned>(i)], im.values.data() + kValuesPerSphere * i);
+  im.sample.spheres._length = static_cast<std::uint32_t>(kValuesPerSphere * outgoing_n_);
   im.sample.counter = outgoing_counter_;
   const std::uint64_t now = wall_ns();
   im.sample.header.stamp.sec = static_cast<std::int32_t>(now / 1'000'000'000ULL);

@@ -89,7 +89,12 @@ class SphereExchange {
   [[nodiscard]] std::uint64_t peer_writers_matched() const noexcept;
   /// Remote participants DDS Security refused in this process, each once (no valid identity, or
   /// permissions not signed by the cell's CA); read from Cyclone's log, the only place it says so.
-  [[nodiscard]] static std::uint64_t participants_refused();
+  /// A participant whose writer a reader here matched at another moment is not counted: Cyclone
+  /// also logs a refusal for a peer found while this participant's own security is still starting.
+  [[nodiscard]] std::uint64_t participants_refused() const;
+  /// The participants (GUIDs as Cyclone's log writes them) whose writers the peers' readers here
+  /// ever matched, at most 64.
+  [[nodiscard]] std::vector<std::string> peer_participants() const;
   /// Readable when frames wait (poll with the bus's socket).
   [[nodiscard]] int event_fd() const noexcept { return queue_.event_fd(); }
   [[nodiscard]] bool is_broadcast(const hal::CanFrame& frame) const noexcept;
