@@ -246,13 +246,25 @@ double anticipate(const Neighbour& nb, const Sphere& s, const OtherSphere& o, co
   return kappa;
 }
 
+/// The step box: the braking-aware position, velocity and acceleration bounds of the joint step
+/// (`lower`, `upper`: what safety allows, the brake stays within them), and within them the
+/// jerk-limited box the QP and its step keep to (`lower_smooth`, `upper_smooth`).
+struct StepBox {
+  JointVector lower, upper, lower_smooth, upper_smooth;
+};
+
 /// Evasion (control::evade) when the rows cannot hold or an evasion is under way: the search if
 /// this arm may run it this cycle, else the evasion under way goes on. Replaces `dq` when it
 /// evades; returns whether it searched.
 bool evade_if_needed(const CellModel& model, const CycleSpheres& cycle, int arm, const Neighbours& neighbours,
-                     const Threat& threat, const JointVector& q, const JointVector& qd_last, const JointVector& lower,
-                     const JointVector& upper, bool rows_fail, bool may_search, CfkMemory& memory, JointVector& dq,
-                     ArmDiagnostics& diag) {
+                     const Threat& threat, const JointVector& q, const JointVector& qd_last, const StepBox& box,
+                     bool rows_fail, bool may_search, CfkMemory& memory, JointVector& dq, ArmDiagnostics& diag) {
+  // Every evasive step within the jerk-limited box, like the QP's. Unbounded in jerk (safety
+  // first, until 2026-12-21), a manoeuvre chosen afresh in successive cycles swung the commanded
+  // acceleration between +8 and -6 rad/s^2 from one period to the next (hil.cell in CI: ODE's
+  // joint overshot to 9.7 rad/s^2, the bound being 8.8). Bounded only when it switches manoeuvre,
+  // the families' contacts were as before (README, "Evasion").
+  const JointVector &lower = box.lower_smooth, &upper = box.upper_smooth;
   const double dt = model.parameters().period_s;
   const bool wants_search = threat.valid && (rows_fail || memory.evasion_cycles > 0);
   memory.wants_search = wants_search;
@@ -283,13 +295,6 @@ bool evade_if_needed(const CellModel& model, const CycleSpheres& cycle, int arm,
   }
   return true;
 }
-
-/// The step box: the braking-aware position, velocity and acceleration bounds of the joint step
-/// (`lower`, `upper`: what safety allows, the brake stays within them), and within them the
-/// jerk-limited box the QP and its step keep to (`lower_smooth`, `upper_smooth`).
-struct StepBox {
-  JointVector lower, upper, lower_smooth, upper_smooth;
-};
 
 StepBox step_box(const CellModel& model, int arm, const JointVector& q, const JointVector& qd_last,
                  const CfkMemory& memory) {
@@ -530,7 +535,7 @@ bool plan_cfk(const CellModel& model, const CycleSpheres& cycle, int arm, const 
   diag.qp_iterations = sol.iterations;
   JointVector dq = choose_step(qp, sol, box, diag);
   // Evasion: when the rows cannot hold (or an evasion is under way).
-  const bool searched = evade_if_needed(model, cycle, arm, neighbours, terms.threat, q, qd_last, box.lower, box.upper,
+  const bool searched = evade_if_needed(model, cycle, arm, neighbours, terms.threat, q, qd_last, box,
                                         violation(qp, dq) > kViolated_mps, may_search, memory, dq, diag);
   remember_working_set(qp, sol, terms, memory);
 
