@@ -80,7 +80,9 @@ struct Evasion {
 /// Runs the manoeuvres for `arm` (its spheres and kinematics in `cycle`) at joints q (measured,
 /// clamped), last commanded velocity qd_last,
 /// against its kept `neighbours`, and chooses. `dq_plan` is the QP's step, [lower, upper] the step
-/// box (position, velocity and acceleration limits), `committed` the evasion under way (kept unless
+/// box (position, velocity and acceleration limits; the cfk planner gives its jerk-limited box, as
+/// for the QP's step, so that evasions chosen afresh each cycle do not swing the acceleration
+/// from one limit to the other), `committed` the evasion under way (kept unless
 /// another manoeuvre is better by the gain). Work:
 /// kNumManoeuvres forward kinematics (each manoeuvre's last sample; the ones before are first
 /// order), kNumManoeuvres x kEvasionSamples predictions of at most kEvasionPairs pairs, six 3x3 and
