@@ -262,8 +262,8 @@ bool evade_if_needed(const CellModel& model, const CycleSpheres& cycle, int arm,
   // Every evasive step within the jerk-limited box, like the QP's. Unbounded in jerk (safety
   // first, until 2026-12-21), a manoeuvre chosen afresh in successive cycles swung the commanded
   // acceleration between +8 and -6 rad/s^2 from one period to the next (hil.cell in CI: ODE's
-  // joint overshot to 9.7 rad/s^2, the bound being 8.8). Bounded only when it switches manoeuvre,
-  // the families' contacts were as before (README, "Evasion").
+  // joint overshot to 9.7 rad/s^2, the bound being 8.8). Bounded only when it switches manoeuvre:
+  // 20 and 8 contact episodes at seeds 7 and 2026 against 14 and 9, not kept (README, "The cfk planner").
   const JointVector &lower = box.lower_smooth, &upper = box.upper_smooth;
   const double dt = model.parameters().period_s;
   const bool wants_search = threat.valid && (rows_fail || memory.evasion_cycles > 0);
