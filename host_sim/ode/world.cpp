@@ -247,14 +247,10 @@ void OdeWorld::advance(double t_s, double period_s) {
       const ArmModel& m = w.models[ua];
       for (int j = 0; j < kNumJoints; ++j) {
         const auto uj = static_cast<std::size_t>(j);
-        // Position servo: the command's velocity as feed-forward (a drive's velocity offset in
-        // cyclic synchronous position mode) plus a proportional correction towards the
-        // interpolated setpoint, within the joint's velocity limit; the motor's torque is
-        // effort-limited. The slope of the setpoint itself (feed-forward until 2026-12-21) moves
-        // in whole 1e-4 rad counts, 0.01 rad/s a count at 100 Hz: the joints followed that jitter
-        // (peak 8.3-8.7 rad/s^2 measured, 9.27 once in CI, where the controller plans within 6.5).
+        // Position servo: the interpolated setpoint's slope as feed-forward plus a proportional
+        // correction, within the joint's velocity limit; the motor's torque is effort-limited.
         const double ref = sp.q_from(j) + alpha * (sp.q_to(j) - sp.q_from(j));
-        const double slope = sp.moving ? sp.qd_ff_radps(j) : 0.0;
+        const double slope = sp.moving ? (sp.q_to(j) - sp.q_from(j)) / period_s : 0.0;
         const double v =
             std::clamp(slope + w.gain * (ref - w.angle(a, j)), -m.velocity_limit_radps(j), m.velocity_limit_radps(j));
         dJointSetHingeParam(w.joints[ua][uj], dParamVel, v);

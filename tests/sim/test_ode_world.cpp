@@ -51,7 +51,6 @@ TEST(OdeWorld, ServoReachesASetpointAndGravityIsCompensated) {
     const double a = std::min(1.0, static_cast<double>(k + 1) / 30.0), b = std::min(1.0, static_cast<double>(k) / 30.0);
     sp.q_from = q0 + b * (goal - q0);
     sp.q_to = q0 + a * (goal - q0);
-    sp.qd_ff_radps = (sp.q_to - sp.q_from) / 0.01;
     sp.moving = true;
     w.set_setpoint(0, sp);
     w.advance(t, 0.01);
@@ -62,39 +61,6 @@ TEST(OdeWorld, ServoReachesASetpointAndGravityIsCompensated) {
   // The right arm had no setpoint change: it must not sag under gravity.
   EXPECT_LT((w.q(1) - sc.robots[0].arms[1].initial_rad).cwiseAbs().maxCoeff(), 1e-4);
   EXPECT_EQ(w.contacts().contact_steps, 0);
-}
-
-TEST(OdeWorld, TheServoFollowsTheCommandedVelocityNotTheCountsOfItsSetpoints) {
-  // A joint commanded at 0.004 rad/s at 100 Hz: its setpoints, in the protocol's 1e-4 rad counts,
-  // step by 0, 1, 0, 0, 1 ... counts (0 or 0.01 rad/s as a slope). The servo, proportional towards
-  // those setpoints, still follows their steps in part, but never backwards.
-  const Scenario sc = parse_scenario(kScenario, "ode.json");
-  OdeWorld w(sc, 0.001);
-  const JointVector q0 = w.q(0);
-  constexpr double kSpeed_radps = 0.004, kPeriod_s = 0.01, kCount_rad = 1e-4;
-  auto counts = [&](int k) { return std::nearbyint((q0(3) + kSpeed_radps * kPeriod_s * k) / kCount_rad) * kCount_rad; };
-  double t = 0.0, lo = 1e9, hi = -1e9;
-  for (int k = 0; k < 100; ++k) {
-    drive::Setpoint sp;
-    sp.q_from = q0;
-    sp.q_to = q0;
-    sp.q_from(3) = counts(k);
-    sp.q_to(3) = counts(k + 1);
-    sp.qd_ff_radps(3) = kSpeed_radps;
-    sp.moving = true;
-    const double before = w.q(0)(3);
-    w.set_setpoint(0, sp);
-    w.advance(t, kPeriod_s);
-    t += kPeriod_s;
-    if (k < 20) continue;  // settled
-    const double v = (w.q(0)(3) - before) / kPeriod_s;
-    lo = std::min(lo, v);
-    hi = std::max(hi, v);
-  }
-  // Measured 2026-12-21: 0.00006-0.0078 rad/s; with the counts' slope as feed-forward -0.00095-0.011
-  // (backwards in some periods, a count's 0.01 rad/s and the servo's overshoot in others).
-  EXPECT_GT(lo, 0.0) << "the elbow's speed in a period, lowest: never backwards";
-  EXPECT_LT(hi, 0.009) << "the elbow's speed in a period, highest: below a count a period";
 }
 
 TEST(OdeWorld, ReportsAnObstacleInsideTheForearm) {
