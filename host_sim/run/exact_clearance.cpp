@@ -1,5 +1,6 @@
 #include "run/exact_clearance.hpp"
 
+#include <algorithm>
 #include <exception>
 #include <memory>
 
@@ -90,7 +91,9 @@ ClearanceReport ExactClearance::measure(const std::vector<ArmModel>& models, con
   }
 
   ClearanceReport report;
-  auto account = [&](const fcl::CollisionObjectd& a, const fcl::CollisionObjectd& b) {
+  const auto& arm_parts = impl_->arm_parts;
+  auto account = [&](const fcl::CollisionObjectd& a, const fcl::CollisionObjectd& b, std::size_t i, ClearancePair pair,
+                     int other, int other_body) {
     fcl::DistanceRequestd request;
     request.enable_signed_distance = true;
     fcl::DistanceResultd result;
@@ -113,19 +116,31 @@ ClearanceReport ExactClearance::measure(const std::vector<ArmModel>& models, con
         d = unsigned_result.min_distance;
       }
     }
-    if (d < report.min_distance_m) report.min_distance_m = d;
+    if (d < report.min_distance_m) {
+      report.min_distance_m = d;
+      report.nearest = pair;
+      report.arm = arm_parts[i].arm;
+      report.body = arm_parts[i].body;
+      report.other = other;
+      report.other_body = other_body;
+    }
     if (d <= 0.0) ++report.contacts;
+    double& by_pair = report.min_by_pair_m[static_cast<std::size_t>(pair)];
+    by_pair = std::min(by_pair, d);
   };
   for (std::size_t i = 0; i < parts.size(); ++i) {
     const auto& pi = impl_->arm_parts[i];
-    for (const auto& s : spheres) account(*parts[i], *s);
+    for (std::size_t o = 0; o < spheres.size(); ++o) {
+      account(*parts[i], *spheres[o], i, ClearancePair::kArmObstacle, static_cast<int>(o), -1);
+    }
     for (const auto& [robot, object] : impl_->statics) {
       // An arm's shoulder is mounted on its own torso: body 0 against its own robot is not a pair.
       if (robot == impl_->robot_of[static_cast<std::size_t>(pi.arm)] && pi.body == 0) continue;
-      account(*parts[i], *object);
+      account(*parts[i], *object, i, ClearancePair::kArmBody, robot, -1);
     }
     for (std::size_t j = i + 1; j < parts.size(); ++j) {
-      if (impl_->arm_parts[j].arm != pi.arm) account(*parts[i], *parts[j]);
+      const auto& pj = arm_parts[j];
+      if (pj.arm != pi.arm) account(*parts[i], *parts[j], i, ClearancePair::kArmArm, pj.arm, pj.body);
     }
   }
   return report;

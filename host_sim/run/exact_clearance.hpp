@@ -1,5 +1,6 @@
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include "control/controller.hpp"
@@ -10,9 +11,17 @@
 
 namespace cfk::sim {
 
+/// Which pair came nearest: an arm's body against another arm's, an obstacle or a robot's fixed body.
+enum class ClearancePair { kArmArm, kArmObstacle, kArmBody };
+
 struct ClearanceReport {
   double min_distance_m = 1e9;  ///< smallest distance over all pairs; <= 0 means contact
   int contacts = 0;             ///< pairs in contact
+  ClearancePair nearest = ClearancePair::kArmArm;
+  int arm = -1, body = -1;                             ///< the nearest pair's arm part (-1: no pair measured)
+  int other = -1;                                      ///< other arm, obstacle index, or robot whose fixed body it is
+  int other_body = -1;                                 ///< other arm's body (arm-arm)
+  std::array<double, 3> min_by_pair_m{1e9, 1e9, 1e9};  ///< smallest distance of each ClearancePair
 };
 
 class ExactClearance {

@@ -228,6 +228,9 @@ class Sim {
   // 64-bit, as the controller's cycle counter: the drives' clock counts in periods_.
   std::uint64_t periods_ = 0, sync_periods_ = 0, free_run_periods_ = 0, exact_contact_periods_ = 0;
   double exact_min_m_ = 1e9;
+  sim::ClearanceReport exact_nearest_;  ///< the pair of the smallest clearance, and when
+  std::array<double, 3> exact_min_by_pair_m_{1e9, 1e9, 1e9};
+  double exact_nearest_t_s_ = 0.0;
   bool stopped_ = false;
   std::uint64_t send_failures_ = 0, frames_in_ = 0, error_frames_ = 0;
 };
@@ -273,7 +276,8 @@ bool Sim::start() {
       std::fprintf(csv_, ",a%d_drive,a%d_tool_x,a%d_tool_y,a%d_tool_z,a%d_tool_axis_x,a%d_tool_axis_y,a%d_tool_axis_z",
                    a, a, a, a, a, a, a);
     }
-    std::fprintf(csv_, ",contact_steps,min_clearance\n");
+    std::fprintf(
+        csv_, ",contact_steps,min_clearance,min_clearance_arm_arm,min_clearance_arm_obstacle,min_clearance_arm_body\n");
   }
   flush();  // boot-up heartbeats
   return true;
@@ -366,7 +370,14 @@ void Sim::advance() {
     obstacles_now_[o] = control::Obstacle{spec.trajectory.position(t_), spec.radius_m, Eigen::Vector3d::Zero()};
   }
   const sim::ClearanceReport clearance = exact_.measure(models_, q_now_, obstacles_now_);
-  exact_min_m_ = std::min(exact_min_m_, clearance.min_distance_m);
+  for (std::size_t k = 0; k < exact_min_by_pair_m_.size(); ++k) {
+    exact_min_by_pair_m_[k] = std::min(exact_min_by_pair_m_[k], clearance.min_by_pair_m[k]);
+  }
+  if (clearance.min_distance_m < exact_min_m_) {
+    exact_min_m_ = clearance.min_distance_m;
+    exact_nearest_ = clearance;
+    exact_nearest_t_s_ = t_;
+  }
   exact_contact_periods_ += clearance.contacts > 0;
   record_csv(clearance);
   stopped_ = std::all_of(drives_.begin(), drives_.end(),
@@ -388,7 +399,9 @@ void Sim::record_csv(const sim::ClearanceReport& clearance) {
     std::fprintf(csv_, ",%.6f,%.6f,%.6f,%.6f,%.6f,%.6f", d.tool.p.x(), d.tool.p.y(), d.tool.p.z(), d.tool.R(0, 2),
                  d.tool.R(1, 2), d.tool.R(2, 2));
   }
-  std::fprintf(csv_, ",%d,%.5f\n", world_->contacts().contact_steps, clearance.min_distance_m);
+  const auto& k = clearance.min_by_pair_m;
+  std::fprintf(csv_, ",%d,%.5f,%.5f,%.5f,%.5f\n", world_->contacts().contact_steps, clearance.min_distance_m, k[0],
+               k[1], k[2]);
 }
 
 bool Sim::run() {
@@ -478,7 +491,21 @@ json Sim::summary() const {
                       {"depth_m", e.depth_m}});
   }
   out["contacts"]["first"] = events;
-  out["exact_clearance"] = {{"min_m", exact_min_m_}, {"contact_periods", exact_contact_periods_}};
+  static const char* pairs[] = {"arm_arm", "arm_obstacle", "arm_body"};
+  const sim::ClearanceReport& n = exact_nearest_;
+  out["exact_clearance"] = {{"min_m", exact_min_m_},
+                            {"contact_periods", exact_contact_periods_},
+                            {"nearest",
+                             {{"t", exact_nearest_t_s_},
+                              {"kind", pairs[static_cast<int>(n.nearest)]},
+                              {"arm", n.arm},
+                              {"body", n.body},
+                              {"other", n.other},
+                              {"other_body", n.other_body}}},
+                            {"min_by_pair_m",
+                             {{pairs[0], exact_min_by_pair_m_[0]},
+                              {pairs[1], exact_min_by_pair_m_[1]},
+                              {pairs[2], exact_min_by_pair_m_[2]}}}};
   bool goals = true;
   json arms_json = json::array();
   std::vector<record::MotionSummary> tasked_motion, all_motion;

@@ -189,8 +189,14 @@ def check_motion(sim_s, ctl_s, expect_rejections=False, reversals_bound=True):
 def check_exact_clearance(sim_s):
     """The simulator's FCL clearance of the URDF geometry at its measured joints (issue 13, defect 12)."""
     x = sim_s["exact_clearance"]
+    n = x["nearest"]
     expect(x["contact_periods"] == 0 and x["min_m"] > 0.0,
-           f"exact clearance at the measured joints: min {1000 * x['min_m']:.1f} mm, {x['contact_periods']} periods in contact")
+           f"exact clearance at the measured joints: min {1000 * x['min_m']:.1f} mm ({n['kind']}, arm {n['arm']} "
+           f"body {n['body']}, other {n['other']}/{n['other_body']}, t {n['t']:.2f} s; by kind "
+           f"{', '.join(f'{k} {1000 * v:.1f}' for k, v in x['min_by_pair_m'].items())}), {x['contact_periods']} periods in contact")
+    for e in sim_s["contacts"]["first"][:3]:  # what ODE touched first, when (a failed run says where to look)
+        print(f"        ODE contact at {e['t']:.3f} s: {e['kind']}, arm {e['arm']} body {e['body']}, other "
+              f"{e['other']}/{e['other_body']}, depth {1000 * e['depth_m']:.1f} mm")
 
 
 def case_pick_and_place(args, name):
