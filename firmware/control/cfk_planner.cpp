@@ -359,7 +359,7 @@ HalfSpace pair_half_space(const CfkParameters& c, const Neighbour& nb, const Sph
   // A stale peer's sphere is where the peer may be, grown by 3 m/s x its age, not where it is:
   // overlapping it says nothing of a contact, and fleeing it at speed drove the arm into whatever
   // else was near (its own torso). Such a pair asks for no motion away: only none deeper.
-  if (vo.overlapping && o.source == SphereSource::kPeer && !o.reciprocal && h.offset > 0.0) h.offset = 0.0;
+  if (vo.overlapping && is_stale_peer(o) && h.offset > 0.0) h.offset = 0.0;
   return h;
 }
 

@@ -42,9 +42,11 @@ void collect_others(const CellModel& model, const Inputs& inputs, CycleSpheres& 
   for (int i = 0; i < inputs.obstacles.size(); ++i) {
     add(inputs.obstacles[i], false, SphereSource::kObstacle, -1, i);
   }
+  cycle.stale_peers = false;
   for (int i = 0; i < inputs.peer_spheres.size(); ++i) {
     const PeerSphere& p = inputs.peer_spheres[i];
     add(p, p.reciprocal, SphereSource::kPeer, -1, i);
+    cycle.stale_peers = cycle.stale_peers || !p.reciprocal;
   }
   for (int s = 0; s < model.statics().size(); ++s) add(model.statics()[s], false, SphereSource::kStatic, -1, s);
   for (int a = 0; a < model.num_arms(); ++a) {
@@ -94,19 +96,26 @@ bool keep_smallest(FixedVector<Neighbour, N>& list, const Neighbour& nb) noexcep
   return true;
 }
 
-/// The body's most critical pairs among the kept ones (kBodyRows reserved): each one missing takes
-/// the place of the least critical pair that is not the body's.
-void keep_body_pairs(const CycleSpheres& cycle, const FixedVector<Neighbour, kBodyRows>& body,
-                     FixedVector<Neighbour, kMaxOrcaConstraints>& items) noexcept {
-  for (int b = 0; b < body.size(); ++b) {
-    const Neighbour& nb = body[b];
+/// The reserved pairs among the kept ones: each one missing takes the place of the least critical
+/// kept pair among those that give way most readily (`gives_way`: 0 never, higher first).
+template <int N, typename GivesWay>
+void keep_reserved(const FixedVector<Neighbour, N>& reserved, FixedVector<Neighbour, kMaxOrcaConstraints>& items,
+                   GivesWay gives_way) noexcept {
+  for (int r = 0; r < reserved.size(); ++r) {
+    const Neighbour& nb = reserved[r];
     bool kept = false;
     for (int k = 0; k < items.size() && !kept; ++k) kept = items[k].sphere == nb.sphere && items[k].other == nb.other;
     if (kept) continue;
-    int last = items.size() - 1;  // items is full: the pair was crowded out
-    while (last >= 0 && cycle.others[items[last].other].source == SphereSource::kStatic) --last;
-    if (last < 0) return;
-    for (int k = last; k + 1 < items.size(); ++k) items[k] = items[k + 1];
+    int place = -1, readiness = 0;  // items is full: the pair was crowded out
+    for (int k = items.size() - 1; k >= 0; --k) {
+      const int g = gives_way(items[k]);
+      if (g > readiness) {
+        readiness = g;
+        place = k;
+      }
+    }
+    if (place < 0) return;
+    for (int k = place; k + 1 < items.size(); ++k) items[k] = items[k + 1];
     (void)items.resize(items.size() - 1);
     (void)keep_smallest(items, nb);
   }
@@ -128,6 +137,7 @@ void gather_neighbours(const CellModel& model, const CycleSpheres& cycle, int ar
   const double grow = model.speed_margin(arm);
   const FixedVector<Sphere, kMaxSpheresPerArm>& spheres = cycle.arm[ua];
   FixedVector<Neighbour, kBodyRows> body{};
+  FixedVector<Neighbour, kMeasuredRows> measured{};  // filled only while a stale peer's spheres are in the cycle
   for (int m = 0; m < spheres.size(); ++m) {
     const Sphere& s = spheres[m];
     const double own_speed = s.velocity_mps.norm() + grow;
@@ -159,9 +169,17 @@ void gather_neighbours(const CellModel& model, const CycleSpheres& cycle, int ar
       const Neighbour nb{key, clearance, window, escape_s, static_cast<std::int16_t>(m), static_cast<std::int16_t>(i)};
       (void)keep_smallest(out.items, nb);
       if (o.source == SphereSource::kStatic) (void)keep_smallest(body, nb);
+      if (cycle.stale_peers && !is_stale_peer(o)) (void)keep_smallest(measured, nb);
     }
   }
-  keep_body_pairs(cycle, body, out.items);
+  const auto& others = cycle.others;
+  // A stale peer's pair gives way first, to either reserve; the body's reserve takes the place of
+  // a measured pair only when no stale pair is left.
+  keep_reserved(measured, out.items, [&](const Neighbour& nb) { return is_stale_peer(others[nb.other]) ? 1 : 0; });
+  keep_reserved(body, out.items, [&](const Neighbour& nb) {
+    const OtherSphere& o = others[nb.other];
+    return is_stale_peer(o) ? 2 : o.source != SphereSource::kStatic ? 1 : 0;
+  });
 }
 
 }  // namespace cfk::control

@@ -31,7 +31,13 @@ struct CycleSpheres {
   std::array<ArmData, kMaxArms> kinematics{};                          ///< FK at each arm's measured (clamped) joints
   std::array<FixedVector<Sphere, kMaxSpheresPerArm>, kMaxArms> arm{};  ///< empty for an arm without valid joints
   FixedVector<OtherSphere, kMaxOtherSpheres> others{};
+  bool stale_peers = false;  ///< some of `others` are a stale peer's (see is_stale_peer)
 };
+
+/// A stale peer's sphere: where the peer may be (its last sphere grown by its age), not where it is.
+[[nodiscard]] constexpr bool is_stale_peer(const OtherSphere& o) noexcept {
+  return o.source == SphereSource::kPeer && !o.reciprocal;
+}
 
 /// Fills `cycle.kinematics` and `cycle.arm` for `arm` at joints q (clamped) and velocities qd;
 /// the arm's spheres are empty when `valid` is false.
@@ -90,11 +96,21 @@ struct Neighbour {
 /// alone would fill the rows and leave the arm free to move into its own torso.
 inline constexpr int kBodyRows = 8;
 
+/// Of an arm's rows, at most this many are kept for its most critical pairs with what was measured
+/// (an obstacle, a fresh peer, another arm of this controller, a robot's body) while a stale
+/// peer's spheres are near: theirs are a guess of where the peer may be, grown by 3 m/s x their
+/// age, and make a pair with every sphere of the arm; alone they would fill the rows and hide an
+/// obstacle coming at the arm (hil.dds_partition in CI, 2026-12-21: an arm inside a stale peer's
+/// spheres saw the obstacle beside it only once the peer fell silent, 0.1 s later, and was struck).
+inline constexpr int kMeasuredRows = 24;
+static_assert(kBodyRows <= kMeasuredRows && kMeasuredRows <= kMaxOrcaConstraints);
+
 /// An arm's neighbours this cycle (RVO2-3D's computeNeighbors, for all of an arm's spheres at
 /// once): every pair of one of its spheres and another sphere inside paper §VI's region R_m
 /// (they could meet within the pair's window at their speeds, the arm's grown by what one
 /// period's acceleration adds), the kMaxOrcaConstraints most critical kept, sorted by key — among
-/// them the kBodyRows most critical with the body, even when more critical pairs would crowd them out.
+/// them the kMeasuredRows most critical with what is not a stale peer's and the kBodyRows most
+/// critical with the body, even when more critical pairs would crowd them out.
 struct Neighbours {
   FixedVector<Neighbour, kMaxOrcaConstraints> items{};
   int in_region = 0;             ///< pairs inside R_m, kept or not

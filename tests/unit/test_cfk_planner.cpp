@@ -273,8 +273,87 @@ TEST(CfkPlanner, ALargeSphereOverTheArmDoesNotCrowdTheBodysPairsOutOfTheRows) {
     if (k > 0) EXPECT_LE(nb.items[k - 1].key_m, nb.items[k].key_m);
   }
   EXPECT_EQ(nb.items.size(), kMaxOrcaConstraints);
-  ASSERT_EQ(kept.size(), expected);
+  // (More of the body's pairs may be kept: they are measured, kMeasuredRows; the next test.)
+  ASSERT_GE(kept.size(), expected);
   for (std::size_t k = 0; k < expected; ++k) EXPECT_EQ(kept[k], body[k].second) << "the body's pair " << k;
+}
+
+TEST(CfkPlanner, AStalePeersSpheresOverTheArmDoNotCrowdAnObstacleOutOfTheRows) {
+  // Stale peer spheres over the whole arm (as above) and an obstacle coming at its forearm: every
+  // pair with the peer is more critical than any with the obstacle, and they alone would fill the
+  // rows. The most critical pairs with what was measured (up to kMeasuredRows: the obstacle's and
+  // the body's) are kept all the same, in key order; the stale pairs fill the rest.
+  Controller c;
+  ASSERT_EQ(c.configure(one_baxter(Planner::kCfk)), SetupStatus::kOk);
+  const CellModel& model = c.model();
+  auto cycle = std::make_unique<CycleSpheres>();
+  for (int a = 0; a < 2; ++a) set_arm_spheres(model, a, true, neutral(), JointVector::Zero(), *cycle);
+  auto in = std::make_unique<Inputs>();
+  const FixedVector<Sphere, kMaxSpheresPerArm>& arm = cycle->arm[1];
+  for (int i = 0; i < 4; ++i) {
+    PeerSphere& p = *in->peer_spheres.append();
+    p.center_m = arm[(i * 7) % arm.size()].center_m;
+    p.radius_m = 1.0;
+    p.velocity_mps.setZero();
+    p.reciprocal = false;
+  }
+  ArmData d;
+  forward_kinematics(model.arm(1), d, neutral());
+  Obstacle& ob = *in->obstacles.append();
+  ob.center_m = d.body[4].p + Eigen::Vector3d(0.0, 0.0, 0.25);
+  ob.radius_m = 0.08;
+  ob.velocity_mps = Eigen::Vector3d(0.0, 0.0, -0.5);  // coming down on the forearm
+  collect_others(model, *in, *cycle);
+  ASSERT_TRUE(cycle->stale_peers);
+  const double tau = 1.0, margin = 0.01;
+  Neighbours nb;
+  gather_neighbours(model, *cycle, 1, Lookahead{tau, margin}, nb);
+  std::vector<std::pair<double, int>> measured;
+  std::vector<double> peer_keys;
+  int obstacle_pairs = 0;
+  for (int m = 0; m < arm.size(); ++m) {
+    const Sphere& s = arm[m];
+    for (int i = 0; i < cycle->others.size(); ++i) {
+      const OtherSphere& o = cycle->others[i];
+      if (o.source == SphereSource::kArm && o.arm == 1) continue;
+      if (o.source == SphereSource::kStatic && model.masked(1, m, o.index)) continue;
+      const Eigen::Vector3d p = o.sphere.center_m - s.center_m;
+      const double dist = p.norm();
+      if (dist >
+          s.radius_m + margin + o.sphere.radius_m + tau * (s.velocity_mps.norm() + model.speed_margin(1) + o.speed_mps))
+        continue;
+      const double closing = (s.velocity_mps - o.sphere.velocity_mps).dot(p) / dist;
+      const double key = dist - s.radius_m - o.sphere.radius_m - margin - tau * std::max(0.0, closing);
+      if (is_stale_peer(o)) {
+        peer_keys.push_back(key);
+      } else {
+        measured.emplace_back(key, m * 1000 + i);
+        obstacle_pairs += o.source == SphereSource::kObstacle;
+      }
+    }
+  }
+  std::sort(measured.begin(), measured.end());
+  std::sort(peer_keys.begin(), peer_keys.end());
+  ASSERT_GT(obstacle_pairs, 0) << "the obstacle is in the arm's region";
+  ASSERT_GE(peer_keys.size(), static_cast<std::size_t>(kMaxOrcaConstraints));
+  ASSERT_LT(peer_keys[kMaxOrcaConstraints - 1], measured[0].first) << "the stale pairs alone would fill the rows";
+  const std::size_t expected = std::min<std::size_t>(kMeasuredRows, measured.size());
+  std::vector<int> kept;
+  int kept_obstacle = 0, kept_stale = 0;
+  for (int k = 0; k < nb.items.size(); ++k) {
+    const OtherSphere& o = cycle->others[nb.items[k].other];
+    if (!is_stale_peer(o)) kept.push_back(nb.items[k].sphere * 1000 + nb.items[k].other);
+    kept_obstacle += o.source == SphereSource::kObstacle;
+    kept_stale += is_stale_peer(o);
+    if (k > 0) EXPECT_LE(nb.items[k - 1].key_m, nb.items[k].key_m);
+  }
+  EXPECT_EQ(nb.items.size(), kMaxOrcaConstraints);
+  EXPECT_GE(kept_stale, kMaxOrcaConstraints - kMeasuredRows - kBodyRows) << "the stale pairs fill the rows left";
+  EXPECT_GT(kept_obstacle, 0) << "the obstacle's pairs are in the rows";
+  // Every one of the most critical measured pairs (and the body's, which may add to them: the test above).
+  for (std::size_t k = 0; k < expected; ++k) {
+    EXPECT_NE(std::find(kept.begin(), kept.end(), measured[k].second), kept.end()) << "the measured pair " << k;
+  }
 }
 
 TEST(CfkPlanner, AnArmInsideAStalePeersSphereGoesNoDeeperButDoesNotFleeIt) {
