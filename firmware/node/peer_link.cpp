@@ -73,7 +73,12 @@ PeerStatus PeerLink::add_spheres(std::uint64_t now_ns, control::Inputs& in, cons
     };
     const Set& previous = sets_[latest_ ^ 1U];
     chosen = at_or_before(*chosen) ? chosen : (at_or_before(previous) ? &previous : nullptr);
-    if (chosen == nullptr) return PeerStatus::kNeverHeard;  // nothing from before that cycle
+    if (chosen == nullptr) {
+      // Nothing from before that cycle: never heard — or heard so long ago that the sequence no
+      // longer places it (more than 128 cycles), which its age says is silent.
+      const PeerStatus latest = status_of(sets_[latest_], now_ns, timing_);
+      return latest == PeerStatus::kSilent ? latest : PeerStatus::kNeverHeard;
+    }
   }
   const Set& set = *chosen;
   const PeerStatus st = status_of(set, now_ns, timing_);

@@ -145,6 +145,21 @@ TEST(Broadcast, LockstepTakesThePreviousCyclesBroadcastEvenWhenTheNextHasCome) {
   EXPECT_EQ(d.peer_spheres.size(), 0);
 }
 
+TEST(Broadcast, LockstepSaysSilentOfAPeerLastHeardMoreCyclesAgoThanTheSequencePlaces) {
+  // A peer cut off (hil.dds_partition) for 132 cycles and more: its last set's sequence is no longer
+  // at or before the wanted cycle's (modulo 256); it was heard, and is silent, not never heard.
+  PeerLink p = link_to(1);
+  auto s = some_spheres(3);
+  std::array<hal::CanFrame, proto::kMaxSphereFragments> frames{};
+  const int count = node::encode_broadcast(1, s.data(), 3, 5, frames);
+  for (int i = 0; i < count; ++i) ASSERT_EQ(p.on_frame(frames[static_cast<unsigned>(i)], 0), DecodeStatus::kOk);
+  const std::uint8_t later = 5 + 140;
+  control::Inputs a, b;
+  EXPECT_EQ(p.add_spheres(1'400'000'000, a, &later), PeerStatus::kSilent);
+  EXPECT_EQ(a.peer_spheres.size(), 0);
+  EXPECT_EQ(p.add_spheres(10'000'000, b, &later), PeerStatus::kNeverHeard) << "placed nowhere, and not old";
+}
+
 TEST(Broadcast, FreshThenStaleAndInflatedThenSilent) {
   const PeerTiming t;
   PeerLink p = link_to(1);
