@@ -41,10 +41,8 @@ struct CfkParameters {
   double jerk_limit_radps3 =
       400.0;  ///< the commanded acceleration changes by at most this per second (where the box allows)
   /// The step's acceleration stays this far below Parameters::acceleration_limit_radps2: the
-  /// 1e-4 rad resolution of the command frame's positions, and the servo's lag under a command that
-  /// starts from the measured joints, add to what a drive is asked in one 10 ms period (one count
-  /// in a second difference is 1 rad/s^2); node::ArmLink holds what is sent to the planned
-  /// acceleration rounded up to the count.
+  /// 1e-4 rad resolution of the command frame's positions adds up to 2 rad/s^2 to what a drive
+  /// does in one 10 ms period (one count in a second difference is 1 rad/s^2).
   double acceleration_margin_radps2 = 1.5;
   double deviation_weight =
       1.0;  ///< on the step's deviation from the task's own step (redundancy, and what avoiding costs)
@@ -114,12 +112,6 @@ struct Parameters {
   std::uint64_t random_seed = 1;
   CfkParameters cfk{};
 };
-
-/// The joint acceleration a planner's steps keep within: the limit, less the cfk planner's margin.
-[[nodiscard]] constexpr double planned_acceleration_radps2(const Parameters& p) noexcept {
-  return p.planner == Planner::kCfk ? p.acceleration_limit_radps2 - p.cfk.acceleration_margin_radps2
-                                    : p.acceleration_limit_radps2;
-}
 
 struct Setup {
   int num_robots = 1;                              ///< 1..kMaxRobots; arms numbered as CellLayout says

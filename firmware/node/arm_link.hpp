@@ -12,12 +12,6 @@
 
 namespace cfk::node {
 
-/// What a command may ask of a joint's velocity, as a share of its URDF limit: the drive's servo
-/// needs headroom over the command to close its lag. Planned to the limit and sent so, a joint ran
-/// at its limit behind the command and caught up all at once when the command braked
-/// (hil.tracker_latency: 8.36 rad/s^2 measured where what was sent asked 7).
-inline constexpr double kCommandVelocityShare = 0.95;
-
 struct LinkCounters {
   RejectCounts rejected{};  ///< state, EMCY, heartbeat frames by status
   std::uint32_t states = 0;
@@ -48,22 +42,9 @@ class ArmLink {
   [[nodiscard]] const LinkCounters& counters() const noexcept { return counters_; }
   [[nodiscard]] int node() const noexcept { return node_; }
 
-  /// Holds what is sent to what the planner plans, in the frame's counts: each command position
-  /// within `step_rad` (per joint: the planned velocity's bound times the period, to the count
-  /// below) of the last one, and within `change_counts` of continuing the last two commands' step
-  /// (their second difference, what the drive is asked to accelerate: a count a period squared is
-  /// 1 rad/s^2 at 100 Hz). 0 counts, the default: not held. See command().
-  void hold_commands(std::int32_t change_counts, const JointVector& step_rad) noexcept;
-  /// The second difference, in counts, that holds a planner's acceleration rounded up to the count
-  /// at period `period_s`: the one excess of what is sent over what is planned is then the
-  /// quantum's (the servo's lag, which a command from the measured joints carries, is held back).
-  [[nodiscard]] static std::int32_t change_counts(double acceleration_radps2, double period_s) noexcept;
-
-  /// The command for cycle `cycle` (sequence = cycle mod 256); fails on non-finite values. When the
-  /// commands of the two cycles before were built here, each position is held as hold_commands()
-  /// says, and within the joint's limits.
+  /// The command for cycle `cycle` (sequence = cycle mod 256); fails on non-finite values.
   [[nodiscard]] proto::EncodeStatus command(const JointVector& q_rad, const JointVector& qd_radps, std::uint8_t control,
-                                            std::uint64_t cycle, proto::CanFrame& frame) noexcept;
+                                            std::uint64_t cycle, proto::CanFrame& frame) const noexcept;
 
  private:
   int node_ = 1;
@@ -77,11 +58,6 @@ class ArmLink {
   bool has_heartbeat_ = false;
   proto::Emcy emcy_{};
   LinkCounters counters_{};
-  std::int32_t change_limit_ = 0;
-  std::array<std::int32_t, kNumJoints> step_limit_{};           ///< counts
-  std::array<std::array<std::int32_t, kNumJoints>, 2> sent_{};  ///< the last two commands built (counts), last first
-  int sent_run_ = 0;                                            ///< of them, built in consecutive cycles up to the last
-  std::uint64_t sent_cycle_ = 0;                                ///< the last one's cycle
 };
 
 }  // namespace cfk::node

@@ -30,9 +30,6 @@ control::SetupStatus ControllerNode::configure(const control::Setup& setup, cons
   for (int a = 0; a < controller_.num_arms(); ++a) {
     Arm& arm = arms_[static_cast<unsigned>(a)];
     arm.link.configure(proto::node_of_arm(a), controller_.arm_model(a), config.max_sequence_delta);
-    const control::Parameters& p = setup.parameters;
-    arm.link.hold_commands(node::ArmLink::change_counts(control::planned_acceleration_radps2(p), p.period_s),
-                           kCommandVelocityShare * p.period_s * controller_.arm_model(a).velocity_limit_radps);
     arm.use = commands_arm(a) ? LinkUse::kStale : LinkUse::kNotOurs;
     arm.target.configure(proto::node_of_arm(a), config.max_sequence_delta, config.targets);
     arm.target_state = node::TargetState::kNone;
@@ -225,7 +222,7 @@ void ControllerNode::cycle(std::uint64_t cycle, std::uint64_t now_ns, control::I
     const auto ua = static_cast<unsigned>(a);
     if (!commands_arm(a)) continue;
     const control::ArmOutput& out = outputs.arms[ua];
-    node::ArmLink& l = arms_[ua].link;
+    const node::ArmLink& l = arms_[ua].link;
     ++counters_.arm_status[static_cast<unsigned>(out.status)];
     if (arms_[ua].use == LinkUse::kStale) {
       ++counters_.stale_cycles;

@@ -4,7 +4,6 @@
 
 #include <cmath>
 #include <limits>
-#include <vector>
 
 #include "drive/drive_node.hpp"
 #include "generated/baxter_model.hpp"
@@ -559,83 +558,6 @@ TEST(Link, KeepsTheLastValidStateAndCountsTheRest) {
   EXPECT_EQ(link.on_frame(other, 400), DecodeStatus::kWrongId);
   EXPECT_TRUE(link.fresh(150, 100));
   EXPECT_FALSE(link.fresh(250, 100));
-}
-
-TEST(Link, HoldsWhatItSendsToThePlannedVelocityAndAccelerationInCounts) {
-  // The cfk planner's 6.5 rad/s^2 at 100 Hz: 6.5 counts a period squared, held to 7.
-  EXPECT_EQ(ArmLink::change_counts(6.5, 0.01), 7);
-  EXPECT_EQ(ArmLink::change_counts(6.0, 0.01), 6);
-  EXPECT_EQ(ArmLink::change_counts(6.5, 0.001), 1) << "at 1 kHz a count is 100 rad/s^2: one count";
-  EXPECT_EQ(ArmLink::change_counts(0.0, 0.01), 0);
-  ArmLink link;
-  link.configure(2, right_arm(), 3);
-  link.hold_commands(7, JointVector::Constant(0.015));  // 150 counts a period: 1.5 rad/s at 100 Hz
-  const ArmModel arm = right_arm();
-  auto sent = [&](const JointVector& q, std::uint64_t cycle) {
-    CanFrame f;
-    EXPECT_EQ(link.command(q, JointVector::Zero(), kControlEnable, cycle, f), EncodeStatus::kOk);
-    ArmCommand c;
-    EXPECT_EQ(decode_command(f, 2, joint_counts(arm, 0.0, 1.0), SequenceRule{}, c), DecodeStatus::kOk);
-    return c.position_rad;
-  };
-  // A joint at 0.01 rad a period, then asked to jump 12 counts further (a servo lag's change plus
-  // rounding): held to 7 counts beyond continuing, then free again once the plan is within it.
-  const JointVector start = sample_command().position_rad;
-  JointVector step = JointVector::Zero();
-  step(3) = 0.01;
-  std::vector<JointVector> out;
-  out.push_back(sent(start, 10));
-  out.push_back(sent(start + step, 11));
-  JointVector jump = start + 2 * step;
-  jump(3) += 12e-4;
-  out.push_back(sent(jump, 12));
-  EXPECT_NEAR((out[2] - 2 * out[1] + out[0])(3), 7e-4, 1e-9) << "held: 7 counts";
-  EXPECT_NEAR(out[2](0), start(0), 1e-9) << "the other joints as asked";
-  out.push_back(sent(out[2] + (out[2] - out[1]), 13));  // continuing: a second difference of 0
-  EXPECT_NEAR((out[3] - 2 * out[2] + out[1])(3), 0.0, 1e-9);
-  // A cycle without a command (the drive not enabled): nothing to continue, sent as asked.
-  JointVector far = out[3];
-  far(3) += 0.05;
-  EXPECT_NEAR(sent(far, 15)(3), far(3), 1e-9);
-  // Never a step over the velocity's bound: from rest, asked 0.02 rad at once, it goes 7 counts (the
-  // acceleration); moving at 150 counts a period, asked 157, it keeps 150.
-  JointVector rest = out[3];
-  rest(3) = 0.3;
-  (void)sent(rest, 30);
-  (void)sent(rest, 31);
-  JointVector leap = rest;
-  leap(3) += 0.02;
-  EXPECT_NEAR(sent(leap, 32)(3) - rest(3), 7e-4, 1e-9);
-  JointVector v0 = rest;
-  v0(1) = -0.5;
-  (void)sent(v0, 40);
-  v0(1) += 0.015;
-  (void)sent(v0, 41);
-  JointVector v1 = v0;
-  v1(1) += 0.0157;
-  EXPECT_NEAR(sent(v1, 42)(1) - v0(1), 0.015, 1e-9) << "150 counts, the bound";
-  // Never beyond a joint's limit, whatever continuing would ask.
-  JointVector near_limit = start;
-  near_limit(3) = arm.upper_rad(3) - 0.02;
-  (void)sent(near_limit, 20);
-  near_limit(3) += 0.015;
-  (void)sent(near_limit, 21);
-  JointVector at = near_limit;
-  at(3) = arm.upper_rad(3);
-  EXPECT_LE(sent(at, 22)(3), arm.upper_rad(3) + 1e-9);
-  // Without a limit (the default), every position as asked.
-  ArmLink free;
-  free.configure(2, right_arm(), 3);
-  CanFrame f;
-  ASSERT_EQ(free.command(start, JointVector::Zero(), kControlEnable, 1, f), EncodeStatus::kOk);
-  ASSERT_EQ(free.command(start + step, JointVector::Zero(), kControlEnable, 2, f), EncodeStatus::kOk);
-  ASSERT_EQ(free.command(jump, JointVector::Zero(), kControlEnable, 3, f), EncodeStatus::kOk);
-  ArmCommand c;
-  ASSERT_EQ(decode_command(f, 2, joint_counts(arm, 0.0, 1.0), SequenceRule{}, c), DecodeStatus::kOk);
-  EXPECT_NEAR(c.position_rad(3), jump(3), 1e-9);
-  JointVector bad = start;
-  bad(2) = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_EQ(free.command(bad, JointVector::Zero(), kControlEnable, 4, f), EncodeStatus::kNonFinite);
 }
 
 }  // namespace
