@@ -67,6 +67,28 @@ Thrown at_the_elbow(const Plant& p, double speed_mps) {
   return Thrown{d.body[3].p + Eigen::Vector3d(0.0, 0.0, 0.7), Eigen::Vector3d(0.0, 0.0, -speed_mps)};
 }
 
+/// Every pair of arm `a`'s spheres and another sphere in the neighbour region, by gather_neighbours'
+/// definitions without anticipation (window tau), brute force: f(key, arm sphere, other index).
+template <typename F>
+void for_each_region_pair(const CellModel& model, const CycleSpheres& cycle, int a, double tau, double margin, F f) {
+  const FixedVector<Sphere, kMaxSpheresPerArm>& arm = cycle.arm[static_cast<unsigned>(a)];
+  for (int m = 0; m < arm.size(); ++m) {
+    const Sphere& s = arm[m];
+    for (int i = 0; i < cycle.others.size(); ++i) {
+      const OtherSphere& o = cycle.others[i];
+      if (o.source == SphereSource::kArm && o.arm == a) continue;
+      if (o.source == SphereSource::kStatic && model.masked(a, m, o.index)) continue;
+      const Eigen::Vector3d p = o.sphere.center_m - s.center_m;
+      const double d = p.norm();
+      if (d >
+          s.radius_m + margin + o.sphere.radius_m + tau * (s.velocity_mps.norm() + model.speed_margin(a) + o.speed_mps))
+        continue;
+      const double closing = (s.velocity_mps - o.sphere.velocity_mps).dot(p) / d;
+      f(d - s.radius_m - o.sphere.radius_m - margin - tau * std::max(0.0, closing), m, i);
+    }
+  }
+}
+
 /// Runs a held right arm (no usable target) while `o` passes; returns the smallest gap and the
 /// largest tool excursion, and leaves the plant 3 s after the obstacle has gone.
 void pass_by(Plant& p, const Thrown& o, double& min_gap, double& max_excursion, int cycles) {
@@ -200,21 +222,9 @@ TEST(CfkPlanner, NeighboursAreTheMostCriticalPairsInTheRegionSortedAndCapped) {
   for (int k = 1; k < nb.items.size(); ++k) EXPECT_LE(nb.items[k - 1].key_m, nb.items[k].key_m);
   // Brute force: every pair in the region, by the same definitions.
   std::vector<double> keys;
-  int in_region = 0;
-  for (const Sphere& s : cycle->arm[1]) {
-    for (const OtherSphere& o : cycle->others) {
-      const Eigen::Vector3d p = o.sphere.center_m - s.center_m;
-      const double d = p.norm();
-      const double reach =
-          s.radius_m + margin + o.sphere.radius_m + tau * (s.velocity_mps.norm() + model.speed_margin(1) + o.speed_mps);
-      if (d > reach) continue;
-      ++in_region;
-      const double closing = (s.velocity_mps - o.sphere.velocity_mps).dot(p) / d;
-      keys.push_back(d - s.radius_m - o.sphere.radius_m - margin - tau * std::max(0.0, closing));
-    }
-  }
+  for_each_region_pair(model, *cycle, 1, tau, margin, [&](double key, int, int) { keys.push_back(key); });
   std::sort(keys.begin(), keys.end());
-  EXPECT_EQ(nb.in_region, in_region);
+  EXPECT_EQ(nb.in_region, static_cast<int>(keys.size()));
   for (int k = 0; k < nb.items.size(); ++k) EXPECT_NEAR(nb.items[k].key_m, keys[static_cast<std::size_t>(k)], 1e-12);
 }
 
@@ -243,23 +253,11 @@ TEST(CfkPlanner, ALargeSphereOverTheArmDoesNotCrowdTheBodysPairsOutOfTheRows) {
   // The body's pairs in the region, by the same definitions, most critical first.
   std::vector<std::pair<double, int>> body;
   std::vector<double> peer_keys;
-  for (int m = 0; m < arm.size(); ++m) {
-    const Sphere& s = arm[m];
-    for (int i = 0; i < cycle->others.size(); ++i) {
-      const OtherSphere& o = cycle->others[i];
-      if (o.source == SphereSource::kArm && o.arm == 1) continue;
-      if (o.source == SphereSource::kStatic && model.masked(1, m, o.index)) continue;
-      const Eigen::Vector3d p = o.sphere.center_m - s.center_m;
-      const double d = p.norm();
-      if (d >
-          s.radius_m + margin + o.sphere.radius_m + tau * (s.velocity_mps.norm() + model.speed_margin(1) + o.speed_mps))
-        continue;
-      const double closing = (s.velocity_mps - o.sphere.velocity_mps).dot(p) / d;
-      const double key = d - s.radius_m - o.sphere.radius_m - margin - tau * std::max(0.0, closing);
-      if (o.source == SphereSource::kStatic) body.emplace_back(key, m * 1000 + i);
-      if (o.source == SphereSource::kPeer) peer_keys.push_back(key);
-    }
-  }
+  for_each_region_pair(model, *cycle, 1, tau, margin, [&](double key, int m, int i) {
+    const OtherSphere& o = cycle->others[i];
+    if (o.source == SphereSource::kStatic) body.emplace_back(key, m * 1000 + i);
+    if (o.source == SphereSource::kPeer) peer_keys.push_back(key);
+  });
   std::sort(body.begin(), body.end());
   std::sort(peer_keys.begin(), peer_keys.end());
   ASSERT_GT(body.size(), static_cast<std::size_t>(kBodyRows)) << "more pairs with the body than it keeps";
@@ -311,27 +309,15 @@ TEST(CfkPlanner, AStalePeersSpheresOverTheArmDoNotCrowdAnObstacleOutOfTheRows) {
   std::vector<std::pair<double, int>> measured;
   std::vector<double> peer_keys;
   int obstacle_pairs = 0;
-  for (int m = 0; m < arm.size(); ++m) {
-    const Sphere& s = arm[m];
-    for (int i = 0; i < cycle->others.size(); ++i) {
-      const OtherSphere& o = cycle->others[i];
-      if (o.source == SphereSource::kArm && o.arm == 1) continue;
-      if (o.source == SphereSource::kStatic && model.masked(1, m, o.index)) continue;
-      const Eigen::Vector3d p = o.sphere.center_m - s.center_m;
-      const double dist = p.norm();
-      if (dist >
-          s.radius_m + margin + o.sphere.radius_m + tau * (s.velocity_mps.norm() + model.speed_margin(1) + o.speed_mps))
-        continue;
-      const double closing = (s.velocity_mps - o.sphere.velocity_mps).dot(p) / dist;
-      const double key = dist - s.radius_m - o.sphere.radius_m - margin - tau * std::max(0.0, closing);
-      if (is_stale_peer(o)) {
-        peer_keys.push_back(key);
-      } else {
-        measured.emplace_back(key, m * 1000 + i);
-        obstacle_pairs += o.source == SphereSource::kObstacle;
-      }
+  for_each_region_pair(model, *cycle, 1, tau, margin, [&](double key, int m, int i) {
+    const OtherSphere& o = cycle->others[i];
+    if (is_stale_peer(o)) {
+      peer_keys.push_back(key);
+    } else {
+      measured.emplace_back(key, m * 1000 + i);
+      obstacle_pairs += o.source == SphereSource::kObstacle;
     }
-  }
+  });
   std::sort(measured.begin(), measured.end());
   std::sort(peer_keys.begin(), peer_keys.end());
   ASSERT_GT(obstacle_pairs, 0) << "the obstacle is in the arm's region";
