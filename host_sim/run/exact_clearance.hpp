@@ -11,7 +11,8 @@
 
 namespace cfk::sim {
 
-/// Which pair came nearest: an arm's body against another arm's, an obstacle or a robot's fixed body.
+/// Which pair came nearest: an arm's body against another arm's, an obstacle or a robot's fixed body
+/// (in the order of sim::ContactKind, ODE's contacts).
 enum class ClearancePair { kArmArm, kArmObstacle, kArmBody };
 
 struct ClearanceReport {

@@ -227,8 +227,7 @@ class Sim {
   double t_ = 0.0;
   // 64-bit, as the controller's cycle counter: the drives' clock counts in periods_.
   std::uint64_t periods_ = 0, sync_periods_ = 0, free_run_periods_ = 0, exact_contact_periods_ = 0;
-  double exact_min_m_ = 1e9;
-  sim::ClearanceReport exact_nearest_;  ///< the pair of the smallest clearance, and when
+  sim::ClearanceReport exact_nearest_;  ///< the period of the smallest clearance: its pair, and when
   std::array<double, 3> exact_min_by_pair_m_{1e9, 1e9, 1e9};
   double exact_nearest_t_s_ = 0.0;
   bool stopped_ = false;
@@ -373,8 +372,7 @@ void Sim::advance() {
   for (std::size_t k = 0; k < exact_min_by_pair_m_.size(); ++k) {
     exact_min_by_pair_m_[k] = std::min(exact_min_by_pair_m_[k], clearance.min_by_pair_m[k]);
   }
-  if (clearance.min_distance_m < exact_min_m_) {
-    exact_min_m_ = clearance.min_distance_m;
+  if (clearance.min_distance_m < exact_nearest_.min_distance_m) {
     exact_nearest_ = clearance;
     exact_nearest_t_s_ = t_;
   }
@@ -474,14 +472,15 @@ json Sim::summary() const {
   for (const auto& b : buses_) rx_overflow += b->counters().rx_overflow;
   out["rx_overflow"] = rx_overflow;
   out["buses"] = buses_.size();
+  // ODE's contact kinds and the exact clearance's pairs, in one order (sim::ContactKind, sim::ClearancePair).
+  static const char* kinds[] = {"arm_arm", "arm_obstacle", "arm_body"};
   out["contacts"] = {{"contact_steps", contacts.contact_steps},
-                     {"arm_arm", contacts.pairs_by_kind[0]},
-                     {"arm_obstacle", contacts.pairs_by_kind[1]},
-                     {"arm_body", contacts.pairs_by_kind[2]},
+                     {kinds[0], contacts.pairs_by_kind[0]},
+                     {kinds[1], contacts.pairs_by_kind[1]},
+                     {kinds[2], contacts.pairs_by_kind[2]},
                      {"max_depth_m", contacts.max_depth_m}};
   json events = json::array();
   for (const auto& e : contacts.first) {
-    static const char* kinds[] = {"arm_arm", "arm_obstacle", "arm_body"};
     events.push_back({{"t", e.t_s},
                       {"kind", kinds[static_cast<int>(e.kind)]},
                       {"arm", e.arm},
@@ -491,21 +490,20 @@ json Sim::summary() const {
                       {"depth_m", e.depth_m}});
   }
   out["contacts"]["first"] = events;
-  static const char* pairs[] = {"arm_arm", "arm_obstacle", "arm_body"};
   const sim::ClearanceReport& n = exact_nearest_;
-  out["exact_clearance"] = {{"min_m", exact_min_m_},
+  out["exact_clearance"] = {{"min_m", n.min_distance_m},
                             {"contact_periods", exact_contact_periods_},
                             {"nearest",
                              {{"t", exact_nearest_t_s_},
-                              {"kind", pairs[static_cast<int>(n.nearest)]},
+                              {"kind", kinds[static_cast<int>(n.nearest)]},
                               {"arm", n.arm},
                               {"body", n.body},
                               {"other", n.other},
                               {"other_body", n.other_body}}},
                             {"min_by_pair_m",
-                             {{pairs[0], exact_min_by_pair_m_[0]},
-                              {pairs[1], exact_min_by_pair_m_[1]},
-                              {pairs[2], exact_min_by_pair_m_[2]}}}};
+                             {{kinds[0], exact_min_by_pair_m_[0]},
+                              {kinds[1], exact_min_by_pair_m_[1]},
+                              {kinds[2], exact_min_by_pair_m_[2]}}}};
   bool goals = true;
   json arms_json = json::array();
   std::vector<record::MotionSummary> tasked_motion, all_motion;
